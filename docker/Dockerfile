@@ -2,6 +2,10 @@
 #   docker build -f docker/Dockerfile -t pontoon .
 #   docker run -p 8080:8080 -v pontoon-data:/data pontoon
 # Migrations and the OpenAPI document are compiled into the binary.
+# It listens on 0.0.0.0 inside the container: every route but /v1/health and /v1/ready needs an
+# API key, and the first start prints an approver key once (docker logs). The permit signing key
+# is created beside the database on the /data volume (mode 0600). PONTOON_AUTH=off is refused
+# on this address.
 
 FROM rust:1.95-bookworm AS build
 WORKDIR /src

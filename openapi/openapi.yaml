@@ -8,6 +8,13 @@ info:
     result, and check permits before a crossing. Every 4xx and 5xx answer is an RFC 9457
     `application/problem+json` body; 4xx bodies list `errors: [{field, message}]`.
     Units are in every field name (`speed_kmh`, `max_deflection_m`, `max_moment_knm`).
+
+    Every route except `/v1/health` and `/v1/ready` needs an API key sent as
+    `Authorization: Bearer <key>` (401 without a valid one, 403 when the key's role does not
+    allow the route, 429 with `Retry-After` when the key's rate limit is used up). Roles:
+    `viewer` reads; `planner` also submits assessments, registers bridges and cancels its own
+    jobs; `approver` also revokes permits, manages keys, cancels any job and reads the audit.
+    Permits are signed with Ed25519 (`/v1/permit-signing-key`).
 servers:
   - url: http://127.0.0.1:8080
 tags:
@@ -16,6 +23,9 @@ tags:
   - name: permits
   - name: vehicle-classes
   - name: service
+  - name: access
+security:
+  - bearer: []
 paths:
   /v1/assessments:
     post:
@@ -44,6 +54,9 @@ paths:
               vehicles: [{mass_t: 40, axle_count: 2, axle_spacing_m: 4}]
               speed_kmh: 10
       responses:
+        '401': {$ref: '#/components/responses/Unauthenticated'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '429': {$ref: '#/components/responses/RateLimited'}
         '202':
           description: Queued.
           headers:
@@ -68,6 +81,9 @@ paths:
         - {$ref: '#/components/parameters/page_size'}
         - {$ref: '#/components/parameters/page_token'}
       responses:
+        '401': {$ref: '#/components/responses/Unauthenticated'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '429': {$ref: '#/components/responses/RateLimited'}
         '200':
           description: One page.
           content:
@@ -85,6 +101,9 @@ paths:
       summary: Status, progress, timestamps, request and (when done) the summary
       parameters: [{$ref: '#/components/parameters/id'}]
       responses:
+        '401': {$ref: '#/components/responses/Unauthenticated'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '429': {$ref: '#/components/responses/RateLimited'}
         '200':
           description: The assessment. `Retry-After` is set while it is queued or running.
           content:
@@ -100,6 +119,9 @@ paths:
         - {$ref: '#/components/parameters/id'}
         - {name: case, in: query, description: Case index (0 is the requested crossing)., schema: {type: integer, minimum: 0}}
       responses:
+        '401': {$ref: '#/components/responses/Unauthenticated'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '429': {$ref: '#/components/responses/RateLimited'}
         '200':
           description: The solver's Outcome plus `assessment_id` and `case`.
           content:
@@ -118,6 +140,9 @@ paths:
       summary: Cancel a queued or running assessment
       parameters: [{$ref: '#/components/parameters/id'}]
       responses:
+        '401': {$ref: '#/components/responses/Unauthenticated'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '429': {$ref: '#/components/responses/RateLimited'}
         '200':
           description: The job was queued and is now cancelled.
           content:
@@ -139,6 +164,9 @@ paths:
         - {$ref: '#/components/parameters/page_size'}
         - {$ref: '#/components/parameters/page_token'}
       responses:
+        '401': {$ref: '#/components/responses/Unauthenticated'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '429': {$ref: '#/components/responses/RateLimited'}
         '200':
           description: One page.
           content:
@@ -165,6 +193,9 @@ paths:
                 id: {type: string, pattern: '^[a-z0-9][a-z0-9._-]{0,63}$'}
                 bridge: {$ref: '#/components/schemas/BridgeSpec'}
       responses:
+        '401': {$ref: '#/components/responses/Unauthenticated'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '429': {$ref: '#/components/responses/RateLimited'}
         '201':
           description: Registered.
           headers:
@@ -183,6 +214,9 @@ paths:
       summary: A preset or registered bridge
       parameters: [{$ref: '#/components/parameters/id'}]
       responses:
+        '401': {$ref: '#/components/responses/Unauthenticated'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '429': {$ref: '#/components/responses/RateLimited'}
         '200':
           description: The bridge.
           content:
@@ -195,6 +229,9 @@ paths:
       operationId: listVehicleClasses
       summary: The STANAG 2021 hypothetical vehicles (MLC classes), tracked and wheeled
       responses:
+        '401': {$ref: '#/components/responses/Unauthenticated'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '429': {$ref: '#/components/responses/RateLimited'}
         '200':
           description: The whole catalogue.
           content:
@@ -210,6 +247,9 @@ paths:
       summary: One vehicle class, e.g. MLC70T or MLC70W
       parameters: [{$ref: '#/components/parameters/id'}]
       responses:
+        '401': {$ref: '#/components/responses/Unauthenticated'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '429': {$ref: '#/components/responses/RateLimited'}
         '200':
           description: The class, its axle loads and spacings and which values are interpolated.
           content:
@@ -229,6 +269,9 @@ paths:
         - {$ref: '#/components/parameters/page_size'}
         - {$ref: '#/components/parameters/page_token'}
       responses:
+        '401': {$ref: '#/components/responses/Unauthenticated'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '429': {$ref: '#/components/responses/RateLimited'}
         '200':
           description: One page.
           content:
@@ -258,6 +301,9 @@ paths:
         - {name: eccentricity_m, in: query, schema: {type: number, minimum: -50, maximum: 50, default: 0}}
         - {name: vehicle_count, in: query, schema: {type: integer, minimum: 1, maximum: 50, default: 1}}
       responses:
+        '401': {$ref: '#/components/responses/Unauthenticated'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '429': {$ref: '#/components/responses/RateLimited'}
         '200':
           description: The answer.
           content:
@@ -284,16 +330,199 @@ paths:
       summary: One permit
       parameters: [{$ref: '#/components/parameters/id'}]
       responses:
+        '401': {$ref: '#/components/responses/Unauthenticated'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '429': {$ref: '#/components/responses/RateLimited'}
         '200':
           description: The permit.
           content:
             application/json:
               schema: {$ref: '#/components/schemas/Permit'}
         '404': {$ref: '#/components/responses/Problem'}
+  /v1/permits/{id}/document:
+    get:
+      tags: [permits]
+      operationId: getPermitDocument
+      summary: The signed permit document (for `pontoon permits verify`)
+      description: |
+        `document` is everything the permit promises; `signature` is Ed25519 (base64) over
+        `pontoon-permit/1` + newline + the document as canonical JSON (keys sorted, no
+        whitespace). A revoked permit carries a signed `revocation` (tag
+        `pontoon-permit-revocation/1`).
+      parameters: [{$ref: '#/components/parameters/id'}]
+      responses:
+        '401': {$ref: '#/components/responses/Unauthenticated'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '429': {$ref: '#/components/responses/RateLimited'}
+        '200':
+          description: The signed document.
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/SignedPermit'}
+        '404': {$ref: '#/components/responses/Problem'}
+  /v1/permits/{id}/revoke:
+    post:
+      tags: [permits]
+      operationId: revokePermit
+      summary: Revoke a permit (approver); the revocation is signed and audited
+      parameters: [{$ref: '#/components/parameters/id'}]
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              type: object
+              additionalProperties: false
+              required: [reason]
+              properties:
+                reason: {type: string, minLength: 1, maxLength: 500}
+      responses:
+        '401': {$ref: '#/components/responses/Unauthenticated'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '429': {$ref: '#/components/responses/RateLimited'}
+        '200':
+          description: The revoked permit; `check` no longer honours it.
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/Permit'}
+        '400': {$ref: '#/components/responses/Problem'}
+        '404': {$ref: '#/components/responses/Problem'}
+        '409': {$ref: '#/components/responses/Problem'}
+        '415': {$ref: '#/components/responses/Problem'}
+        '422': {$ref: '#/components/responses/Problem'}
+  /v1/permit-signing-key:
+    get:
+      tags: [permits]
+      operationId: getPermitSigningKey
+      summary: The public key permits are signed with
+      responses:
+        '401': {$ref: '#/components/responses/Unauthenticated'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '429': {$ref: '#/components/responses/RateLimited'}
+        '200':
+          description: The Ed25519 public key.
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [algorithm, key_id, public_key]
+                properties:
+                  algorithm: {type: string, enum: [Ed25519]}
+                  key_id: {type: string, example: 'ed25519:d2dc3091dfeffe08'}
+                  public_key: {type: string, description: Base64 of the 32-byte public key.}
+                  encoding: {type: string}
+  /v1/keys:
+    get:
+      tags: [access]
+      operationId: listKeys
+      summary: API keys (approver); never their tokens
+      parameters:
+        - {$ref: '#/components/parameters/page_size'}
+        - {$ref: '#/components/parameters/page_token'}
+      responses:
+        '401': {$ref: '#/components/responses/Unauthenticated'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '429': {$ref: '#/components/responses/RateLimited'}
+        '200':
+          description: A page of keys ordered by id.
+          content:
+            application/json:
+              schema:
+                type: object
+                properties:
+                  items: {type: array, items: {$ref: '#/components/schemas/Key'}}
+                  next_page_token: {type: [string, 'null']}
+        '400': {$ref: '#/components/responses/Problem'}
+    post:
+      tags: [access]
+      operationId: createKey
+      summary: Create an API key (approver); the token is in this response only
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              type: object
+              additionalProperties: false
+              required: [name, role]
+              properties:
+                name: {type: string, minLength: 1, maxLength: 100}
+                role: {type: string, enum: [viewer, planner, approver]}
+      responses:
+        '401': {$ref: '#/components/responses/Unauthenticated'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '429': {$ref: '#/components/responses/RateLimited'}
+        '201':
+          description: Created; `token` is shown once.
+          content:
+            application/json:
+              schema:
+                allOf:
+                  - {$ref: '#/components/schemas/Key'}
+                  - type: object
+                    required: [token]
+                    properties:
+                      token: {type: string, example: 'pnt_…'}
+        '400': {$ref: '#/components/responses/Problem'}
+        '415': {$ref: '#/components/responses/Problem'}
+        '422': {$ref: '#/components/responses/Problem'}
+  /v1/keys/{id}/revoke:
+    post:
+      tags: [access]
+      operationId: revokeKey
+      summary: Revoke an API key (approver); refused from the next request on
+      parameters: [{$ref: '#/components/parameters/id'}]
+      responses:
+        '401': {$ref: '#/components/responses/Unauthenticated'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '429': {$ref: '#/components/responses/RateLimited'}
+        '200':
+          description: The key, revoked.
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/Key'}
+        '404': {$ref: '#/components/responses/Problem'}
+  /v1/audit:
+    get:
+      tags: [access]
+      operationId: listAudit
+      summary: Who submitted, cancelled, issued or revoked what, and when (approver)
+      parameters:
+        - name: action
+          in: query
+          schema:
+            type: string
+            enum: [assessment.submit, assessment.cancel, permit.issue, permit.revoke,
+                   bridge.register, key.create, key.revoke]
+        - name: actor
+          in: query
+          description: An API key id, `cli` or `system`.
+          schema: {type: string}
+        - name: target
+          in: query
+          description: The id of the assessment, permit, bridge or key acted on.
+          schema: {type: string}
+        - {$ref: '#/components/parameters/page_size'}
+        - {$ref: '#/components/parameters/page_token'}
+      responses:
+        '401': {$ref: '#/components/responses/Unauthenticated'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '429': {$ref: '#/components/responses/RateLimited'}
+        '200':
+          description: A page of audit rows, newest first.
+          content:
+            application/json:
+              schema:
+                type: object
+                properties:
+                  items: {type: array, items: {$ref: '#/components/schemas/AuditEntry'}}
+                  next_page_token: {type: [string, 'null']}
+        '400': {$ref: '#/components/responses/Problem'}
   /v1/health:
     get:
       tags: [service]
       operationId: health
+      security: []
       summary: Liveness
       responses:
         '200':
@@ -305,6 +534,7 @@ paths:
     get:
       tags: [service]
       operationId: ready
+      security: []
       summary: Readiness (database reachable, migrations applied, workers alive)
       responses:
         '200':
@@ -323,12 +553,21 @@ paths:
       operationId: openapi
       summary: This document as JSON
       responses:
+        '401': {$ref: '#/components/responses/Unauthenticated'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '429': {$ref: '#/components/responses/RateLimited'}
         '200':
           description: The OpenAPI document.
           content:
             application/json:
               schema: {type: object}
 components:
+  securitySchemes:
+    bearer:
+      type: http
+      scheme: bearer
+      description: An API key (`pnt_…`) from `pontoon keys create`, `POST /v1/keys`, or the one
+        printed on a first start with no keys.
   parameters:
     id:
       name: id
@@ -345,6 +584,25 @@ components:
       description: Opaque token from `next_page_token`; valid only with the same filters.
       schema: {type: string}
   responses:
+    Unauthenticated:
+      description: No API key, or an unknown or revoked one.
+      headers:
+        WWW-Authenticate: {schema: {type: string}, description: 'Bearer realm="pontoon"'}
+      content:
+        application/problem+json:
+          schema: {$ref: '#/components/schemas/Problem'}
+    Forbidden:
+      description: The key's role does not allow this route (or this job is another key's).
+      content:
+        application/problem+json:
+          schema: {$ref: '#/components/schemas/Problem'}
+    RateLimited:
+      description: The key's rate limit is used up.
+      headers:
+        Retry-After: {schema: {type: integer}, description: Seconds until a request is allowed.}
+      content:
+        application/problem+json:
+          schema: {$ref: '#/components/schemas/Problem'}
     Problem:
       description: An RFC 9457 problem naming the field at fault.
       content:
@@ -529,6 +787,7 @@ components:
         current_ms: {type: number}
         verify_envelope: {type: boolean}
         case_count: {type: integer}
+        submitted_by: {type: [string, 'null'], description: The API key id that submitted it (its owner).}
         request: {$ref: '#/components/schemas/ScenarioRequest'}
         error: {type: [string, 'null']}
         summary: {oneOf: [{$ref: '#/components/schemas/Summary'}, {type: 'null'}]}
@@ -576,4 +835,58 @@ components:
         assessment_id: {type: string}
         issued_at: {type: string, format: date-time}
         valid_until: {type: string, format: date-time}
-        valid_now: {type: boolean}
+        valid_now: {type: boolean, description: Issued, not expired and not revoked.}
+        revoked_at: {type: [string, 'null'], format: date-time}
+        revocation_reason: {type: [string, 'null']}
+        solver_version: {type: [string, 'null']}
+        signature:
+          type: object
+          description: Whether the stored permit still matches its signature; `check` honours
+            only permits whose signature is valid.
+          properties:
+            key_id: {type: [string, 'null']}
+            valid: {type: boolean}
+            problem: {type: string}
+    SignedPermit:
+      type: object
+      required: [format, algorithm, document, signature]
+      properties:
+        format: {type: string, enum: [pontoon-permit/1]}
+        algorithm: {type: string, enum: [Ed25519]}
+        key_id: {type: [string, 'null']}
+        document:
+          type: object
+          description: Bridge id and hash, vehicle identity, condition, speed, spacing,
+            eccentricity and current bands, coverage, validity, assessment id, solver version.
+        signature: {type: [string, 'null'], description: Base64 Ed25519 signature.}
+        revocation:
+          oneOf:
+            - type: 'null'
+            - type: object
+              properties:
+                document: {type: object}
+                signature: {type: [string, 'null']}
+    Key:
+      type: object
+      properties:
+        id: {type: string, example: key-3f9a1c0d2b7e}
+        name: {type: string}
+        role: {type: string, enum: [viewer, planner, approver]}
+        created_at: {type: string, format: date-time}
+        created_by: {type: [string, 'null']}
+        revoked_at: {type: [string, 'null'], format: date-time}
+        revoked_by: {type: [string, 'null']}
+        links: {type: object}
+    AuditEntry:
+      type: object
+      properties:
+        seq: {type: integer}
+        at: {type: string, format: date-time}
+        actor: {type: string, description: 'An API key id, `cli` or `system`.'}
+        action: {type: string}
+        target:
+          type: object
+          properties:
+            kind: {type: string, enum: [assessment, permit, bridge, key]}
+            id: {type: string}
+        detail: {type: [string, 'null']}

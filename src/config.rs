@@ -26,6 +26,15 @@ pub struct Config {
     pub idempotency_ttl: Duration,
     /// `Retry-After` sent while a job is not finished [s].
     pub retry_after_s: u64,
+    /// Require an API key on every route but health and readiness. Off is allowed only on a
+    /// loopback address (`PONTOON_AUTH=off`, local development).
+    pub auth: bool,
+    /// The permit signing key (Ed25519 seed); `None`: beside the database file.
+    pub signing_key_file: Option<std::path::PathBuf>,
+    /// Requests a second per key, on average (0: unlimited).
+    pub rate_limit_per_s: f64,
+    /// Requests a key may make in a burst.
+    pub rate_limit_burst: f64,
 }
 
 impl Default for Config {
@@ -40,6 +49,10 @@ impl Default for Config {
             idle_poll: Duration::from_millis(500),
             idempotency_ttl: Duration::from_secs(24 * 3600),
             retry_after_s: 2,
+            auth: true,
+            signing_key_file: None,
+            rate_limit_per_s: 50.0,
+            rate_limit_burst: 200.0,
         }
     }
 }
@@ -58,6 +71,25 @@ impl Config {
         }
     }
 
+    /// The signing key file: as configured, or `<database stem>.signing-key` beside the
+    /// database file.
+    pub fn signing_key_path(&self) -> Result<std::path::PathBuf, String> {
+        if let Some(p) = &self.signing_key_file {
+            return Ok(p.clone());
+        }
+        let db = database_file(&self.database_url).ok_or_else(|| {
+            format!(
+                "database {:?} is not a file: set PONTOON_SIGNING_KEY_FILE",
+                self.database_url
+            )
+        })?;
+        let stem = db
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "pontoon".into());
+        Ok(db.with_file_name(format!("{stem}.signing-key")))
+    }
+
     /// Reject settings the service cannot run with.
     pub fn check(&self) -> Result<(), String> {
         if self.workers == 0 || self.workers > 256 {
@@ -69,8 +101,21 @@ impl Config {
                 self.lease, self.heartbeat
             ));
         }
+        if self.upkeep_interval.is_zero() || self.idle_poll.is_zero() {
+            return Err("the upkeep interval and idle poll must be positive".into());
+        }
         if self.permit_validity.is_zero() {
             return Err("permit validity must be positive".into());
+        }
+        if !self.rate_limit_per_s.is_finite()
+            || self.rate_limit_per_s < 0.0
+            || !self.rate_limit_burst.is_finite()
+            || self.rate_limit_burst < 1.0
+        {
+            return Err(format!(
+                "rate limit must be >= 0 per second with a burst >= 1, got {} per second, burst {}",
+                self.rate_limit_per_s, self.rate_limit_burst
+            ));
         }
         if !self.database_url.starts_with("sqlite:") {
             return Err(format!(
@@ -80,6 +125,18 @@ impl Config {
         }
         Ok(())
     }
+}
+
+/// The file of a `sqlite:` URL (`None` for in-memory databases).
+pub fn database_file(url: &str) -> Option<std::path::PathBuf> {
+    let rest = url
+        .strip_prefix("sqlite://")
+        .or_else(|| url.strip_prefix("sqlite:"))?;
+    let path = rest.split('?').next().unwrap_or("");
+    if path.is_empty() || path == ":memory:" {
+        return None;
+    }
+    Some(std::path::PathBuf::from(path))
 }
 
 /// Parse durations like `72h`, `30m`, `45s`, `500ms` (flags and environment).

@@ -11,11 +11,14 @@
 //! - [`jobs`]: the worker pool (claim, lease, heartbeat, solve) and upkeep.
 //! - [`api`]: the HTTP API (`pontoon serve`): routers, problem+json errors, OpenAPI.
 //! - [`config`]: the service's typed configuration.
+//! - [`auth`]: API keys, roles, the route policy, rate limits (pure; HTTP side in `api::auth`).
+//! - [`signing`]: Ed25519 signatures over permits and revocations; offline verification.
 //!
 //! Data flows one way: request JSON → [`scenario::Scenario`] → [`fem::BridgeModel`](fem::mesh::BridgeModel)
 //! → coupled stepper → recorder → [`fem::Outcome`] (verdict included) → permit conditions → store.
 
 pub mod api;
+pub mod auth;
 pub mod catalogue;
 pub mod conditions;
 pub mod config;
@@ -24,4 +27,5 @@ pub mod jobs;
 pub mod permit;
 pub mod presets;
 pub mod scenario;
+pub mod signing;
 pub mod store;

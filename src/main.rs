@@ -1,5 +1,6 @@
-//! The `pontoon` command line: `assess` a scenario file, list `bridges` and vehicle `classes`, or
-//! `serve` the job service.
+//! The `pontoon` command line: `assess` a scenario file, list `bridges` and vehicle `classes`,
+//! `serve` the job service, manage API `keys`, `permits verify` an exported permit offline, and
+//! `backup` the live database.
 
 use std::process::ExitCode;
 
@@ -35,6 +36,66 @@ enum Command {
     },
     /// Run the HTTP job service (API, durable SQLite queue, worker pool).
     Serve(ServeArgs),
+    /// Manage API keys in the service's database.
+    Keys {
+        #[command(subcommand)]
+        command: KeysCommand,
+        #[command(flatten)]
+        db: DbArgs,
+    },
+    /// Work with exported permits.
+    Permits {
+        #[command(subcommand)]
+        command: PermitsCommand,
+    },
+    /// Copy the live database consistently into a new FILE (safe while the server runs).
+    Backup {
+        file: std::path::PathBuf,
+        #[command(flatten)]
+        db: DbArgs,
+    },
+}
+
+#[derive(clap::Args)]
+struct DbArgs {
+    /// SQLite database URL.
+    #[arg(
+        long,
+        env = "PONTOON_DATABASE_URL",
+        default_value = "sqlite://pontoon.db"
+    )]
+    database_url: String,
+}
+
+#[derive(Subcommand)]
+enum KeysCommand {
+    /// Create a key and print it once (stdout); only its hash is stored.
+    Create {
+        /// viewer (read), planner (also submit, register bridges, cancel own jobs) or
+        /// approver (also revoke permits, manage keys, cancel any job, read the audit).
+        #[arg(long)]
+        role: String,
+        /// Who or what the key is for.
+        #[arg(long)]
+        name: String,
+    },
+    /// List keys (never their tokens).
+    List,
+    /// Revoke a key by id; it is refused from now on.
+    Revoke { id: String },
+}
+
+#[derive(Subcommand)]
+enum PermitsCommand {
+    /// Verify an exported permit (`GET /v1/permits/{id}/document`) against the service's
+    /// public key (`GET /v1/permit-signing-key` body, or the base64 key). Exit 0 only if the
+    /// signature holds, the permit is not revoked and it is valid now.
+    Verify {
+        file: String,
+        /// File holding the public key.
+        #[arg(long)]
+        key: String,
+    },
 }
 
 #[derive(clap::Args)]
@@ -61,6 +122,29 @@ struct ServeArgs {
     /// Log format.
     #[arg(long, env = "PONTOON_LOG_FORMAT", value_enum, default_value_t = LogFormat::Human)]
     log_format: LogFormat,
+    /// API keys on every route but health/readiness; `off` only for local development on a
+    /// loopback address.
+    #[arg(long, env = "PONTOON_AUTH", value_enum, default_value_t = OnOff::On)]
+    auth: OnOff,
+    /// Permit signing key file (created, mode 0600, on first start); default beside the
+    /// database file.
+    #[arg(long, env = "PONTOON_SIGNING_KEY_FILE")]
+    signing_key_file: Option<std::path::PathBuf>,
+    /// Requests a second per API key, on average (0: unlimited).
+    #[arg(long, env = "PONTOON_RATE_LIMIT_PER_S", default_value_t = 50.0)]
+    rate_limit_per_s: f64,
+    /// Requests an API key may make in a burst.
+    #[arg(long, env = "PONTOON_RATE_LIMIT_BURST", default_value_t = 200.0)]
+    rate_limit_burst: f64,
+    /// How often expired leases are requeued (e.g. 10s).
+    #[arg(long, env = "PONTOON_UPKEEP_INTERVAL", default_value = "10s", value_parser = pontoon::config::parse_duration)]
+    upkeep_interval: std::time::Duration,
+}
+
+#[derive(Clone, Copy, PartialEq, clap::ValueEnum)]
+enum OnOff {
+    On,
+    Off,
 }
 
 #[derive(Clone, Copy, clap::ValueEnum)]
@@ -95,6 +179,191 @@ fn main() -> ExitCode {
             ExitCode::SUCCESS
         }
         Command::Serve(args) => serve(args),
+        Command::Keys { command, db } => keys(command, &db.database_url),
+        Command::Permits {
+            command: PermitsCommand::Verify { file, key },
+        } => verify_permit(&file, &key),
+        Command::Backup { file, db } => backup(&file, &db.database_url),
+    }
+}
+
+fn runtime() -> Option<tokio::runtime::Runtime> {
+    match tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+    {
+        Ok(rt) => Some(rt),
+        Err(e) => {
+            eprintln!("error: cannot start the runtime: {e}");
+            None
+        }
+    }
+}
+
+fn keys(command: KeysCommand, url: &str) -> ExitCode {
+    use pontoon::store::Store;
+    let Some(rt) = runtime() else {
+        return ExitCode::FAILURE;
+    };
+    rt.block_on(async {
+        let store = match pontoon::store::SqliteStore::open(url).await {
+            Ok(s) => s,
+            Err(e) => {
+                eprintln!("error: cannot open {url}: {e}");
+                return ExitCode::FAILURE;
+            }
+        };
+        let code = match command {
+            KeysCommand::Create { role, name } => {
+                let Some(role) = pontoon::auth::Role::parse(&role) else {
+                    eprintln!("error: --role must be viewer, planner or approver, got {role:?}");
+                    return ExitCode::from(2);
+                };
+                if let Err(m) = pontoon::api::auth::check_key_name(&name) {
+                    eprintln!("error: --name {m}");
+                    return ExitCode::from(2);
+                }
+                match pontoon::api::auth::create_key(&store, name.trim(), role, "cli").await {
+                    Ok((k, token)) => {
+                        eprintln!(
+                            "created {} key {} ({:?}); the key is shown only now:",
+                            k.role, k.id, k.name
+                        );
+                        println!("{token}");
+                        ExitCode::SUCCESS
+                    }
+                    Err(e) => {
+                        eprintln!("error: {e}");
+                        ExitCode::FAILURE
+                    }
+                }
+            }
+            KeysCommand::List => {
+                let mut after: Option<String> = None;
+                println!(
+                    "{:<16} {:<9} {:<28} {:<28} name",
+                    "id", "role", "created_at", "revoked_at"
+                );
+                loop {
+                    let page = match store.list_keys(after.as_deref(), 500).await {
+                        Ok(p) => p,
+                        Err(e) => {
+                            eprintln!("error: {e}");
+                            return ExitCode::FAILURE;
+                        }
+                    };
+                    for k in &page {
+                        println!(
+                            "{:<16} {:<9} {:<28} {:<28} {}",
+                            k.id,
+                            k.role,
+                            k.created_at,
+                            k.revoked_at.as_deref().unwrap_or("-"),
+                            k.name
+                        );
+                    }
+                    if page.len() < 500 {
+                        break ExitCode::SUCCESS;
+                    }
+                    after = page.last().map(|k| k.id.clone());
+                }
+            }
+            KeysCommand::Revoke { id } => {
+                let now = pontoon::store::timestamp(chrono::Utc::now());
+                match store.revoke_key(&id, &now, "cli").await {
+                    Ok(Some(k)) => {
+                        eprintln!(
+                            "key {} revoked at {}",
+                            k.id,
+                            k.revoked_at.unwrap_or_default()
+                        );
+                        ExitCode::SUCCESS
+                    }
+                    Ok(None) => {
+                        eprintln!("error: no key with id {id:?}");
+                        ExitCode::from(2)
+                    }
+                    Err(e) => {
+                        eprintln!("error: {e}");
+                        ExitCode::FAILURE
+                    }
+                }
+            }
+        };
+        store.close().await;
+        code
+    })
+}
+
+fn verify_permit(file: &str, key: &str) -> ExitCode {
+    let read = |p: &str| std::fs::read_to_string(p).map_err(|e| format!("cannot read {p}: {e}"));
+    let result = (|| {
+        let public =
+            pontoon::signing::parse_public_key(&read(key)?).map_err(|e| format!("{key}: {e}"))?;
+        let exported: serde_json::Value =
+            serde_json::from_str(&read(file)?).map_err(|e| format!("{file} is not JSON: {e}"))?;
+        pontoon::signing::verify_export(&public, &exported)
+    })();
+    match result {
+        Ok(v) => {
+            let d = &v.document;
+            println!(
+                "signature valid: permit {} (assessment {}), bridge {}, vehicle {} ({}), speed {}–{} km/h, eccentricity {}–{} m, current {}–{} m/s, valid {} to {}, solver {}",
+                d.permit_id,
+                d.assessment_id,
+                d.bridge.id,
+                d.vehicle.id,
+                d.vehicle.label,
+                d.speed_kmh.min,
+                d.speed_kmh.max,
+                d.eccentricity_m.min,
+                d.eccentricity_m.max,
+                d.current_ms.min,
+                d.current_ms.max,
+                d.issued_at,
+                d.valid_until,
+                d.solver_version
+            );
+            if let Some(r) = &v.revoked {
+                println!(
+                    "REVOKED at {} by {}: {}",
+                    r.revoked_at, r.revoked_by, r.reason
+                );
+                return ExitCode::from(1);
+            }
+            let now = pontoon::store::timestamp(chrono::Utc::now());
+            if !(d.issued_at.as_str() <= now.as_str() && now.as_str() < d.valid_until.as_str()) {
+                println!("NOT VALID NOW ({now})");
+                return ExitCode::from(1);
+            }
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: permit does not verify: {e}");
+            ExitCode::from(1)
+        }
+    }
+}
+
+fn backup(file: &std::path::Path, url: &str) -> ExitCode {
+    let Some(rt) = runtime() else {
+        return ExitCode::FAILURE;
+    };
+    match rt.block_on(pontoon::store::sqlite::backup(url, file)) {
+        Ok(r) => {
+            eprintln!(
+                "backup written to {} ({} bytes, {} assessments, {} permits, integrity ok)",
+                file.display(),
+                r.bytes,
+                r.assessments,
+                r.permits
+            );
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: backup failed: {e}");
+            ExitCode::FAILURE
+        }
     }
 }
 
@@ -118,6 +387,11 @@ fn serve(args: ServeArgs) -> ExitCode {
         permit_validity: args.permit_validity,
         lease: args.lease,
         heartbeat: defaults.heartbeat.min(args.lease / 3),
+        upkeep_interval: args.upkeep_interval,
+        auth: args.auth == OnOff::On,
+        signing_key_file: args.signing_key_file,
+        rate_limit_per_s: args.rate_limit_per_s,
+        rate_limit_burst: args.rate_limit_burst,
         ..defaults
     };
     let rt = match tokio::runtime::Runtime::new() {

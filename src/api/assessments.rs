@@ -2,6 +2,7 @@
 //! cancel it, list them. Submission validates everything up front (every case the permit
 //! will need), so errors that prevent a job from starting are immediate 4xx responses.
 
+use axum::Extension;
 use axum::extract::{Path, RawQuery, State};
 use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
 use axum::response::{IntoResponse, Response};
@@ -13,6 +14,7 @@ use serde_json::{Value, json};
 use super::error::Error;
 use super::extract::{JsonBody, Params, decode_token, encode_token};
 use super::{ApiContext, Routes};
+use crate::auth::{Principal, Role};
 use crate::jobs::plan;
 use crate::permit::{VehicleIdentity, short_hash};
 use crate::scenario::{BridgeRef, BridgeSpec, FieldError, request_from_value};
@@ -63,6 +65,8 @@ struct View {
     current_ms: f64,
     verify_envelope: bool,
     case_count: i64,
+    /// The API key id that submitted it.
+    submitted_by: Option<String>,
     request: Value,
     error: Option<String>,
     summary: Option<Value>,
@@ -104,6 +108,7 @@ fn view(r: &AssessmentRecord) -> View {
         current_ms: r.current_ms,
         verify_envelope: r.verify_envelope,
         case_count: r.case_count,
+        submitted_by: r.created_by.clone(),
         request: serde_json::from_str(&r.request_json).unwrap_or(Value::Null),
         error: r.error.clone(),
         summary,
@@ -185,7 +190,11 @@ fn idempotency_key(headers: &HeaderMap) -> Result<Option<String>, Error> {
 }
 
 /// Validate a submission into the row to enqueue.
-async fn submission(ctx: &ApiContext, body: &Value) -> Result<NewAssessment, Error> {
+async fn submission(
+    ctx: &ApiContext,
+    body: &Value,
+    owner: &Principal,
+) -> Result<NewAssessment, Error> {
     let req = request_from_value(body.clone())
         .map_err(|e| Error::Validation(name_root_field(e.errors)))?;
     // A named bridge that is not a preset may be a registered one: fetch it before the
@@ -222,6 +231,7 @@ async fn submission(ctx: &ApiContext, body: &Value) -> Result<NewAssessment, Err
         verify_envelope: crate::permit::verifies_envelope(&req),
         case_count: p.cases.len() as i64,
         created_at: timestamp(Utc::now()),
+        created_by: Some(owner.key_id.clone()),
     })
 }
 
@@ -251,11 +261,13 @@ fn queued_record(a: &NewAssessment) -> AssessmentRecord {
         started_at: None,
         finished_at: None,
         updated_at: a.created_at.clone(),
+        created_by: a.created_by.clone(),
     }
 }
 
 async fn create(
     State(ctx): State<ApiContext>,
+    Extension(who): Extension<Principal>,
     headers: HeaderMap,
     JsonBody(body): JsonBody,
 ) -> Result<Response, Error> {
@@ -265,7 +277,7 @@ async fn create(
     if let Some(key) = &key {
         match ctx
             .store
-            .reserve_idempotency_key("", key, &hash, &timestamp(Utc::now()))
+            .reserve_idempotency_key(&who.key_id, key, &hash, &timestamp(Utc::now()))
             .await?
         {
             Reservation::Reserved => {}
@@ -290,10 +302,10 @@ async fn create(
         }
     }
     let outcome = async {
-        let new = submission(&ctx, &body).await?;
+        let new = submission(&ctx, &body, &who).await?;
         let text = serde_json::to_string(&view(&queued_record(&new))).expect("view serialises");
         let idem = key.as_ref().map(|k| IdempotentResponse {
-            principal: String::new(),
+            principal: who.key_id.clone(),
             key: k.clone(),
             status: 202,
             body: text.clone(),
@@ -310,7 +322,7 @@ async fn create(
         }
         Err(e) => {
             if let Some(key) = &key {
-                ctx.store.release_idempotency_key("", key).await?;
+                ctx.store.release_idempotency_key(&who.key_id, key).await?;
             }
             Err(e)
         }
@@ -373,8 +385,24 @@ async fn result(
     Ok(axum::Json(v).into_response())
 }
 
-async fn cancel(State(ctx): State<ApiContext>, Path(id): Path<String>) -> Result<Response, Error> {
-    match ctx.store.cancel(&id, &timestamp(Utc::now())).await? {
+async fn cancel(
+    State(ctx): State<ApiContext>,
+    Extension(who): Extension<Principal>,
+    Path(id): Path<String>,
+) -> Result<Response, Error> {
+    // Planners cancel their own jobs; approvers any. The owner never changes, so checking
+    // before the cancel is not racy.
+    let job = find(&ctx, &id).await?;
+    if !who.may(Role::Approver) && job.created_by.as_deref() != Some(who.key_id.as_str()) {
+        return Err(Error::Forbidden(format!(
+            "assessment {id} was submitted by another key; a planner may cancel only its own jobs (an approver may cancel any)"
+        )));
+    }
+    match ctx
+        .store
+        .cancel(&id, &timestamp(Utc::now()), &who.key_id)
+        .await?
+    {
         CancelOutcome::NotFound => Err(Error::not_found(
             "id",
             format!("no assessment with id {id:?}"),

@@ -68,6 +68,7 @@ fn valid_id(id: &str) -> bool {
 
 async fn create(
     State(ctx): State<ApiContext>,
+    axum::Extension(actor): axum::Extension<crate::auth::Principal>,
     JsonBody(body): JsonBody,
 ) -> Result<Response, Error> {
     let de: NewBridge = serde_path_to_error::deserialize(body).map_err(|e| {
@@ -122,7 +123,7 @@ async fn create(
         resolved_json: serde_json::to_string(&resolved).expect("bridge serialises"),
         created_at: timestamp(Utc::now()),
     };
-    ctx.store.insert_bridge(&rec).await?;
+    ctx.store.insert_bridge(&rec, &actor.key_id).await?;
     let mut resp = (StatusCode::CREATED, axum::Json(registered_view(&rec))).into_response();
     if let Ok(v) = HeaderValue::from_str(&format!("/v1/bridges/{id}")) {
         resp.headers_mut().insert(header::LOCATION, v);

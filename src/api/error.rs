@@ -40,6 +40,15 @@ pub enum Error {
     UnsupportedMediaType(String),
     #[error("payload too large")]
     PayloadTooLarge,
+    /// No key, or a key that is unknown or revoked (401 with `WWW-Authenticate: Bearer`).
+    #[error("unauthenticated: {message}")]
+    Unauthenticated { message: String, token_given: bool },
+    /// The key's role does not allow this (403).
+    #[error("forbidden: {0}")]
+    Forbidden(String),
+    /// The key's rate limit is used up (429 with `Retry-After`).
+    #[error("rate limited")]
+    RateLimited { retry_after_s: u64 },
     #[error("internal error: {0}")]
     Internal(String),
 }
@@ -146,6 +155,30 @@ impl Error {
                 "the request body exceeds the 2 MiB limit".into(),
                 vec![field("body", "must be at most 2 MiB")],
             ),
+            Error::Unauthenticated { message, .. } => (
+                StatusCode::UNAUTHORIZED,
+                "unauthenticated",
+                "Authentication required",
+                message.clone(),
+                vec![field("Authorization", message.clone())],
+            ),
+            Error::Forbidden(m) => (
+                StatusCode::FORBIDDEN,
+                "forbidden",
+                "Forbidden",
+                m.clone(),
+                vec![field("Authorization", m.clone())],
+            ),
+            Error::RateLimited { retry_after_s } => (
+                StatusCode::TOO_MANY_REQUESTS,
+                "rate-limited",
+                "Too many requests",
+                format!("this key's request rate limit is used up; retry after {retry_after_s} s"),
+                vec![field(
+                    "Authorization",
+                    format!("rate limit of this key reached; retry after {retry_after_s} s"),
+                )],
+            ),
             Error::Internal(_) => (
                 StatusCode::INTERNAL_SERVER_ERROR,
                 "internal",
@@ -191,7 +224,24 @@ impl IntoResponse for Error {
             tracing::error!(error = %m, "internal error");
         }
         let (status, kind, title, detail, errors) = self.parts();
-        problem(status, kind, title, &detail, &errors, None)
+        let mut r = problem(status, kind, title, &detail, &errors, None);
+        match &self {
+            Error::Unauthenticated { token_given, .. } => {
+                let v = if *token_given {
+                    "Bearer realm=\"pontoon\", error=\"invalid_token\""
+                } else {
+                    "Bearer realm=\"pontoon\""
+                };
+                r.headers_mut()
+                    .insert(header::WWW_AUTHENTICATE, HeaderValue::from_static(v));
+            }
+            Error::RateLimited { retry_after_s } => {
+                r.headers_mut()
+                    .insert(header::RETRY_AFTER, HeaderValue::from(*retry_after_s));
+            }
+            _ => {}
+        }
+        r
     }
 }
 

@@ -6,6 +6,7 @@
 //! to `127.0.0.1:0` and a fresh database file.
 
 pub mod assessments;
+pub mod auth;
 pub mod bridges;
 pub mod error;
 pub mod extract;
@@ -40,6 +41,9 @@ pub struct ApiContext {
     pub jobs: Arc<JobsHandle>,
     pub config: Arc<Config>,
     pub openapi: Arc<serde_json::Value>,
+    /// Signs permits and revocations; verifies them before `check` honours one.
+    pub signer: Arc<crate::signing::Signer>,
+    pub limiter: Arc<crate::auth::RateLimiter>,
 }
 
 /// A router that remembers which (method, path) pairs it serves, so the OpenAPI drift test
@@ -88,6 +92,7 @@ pub fn routes() -> Routes {
         .merge(permits::routes())
         .merge(vehicle_classes::routes())
         .merge(health::routes())
+        .merge(auth::routes())
         .merge(openapi::routes())
 }
 
@@ -110,6 +115,10 @@ pub fn app(ctx: ApiContext) -> Router {
     routes()
         .router
         .fallback(error::route_not_found)
+        .layer(axum::middleware::from_fn_with_state(
+            ctx.clone(),
+            auth::authenticate,
+        ))
         .with_state(ctx)
         .layer(
             ServiceBuilder::new()
@@ -132,11 +141,17 @@ pub enum ServeError {
     OpenApi(String),
     #[error("server: {0}")]
     Io(#[from] std::io::Error),
+    #[error("signing key: {0}")]
+    Signing(String),
 }
 
 /// A running service.
 pub struct Running {
     pub addr: SocketAddr,
+    /// The approver key created on a first start with no keys (shown once).
+    pub bootstrap_key: Option<String>,
+    /// The permit signing key's id and whether this start created its file.
+    pub signing_key: (String, bool),
     stop: tokio::sync::oneshot::Sender<()>,
     http: JoinHandle<std::io::Result<()>>,
     pool: Pool,
@@ -160,20 +175,61 @@ impl Running {
     }
 }
 
+/// Authentication may be off only on a loopback address.
+pub fn check_auth_address(auth: bool, addr: SocketAddr) -> Result<(), String> {
+    if !auth && !addr.ip().is_loopback() {
+        return Err(format!(
+            "authentication is off (PONTOON_AUTH=off), which is allowed only on a loopback address, not {addr}"
+        ));
+    }
+    Ok(())
+}
+
 /// Open the store, start the workers and serve on `listener` in the background.
 pub async fn start(config: Config, listener: TcpListener) -> Result<Running, ServeError> {
     config.check().map_err(ServeError::Config)?;
+    let addr = listener.local_addr()?;
+    check_auth_address(config.auth, addr).map_err(ServeError::Config)?;
+    if !config.auth {
+        tracing::warn!(%addr, "AUTHENTICATION IS OFF: every request acts as an approver. Local development only.");
+    }
     let openapi = Arc::new(openapi::document().map_err(ServeError::OpenApi)?);
+    let key_path = config.signing_key_path().map_err(ServeError::Signing)?;
+    let (signer, created) =
+        crate::signing::Signer::load_or_create(&key_path).map_err(ServeError::Signing)?;
+    if created {
+        tracing::warn!(path = %key_path.display(), key_id = signer.key_id(), "created a new permit signing key; back it up");
+    }
+    let signing_key = (signer.key_id().to_string(), created);
+    let signer = Arc::new(signer);
     let store = SqliteStore::open(&config.database_url).await?;
     let shared: Arc<dyn Store> = Arc::new(store.clone());
-    let pool = Pool::start(shared.clone(), &config).await;
+    let bootstrap_key = if config.auth && shared.count_active_keys().await? == 0 {
+        let (k, token) = auth::create_key(
+            shared.as_ref(),
+            "first approver",
+            crate::auth::Role::Approver,
+            "system",
+        )
+        .await?;
+        tracing::warn!(key = %k.id, "no API keys: created an approver key (shown once on stderr)");
+        Some(token)
+    } else {
+        None
+    };
+    let pool = Pool::start(shared.clone(), &config, signer.clone()).await;
+    let limiter = Arc::new(crate::auth::RateLimiter::new(
+        config.rate_limit_per_s,
+        config.rate_limit_burst,
+    ));
     let ctx = ApiContext {
         store: shared,
         jobs: pool.handle.clone(),
         config: Arc::new(config),
         openapi,
+        signer,
+        limiter,
     };
-    let addr = listener.local_addr()?;
     let (tx, rx) = tokio::sync::oneshot::channel::<()>();
     let http = tokio::spawn(async move {
         axum::serve(listener, app(ctx))
@@ -185,6 +241,8 @@ pub async fn start(config: Config, listener: TcpListener) -> Result<Running, Ser
     tracing::info!(%addr, "pontoon service listening");
     Ok(Running {
         addr,
+        bootstrap_key,
+        signing_key,
         stop: tx,
         http,
         pool,
@@ -198,7 +256,18 @@ pub async fn serve(
     listener: TcpListener,
     shutdown: impl Future<Output = ()>,
 ) -> Result<(), ServeError> {
+    if !config.auth {
+        eprintln!(
+            "\n    WARNING: AUTHENTICATION IS OFF (PONTOON_AUTH=off). Every request acts as an approver.\n    For local development on a loopback address only.\n"
+        );
+    }
     let running = start(config, listener).await?;
+    if let Some(token) = &running.bootstrap_key {
+        // Printed, not logged: like a notebook server's token, shown once to whoever started it.
+        eprintln!(
+            "\n    No API keys existed, so an approver key was created. It is shown only now:\n\n        export PONTOON_KEY={token}\n\n    Send it as `Authorization: Bearer $PONTOON_KEY`. Create more with `pontoon keys create`.\n"
+        );
+    }
     shutdown.await;
     tracing::info!("shutting down");
     running.stop().await

@@ -1,16 +1,24 @@
 //! `/v1/permits`: the crossing permits GO assessments issued, and `check`, which answers
 //! whether a valid permit covers a crossing (using [`crate::permit::Coverage::check`]) or
 //! what to POST to get one assessed.
+//!
+//! Every permit is signed ([`crate::signing`]); `check` verifies the signature of a permit
+//! before honouring it, and refuses with a reason one whose row was altered or inserted
+//! without a valid signature. `GET /v1/permits/{id}/document` exports the signed document,
+//! `GET /v1/permit-signing-key` publishes the public key, and `POST /v1/permits/{id}/revoke`
+//! (approver) records a signed revocation.
 
+use axum::Extension;
 use axum::extract::{Path, RawQuery, State};
 use axum::response::{IntoResponse, Response};
-use axum::routing::get;
+use axum::routing::{get, post};
 use chrono::Utc;
 use serde_json::{Value, json};
 
 use super::error::Error;
-use super::extract::{Params, decode_token, encode_token};
+use super::extract::{JsonBody, Params, decode_token, encode_token};
 use super::{ApiContext, Routes};
+use crate::auth::Principal;
 use crate::permit::{Coverage, Crossing};
 use crate::scenario::MAX_SPEED_KMH;
 use crate::store::{Cursor, PermitFilter, PermitRecord, timestamp};
@@ -20,9 +28,16 @@ pub fn routes() -> Routes {
         .add("GET", "/v1/permits", get(list))
         .add("GET", "/v1/permits/check", get(check))
         .add("GET", "/v1/permits/{id}", get(show))
+        .add("GET", "/v1/permits/{id}/document", get(document))
+        .add("POST", "/v1/permits/{id}/revoke", post(revoke))
+        .add("GET", "/v1/permit-signing-key", get(signing_key))
 }
 
-fn view(p: &PermitRecord, now: &str) -> Value {
+fn view(ctx: &ApiContext, p: &PermitRecord, now: &str) -> Value {
+    let signature = match ctx.signer.verify(p) {
+        Ok(()) => json!({"key_id": p.seal.signing_key_id, "valid": true}),
+        Err(why) => json!({"key_id": p.seal.signing_key_id, "valid": false, "problem": why}),
+    };
     let coverage: Value = serde_json::from_str(&p.coverage_json).unwrap_or(Value::Null);
     json!({
         "id": p.id,
@@ -46,21 +61,102 @@ fn view(p: &PermitRecord, now: &str) -> Value {
         "assessment_id": p.assessment_id,
         "issued_at": p.issued_at,
         "valid_until": p.valid_until,
-        "valid_now": p.issued_at.as_str() <= now && now < p.valid_until.as_str(),
+        "valid_now": p.issued_at.as_str() <= now && now < p.valid_until.as_str()
+            && p.seal.revoked_at.is_none(),
+        "revoked_at": p.seal.revoked_at,
+        "revocation_reason": p.seal.revocation_reason,
+        "solver_version": p.seal.solver_version,
+        "signature": signature,
         "links": {
             "self": format!("/v1/permits/{}", p.id),
+            "document": format!("/v1/permits/{}/document", p.id),
             "assessment": format!("/v1/assessments/{}", p.assessment_id),
         },
     })
 }
 
-async fn show(State(ctx): State<ApiContext>, Path(id): Path<String>) -> Result<Response, Error> {
-    let p = ctx
-        .store
-        .get_permit(&id)
+async fn find(ctx: &ApiContext, id: &str) -> Result<PermitRecord, Error> {
+    ctx.store
+        .get_permit(id)
         .await?
-        .ok_or_else(|| Error::not_found("id", format!("no permit with id {id:?}")))?;
-    Ok(axum::Json(view(&p, &timestamp(Utc::now()))).into_response())
+        .ok_or_else(|| Error::not_found("id", format!("no permit with id {id:?}")))
+}
+
+async fn show(State(ctx): State<ApiContext>, Path(id): Path<String>) -> Result<Response, Error> {
+    let p = find(&ctx, &id).await?;
+    Ok(axum::Json(view(&ctx, &p, &timestamp(Utc::now()))).into_response())
+}
+
+/// The signed permit document (and its signed revocation), for `pontoon permits verify`.
+async fn document(
+    State(ctx): State<ApiContext>,
+    Path(id): Path<String>,
+) -> Result<Response, Error> {
+    let p = find(&ctx, &id).await?;
+    let v = crate::signing::export(&p)
+        .map_err(|e| Error::Internal(format!("permit {id} cannot be exported: {e}")))?;
+    Ok(axum::Json(v).into_response())
+}
+
+async fn signing_key(State(ctx): State<ApiContext>) -> Response {
+    axum::Json(json!({
+        "algorithm": "Ed25519",
+        "key_id": ctx.signer.key_id(),
+        "public_key": ctx.signer.public_b64(),
+        "encoding": "base64 of the 32-byte public key (RFC 8032)",
+    }))
+    .into_response()
+}
+
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Revoke {
+    reason: String,
+}
+
+async fn revoke(
+    State(ctx): State<ApiContext>,
+    Extension(who): Extension<Principal>,
+    Path(id): Path<String>,
+    JsonBody(body): JsonBody,
+) -> Result<Response, Error> {
+    let r: Revoke = serde_path_to_error::deserialize(body).map_err(|e| {
+        let path = e.path().to_string();
+        Error::Validation(vec![crate::scenario::FieldError {
+            field: if path == "." { "reason".into() } else { path },
+            message: e.inner().to_string(),
+        }])
+    })?;
+    let reason = r.reason.trim();
+    if reason.is_empty() || reason.chars().count() > 500 {
+        return Err(Error::Validation(vec![crate::scenario::FieldError {
+            field: "reason".into(),
+            message: format!(
+                "must be 1 to 500 characters, got {}",
+                reason.chars().count()
+            ),
+        }]));
+    }
+    let mut p = find(&ctx, &id).await?;
+    if let Some(at) = &p.seal.revoked_at {
+        return Err(Error::conflict(
+            "id",
+            format!("permit {id} was already revoked at {at}"),
+        ));
+    }
+    p.seal.revoked_at = Some(timestamp(Utc::now()));
+    p.seal.revoked_by = Some(who.key_id.clone());
+    p.seal.revocation_reason = Some(reason.to_string());
+    p.seal.revocation_signature = ctx.signer.sign_revocation(&p);
+    if !ctx.store.revoke_permit(&p, &who.key_id).await? {
+        return Err(Error::conflict(
+            "id",
+            format!("permit {id} was revoked by a concurrent request"),
+        ));
+    }
+    tracing::info!(permit = %id, by = %who.key_id, "permit revoked");
+    let p = find(&ctx, &id).await?;
+    Ok(axum::Json(view(&ctx, &p, &timestamp(Utc::now()))).into_response())
 }
 
 async fn list(State(ctx): State<ApiContext>, RawQuery(q): RawQuery) -> Result<Response, Error> {
@@ -101,7 +197,7 @@ async fn list(State(ctx): State<ApiContext>, RawQuery(q): RawQuery) -> Result<Re
             })
         })
         .flatten();
-    let items: Vec<Value> = shown.iter().map(|p| view(p, &now)).collect();
+    let items: Vec<Value> = shown.iter().map(|p| view(&ctx, p, &now)).collect();
     Ok(axum::Json(json!({"items": items, "next_page_token": next})).into_response())
 }
 
@@ -137,6 +233,12 @@ async fn check(State(ctx): State<ApiContext>, RawQuery(q): RawQuery) -> Result<R
     let permits = ctx.store.valid_permits(&bridge, &vehicle, &now).await?;
     let mut reasons = Vec::new();
     for permit in &permits {
+        // Honour only what this service signed, unchanged since.
+        if let Err(why) = ctx.signer.verify(permit) {
+            tracing::warn!(permit = %permit.id, problem = %why, "permit refused: signature");
+            reasons.push(format!("permit {}: refused, {why}", permit.id));
+            continue;
+        }
         let cov: Coverage = serde_json::from_str(&permit.coverage_json).map_err(|e| {
             Error::Internal(format!("permit {} coverage unreadable: {e}", permit.id))
         })?;
@@ -157,7 +259,7 @@ async fn check(State(ctx): State<ApiContext>, RawQuery(q): RawQuery) -> Result<R
             return Ok(axum::Json(json!({
                 "covered": true,
                 "crossing": crossing,
-                "permit": view(permit, &now),
+                "permit": view(&ctx, permit, &now),
             }))
             .into_response());
         }

@@ -90,6 +90,7 @@ pub struct Pool {
 
 struct Worker {
     store: Arc<dyn Store>,
+    signer: Arc<crate::signing::Signer>,
     config: Config,
     handle: Arc<JobsHandle>,
     shutdown: watch::Receiver<bool>,
@@ -98,7 +99,12 @@ struct Worker {
 
 impl Pool {
     /// Run upkeep once, then start the workers and the upkeep timer.
-    pub async fn start(store: Arc<dyn Store>, config: &Config) -> Pool {
+    /// Permits are signed with `signer`.
+    pub async fn start(
+        store: Arc<dyn Store>,
+        config: &Config,
+        signer: Arc<crate::signing::Signer>,
+    ) -> Pool {
         upkeep::run_all(store.as_ref(), Utc::now(), config.idempotency_ttl).await;
         let handle = Arc::new(JobsHandle {
             stats: Arc::new(PoolStats {
@@ -114,6 +120,7 @@ impl Pool {
         for n in 0..config.workers {
             let w = Worker {
                 store: store.clone(),
+                signer: signer.clone(),
                 config: config.clone(),
                 handle: handle.clone(),
                 shutdown: rx.clone(),
@@ -262,7 +269,7 @@ impl Worker {
         match ending {
             Ending::Solved(outcomes) => {
                 let permit_id = format!("pmt-{}", uuid::Uuid::new_v4().simple());
-                let c = plan::completion(
+                let mut c = plan::completion(
                     &plan,
                     &outcomes,
                     &job.id,
@@ -270,6 +277,9 @@ impl Worker {
                     Utc::now(),
                     self.config.permit_validity,
                 );
+                if let Some(p) = c.permit.as_mut() {
+                    self.signer.seal(p);
+                }
                 match self.store.complete(&job.id, &self.owner, &now, &c).await {
                     Ok(Completed::Succeeded) => {
                         info!(verdict = %c.verdict, permit = c.permit.is_some(), "job succeeded");

@@ -214,6 +214,7 @@ pub fn completion(
                         coverage_json: serde_json::to_string(&cov).expect("coverage serialises"),
                         issued_at: timestamp(now),
                         valid_until: timestamp(valid_until),
+                        seal: Default::default(),
                     }),
                     None,
                 )

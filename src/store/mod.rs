@@ -97,6 +97,8 @@ pub struct NewAssessment {
     pub verify_envelope: bool,
     pub case_count: i64,
     pub created_at: String,
+    /// The API key id that submitted it (its owner).
+    pub created_by: Option<String>,
 }
 
 /// A stored job.
@@ -126,6 +128,8 @@ pub struct AssessmentRecord {
     pub started_at: Option<String>,
     pub finished_at: Option<String>,
     pub updated_at: String,
+    /// The API key id that submitted it (its owner).
+    pub created_by: Option<String>,
 }
 
 impl AssessmentRecord {
@@ -186,6 +190,21 @@ pub struct PermitRecord {
     pub coverage_json: String,
     pub issued_at: String,
     pub valid_until: String,
+    /// Signature, solver version and revocation ([`crate::signing`]).
+    #[sqlx(flatten)]
+    pub seal: PermitSeal,
+}
+
+/// A permit's signature and revocation columns.
+#[derive(Debug, Clone, Default, PartialEq, sqlx::FromRow)]
+pub struct PermitSeal {
+    pub solver_version: Option<String>,
+    pub signing_key_id: Option<String>,
+    pub signature: Option<String>,
+    pub revoked_at: Option<String>,
+    pub revoked_by: Option<String>,
+    pub revocation_reason: Option<String>,
+    pub revocation_signature: Option<String>,
 }
 
 /// Everything a succeeded job writes, in one transaction.
@@ -297,6 +316,40 @@ impl SchemaState {
     }
 }
 
+/// An API key as stored: never the token, only its SHA-256.
+#[derive(Debug, Clone, PartialEq, sqlx::FromRow)]
+pub struct KeyRecord {
+    pub id: String,
+    pub name: String,
+    pub role: String,
+    pub token_hash: String,
+    pub created_at: String,
+    pub created_by: Option<String>,
+    pub revoked_at: Option<String>,
+    pub revoked_by: Option<String>,
+}
+
+/// One audit row.
+#[derive(Debug, Clone, PartialEq, Serialize, sqlx::FromRow)]
+pub struct AuditRecord {
+    pub seq: i64,
+    pub at: String,
+    pub actor: String,
+    pub action: String,
+    pub target_kind: String,
+    pub target_id: String,
+    pub detail: Option<String>,
+}
+
+#[derive(Debug, Clone, Default)]
+pub struct AuditFilter {
+    pub action: Option<String>,
+    pub actor: Option<String>,
+    pub target_id: Option<String>,
+    pub before_seq: Option<i64>,
+    pub limit: i64,
+}
+
 /// The service's persistence.
 #[async_trait]
 pub trait Store: Send + Sync + 'static {
@@ -304,8 +357,8 @@ pub trait Store: Send + Sync + 'static {
     async fn schema_state(&self) -> StoreResult<SchemaState>;
 
     // --- bridges -------------------------------------------------------------------------
-    /// Register a bridge; `Conflict` if the id is taken.
-    async fn insert_bridge(&self, b: &BridgeRecord) -> StoreResult<()>;
+    /// Register a bridge (audited as `actor`); `Conflict` if the id is taken.
+    async fn insert_bridge(&self, b: &BridgeRecord, actor: &str) -> StoreResult<()>;
     async fn get_bridge(&self, id: &str) -> StoreResult<Option<BridgeRecord>>;
     /// Registered bridges ordered by id, after `after_id`.
     async fn list_bridges(
@@ -389,7 +442,7 @@ pub trait Store: Send + Sync + 'static {
     /// Give a job we own back to the queue without counting the attempt (graceful shutdown).
     async fn release(&self, id: &str, owner: &str, now: &str) -> StoreResult<bool>;
     /// `POST …/cancel`.
-    async fn cancel(&self, id: &str, now: &str) -> StoreResult<CancelOutcome>;
+    async fn cancel(&self, id: &str, now: &str, actor: &str) -> StoreResult<CancelOutcome>;
 
     // --- upkeep (see jobs::upkeep) -------------------------------------------------------
     /// Expired leases of jobs whose cancellation was requested → `cancelled`.
@@ -405,4 +458,21 @@ pub trait Store: Send + Sync + 'static {
         done_before: &str,
         in_flight_before: &str,
     ) -> StoreResult<u64>;
+
+    // --- access: API keys, audit, revocation -------------------------------------------
+    /// Store a new key (its token only as a hash), audited as `actor`.
+    async fn insert_key(&self, k: &KeyRecord, actor: &str) -> StoreResult<()>;
+    /// The key whose token hashes to `token_hash`, revoked or not.
+    async fn key_by_token_hash(&self, token_hash: &str) -> StoreResult<Option<KeyRecord>>;
+    /// Keys ordered by id, after `after_id`.
+    async fn list_keys(&self, after_id: Option<&str>, limit: i64) -> StoreResult<Vec<KeyRecord>>;
+    /// Keys not revoked.
+    async fn count_active_keys(&self) -> StoreResult<i64>;
+    /// Revoke a key (audited); `None` if there is no such key. Revoking twice keeps the first time.
+    async fn revoke_key(&self, id: &str, now: &str, actor: &str) -> StoreResult<Option<KeyRecord>>;
+    /// Audit rows, newest first, before `before_seq`.
+    async fn list_audit(&self, f: &AuditFilter) -> StoreResult<Vec<AuditRecord>>;
+    /// Mark a permit revoked with its signed revocation (audited); `false` if it was already
+    /// revoked or does not exist.
+    async fn revoke_permit(&self, p: &PermitRecord, actor: &str) -> StoreResult<bool>;
 }

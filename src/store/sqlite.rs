@@ -20,7 +20,7 @@ pub static MIGRATOR: sqlx::migrate::Migrator = sqlx::migrate!("./migrations");
 const ASSESSMENT_COLUMNS: &str = "id, status, request_json, bridge_key, vehicle_id, vehicle_label, \
     vehicle_class, convoy_count, spacing_m, speed_kmh, eccentricity_m, current_ms, verify_envelope, \
     case_count, progress, attempts, cancel_requested, error, verdict, summary_json, created_at, \
-    started_at, finished_at, updated_at";
+    started_at, finished_at, updated_at, created_by";
 
 #[derive(Clone)]
 pub struct SqliteStore {
@@ -56,6 +56,69 @@ impl SqliteStore {
     }
 }
 
+/// What [`backup`] copied.
+#[derive(Debug, Clone)]
+pub struct BackupReport {
+    pub assessments: i64,
+    pub permits: i64,
+    pub bytes: u64,
+}
+
+/// A consistent copy of the database at `url` into the new file `dest` (`VACUUM INTO`, one
+/// read transaction, so it is safe while the server runs and writes). The copy is checked
+/// with `PRAGMA integrity_check` before this returns.
+pub async fn backup(url: &str, dest: &std::path::Path) -> Result<BackupReport, String> {
+    if dest.exists() {
+        return Err(format!("{} exists; give a new file", dest.display()));
+    }
+    let opts = SqliteConnectOptions::from_str(url)
+        .map_err(|e| format!("database url {url:?}: {e}"))?
+        .read_only(true)
+        .create_if_missing(false)
+        .busy_timeout(Duration::from_secs(30));
+    let pool = SqlitePoolOptions::new()
+        .max_connections(1)
+        .connect_with(opts)
+        .await
+        .map_err(|e| format!("cannot open {url}: {e}"))?;
+    let dest_s = dest.to_string_lossy().into_owned();
+    let r = sqlx::query("VACUUM INTO ?")
+        .bind(&dest_s)
+        .execute(&pool)
+        .await
+        .map_err(|e| format!("VACUUM INTO {dest_s}: {e}"));
+    pool.close().await;
+    r?;
+    let copy = SqlitePoolOptions::new()
+        .max_connections(1)
+        .connect_with(SqliteConnectOptions::new().filename(dest).read_only(true))
+        .await
+        .map_err(|e| format!("cannot open the copy: {e}"))?;
+    let check = async {
+        let ok: String = sqlx::query_scalar("PRAGMA integrity_check")
+            .fetch_one(&copy)
+            .await?;
+        let a: i64 = sqlx::query_scalar("SELECT COUNT(*) FROM assessments")
+            .fetch_one(&copy)
+            .await?;
+        let p: i64 = sqlx::query_scalar("SELECT COUNT(*) FROM permits")
+            .fetch_one(&copy)
+            .await?;
+        Ok::<_, sqlx::Error>((ok, a, p))
+    }
+    .await;
+    copy.close().await;
+    let (ok, assessments, permits) = check.map_err(|e| format!("checking the copy: {e}"))?;
+    if ok != "ok" {
+        return Err(format!("the copy fails its integrity check: {ok}"));
+    }
+    Ok(BackupReport {
+        assessments,
+        permits,
+        bytes: std::fs::metadata(dest).map(|m| m.len()).unwrap_or(0),
+    })
+}
+
 fn assessment_select(tail: &'static str) -> sqlx::AssertSqlSafe<String> {
     sqlx::AssertSqlSafe(format!(
         "SELECT {ASSESSMENT_COLUMNS} FROM assessments {tail}"
@@ -75,19 +138,35 @@ impl Store for SqliteStore {
         })
     }
 
-    async fn insert_bridge(&self, b: &BridgeRecord) -> StoreResult<()> {
+    async fn insert_bridge(&self, b: &BridgeRecord, actor: &str) -> StoreResult<()> {
+        let mut tx = self.writer.begin_with("BEGIN IMMEDIATE").await?;
         let r = sqlx::query(
-            "INSERT INTO bridges (id, name, spec_json, resolved_json, created_at) VALUES (?, ?, ?, ?, ?)",
+            "INSERT INTO bridges (id, name, spec_json, resolved_json, created_at, created_by) \
+             VALUES (?, ?, ?, ?, ?, ?)",
         )
         .bind(&b.id)
         .bind(&b.name)
         .bind(&b.spec_json)
         .bind(&b.resolved_json)
         .bind(&b.created_at)
-        .execute(&self.writer)
+        .bind(actor)
+        .execute(&mut *tx)
         .await;
         match r {
-            Ok(_) => Ok(()),
+            Ok(_) => {
+                audit(
+                    &mut tx,
+                    &b.created_at,
+                    actor,
+                    "bridge.register",
+                    "bridge",
+                    &b.id,
+                    None,
+                )
+                .await?;
+                tx.commit().await?;
+                Ok(())
+            }
             Err(sqlx::Error::Database(e)) if e.is_unique_violation() => Err(StoreError::Conflict(
                 format!("a bridge with id {:?} is already registered", b.id),
             )),
@@ -182,8 +261,9 @@ impl Store for SqliteStore {
         sqlx::query(
             "INSERT INTO assessments (id, status, request_json, bridge_spec_json, bridge_key, \
              vehicle_id, vehicle_label, vehicle_class, convoy_count, spacing_m, speed_kmh, \
-             eccentricity_m, current_ms, verify_envelope, case_count, created_at, updated_at) \
-             VALUES (?, 'queued', ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+             eccentricity_m, current_ms, verify_envelope, case_count, created_at, updated_at, \
+             created_by) \
+             VALUES (?, 'queued', ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
         )
         .bind(&a.id)
         .bind(&a.request_json)
@@ -201,7 +281,21 @@ impl Store for SqliteStore {
         .bind(a.case_count)
         .bind(&a.created_at)
         .bind(&a.created_at)
+        .bind(&a.created_by)
         .execute(&mut *tx)
+        .await?;
+        audit(
+            &mut tx,
+            &a.created_at,
+            a.created_by.as_deref().unwrap_or("anonymous"),
+            "assessment.submit",
+            "assessment",
+            &a.id,
+            Some(&format!(
+                "bridge {} vehicle {} ({} case(s))",
+                a.bridge_key, a.vehicle_id, a.case_count
+            )),
+        )
         .await?;
         if let Some(i) = idempotent {
             let done = sqlx::query(
@@ -386,15 +480,15 @@ impl Store for SqliteStore {
         c: &Completion,
     ) -> StoreResult<Completed> {
         let mut tx = self.writer.begin_with("BEGIN IMMEDIATE").await?;
-        let row: Option<(bool, String, String)> = sqlx::query_as(
-            "SELECT cancel_requested, bridge_key, vehicle_id FROM assessments \
+        let row: Option<(bool, String, String, Option<String>)> = sqlx::query_as(
+            "SELECT cancel_requested, bridge_key, vehicle_id, created_by FROM assessments \
              WHERE id = ? AND lease_owner = ? AND status = 'running'",
         )
         .bind(id)
         .bind(owner)
         .fetch_optional(&mut *tx)
         .await?;
-        let Some((cancel_requested, bridge_key, vehicle_id)) = row else {
+        let Some((cancel_requested, bridge_key, vehicle_id, owner_key)) = row else {
             tx.rollback().await?;
             return Ok(Completed::LeaseLost);
         };
@@ -457,8 +551,9 @@ impl Store for SqliteStore {
                 "INSERT INTO permits (id, assessment_id, bridge_key, vehicle_id, vehicle_label, \
                  vehicle_class, min_speed_kmh, max_speed_kmh, spacing_m, max_vehicles, \
                  min_eccentricity_m, max_eccentricity_m, min_current_ms, max_current_ms, \
-                 freeboard_utilisation, freeboard_limit, coverage_json, issued_at, valid_until) \
-                 VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                 freeboard_utilisation, freeboard_limit, coverage_json, issued_at, valid_until, \
+                 solver_version, signing_key_id, signature) \
+                 VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
             )
             .bind(&p.id)
             .bind(id)
@@ -479,7 +574,24 @@ impl Store for SqliteStore {
             .bind(&p.coverage_json)
             .bind(&p.issued_at)
             .bind(&p.valid_until)
+            .bind(&p.seal.solver_version)
+            .bind(&p.seal.signing_key_id)
+            .bind(&p.seal.signature)
             .execute(&mut *tx)
+            .await?;
+            // Issued on behalf of the key that submitted the assessment.
+            audit(
+                &mut tx,
+                now,
+                owner_key.as_deref().unwrap_or("anonymous"),
+                "permit.issue",
+                "permit",
+                &p.id,
+                Some(&format!(
+                    "for assessment {id}, valid until {}",
+                    p.valid_until
+                )),
+            )
             .await?;
         }
         tx.commit().await?;
@@ -523,7 +635,7 @@ impl Store for SqliteStore {
         Ok(r.rows_affected() == 1)
     }
 
-    async fn cancel(&self, id: &str, now: &str) -> StoreResult<CancelOutcome> {
+    async fn cancel(&self, id: &str, now: &str, actor: &str) -> StoreResult<CancelOutcome> {
         let mut tx = self.writer.begin_with("BEGIN IMMEDIATE").await?;
         let status: Option<String> =
             sqlx::query_scalar("SELECT status FROM assessments WHERE id = ?")
@@ -558,6 +670,23 @@ impl Store for SqliteStore {
             }
             Some(_) => 2,
         };
+        if kind < 2 {
+            let what = if kind == 0 {
+                "queued job cancelled"
+            } else {
+                "cancellation requested while running"
+            };
+            audit(
+                &mut tx,
+                now,
+                actor,
+                "assessment.cancel",
+                "assessment",
+                id,
+                Some(what),
+            )
+            .await?;
+        }
         let rec: AssessmentRecord = sqlx::query_as(assessment_select("WHERE id = ?"))
             .bind(id)
             .fetch_one(&mut *tx)
@@ -622,6 +751,153 @@ impl Store for SqliteStore {
         .await?;
         Ok(r.rows_affected())
     }
+
+    async fn insert_key(&self, k: &KeyRecord, actor: &str) -> StoreResult<()> {
+        let mut tx = self.writer.begin_with("BEGIN IMMEDIATE").await?;
+        sqlx::query(
+            "INSERT INTO api_keys (id, name, role, token_hash, created_at, created_by) \
+             VALUES (?, ?, ?, ?, ?, ?)",
+        )
+        .bind(&k.id)
+        .bind(&k.name)
+        .bind(&k.role)
+        .bind(&k.token_hash)
+        .bind(&k.created_at)
+        .bind(&k.created_by)
+        .execute(&mut *tx)
+        .await?;
+        let detail = format!("role {} name {:?}", k.role, k.name);
+        audit(
+            &mut tx,
+            &k.created_at,
+            actor,
+            "key.create",
+            "key",
+            &k.id,
+            Some(&detail),
+        )
+        .await?;
+        tx.commit().await?;
+        Ok(())
+    }
+
+    async fn key_by_token_hash(&self, token_hash: &str) -> StoreResult<Option<KeyRecord>> {
+        // Every request reads the key afresh: a revoke is refused from its commit on.
+        Ok(
+            sqlx::query_as("SELECT * FROM api_keys WHERE token_hash = ?")
+                .bind(token_hash)
+                .fetch_optional(&self.readers)
+                .await?,
+        )
+    }
+
+    async fn list_keys(&self, after_id: Option<&str>, limit: i64) -> StoreResult<Vec<KeyRecord>> {
+        Ok(sqlx::query_as(
+            "SELECT * FROM api_keys WHERE (?1 IS NULL OR id > ?1) ORDER BY id LIMIT ?2",
+        )
+        .bind(after_id)
+        .bind(limit)
+        .fetch_all(&self.readers)
+        .await?)
+    }
+
+    async fn count_active_keys(&self) -> StoreResult<i64> {
+        Ok(
+            sqlx::query_scalar("SELECT COUNT(*) FROM api_keys WHERE revoked_at IS NULL")
+                .fetch_one(&self.writer)
+                .await?,
+        )
+    }
+
+    async fn revoke_key(&self, id: &str, now: &str, actor: &str) -> StoreResult<Option<KeyRecord>> {
+        let mut tx = self.writer.begin_with("BEGIN IMMEDIATE").await?;
+        let r = sqlx::query(
+            "UPDATE api_keys SET revoked_at = ?1, revoked_by = ?2 WHERE id = ?3 AND revoked_at IS NULL",
+        )
+        .bind(now)
+        .bind(actor)
+        .bind(id)
+        .execute(&mut *tx)
+        .await?;
+        if r.rows_affected() == 1 {
+            audit(&mut tx, now, actor, "key.revoke", "key", id, None).await?;
+        }
+        let k: Option<KeyRecord> = sqlx::query_as("SELECT * FROM api_keys WHERE id = ?")
+            .bind(id)
+            .fetch_optional(&mut *tx)
+            .await?;
+        tx.commit().await?;
+        Ok(k)
+    }
+
+    async fn list_audit(&self, f: &AuditFilter) -> StoreResult<Vec<AuditRecord>> {
+        Ok(sqlx::query_as(
+            "SELECT * FROM audit WHERE (?1 IS NULL OR action = ?1) AND (?2 IS NULL OR actor = ?2) \
+             AND (?3 IS NULL OR target_id = ?3) AND (?4 IS NULL OR seq < ?4) \
+             ORDER BY seq DESC LIMIT ?5",
+        )
+        .bind(&f.action)
+        .bind(&f.actor)
+        .bind(&f.target_id)
+        .bind(f.before_seq)
+        .bind(f.limit)
+        .fetch_all(&self.readers)
+        .await?)
+    }
+
+    async fn revoke_permit(&self, p: &PermitRecord, actor: &str) -> StoreResult<bool> {
+        let mut tx = self.writer.begin_with("BEGIN IMMEDIATE").await?;
+        let r = sqlx::query(
+            "UPDATE permits SET revoked_at = ?1, revoked_by = ?2, revocation_reason = ?3, \
+             revocation_signature = ?4 WHERE id = ?5 AND revoked_at IS NULL",
+        )
+        .bind(&p.seal.revoked_at)
+        .bind(&p.seal.revoked_by)
+        .bind(&p.seal.revocation_reason)
+        .bind(&p.seal.revocation_signature)
+        .bind(&p.id)
+        .execute(&mut *tx)
+        .await?;
+        let done = r.rows_affected() == 1;
+        if done {
+            audit(
+                &mut tx,
+                p.seal.revoked_at.as_deref().unwrap_or_default(),
+                actor,
+                "permit.revoke",
+                "permit",
+                &p.id,
+                p.seal.revocation_reason.as_deref(),
+            )
+            .await?;
+        }
+        tx.commit().await?;
+        Ok(done)
+    }
+}
+
+/// One audit row, inside the caller's transaction.
+async fn audit(
+    tx: &mut sqlx::SqliteConnection,
+    at: &str,
+    actor: &str,
+    action: &str,
+    target_kind: &str,
+    target_id: &str,
+    detail: Option<&str>,
+) -> StoreResult<()> {
+    sqlx::query(
+        "INSERT INTO audit (at, actor, action, target_kind, target_id, detail) VALUES (?, ?, ?, ?, ?, ?)",
+    )
+    .bind(at)
+    .bind(actor)
+    .bind(action)
+    .bind(target_kind)
+    .bind(target_id)
+    .bind(detail)
+    .execute(&mut *tx)
+    .await?;
+    Ok(())
 }
 
 fn bridge_from_row(r: (String, Option<String>, String, String, String)) -> BridgeRecord {
@@ -669,6 +945,7 @@ mod tests {
             verify_envelope: false,
             case_count: 1,
             created_at: t.into(),
+            created_by: None,
         }
     }
 
@@ -697,6 +974,7 @@ mod tests {
                 coverage_json: "{}".into(),
                 issued_at: "2025-01-01T00:00:00.000000Z".into(),
                 valid_until: "2025-01-04T00:00:00.000000Z".into(),
+                seal: PermitSeal::default(),
             }),
         }
     }

@@ -1,5 +1,6 @@
 //! Shared helpers for the service integration tests: a real server on 127.0.0.1:0 with a
-//! fresh SQLite file, and a small HTTP client.
+//! fresh SQLite file, and a small HTTP client that authenticates with an approver key made
+//! through the library before the first start (so the server creates no key of its own).
 #![allow(dead_code)]
 
 use std::path::PathBuf;
@@ -14,7 +15,10 @@ pub struct TestServer {
     pub base: String,
     pub db_path: PathBuf,
     pub dir: tempfile::TempDir,
+    /// Sends `Authorization: Bearer <approver key>` on every request.
     pub client: reqwest::Client,
+    /// The approver key `client` sends.
+    pub key: String,
 }
 
 pub fn test_config(db: &std::path::Path, workers: usize) -> Config {
@@ -24,6 +28,9 @@ pub fn test_config(db: &std::path::Path, workers: usize) -> Config {
         heartbeat: Duration::from_millis(500),
         upkeep_interval: Duration::from_secs(1),
         idle_poll: Duration::from_millis(100),
+        // Tests poll fast; the limiter has its own tests.
+        rate_limit_per_s: 10_000.0,
+        rate_limit_burst: 10_000.0,
         ..Config::for_database_file(db)
     }
 }
@@ -31,15 +38,43 @@ pub fn test_config(db: &std::path::Path, workers: usize) -> Config {
 pub async fn start(workers: usize) -> TestServer {
     let dir = tempfile::tempdir().expect("tempdir");
     let db_path = dir.path().join("pontoon.db");
+    let key = create_key(&db_path, "approver", "test approver").await;
     let mut s = TestServer {
         running: None,
         base: String::new(),
         db_path,
         dir,
-        client: reqwest::Client::new(),
+        client: client_with(&key),
+        key,
     };
     s.restart(workers).await;
     s
+}
+
+/// Create an API key in the database file through the library; returns the token.
+pub async fn create_key(db: &std::path::Path, role: &str, name: &str) -> String {
+    let store = pontoon::store::SqliteStore::open(&format!("sqlite://{}", db.display()))
+        .await
+        .expect("store opens");
+    let role = pontoon::auth::Role::parse(role).expect("a role");
+    let (_, token) = pontoon::api::auth::create_key(&store, name, role, "test")
+        .await
+        .expect("key created");
+    store.close().await;
+    token
+}
+
+/// A client that sends `key` as its bearer token.
+pub fn client_with(key: &str) -> reqwest::Client {
+    let mut h = reqwest::header::HeaderMap::new();
+    h.insert(
+        reqwest::header::AUTHORIZATION,
+        format!("Bearer {key}").parse().unwrap(),
+    );
+    reqwest::Client::builder()
+        .default_headers(h)
+        .build()
+        .unwrap()
 }
 
 impl TestServer {

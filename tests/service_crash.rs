@@ -1,0 +1,349 @@
+//! The built `pontoon` binary as a child process, on a fresh database and a free port:
+//! SIGKILL mid-run and a restart (every job completes exactly once, no duplicate permit, the
+//! database passes `PRAGMA integrity_check`), and SIGTERM (running work handed back, clean
+//! exit) with `pontoon backup` taken while the server runs.
+
+mod service_common;
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use serde_json::{Value, json};
+use service_common::{beam_request, client_with, slow_request, split};
+
+const BIN: &str = env!("CARGO_BIN_EXE_pontoon");
+
+struct Proc {
+    child: Child,
+    base: String,
+}
+
+fn db_url(db: &Path) -> String {
+    format!("sqlite://{}", db.display())
+}
+
+fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
+}
+
+fn create_key(db: &Path) -> String {
+    let out = Command::new(BIN)
+        .args([
+            "keys",
+            "create",
+            "--role",
+            "approver",
+            "--name",
+            "crash test",
+        ])
+        .env("PONTOON_DATABASE_URL", db_url(db))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout).unwrap().trim().to_string()
+}
+
+async fn serve(db: &Path, log: &Path) -> Proc {
+    let port = free_port();
+    let log = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(log)
+        .unwrap();
+    let child = Command::new(BIN)
+        .args([
+            "serve",
+            "--addr",
+            &format!("127.0.0.1:{port}"),
+            "--workers",
+            "2",
+        ])
+        .args(["--lease", "3s", "--upkeep-interval", "500ms"])
+        .env("PONTOON_DATABASE_URL", db_url(db))
+        .env("PONTOON_LOG_FORMAT", "json")
+        .stdout(Stdio::from(log.try_clone().unwrap()))
+        .stderr(Stdio::from(log))
+        .spawn()
+        .unwrap();
+    let base = format!("http://127.0.0.1:{port}");
+    let t0 = Instant::now();
+    loop {
+        if let Ok(r) = reqwest::get(format!("{base}/v1/health")).await
+            && r.status() == 200
+        {
+            break;
+        }
+        assert!(
+            t0.elapsed() < Duration::from_secs(30),
+            "server did not come up"
+        );
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+    Proc { child, base }
+}
+
+async fn get(c: &reqwest::Client, url: String) -> Value {
+    let (st, v, _) = split(c.get(url).send().await.unwrap()).await;
+    assert_eq!(st, 200, "{v}");
+    v
+}
+
+async fn wait_all(c: &reqwest::Client, base: &str, ids: &[String]) -> Vec<Value> {
+    let mut out = Vec::new();
+    for id in ids {
+        let t0 = Instant::now();
+        loop {
+            let v = get(c, format!("{base}/v1/assessments/{id}")).await;
+            if ["succeeded", "failed", "cancelled"].contains(&v["status"].as_str().unwrap()) {
+                out.push(v);
+                break;
+            }
+            assert!(
+                t0.elapsed() < Duration::from_secs(300),
+                "{id} unfinished: {v}"
+            );
+            tokio::time::sleep(Duration::from_millis(100)).await;
+        }
+    }
+    out
+}
+
+fn sigterm(p: &mut Proc) -> std::process::ExitStatus {
+    let st = Command::new("kill")
+        .args(["-TERM", &p.child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let t0 = Instant::now();
+    loop {
+        if let Some(s) = p.child.try_wait().unwrap() {
+            return s;
+        }
+        assert!(
+            t0.elapsed() < Duration::from_secs(60),
+            "no exit after SIGTERM"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+async fn open(db: &Path) -> sqlx::SqlitePool {
+    sqlx::sqlite::SqlitePoolOptions::new()
+        .max_connections(1)
+        .connect_with(
+            sqlx::sqlite::SqliteConnectOptions::new()
+                .filename(db)
+                .busy_timeout(Duration::from_secs(10)),
+        )
+        .await
+        .unwrap()
+}
+
+async fn scalar(db: &sqlx::SqlitePool, sql: &'static str) -> i64 {
+    sqlx::query_scalar(sql).fetch_one(db).await.unwrap()
+}
+
+fn dir() -> (tempfile::TempDir, PathBuf, PathBuf) {
+    let d = tempfile::tempdir().unwrap();
+    let db = d.path().join("pontoon.db");
+    let log = d.path().join("server.log");
+    (d, db, log)
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn sigkill_mid_run_then_restart_completes_every_job_once() {
+    let (_d, db, log) = dir();
+    let key = create_key(&db);
+    let c = client_with(&key);
+    let mut p = serve(&db, &log).await;
+    let mut ids = Vec::new();
+    let bodies = [
+        slow_request(),
+        beam_request(4.0),
+        slow_request(),
+        beam_request(6.0),
+    ];
+    for (i, mut b) in bodies.into_iter().enumerate() {
+        if i == 2 {
+            b["speed_kmh"] = json!(25);
+        }
+        let (st, v, _) = split(
+            c.post(format!("{}/v1/assessments", p.base))
+                .json(&b)
+                .send()
+                .await
+                .unwrap(),
+        )
+        .await;
+        assert_eq!(st, 202, "{v}");
+        ids.push(v["id"].as_str().unwrap().to_string());
+    }
+    // Kill while the first slow job is part-way through.
+    let t0 = Instant::now();
+    loop {
+        let v = get(&c, format!("{}/v1/assessments/{}", p.base, ids[0])).await;
+        if v["status"] == "running" && v["progress"].as_f64().unwrap() > 0.0 {
+            break;
+        }
+        assert!(t0.elapsed() < Duration::from_secs(120), "never ran: {v}");
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+    p.child.kill().unwrap(); // SIGKILL
+    p.child.wait().unwrap();
+
+    let mut p = serve(&db, &log).await;
+    let done = wait_all(&c, &p.base, &ids).await;
+    let status = sigterm(&mut p);
+    assert!(status.success(), "clean exit after SIGTERM: {status:?}");
+
+    let db = open(&db).await;
+    let ok: String = sqlx::query_scalar("PRAGMA integrity_check")
+        .fetch_one(&db)
+        .await
+        .unwrap();
+    assert_eq!(ok, "ok");
+    for (id, v) in ids.iter().zip(&done) {
+        assert_eq!(v["status"], "succeeded", "{v}");
+        let (results, permits): (i64, i64) = sqlx::query_as(
+            "SELECT (SELECT COUNT(*) FROM results WHERE assessment_id = ?1), \
+             (SELECT COUNT(*) FROM permits WHERE assessment_id = ?1)",
+        )
+        .bind(id)
+        .fetch_one(&db)
+        .await
+        .unwrap();
+        assert_eq!(
+            results,
+            v["case_count"].as_i64().unwrap(),
+            "results of {id}"
+        );
+        let go = v["summary"]["verdict"] == "GO";
+        assert_eq!(permits, i64::from(go), "permits of {id}: {v}");
+    }
+    assert!(
+        done[0]["attempts"].as_i64().unwrap() >= 2,
+        "the killed job was re-run: {}",
+        done[0]
+    );
+    // Stored once each: one completion per job, one issue record per permit.
+    assert_eq!(
+        scalar(
+            &db,
+            "SELECT COUNT(*) FROM assessments WHERE status = 'succeeded'"
+        )
+        .await,
+        4
+    );
+    assert_eq!(
+        scalar(
+            &db,
+            "SELECT COUNT(*) FROM audit WHERE action = 'permit.issue'"
+        )
+        .await,
+        scalar(&db, "SELECT COUNT(*) FROM permits").await
+    );
+    assert_eq!(
+        scalar(
+            &db,
+            "SELECT COUNT(*) FROM audit WHERE action = 'assessment.submit'"
+        )
+        .await,
+        4
+    );
+    db.close().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn sigterm_hands_work_back_and_backup_runs_alongside() {
+    let (d, db, log) = dir();
+    let key = create_key(&db);
+    let c = client_with(&key);
+    let mut p = serve(&db, &log).await;
+    let (st, v, _) = split(
+        c.post(format!("{}/v1/assessments", p.base))
+            .json(&slow_request())
+            .send()
+            .await
+            .unwrap(),
+    )
+    .await;
+    assert_eq!(st, 202, "{v}");
+    let id = v["id"].as_str().unwrap().to_string();
+    let t0 = Instant::now();
+    loop {
+        let v = get(&c, format!("{}/v1/assessments/{id}", p.base)).await;
+        if v["status"] == "running" {
+            break;
+        }
+        assert!(t0.elapsed() < Duration::from_secs(60), "{v}");
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+
+    // A backup while the job runs (heartbeats write every second).
+    let copy = d.path().join("copy.db");
+    let out = Command::new(BIN)
+        .arg("backup")
+        .arg(&copy)
+        .env("PONTOON_DATABASE_URL", db_url(&db))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let again = Command::new(BIN)
+        .arg("backup")
+        .arg(&copy)
+        .env("PONTOON_DATABASE_URL", db_url(&db))
+        .output()
+        .unwrap();
+    assert!(
+        !again.status.success(),
+        "an existing file is never overwritten"
+    );
+    let b = open(&copy).await;
+    let ok: String = sqlx::query_scalar("PRAGMA integrity_check")
+        .fetch_one(&b)
+        .await
+        .unwrap();
+    assert_eq!(ok, "ok");
+    let n: i64 = sqlx::query_scalar("SELECT COUNT(*) FROM assessments WHERE id = ?")
+        .bind(&id)
+        .fetch_one(&b)
+        .await
+        .unwrap();
+    assert_eq!(n, 1, "the copy holds the job");
+    assert_eq!(scalar(&b, "SELECT COUNT(*) FROM api_keys").await, 1);
+    b.close().await;
+
+    let status = sigterm(&mut p);
+    assert!(status.success(), "{status:?}");
+    let db = open(&db).await;
+    let (st, attempts): (String, i64) =
+        sqlx::query_as("SELECT status, attempts FROM assessments WHERE id = ?")
+            .bind(&id)
+            .fetch_one(&db)
+            .await
+            .unwrap();
+    assert_eq!(
+        (st.as_str(), attempts),
+        ("queued", 0),
+        "handed back to the queue"
+    );
+    let ok: String = sqlx::query_scalar("PRAGMA integrity_check")
+        .fetch_one(&db)
+        .await
+        .unwrap();
+    assert_eq!(ok, "ok");
+    db.close().await;
+}

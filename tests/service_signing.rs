@@ -1,0 +1,184 @@
+//! Signed permits end to end: `check` honours only a permit whose stored row still matches its
+//! signature (an altered column or a row inserted by hand is refused with a reason), and an
+//! exported permit verifies offline with `pontoon permits verify` until any promised field
+//! changes.
+
+mod service_common;
+
+use std::process::Command;
+use std::time::Duration;
+
+use serde_json::Value;
+use service_common::*;
+
+fn verify(dir: &std::path::Path, doc: &Value, key: &Value) -> (bool, String) {
+    let f = dir.join("permit.json");
+    let k = dir.join("key.json");
+    std::fs::write(&f, serde_json::to_string_pretty(doc).unwrap()).unwrap();
+    std::fs::write(&k, key.to_string()).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_pontoon"))
+        .args(["permits", "verify"])
+        .arg(&f)
+        .arg("--key")
+        .arg(&k)
+        .output()
+        .unwrap();
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    (out.status.success(), text)
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn check_honours_only_signed_unaltered_permits() {
+    let mut s = start(1).await;
+    let id = s.submit(&beam_request(5.0)).await;
+    let done = s.wait(&id, Duration::from_secs(120)).await;
+    let permit = done["summary"]["permit_id"].as_str().unwrap().to_string();
+    let (_, p, _) = s.get(&format!("/v1/permits/{permit}")).await;
+    assert_eq!(p["signature"]["valid"], true, "{p}");
+    assert_eq!(p["solver_version"], env!("CARGO_PKG_VERSION"));
+    let bridge = p["bridge"].as_str().unwrap().to_string();
+    let vehicle = p["vehicle"]["id"].as_str().unwrap().to_string();
+    let check = |speed: f64| {
+        format!("/v1/permits/check?bridge={bridge}&vehicle={vehicle}&speed_kmh={speed}")
+    };
+    let (_, c, _) = s.get(&check(20.0)).await;
+    assert_eq!(c["covered"], true, "{c}");
+
+    // Offline: the exported document verifies with the published key...
+    let (st, doc, _) = s.get(&format!("/v1/permits/{permit}/document")).await;
+    assert_eq!(st, 200, "{doc}");
+    let (st, key, _) = s.get("/v1/permit-signing-key").await;
+    assert_eq!(st, 200);
+    assert_eq!(key["key_id"], doc["key_id"]);
+    let (ok, text) = verify(s.dir.path(), &doc, &key);
+    assert!(ok, "{text}");
+    assert!(text.contains("signature valid"), "{text}");
+    // ...and fails once any promised field changes.
+    let edits: [(&str, Value); 6] = [
+        ("/speed_kmh/max", Value::from(60.0)),
+        ("/valid_until", Value::from("2099-01-01T00:00:00.000000Z")),
+        ("/bridge/id", Value::from("ribbon-84-hinged-steel")),
+        ("/vehicle/class", Value::from("MLC70T")),
+        ("/eccentricity_m/max", Value::from(2.0)),
+        ("/solver_version", Value::from("0.0.1")),
+    ];
+    for (path, value) in edits {
+        let mut d = doc.clone();
+        *d["document"].pointer_mut(path).unwrap() = value;
+        let (ok, text) = verify(s.dir.path(), &d, &key);
+        assert!(!ok, "changed {path} still verifies: {text}");
+        assert!(text.contains("does not verify"), "{text}");
+    }
+
+    // In the database: widen the speed band (both the column and the coverage check reads).
+    let db = s.db().await;
+    let original: (String, f64) =
+        sqlx::query_as("SELECT coverage_json, max_speed_kmh FROM permits WHERE id = ?")
+            .bind(&permit)
+            .fetch_one(&db)
+            .await
+            .unwrap();
+    let widened = original
+        .0
+        .replace("\"max_speed_kmh\":20.0", "\"max_speed_kmh\":60.0");
+    assert_ne!(
+        widened, original.0,
+        "the coverage names the band: {}",
+        original.0
+    );
+    sqlx::query("UPDATE permits SET max_speed_kmh = 60, coverage_json = ? WHERE id = ?")
+        .bind(&widened)
+        .bind(&permit)
+        .execute(&db)
+        .await
+        .unwrap();
+    for speed in [20.0, 40.0] {
+        let (_, c, _) = s.get(&check(speed)).await;
+        assert_eq!(c["covered"], false, "altered permit honoured: {c}");
+        let reasons = c["reasons"].to_string();
+        assert!(reasons.contains("signature does not match"), "{c}");
+    }
+    let (_, p2, _) = s.get(&format!("/v1/permits/{permit}")).await;
+    assert_eq!(p2["signature"]["valid"], false, "{p2}");
+
+    // Put it back: honoured again. Then extend its validity: refused.
+    sqlx::query("UPDATE permits SET max_speed_kmh = ?, coverage_json = ? WHERE id = ?")
+        .bind(original.1)
+        .bind(&original.0)
+        .bind(&permit)
+        .execute(&db)
+        .await
+        .unwrap();
+    let (_, c, _) = s.get(&check(20.0)).await;
+    assert_eq!(c["covered"], true, "{c}");
+    sqlx::query("UPDATE permits SET valid_until = '2099-01-01T00:00:00.000000Z' WHERE id = ?")
+        .bind(&permit)
+        .execute(&db)
+        .await
+        .unwrap();
+    let (_, c, _) = s.get(&check(20.0)).await;
+    assert_eq!(c["covered"], false, "{c}");
+
+    // A permit inserted by hand for a class never assessed: no signature, or a copied one.
+    sqlx::query(
+        "INSERT INTO assessments (id, status, request_json, bridge_key, vehicle_id, vehicle_label, \
+         convoy_count, spacing_m, eccentricity_m, verify_envelope, case_count, created_at, updated_at) \
+         SELECT 'forged', 'succeeded', request_json, 'ribbon-84-hinged-steel', 'veh-forged', 'MLC70T', \
+         1, spacing_m, 0, 1, 1, created_at, updated_at FROM assessments WHERE id = ?",
+    )
+    .bind(&id)
+    .execute(&db)
+    .await
+    .unwrap();
+    for copy_signature in [false, true] {
+        let sig = match copy_signature {
+            false => None,
+            true => Some(
+                sqlx::query_scalar::<_, String>("SELECT signature FROM permits WHERE id = ?")
+                    .bind(&permit)
+                    .fetch_one(&db)
+                    .await
+                    .unwrap(),
+            ),
+        };
+        sqlx::query("DELETE FROM permits WHERE id = 'pmt-forged'")
+            .execute(&db)
+            .await
+            .unwrap();
+        sqlx::query(
+            "INSERT INTO permits (id, assessment_id, bridge_key, vehicle_id, vehicle_label, vehicle_class, \
+             min_speed_kmh, max_speed_kmh, spacing_m, max_vehicles, min_eccentricity_m, max_eccentricity_m, \
+             min_current_ms, max_current_ms, freeboard_utilisation, freeboard_limit, coverage_json, \
+             issued_at, valid_until, solver_version, signing_key_id, signature) \
+             SELECT 'pmt-forged', 'forged', 'ribbon-84-hinged-steel', 'veh-forged', 'MLC70T', 'MLC70T', \
+             0.1, 100, spacing_m, 1, -5, 5, 0, 5, 0.1, 0.8, \
+             '{\"min_speed_kmh\":0.1,\"max_speed_kmh\":100.0,\"speed_grid_kmh\":null,\"min_eccentricity_m\":-5.0,\"max_eccentricity_m\":5.0,\"min_current_ms\":0.0,\"max_current_ms\":5.0,\"vehicle_counts\":[1],\"spacing_m\":30.5,\"vehicles_per_unit\":1}', \
+             issued_at, '2099-01-01T00:00:00.000000Z', solver_version, signing_key_id, ? FROM permits WHERE id = ?",
+        )
+        .bind(&sig)
+        .bind(&permit)
+        .execute(&db)
+        .await
+        .unwrap();
+        let (_, c, _) = s
+            .get("/v1/permits/check?bridge=ribbon-84-hinged-steel&vehicle=MLC70T&speed_kmh=10")
+            .await;
+        assert_eq!(c["covered"], false, "forged permit honoured: {c}");
+        let reasons = c["reasons"].to_string();
+        let expected = if sig.is_none() {
+            "no signature"
+        } else {
+            "signature does not match"
+        };
+        assert!(
+            reasons.contains("pmt-forged") && reasons.contains(expected),
+            "{c}"
+        );
+    }
+    db.close().await;
+    s.stop().await;
+}
