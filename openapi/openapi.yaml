@@ -485,12 +485,16 @@ components:
         max_moment_knm: {type: number}
     Summary:
       type: object
-      description: The governing (worst) case's numbers, the governing case, every case, and
-        the permit or why there is none.
+      description: The governing (worst) case's numbers, the governing case, every case solved
+        (bounding and refined), and the permit or why there is none. `pontoon assess` prints the
+        same fields over the governing case's full result.
       properties:
         verdict: {type: string, enum: [GO, NO-GO]}
         verdict_reason: {type: string}
         condition: {type: string, enum: [normal, caution, risk], description: The crossing condition the request named.}
+        condition_applied:
+          type: object
+          description: What the condition set and why (rules, speed and spacing used, eccentricities assessed, values filled in, warnings).
         freeboard_utilisation: {type: number}
         freeboard_limit: {type: number}
         freeboard_margin: {type: number}
@@ -503,9 +507,19 @@ components:
         daf_moment: {type: [number, 'null']}
         governing_position_m: {type: number}
         governing_time_s: {type: [number, 'null']}
-        warnings: {type: array, items: {type: string}}
+        warnings: {type: array, items: {type: string}, description: The condition's warnings first, then the governing case's, then the other bounding cases'.}
         governing_case: {$ref: '#/components/schemas/CaseSummary'}
-        cases: {type: array, items: {$ref: '#/components/schemas/CaseSummary'}}
+        cases: {type: array, items: {$ref: '#/components/schemas/CaseSummary'}, description: The bounding cases (case_count of them), in plan order.}
+        refined_cases:
+          type: array
+          items: {$ref: '#/components/schemas/CaseSummary'}
+          description: Speeds solved between grid points around local maxima of the utilisation (docs/service.md); indices continue after the bounding cases.
+        refinement:
+          type: object
+          properties:
+            tolerance_kmh: {type: number}
+            solves: {type: integer}
+            max_solves: {type: integer, description: The bound known before solving.}
         permit_id: {type: [string, 'null']}
         no_permit_reason: {type: [string, 'null']}
     Assessment:

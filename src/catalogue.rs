@@ -4,7 +4,7 @@
 //! Planners describe traffic by Military Load Class (MLC), not by spring constants. This module
 //! holds the reference table (`/work/shared/reference/mlc-vehicles.md`, transcribed verbatim in
 //! [`TRACKED`] and [`WHEELED`]), fills the values the table lacks, and turns a class into a
-//! [`Vehicle`](crate::scenario::Vehicle) ([`VehicleClass::vehicle`]). The serialisable
+//! [`Vehicle`](crate::fem::model::Vehicle) ([`VehicleClass::vehicle`]). The serialisable
 //! [`VehicleClass`] is what `pontoon classes` prints and what `GET /v1/vehicle-classes` serves
 //! ([`all`], [`get`]).
 //!
@@ -34,7 +34,7 @@
 //! # Suspension and inertia defaults (assumptions, per kind)
 //! - Wheeled: 90 % sprung / 10 % unsprung (thesis §4), body bounce 2 Hz (the middle of the
 //!   1.5–3 Hz of heavy military vehicles, reference README item 4), 10 % of critical damping —
-//!   the same defaults as a generic vehicle ([`crate::scenario::DEFAULT_BODY_FREQUENCY_HZ`] …).
+//!   the same defaults as a generic vehicle ([`crate::fem::model::DEFAULT_BODY_FREQUENCY_HZ`] …).
 //! - Tracked: 85 % sprung / 15 % unsprung (an assumption: a tank's tracks, road wheels and arms
 //!   are a larger share of its weight than a truck's axles), body bounce 1.5 Hz (an assumption:
 //!   torsion-bar hulls sit at the soft end of the 1.5–3 Hz range), 10 % damping.
@@ -47,7 +47,7 @@
 //! # Static loads
 //! Each axle's spring stiffness and unsprung mass are proportional to its table load and the
 //! centre of mass sits at the load centroid, so the static distribution of a rigid body on
-//! springs ([`crate::scenario::distribute_static_loads`]) gives back exactly the table's axle loads.
+//! springs ([`crate::fem::model::distribute_static_loads`]) gives back exactly the table's axle loads.
 //!
 //! # Values missing from the table
 //! Filled as follows and listed per class in [`VehicleClass::interpolated`]:
@@ -78,7 +78,7 @@ use std::sync::OnceLock;
 
 use serde::{Deserialize, Serialize};
 
-use crate::scenario::{Axle, Body, G, Vehicle, distribute_static_loads};
+use crate::fem::model::{Axle, Body, G, Vehicle, distribute_static_loads};
 
 /// One short ton (2000 lb) in tonnes.
 pub const SHORT_TON_T: f64 = 0.907_184_74;
@@ -115,9 +115,9 @@ impl Kind {
     pub fn suspension(self) -> Suspension {
         match self {
             Kind::Wheeled => Suspension {
-                sprung_fraction: crate::scenario::DEFAULT_SPRUNG_FRACTION,
-                body_frequency_hz: crate::scenario::DEFAULT_BODY_FREQUENCY_HZ,
-                damping_ratio: crate::scenario::DEFAULT_SUSPENSION_DAMPING_RATIO,
+                sprung_fraction: crate::fem::model::DEFAULT_SPRUNG_FRACTION,
+                body_frequency_hz: crate::fem::model::DEFAULT_BODY_FREQUENCY_HZ,
+                damping_ratio: crate::fem::model::DEFAULT_SUSPENSION_DAMPING_RATIO,
             },
             Kind::Tracked => Suspension {
                 sprung_fraction: 0.85,
@@ -762,77 +762,6 @@ pub struct Overrides {
     pub body_frequency_hz: Option<f64>,
     pub suspension_damping_ratio: Option<f64>,
     pub width_m: Option<f64>,
-}
-
-/// Resolve a request vehicle that names a `vehicle_class` (called from scenario validation).
-/// Only `name`, `mass_t` (scales the class), `body_frequency_hz`, `suspension_damping_ratio`
-/// and `width_m` may accompany it.
-pub(crate) fn resolve_spec(
-    v: &crate::scenario::VehicleSpec,
-    class: &ClassRef,
-    path: &str,
-    c: &mut crate::scenario::Checker,
-) -> Option<Vehicle> {
-    let before = c.errors.len();
-    let p = |f: &str| format!("{path}.{f}");
-    let Some(entry) = class.resolve() else {
-        c.fail(
-            p("vehicle_class"),
-            format!(
-                "unknown vehicle class {}: valid ids are {} (or {{\"mlc\": N, \"kind\": \"tracked\" | \"wheeled\"}} with N one of {})",
-                class.describe(),
-                ids().join(", "),
-                CLASSES.map(|n| n.to_string()).join(", ")
-            ),
-        );
-        return None;
-    };
-    let allowed = "name, mass_t, body_frequency_hz, suspension_damping_ratio, width_m";
-    let not_allowed: [(&str, bool); 10] = [
-        ("model", v.model.is_some()),
-        ("sprung_mass_t", v.sprung_mass_t.is_some()),
-        ("unsprung_mass_t", v.unsprung_mass_t.is_some()),
-        ("stiffness_kn_m", v.stiffness_kn_m.is_some()),
-        ("damping_kns_m", v.damping_kns_m.is_some()),
-        ("body_mass_t", v.body_mass_t.is_some()),
-        ("pitch_inertia_tm2", v.pitch_inertia_tm2.is_some()),
-        ("axles", v.axles.is_some()),
-        ("axle_count", v.axle_count.is_some()),
-        ("axle_spacing_m", v.axle_spacing_m.is_some()),
-    ];
-    for (f, present) in not_allowed {
-        if present {
-            c.fail(
-                p(f),
-                format!(
-                    "not used with vehicle_class {} (its model comes from the catalogue; allowed beside it: {allowed})",
-                    entry.id
-                ),
-            );
-        }
-    }
-    if let Some(m) = v.mass_t {
-        c.range(&p("mass_t"), m, 0.0, true, 1000.0);
-    }
-    if let Some(f) = v.body_frequency_hz {
-        c.range(&p("body_frequency_hz"), f, 0.2, false, 20.0);
-    }
-    if let Some(z) = v.suspension_damping_ratio {
-        c.range(&p("suspension_damping_ratio"), z, 0.0, false, 2.0);
-    }
-    if let Some(w) = v.width_m {
-        c.range(&p("width_m"), w, 0.0, true, 20.0);
-    }
-    if c.errors.len() > before {
-        return None;
-    }
-    Some(entry.vehicle_with(&Overrides {
-        name: v.name.clone(),
-        mass_t: v.mass_t,
-        body_frequency_hz: v.body_frequency_hz,
-        suspension_damping_ratio: v.suspension_damping_ratio,
-        width_m: v.width_m,
-    }))
 }
 
 #[cfg(test)]

@@ -1,19 +1,27 @@
 //! Pontoon decides whether a vehicle column may cross a floating (ribbon) bridge.
 //!
 //! # Layout
-//! - [`scenario`]: the crossing request (JSON), validation with field paths, resolution to SI.
+//! - [`request`]: the crossing request (JSON) as users send it; parsing with field paths.
+//! - [`resolve`]: validation with field paths and allowed ranges, resolution into the solver's
+//!   model (SI).
 //! - [`presets`]: built-in bridges (thesis Table 4.1).
 //! - [`catalogue`]: the STANAG 2021 hypothetical vehicles (MLC classes) as solver vehicles.
-//! - [`conditions`]: crossing conditions (normal, caution, risk): rules, plan, worst case.
-//! - [`fem`]: the solver — a pure library: mesh, elements, modes, vehicles, Newmark, recorder.
-//! - [`permit`]: which bounding cases an assessment solves and what its permit covers (pure).
+//! - [`conditions`]: crossing conditions (normal, caution, risk): the rules.
+//! - [`plan`]: the one planner — bounding cases, refinement between grid speeds, the governing
+//!   case, the summary — for the CLI, the service and capacity studies.
+//! - [`fem`]: the solver — a pure library owning its input model ([`fem::model`]): mesh,
+//!   elements, modes, vehicles, Newmark, recorder, one crossing's verdict.
+//! - [`permit`]: what a GO's permit covers and `check` (pure).
 //! - [`store`]: the job service's persistence: a trait and its SQLite adapter.
 //! - [`jobs`]: the worker pool (claim, lease, heartbeat, solve) and upkeep.
 //! - [`api`]: the HTTP API (`pontoon serve`): routers, problem+json errors, OpenAPI.
 //! - [`config`]: the service's typed configuration.
+//! - [`scenario`]: re-exports of the former module, for tools and tests.
 //!
-//! Data flows one way: request JSON → [`scenario::Scenario`] → [`fem::BridgeModel`](fem::mesh::BridgeModel)
-//! → coupled stepper → recorder → [`fem::Outcome`] (verdict included) → permit conditions → store.
+//! Data flows one way: request JSON → [`request::ScenarioRequest`] → [`resolve`] →
+//! [`fem::model::Scenario`] → [`plan`] (cases) → [`fem`] (solve, one crossing's verdict) →
+//! [`plan::governing`] → [`plan::Summary`] → permit → store. The module import graph is acyclic
+//! (`tests/module_graph.rs`).
 
 pub mod api;
 pub mod catalogue;
@@ -22,6 +30,9 @@ pub mod config;
 pub mod fem;
 pub mod jobs;
 pub mod permit;
+pub mod plan;
 pub mod presets;
+pub mod request;
+pub mod resolve;
 pub mod scenario;
 pub mod store;

@@ -257,47 +257,42 @@ fn assess(path: &str, summary: bool) -> ExitCode {
             }
         }
     };
-    let plan =
-        match pontoon::scenario::parse_request(&text).and_then(|r| pontoon::conditions::plan(&r)) {
-            Ok(s) => s,
-            Err(errs) => {
-                eprintln!("error: invalid scenario {path}:");
-                for e in &errs.errors {
-                    let f = if e.field.is_empty() {
-                        "(body)"
-                    } else {
-                        &e.field
-                    };
-                    eprintln!("  {f}: {}", e.message);
-                }
-                return ExitCode::from(2);
+    let plan = match pontoon::request::parse_request(&text).and_then(|r| pontoon::plan::plan(&r)) {
+        Ok(p) => p,
+        Err(errs) => {
+            eprintln!("error: invalid scenario {path}:");
+            for e in &errs.errors {
+                let f = if e.field.is_empty() {
+                    "(body)"
+                } else {
+                    &e.field
+                };
+                eprintln!("  {f}: {}", e.message);
             }
-        };
-    match pontoon::conditions::assess(&plan, &Default::default()) {
-        Ok(assessment) => {
-            let out = &assessment.outcome;
+            return ExitCode::from(2);
+        }
+    };
+    // The same planner as the service: the bounding cases, refinement, the governing case.
+    match pontoon::plan::execute(&plan, &Default::default()) {
+        Ok(solved) => {
+            let s = pontoon::plan::summarise(&plan, &solved);
             if summary {
-                if let Some(c) = assessment.condition {
-                    eprintln!(
-                        "condition {} ({} case(s), governing eccentricity {:.3} m)",
-                        c.as_str(),
-                        plan.eccentricities_m.len(),
-                        out.eccentricity_m
-                    );
-                }
                 eprintln!(
-                    "{} utilisation {:.3} (limit {:.2}) max deflection {:.3} m DAF {} max moment {:.0} kN·m",
-                    out.verdict.as_str(),
-                    out.freeboard_utilisation,
-                    out.freeboard_limit,
-                    out.max_deflection_m,
-                    out.daf_deflection.map_or("-".into(), |d| format!("{d:.3}")),
-                    out.max_moment_knm
+                    "{} utilisation {:.3} (limit {:.2}) governing case \"{}\" of {} solved; max deflection {:.3} m DAF {} max moment {:.0} kN·m",
+                    s.verdict.as_str(),
+                    s.freeboard_utilisation,
+                    s.freeboard_limit,
+                    s.governing_case.label,
+                    solved.cases.len(),
+                    s.max_deflection_m,
+                    s.daf_deflection.map_or("-".into(), |d| format!("{d:.3}")),
+                    s.max_moment_knm
                 );
             }
+            let printed = pontoon::plan::summary::printed(&s, &solved.governing().outcome);
             println!(
                 "{}",
-                serde_json::to_string_pretty(&assessment).expect("assessment serialises")
+                serde_json::to_string_pretty(&printed).expect("result serialises")
             );
             ExitCode::SUCCESS
         }

@@ -1,20 +1,10 @@
-//! Permit conditions: which crossings an assessment must solve so that its permit is a promise,
-//! and whether a permit covers a crossing someone asks about.
+//! Permit conditions: what a GO assessment's permit covers, and whether a permit covers a
+//! crossing someone asks about.
 //!
-//! A permit may answer "covered" only for conditions that were shown safe. So by default an
-//! assessment solves the full cross product of
-//! - every speed on a [`SPEED_GRID_KMH`] grid below the requested one, and the requested one
-//!   (the response is not monotonic in speed, so the grid is sampled rather than the top alone),
-//! - the requested eccentricity and its mirror image (the response is close to linear in the
-//!   eccentric load, so the two end cases bound the range between them),
-//! - for convoys, the convoy and the single vehicle (a convoy permit covers its assessed
-//!   spacing only; spacing ranges are for capacity studies),
-//! - when a current is given, that current and still water (the response is close to linear in
-//!   the current's load, so the two bound the currents between; boats, which hold the bridge
-//!   against the current, stand idle in still water).
-//!
-//! The verdict is the worst case's ([`governing`]); the permit's ranges ([`Coverage`]) are the
-//! box those cases span, and [`Coverage::check`] answers whether a queried crossing lies inside it.
+//! A permit may answer "covered" only for conditions that were shown safe: the planner
+//! (`crate::plan`) decides which cases a verdict solves (the bounding cases, then refinement
+//! between grid speeds); a permit's ranges ([`Coverage`]) are the box the bounding cases span,
+//! and [`Coverage::check`] answers whether a queried crossing lies inside it.
 //! `"verify_envelope": false` opts out: one case, and a permit covering exactly what was solved.
 //!
 //! Pure: no I/O, no clock, no database, so capacity-study sweeps can reuse it.
@@ -22,217 +12,11 @@
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
-use crate::fem::{Outcome, Verdict};
-use crate::scenario::{BridgeRef, ConvoySpec, DEFAULT_SPACING_M, Mode, ScenarioRequest, Vehicle};
+use crate::fem::model::{Bridge, Mode, Profile, Vehicle};
+use crate::plan::cases::{Case, SPEED_GRID_KMH, TOLERANCE, bounding_cases, spacing_m};
+use crate::request::{BridgeRef, ScenarioRequest};
 
-/// Spacing of the verified speed grid [km/h].
-pub const SPEED_GRID_KMH: f64 = 2.5;
-/// Tolerance when comparing a queried condition with a verified one (speeds in km/h, lengths in m).
-pub const TOLERANCE: f64 = 1e-6;
-
-/// One crossing an assessment solves.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Case {
-    /// Position in the job's case list; case 0 is the requested crossing.
-    pub index: usize,
-    /// Human description, e.g. "7.5 km/h, mirrored eccentricity -1.2 m, single vehicle".
-    pub label: String,
-    /// The crossing as requested (case 0).
-    pub requested: bool,
-    pub speed_kmh: Option<f64>,
-    pub eccentricity_m: f64,
-    /// Repetitions of the request's vehicle list (the convoy count).
-    pub convoy_count: usize,
-    /// Whether the request's current applies to this case (false: still water).
-    pub with_current: bool,
-    /// Maximum current velocity of this case [m/s] (0 in still water).
-    pub current_ms: f64,
-    /// The request that solves exactly this case (`verify_envelope: false`).
-    #[serde(skip)]
-    pub request: ScenarioRequest,
-}
-
-/// Whether a request asks for the bounding cases (the default).
-pub fn verifies_envelope(req: &ScenarioRequest) -> bool {
-    req.verify_envelope.unwrap_or(true)
-}
-
-fn convoy_count(req: &ScenarioRequest) -> usize {
-    req.convoy.map_or(1, |c| c.count.max(1))
-}
-
-/// The request's maximum current velocity [m/s] (0 without a current).
-pub fn current_ms(req: &ScenarioRequest) -> f64 {
-    req.current.map_or(0.0, |c| c.velocity_ms)
-}
-
-fn spacing_m(req: &ScenarioRequest) -> f64 {
-    req.convoy
-        .and_then(|c| c.spacing_m)
-        .unwrap_or(DEFAULT_SPACING_M)
-}
-
-/// The request with its crossing condition (if any) replaced by the explicit values the
-/// condition resolved to — speed, clear spacing and the largest lateral offset the roadway allows
-/// (its mirror is a bounding case anyway) — so that bounding cases can vary them freely. The
-/// condition's rules were checked on the original request.
-pub fn explicit_request(req: &ScenarioRequest, plan: &crate::conditions::Plan) -> ScenarioRequest {
-    if plan.condition.is_none() {
-        return req.clone();
-    }
-    let s = &plan.scenario;
-    let e = plan
-        .eccentricities_m
-        .iter()
-        .copied()
-        .fold(0.0, |m: f64, x| if x.abs() > m.abs() { x } else { m });
-    ScenarioRequest {
-        condition: None,
-        speed_kmh: (s.mode == Mode::Dynamic).then_some(s.speed_ms * 3.6),
-        eccentricity_m: Some(e),
-        convoy: Some(ConvoySpec {
-            count: convoy_count(req),
-            spacing_m: Some(s.spacing_m),
-        }),
-        ..req.clone()
-    }
-}
-
-/// The speeds a verified assessment solves: the 2.5 km/h grid strictly below `v`, then `v`.
-pub fn speed_grid_kmh(v: f64) -> Vec<f64> {
-    let mut out = Vec::new();
-    let mut k = 1u32;
-    while f64::from(k) * SPEED_GRID_KMH < v - TOLERANCE {
-        out.push(f64::from(k) * SPEED_GRID_KMH);
-        k += 1;
-    }
-    out.push(v);
-    out
-}
-
-/// Every case an assessment of `req` must solve, the requested crossing first.
-///
-/// Static-mode requests and `verify_envelope: false` give the requested case alone.
-pub fn cases(req: &ScenarioRequest) -> Vec<Case> {
-    let n = convoy_count(req);
-    let e = req.eccentricity_m.unwrap_or(0.0);
-    let requested = Case {
-        index: 0,
-        label: "requested".into(),
-        requested: true,
-        speed_kmh: req.speed_kmh,
-        eccentricity_m: e,
-        convoy_count: n,
-        with_current: req.current.is_some(),
-        current_ms: current_ms(req),
-        request: ScenarioRequest {
-            verify_envelope: Some(false),
-            ..req.clone()
-        },
-    };
-    if !verifies_envelope(req) || req.mode == Mode::Static {
-        return vec![requested];
-    }
-    let Some(v) = req.speed_kmh else {
-        return vec![requested];
-    };
-    let speeds = speed_grid_kmh(v);
-    let eccs: Vec<f64> = if e.abs() > TOLERANCE {
-        vec![e, -e]
-    } else {
-        vec![e]
-    };
-    let counts: Vec<usize> = if n > 1 { vec![n, 1] } else { vec![n] };
-    let currents: Vec<bool> = if req.current.is_some() {
-        vec![true, false]
-    } else {
-        vec![false]
-    };
-
-    let mut out = vec![requested];
-    // Requested values first in each list so case 0 is the requested crossing.
-    let mut speeds_ordered = vec![v];
-    speeds_ordered.extend(speeds.iter().copied().filter(|s| (s - v).abs() > TOLERANCE));
-    for &s in &speeds_ordered {
-        for (ei, &ecc) in eccs.iter().enumerate() {
-            for (ci, &count) in counts.iter().enumerate() {
-                for (wi, &with_current) in currents.iter().enumerate() {
-                    let is_requested = (s - v).abs() <= TOLERANCE && ei == 0 && ci == 0 && wi == 0;
-                    if is_requested {
-                        continue;
-                    }
-                    let mut parts = vec![format!("{s} km/h")];
-                    if ei == 1 {
-                        parts.push(format!("mirrored eccentricity {ecc} m"));
-                    }
-                    if ci == 1 {
-                        parts.push("single vehicle".into());
-                    }
-                    if wi == 1 {
-                        parts.push("still water".into());
-                    }
-                    let mut r = req.clone();
-                    r.speed_kmh = Some(s);
-                    r.eccentricity_m = Some(ecc);
-                    r.convoy = req.convoy.map(|c| ConvoySpec { count, ..c });
-                    if !with_current {
-                        r.current = None;
-                        r.boats = None;
-                        r.optimise_boat_forces = None;
-                    }
-                    r.verify_envelope = Some(false);
-                    out.push(Case {
-                        index: out.len(),
-                        label: parts.join(", "),
-                        requested: false,
-                        speed_kmh: Some(s),
-                        eccentricity_m: ecc,
-                        convoy_count: count,
-                        with_current,
-                        current_ms: if with_current { current_ms(req) } else { 0.0 },
-                        request: r,
-                    });
-                }
-            }
-        }
-    }
-    out
-}
-
-/// Relative cost of a case (simulated seconds ∝ 1 / speed), for progress weighting.
-pub fn case_weight(case: &Case) -> f64 {
-    match case.speed_kmh {
-        Some(v) if v > 0.0 => 1.0 / v,
-        _ => 1.0,
-    }
-}
-
-/// The case that governs: any NO-GO beats every GO, then the highest freeboard utilisation
-/// (a non-finite utilisation counts as the worst); ties go to the lower index.
-pub fn governing(outcomes: &[&Outcome]) -> Option<usize> {
-    let key = |o: &Outcome| {
-        let u = if o.freeboard_utilisation.is_finite() {
-            o.freeboard_utilisation
-        } else {
-            f64::INFINITY
-        };
-        (o.verdict == Verdict::NoGo, u)
-    };
-    let mut best: Option<usize> = None;
-    for (i, o) in outcomes.iter().enumerate() {
-        match best {
-            None => best = Some(i),
-            Some(b) => {
-                let (nb, ub) = key(outcomes[b]);
-                let (ni, ui) = key(o);
-                if (ni && !nb) || (ni == nb && ui > ub) {
-                    best = Some(i);
-                }
-            }
-        }
-    }
-    best
-}
+pub use crate::plan::cases::{current_ms, verifies_envelope};
 
 /// The conditions a permit covers: a box spanned by the solved cases.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -278,7 +62,7 @@ pub fn permit_obstacle(req: &ScenarioRequest) -> Option<String> {
         );
     }
     if let Some(c) = req.current
-        && (c.channel_width_m.is_some() || c.profile != crate::scenario::Profile::Turbulent)
+        && (c.channel_width_m.is_some() || c.profile != Profile::Turbulent)
     {
         return Some(
             "the request narrowed the channel or changed the velocity profile; permits describe a current by its velocity alone, so they use the default full-width turbulent profile only".into(),
@@ -314,7 +98,7 @@ pub fn coverage(req: &ScenarioRequest) -> Option<Coverage> {
         return None;
     }
     let v = req.speed_kmh?;
-    let cs = cases(req);
+    let cs = bounding_cases(req);
     let fold = |f: fn(&Case) -> f64, init: f64, pick: fn(f64, f64) -> f64| {
         cs.iter().map(f).fold(init, pick)
     };
@@ -466,7 +250,7 @@ pub fn vehicle_identity(unit: &[Vehicle]) -> VehicleIdentity {
 
 /// How permits name a bridge: the preset name or registered id, or `inline-<hash>` for an
 /// inline bridge (a hash of its resolved properties).
-pub fn bridge_key(req: &ScenarioRequest, resolved: &crate::scenario::Bridge) -> String {
+pub fn bridge_key(req: &ScenarioRequest, resolved: &Bridge) -> String {
     match &req.bridge {
         BridgeRef::Named(n) => n.clone(),
         BridgeRef::Inline(_) => format!("inline-{}", bridge_hash(resolved)),
@@ -475,7 +259,7 @@ pub fn bridge_key(req: &ScenarioRequest, resolved: &crate::scenario::Bridge) -> 
 
 /// A hash of a resolved bridge's properties (not its name). Permits record it, so that a
 /// preset whose data changed since cannot keep answering `check` with an old promise.
-pub fn bridge_hash(resolved: &crate::scenario::Bridge) -> String {
+pub fn bridge_hash(resolved: &Bridge) -> String {
     let mut b = resolved.clone();
     b.name = String::new();
     let json = serde_json::to_vec(&b).expect("bridge serialises");
@@ -485,7 +269,10 @@ pub fn bridge_hash(resolved: &crate::scenario::Bridge) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scenario::parse_request;
+    use crate::fem::Verdict;
+    use crate::plan::cases::{bounding_cases as cases, speed_grid_kmh};
+    use crate::plan::governing;
+    use crate::request::parse_request;
 
     fn req(extra: &str) -> ScenarioRequest {
         let body = format!(

@@ -2,7 +2,7 @@
 //!
 //! Presets are read-only; the service lists them beside registered bridges.
 
-use crate::scenario::{BridgeSpec, MaterialSpec, SectionSpec, WaterSpec};
+use crate::request::{BridgeSpec, MaterialSpec, SectionSpec, WaterSpec};
 
 /// Names of all presets, in listing order.
 pub fn names() -> Vec<&'static str> {

@@ -5,7 +5,9 @@
 //! not read from the catalogue) and from first principles stated beside each assertion.
 
 use pontoon::catalogue::{self, Kind};
-use pontoon::conditions::{self, Condition};
+use pontoon::conditions::Condition;
+use pontoon::plan::{self, Solved, SolvedCase};
+use pontoon::resolve::{self, Resolved};
 use pontoon::scenario::{G, ScenarioRequest, ValidationErrors, request_from_value};
 use serde_json::{Value, json};
 
@@ -63,8 +65,8 @@ fn req(v: Value) -> Result<ScenarioRequest, ValidationErrors> {
     request_from_value(v)
 }
 
-fn plan(v: Value) -> Result<conditions::Plan, ValidationErrors> {
-    req(v).and_then(|r| conditions::plan(&r))
+fn plan(v: Value) -> Result<Resolved, ValidationErrors> {
+    req(v).and_then(|r| resolve::resolve(&r))
 }
 
 fn rel(a: f64, b: f64) -> f64 {
@@ -278,34 +280,68 @@ fn a_normal_crossing_is_assessed_at_both_roadway_edges_and_reports_the_worse() {
     // Thesis Table 1.1: essential speed above MLC 30 is 16 km/h; normal spacing 30.5 m.
     assert!((p.scenario.speed_ms * 3.6 - 16.0).abs() < 1e-9);
     assert!((p.scenario.spacing_m - 30.5).abs() < 1e-12);
-    let a = conditions::assess(&p, &Default::default()).unwrap();
-    assert_eq!(a.condition, Some(Condition::Normal));
-    let r = a.condition_report.as_ref().unwrap();
-    assert_eq!(r.cases.len(), 2);
-    let worst = r
+    // The planner's cases at the requested speed are the two edges; solve them and let the
+    // planner's one governing rule and summary report the worse.
+    let planned = plan::plan(
+        &req(json!({
+            "bridge": "ribbon-84-hinged-steel",
+            "vehicles": [{"vehicle_class": "MLC70T"}],
+            "condition": "normal",
+            "analysis": {"element_length_m": 1.0},
+        }))
+        .unwrap(),
+    )
+    .unwrap();
+    assert_eq!(planned.condition, Some(Condition::Normal));
+    let cases: Vec<SolvedCase> = planned
         .cases
         .iter()
-        .map(|c| c.freeboard_utilisation)
+        .filter(|(c, _)| c.speed_kmh == Some(16.0))
+        .map(|(c, s)| SolvedCase {
+            case: c.clone(),
+            spacing_m: s.spacing_m,
+            outcome: pontoon::fem::assess(s, &Default::default()).unwrap(),
+        })
+        .collect();
+    assert_eq!(cases.len(), 2);
+    let refs: Vec<&pontoon::fem::Outcome> = cases.iter().map(|c| &c.outcome).collect();
+    let g = plan::governing(&refs).unwrap();
+    let solved = Solved {
+        governing: g,
+        bounding: 2,
+        max_refinement_solves: 0,
+        cases,
+    };
+    let a = plan::summarise(&planned, &solved);
+    let worst = solved
+        .cases
+        .iter()
+        .map(|c| c.outcome.freeboard_utilisation)
         .fold(f64::NEG_INFINITY, f64::max);
-    assert_eq!(a.outcome.freeboard_utilisation, worst);
-    assert_eq!(a.outcome.eccentricity_m, r.governing_eccentricity_m);
-    assert!(
-        r.cases
-            .iter()
-            .any(|c| c.eccentricity_m == r.governing_eccentricity_m)
+    assert_eq!(a.freeboard_utilisation, worst);
+    let governing_eccentricity_m = a.governing_case.eccentricity_m;
+    assert_eq!(
+        solved.governing().outcome.eccentricity_m,
+        governing_eccentricity_m
     );
-    assert!(a.outcome.verdict_reason.contains("normal"));
+    assert!(
+        solved
+            .cases
+            .iter()
+            .any(|c| c.case.eccentricity_m == governing_eccentricity_m)
+    );
+    assert!(a.verdict_reason.contains("normal"));
     // The two runs are each other's mirror image (the bridge section is laterally symmetric
     // and nothing else acts sideways yet), and off-centre driving twists the bridge: each
     // edge case has the same draft and more torsion than the same crossing on the centre line.
-    let (c0, c1) = (&r.cases[0], &r.cases[1]);
+    let (c0, c1) = (&solved.cases[0].outcome, &solved.cases[1].outcome);
     assert!(rel(c0.max_edge_deflection_m, c1.max_edge_deflection_m) < 1e-6);
     let mut centre = p.scenario.clone();
     centre.eccentricity_m = 0.0;
     let o0 = pontoon::fem::assess(&centre, &Default::default()).unwrap();
     assert!(c0.max_torsion_knm > o0.max_torsion_knm + 1.0);
     assert!(c0.max_edge_deflection_m > o0.max_edge_deflection_m);
-    assert!(a.outcome.freeboard_utilisation > o0.freeboard_utilisation);
+    assert!(a.freeboard_utilisation > o0.freeboard_utilisation);
 }
 
 #[test]
@@ -321,13 +357,13 @@ fn the_worse_case_is_no_go_first_then_the_higher_utilisation() {
     let a = pontoon::fem::assess(&p.scenario, &Default::default()).unwrap();
     let mut b = a.clone();
     b.freeboard_utilisation += 0.01;
-    assert!(conditions::is_worse(&b, &a));
-    assert!(!conditions::is_worse(&a, &b));
-    assert!(!conditions::is_worse(&a, &a.clone()));
+    assert!(plan::is_worse(&b, &a));
+    assert!(!plan::is_worse(&a, &b));
+    assert!(!plan::is_worse(&a, &a.clone()));
     let mut nogo = a.clone();
     nogo.verdict = pontoon::fem::Verdict::NoGo;
     nogo.freeboard_utilisation -= 0.5;
-    assert!(conditions::is_worse(&nogo, &b));
+    assert!(plan::is_worse(&nogo, &b));
 }
 
 #[test]
@@ -475,7 +511,7 @@ fn every_example_in_docs_vehicles_md_plans() {
     for block in text.split("```json").skip(1) {
         let json = block.split("```").next().unwrap();
         let r = pontoon::scenario::parse_request(json).unwrap_or_else(|e| panic!("{e}\n{json}"));
-        let p = conditions::plan(&r).unwrap_or_else(|e| panic!("{e}\n{json}"));
+        let p = resolve::resolve(&r).unwrap_or_else(|e| panic!("{e}\n{json}"));
         assert!(p.condition.is_some(), "{json}");
         n += 1;
     }

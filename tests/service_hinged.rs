@@ -64,12 +64,37 @@ async fn hinged_bridge_assessment_matches_the_solver_and_issues_the_permit() {
     assert_eq!(done["case_count"], 8);
     let summary = &done["summary"];
     assert_eq!(summary["verdict"], "GO");
+    // The verdict is the worst solved case: the bounding cases above, and the planner's
+    // refinement between grid speeds around the grid's local maxima (docs/service.md). The
+    // governing case is solved here directly at its own speed and eccentricity.
+    let gov = &summary["governing_case"];
+    let (gs, ge) = (
+        gov["speed_kmh"].as_f64().unwrap(),
+        gov["eccentricity_m"].as_f64().unwrap(),
+    );
+    let governing = direct
+        .iter()
+        .find(|d| d.0 == gs && d.1 == ge)
+        .map(|d| d.2.clone())
+        .unwrap_or_else(|| {
+            // A refined speed lies strictly between two grid speeds of its line.
+            assert!(gs > 2.5 && gs < 10.0 && gov["label"].as_str().unwrap().contains("refined"));
+            solve_direct(
+                &json!({"bridge": "ribbon-84-hinged-steel", "vehicles": vehicles,
+                                 "speed_kmh": gs, "eccentricity_m": ge}),
+            )
+        });
     let u = summary["freeboard_utilisation"].as_f64().unwrap();
     assert!(
-        close(u, worst.2.freeboard_utilisation),
+        close(u, governing.freeboard_utilisation),
         "{u} vs {}",
-        worst.2.freeboard_utilisation
+        governing.freeboard_utilisation
     );
+    assert!(
+        u >= worst.2.freeboard_utilisation,
+        "never below the grid's worst"
+    );
+    let worst = (gs, ge, governing);
     assert!(close(
         summary["daf_deflection"].as_f64().unwrap(),
         worst.2.daf_deflection.unwrap()
@@ -83,19 +108,11 @@ async fn hinged_bridge_assessment_matches_the_solver_and_issues_the_permit() {
         worst.2.max_moment_knm
     ));
     assert_eq!(summary["freeboard_limit"], 0.8);
-    let gov = &summary["governing_case"];
-    // The governing case is a worst one (the bridge is symmetric, so ±e may tie).
-    let gov_direct = direct
-        .iter()
-        .find(|d| {
-            d.0 == gov["speed_kmh"].as_f64().unwrap()
-                && d.1 == gov["eccentricity_m"].as_f64().unwrap()
-        })
-        .expect("governing case is one of the bounding cases");
-    assert!(close(
-        gov_direct.2.freeboard_utilisation,
-        worst.2.freeboard_utilisation
-    ));
+    // Every refined case is GO and within the grid's speed band.
+    for c in summary["refined_cases"].as_array().unwrap() {
+        let v = c["speed_kmh"].as_f64().unwrap();
+        assert!((2.5..=10.0).contains(&v) && c["verdict"] == "GO", "{c}");
+    }
     // Every case the service solved agrees with the direct solve of the same conditions.
     let cases = summary["cases"].as_array().unwrap();
     assert_eq!(cases.len(), 8);

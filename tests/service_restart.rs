@@ -17,7 +17,8 @@ async fn count(db: &sqlx::SqlitePool, sql: &'static str, id: &str) -> i64 {
         .unwrap()
 }
 
-/// One permit and one result row per case: the job's outcome was stored once, not twice.
+/// One permit and one result row per case solved (the bounding cases and the refinement
+/// solves between grid speeds): the job's outcome was stored once, not twice.
 async fn assert_ran_exactly_once(db: &sqlx::SqlitePool, id: &str, done: &serde_json::Value) {
     let permits = count(
         db,
@@ -32,9 +33,10 @@ async fn assert_ran_exactly_once(db: &sqlx::SqlitePool, id: &str, done: &serde_j
         id,
     )
     .await;
+    let refined = done["summary"]["refined_cases"].as_array().unwrap().len() as i64;
     assert_eq!(
         results,
-        done["case_count"].as_i64().unwrap(),
+        done["case_count"].as_i64().unwrap() + refined,
         "result rows for {id}"
     );
 }

@@ -1,17 +1,20 @@
 //! One crossing from a validated scenario: prepare the bridge (mesh, self-weight, modes,
-//! damping), step the coupled system, solve the same crossing quasi-statically, and collect.
+//! damping) once, then drive one crossing: step the coupled system, solve the same crossing
+//! quasi-statically beside it (`statics`), couple the current (`water`), and hand the recorders
+//! to the verdict (`verdict`) and the unit shaping (`report`).
 
 use super::banded::{BandedCholesky, DenseInverse};
 use super::buoyancy::LiftOff;
-use super::current::CurrentLoads;
 use super::mesh::BridgeModel;
 use super::modal::{self, Mode};
-use super::newmark::{Contact, CoupledStepper};
-use super::recorder::{self, ElementLoad, LateralRecorder, Recorder};
+use super::model::{Analysis, Boat, Bridge, Mode as RunMode, Scenario};
+use super::newmark::CoupledStepper;
+use super::recorder::{ElementLoad, Recorder};
 use super::result::*;
+use super::statics::Loads;
 use super::vehicle::Column;
-use super::{Control, SolveError};
-use crate::scenario::{Analysis, Boat, Body, Bridge, Current, Mode as RunMode, Scenario};
+use super::water::{Water, optimise_boat_forces};
+use super::{Control, SolveError, report, verdict};
 
 /// Everything about a bridge that every crossing of it can reuse.
 #[derive(Debug, Clone)]
@@ -32,7 +35,7 @@ pub struct PreparedBridge {
     pub warnings: Vec<String>,
 }
 
-fn numerical(e: impl std::fmt::Display) -> SolveError {
+pub(super) fn numerical(e: impl std::fmt::Display) -> SolveError {
     SolveError::Numerical(e.to_string())
 }
 
@@ -164,204 +167,6 @@ pub fn default_time_step(p: &PreparedBridge, column: &Column, speed_ms: f64) -> 
         h = h.min(p.model.element_length / speed_ms);
     }
     h
-}
-
-struct Loads {
-    contacts: Vec<Contact>,
-    dyn_loads: Vec<ElementLoad>,
-    static_loads: Vec<ElementLoad>,
-}
-
-impl Loads {
-    fn new(n_axles: usize) -> Self {
-        Self {
-            contacts: Vec::with_capacity(n_axles),
-            dyn_loads: Vec::with_capacity(n_axles),
-            static_loads: Vec::with_capacity(n_axles),
-        }
-    }
-    /// Place the column with its leading axle at `x_lead`: contacts and static element loads.
-    fn place(&mut self, model: &BridgeModel, column: &Column, x_lead: f64, ecc: f64) {
-        self.contacts.clear();
-        self.static_loads.clear();
-        for (j, ax) in column.axles.iter().enumerate() {
-            let x = x_lead - ax.behind_lead_m;
-            if let Some(l) = recorder::element_load(model, x, ecc, ax.p_static) {
-                let row = recorder::block_row(model, l.element, &l.shape);
-                self.contacts.push(Contact { axle: j, row });
-                self.static_loads.push(l);
-            }
-        }
-    }
-
-    /// The static response with lift-off: the linear answer of [`solve_static`](Self::solve_static),
-    /// then, if part of the hull rose out of the water, the active-set solve without its buoyancy.
-    fn solve_static_lifting(
-        &mut self,
-        p: &PreparedBridge,
-        column: &Column,
-        lift: &mut LiftOff,
-        f: &mut [f64],
-        u: &mut [f64],
-    ) {
-        self.solve_static(p, column, u);
-        if lift.update(&p.model, &p.self_weight, u) {
-            f.fill(0.0);
-            for ct in &self.contacts {
-                ct.row.axpy(-column.axles[ct.axle].p_static, f);
-            }
-            lift.static_solve(&p.model, &p.model.vt.k, &p.self_weight, f, u);
-        }
-    }
-
-    /// The static response to the placed axles' static loads, into `u` (linear buoyancy).
-    fn solve_static(&mut self, p: &PreparedBridge, column: &Column, u: &mut [f64]) {
-        u.fill(0.0);
-        match &p.k_inv {
-            Some(inv) => {
-                for ct in &self.contacts {
-                    inv.apply_add(&ct.row, -column.axles[ct.axle].p_static, u);
-                }
-            }
-            None => {
-                for ct in &self.contacts {
-                    ct.row.axpy(-column.axles[ct.axle].p_static, u);
-                }
-                p.k_factor.solve_in_place(u);
-            }
-        }
-    }
-}
-
-/// The current's loads and the lateral response, beside the vertical crossing.
-struct Water {
-    /// Loads on the dynamic state.
-    dynamic: CurrentLoads,
-    /// Loads on a static state (placements, the quasi-static twin).
-    statics: CurrentLoads,
-    f_lat: Vec<f64>,
-    f_tor: Vec<f64>,
-    u_lat: Vec<f64>,
-    rec: LateralRecorder,
-    echo: CurrentEcho,
-    boats: Vec<BoatEcho>,
-}
-
-impl Water {
-    fn new(p: &PreparedBridge, current: &Current, boats: &[Boat], optimised: bool) -> Self {
-        let model = &p.model;
-        let loads = CurrentLoads::new(model, current, boats, &p.self_weight);
-        let boats = boats
-            .iter()
-            .map(|b| {
-                let node = ((b.position_m / model.element_length).round() as usize)
-                    .min(model.nodes_x.len() - 1);
-                BoatEcho {
-                    position_m: b.position_m,
-                    applied_at_m: model.nodes_x[node],
-                    force_kn: b.force_n / 1000.0,
-                    optimised,
-                }
-            })
-            .collect();
-        let echo = CurrentEcho {
-            velocity_ms: current.velocity_ms,
-            profile: format!("{:?}", current.profile).to_lowercase(),
-            channel_width_m: current.channel_width_m,
-            drag_coefficient: current.drag_coefficient,
-            friction_coefficient: current.friction_coefficient,
-            friction_from_reynolds: current.friction_from_reynolds,
-            x_m: model.nodes_x.clone(),
-            velocity_profile_ms: loads.node_velocity.clone(),
-        };
-        Self {
-            statics: loads.clone(),
-            dynamic: loads,
-            f_lat: vec![0.0; model.lateral.n()],
-            f_tor: vec![0.0; model.vt.n()],
-            u_lat: vec![0.0; model.lateral.n()],
-            rec: LateralRecorder::new(model),
-            echo,
-            boats,
-        }
-    }
-
-    /// Add the static response to the current on the deflected shape `u` (VT, vehicle only) to
-    /// `u` (the current's roll), and put the lateral static response in `self.u_lat`.
-    fn static_response(&mut self, p: &PreparedBridge, u: &mut [f64]) {
-        self.statics
-            .assemble(&p.model, u, &mut self.f_lat, &mut self.f_tor);
-        p.k_factor.solve_in_place(&mut self.f_tor);
-        for (a, b) in u.iter_mut().zip(&self.f_tor) {
-            *a += b;
-        }
-        self.u_lat.copy_from_slice(&self.f_lat);
-        p.lat_factor.solve_in_place(&mut self.u_lat);
-    }
-}
-
-/// Boat forces that minimise the peak lateral bending moment under the current (static, on the
-/// self-weight draft), by Lawson's iteratively reweighted least squares for the minimax
-/// (Chebyshev) problem min_F max_i |M0_i + Σ_k F_k G_ki|; the lateral response is linear in the
-/// boat forces. Boats only push upstream: forces are kept ≥ 0.
-pub fn optimise_boat_forces(p: &PreparedBridge, current: &Current, boats: &[Boat]) -> Vec<f64> {
-    let model = &p.model;
-    let nl = model.lateral.n();
-    let mut loads = CurrentLoads::new(model, current, &[], &p.self_weight);
-    let (mut f_lat, mut f_tor) = (vec![0.0; nl], vec![0.0; model.vt.n()]);
-    loads.assemble(model, &vec![0.0; model.vt.n()], &mut f_lat, &mut f_tor);
-    let mut rec = LateralRecorder::new(model);
-    let moments = |rec: &mut LateralRecorder, f: &[f64], q: &[f64]| {
-        let mut u = f.to_vec();
-        p.lat_factor.solve_in_place(&mut u);
-        rec.forces(model, &u, q, |_, _| {}).to_vec()
-    };
-    let m0 = moments(&mut rec, &f_lat, &loads.q_lateral);
-    let unit = CurrentLoads::new(
-        model,
-        current,
-        &boats
-            .iter()
-            .map(|b| Boat { force_n: 1.0, ..*b })
-            .collect::<Vec<_>>(),
-        &p.self_weight,
-    );
-    let zero_q = vec![0.0; model.elements.len()];
-    let g: Vec<Vec<f64>> = (0..boats.len())
-        .map(|k| moments(&mut rec, &unit.unit_boat(k, nl), &zero_q))
-        .collect();
-    let (n, m) = (m0.len(), boats.len());
-    let mut w = vec![1.0 / n as f64; n];
-    let mut f = vec![0.0; m];
-    for _ in 0..400 {
-        // Weighted normal equations (GᵀWG) F = −GᵀW M0.
-        let mut a = vec![0.0; m * m];
-        let mut b = vec![0.0; m];
-        for i in 0..n {
-            for j in 0..m {
-                b[j] -= w[i] * g[j][i] * m0[i];
-                for k in 0..m {
-                    a[j * m + k] += w[i] * g[j][i] * g[k][i];
-                }
-            }
-        }
-        for j in 0..m {
-            a[j * m + j] += 1e-12 * a[j * m + j].abs().max(1e-30);
-        }
-        super::newmark::solve_dense_in_place(&mut a, &mut b, m);
-        f = b.iter().map(|x| x.max(0.0)).collect();
-        let r: Vec<f64> = (0..n)
-            .map(|i| (m0[i] + (0..m).map(|k| f[k] * g[k][i]).sum::<f64>()).abs())
-            .collect();
-        let s: f64 = (0..n).map(|i| w[i] * r[i]).sum();
-        if s <= 0.0 {
-            break;
-        }
-        for i in 0..n {
-            w[i] *= r[i] / s;
-        }
-    }
-    f
 }
 
 /// Run a scenario on a prepared bridge.
@@ -607,18 +412,10 @@ pub fn assess_prepared(
         }
     }
 
-    // Outside the model's validity no GO is given: an axle that would leave the deck lands with
-    // an impact the model cannot predict.
-    let mut invalid = None;
-    if let Some(f) = min_contact
-        && f < 0.0
-    {
-        let msg = format!(
-            "an axle would lose contact with the deck (minimum contact force {:.1} kN); the model assumes contact",
-            f / 1000.0
-        );
+    // Outside the model's validity no GO is given (`verdict`).
+    let invalid = verdict::outside_validity(min_contact);
+    if let Some(msg) = &invalid {
         warnings.push(msg.clone());
-        invalid = Some(msg);
     }
     if let Some(h) = s.analysis.time_step_s
         && dynamic_speed(s) > 0.0
@@ -630,7 +427,6 @@ pub fn assess_prepared(
         ));
     }
     let dynamic = s.mode == RunMode::Dynamic;
-    let rec_main = if dynamic { &dyn_rec } else { &static_rec };
     for (rec, what) in [(&dyn_rec, "dynamic"), (&static_rec, "static")] {
         let lift = rec.lift(model, &p.self_weight);
         if (dynamic || what == "static") && lift.value > 0.0 {
@@ -640,128 +436,33 @@ pub fn assess_prepared(
             ));
         }
     }
-
-    // Freeboard (thesis §4, the rule): the model's self-weight draft (its largest value
-    // anywhere) plus the largest downward deflection at either deck edge over the crossing,
-    // dynamic or static, over the depth. Adding the two maxima even where they occur at
-    // different nodes is conservative: it is never below the node-by-node total draft.
-    let depth = model.bridge.depth_m;
-    let (edge_dyn, edge_static) = (dyn_rec.edge(), static_rec.edge());
-    let (edge, gov_node, gov_time) = if dynamic && edge_dyn.value >= edge_static.value {
-        (edge_dyn.value, edge_dyn.node, Some(edge_dyn.time_s))
-    } else {
-        (
-            edge_static.value,
-            edge_static.node,
-            if dynamic {
-                Some(edge_static.time_s)
-            } else {
-                None
-            },
-        )
-    };
-    let util = (p.self_weight_draft_m + edge) / depth;
-    let limit = s.freeboard_fraction;
-    let verdict = if util <= limit && util.is_finite() && invalid.is_none() {
-        Verdict::Go
-    } else {
-        Verdict::NoGo
-    };
-    let gov_x = model.nodes_x[gov_node];
-    let mut verdict_reason = format!(
-        "self-weight draft {:.3} m + deck-edge deflection {:.3} m (at {:.1} m{}) = {:.1}% of the {:.2} m depth; the limit is {:.0}%",
+    let fb = verdict::freeboard(
         p.self_weight_draft_m,
-        edge,
-        gov_x,
-        gov_time.map_or(String::new(), |t| format!(", t = {t:.2} s")),
-        util * 100.0,
-        depth,
-        limit * 100.0
+        model.bridge.depth_m,
+        s.freeboard_fraction,
+        dynamic.then(|| dyn_rec.edge()),
+        static_rec.edge(),
+        invalid.as_deref(),
+        &model.nodes_x,
     );
-    if let Some(why) = &invalid {
-        verdict_reason = format!("NO-GO outside the model's validity: {why}; {verdict_reason}");
-    }
-
-    let smax_d = static_rec.deflection().value;
-    let smax_m = static_rec.moment().value / 1000.0;
-    let ratio = |a: f64, b: f64| if b > 1e-12 { Some(a / b) } else { None };
-    let vehicles = s.vehicles.iter().map(echo).collect();
-    let t_of = |pk: &recorder::Peak| if dynamic { Some(pk.time_s) } else { None };
-    let out = Outcome {
-        mode: if dynamic { "dynamic" } else { "static" }.into(),
-        bridge: model.bridge.name.clone(),
-        verdict,
-        freeboard_utilisation: util,
-        freeboard_limit: limit,
-        freeboard_margin: limit - util,
-        governing_position_m: gov_x,
-        governing_time_s: gov_time,
-        verdict_reason,
-        self_weight_draft_m: p.self_weight_draft_m,
-        depth_m: depth,
-        max_deflection_m: rec_main.deflection().value,
-        max_deflection_position_m: model.nodes_x[rec_main.deflection().node],
-        max_deflection_time_s: t_of(&rec_main.deflection()),
-        static_max_deflection_m: smax_d,
-        daf_deflection: if dynamic {
-            ratio(dyn_rec.deflection().value, smax_d)
-        } else {
-            None
+    Ok(report::outcome(
+        p,
+        s,
+        &fb,
+        &dyn_rec,
+        &static_rec,
+        water.as_ref(),
+        report::Run {
+            time_step_s: time_step,
+            steps,
+            duration_s: duration,
+            histories,
+            placements,
+            max_vehicle_acceleration_ms2: max_acc,
+            min_contact_force_n: min_contact,
+            warnings,
         },
-        max_edge_deflection_m: rec_main.edge().value,
-        max_moment_knm: rec_main.moment().value / 1000.0,
-        max_moment_position_m: model.nodes_x[rec_main.moment().node],
-        max_moment_time_s: t_of(&rec_main.moment()),
-        static_max_moment_knm: smax_m,
-        daf_moment: if dynamic {
-            ratio(dyn_rec.moment().value / 1000.0, smax_m)
-        } else {
-            None
-        },
-        max_shear_kn: rec_main.shear() / 1000.0,
-        max_torsion_knm: rec_main.torsion() / 1000.0,
-        max_lateral_deflection_m: water.as_ref().map_or(0.0, |w| w.rec.max_deflection()),
-        max_lateral_moment_knm: water.as_ref().map_or(0.0, |w| w.rec.max_moment() / 1000.0),
-        max_lateral_shear_kn: water.as_ref().map_or(0.0, |w| w.rec.max_shear() / 1000.0),
-        lateral_envelope: water.as_ref().map(|w| {
-            let k = |v: &Vec<f64>| v.iter().map(|x| x / 1000.0).collect::<Vec<f64>>();
-            LateralEnvelope {
-                x_m: model.nodes_x.clone(),
-                deflection_min_m: w.rec.defl_min.clone(),
-                deflection_max_m: w.rec.defl_max.clone(),
-                moment_min_knm: k(&w.rec.m_min),
-                moment_max_knm: k(&w.rec.m_max),
-                shear_min_kn: k(&w.rec.v_min),
-                shear_max_kn: k(&w.rec.v_max),
-            }
-        }),
-        current: water.as_ref().map(|w| w.echo.clone()),
-        boats: water.as_ref().map(|w| w.boats.clone()).unwrap_or_default(),
-        frequencies_hz: p.frequencies.clone(),
-        damping: p.damping.clone(),
-        max_vehicle_acceleration_ms2: max_acc,
-        min_contact_force_kn: min_contact.map(|f| f / 1000.0),
-        speed_kmh: if dynamic {
-            Some(s.speed_ms * 3.6)
-        } else {
-            None
-        },
-        spacing_m: s.spacing_m,
-        eccentricity_m: s.eccentricity_m,
-        time_step_s: time_step,
-        steps,
-        duration_s: duration,
-        vehicles,
-        envelope: rec_main.envelope(model),
-        static_envelope: static_rec.envelope(model),
-        self_weight_deflection_m: (0..model.nodes_x.len())
-            .map(|i| model.node_value(&p.self_weight, i, super::element::dof::UY))
-            .collect(),
-        histories,
-        placements,
-        warnings,
-    };
-    Ok(out)
+    ))
 }
 
 fn dynamic_speed(s: &Scenario) -> f64 {
@@ -769,35 +470,5 @@ fn dynamic_speed(s: &Scenario) -> f64 {
         s.speed_ms
     } else {
         0.0
-    }
-}
-
-fn echo(v: &crate::scenario::Vehicle) -> VehicleEcho {
-    let (model, body, pitch) = match v.body {
-        Body::None => ("force", 0.0, None),
-        Body::Bounce { mass_kg } => ("sprung", mass_kg, None),
-        Body::Rigid {
-            mass_kg,
-            pitch_inertia_kgm2,
-        } => ("rigid", mass_kg, Some(pitch_inertia_kgm2 / 1000.0)),
-    };
-    VehicleEcho {
-        name: v.name.clone(),
-        vehicle_class: v.class_id.clone(),
-        model: model.into(),
-        total_mass_t: v.total_mass_kg() / 1000.0,
-        body_mass_t: body / 1000.0,
-        pitch_inertia_tm2: pitch,
-        axles: v
-            .axles
-            .iter()
-            .map(|a| AxleEcho {
-                offset_m: a.offset_m,
-                unsprung_mass_t: a.unsprung_mass_kg / 1000.0,
-                stiffness_kn_m: a.stiffness_n_m / 1000.0,
-                damping_kns_m: a.damping_ns_m / 1000.0,
-                static_load_kn: a.static_load_n / 1000.0,
-            })
-            .collect(),
     }
 }

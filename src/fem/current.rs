@@ -19,7 +19,7 @@
 use super::banded::SparseRow;
 use super::element::dof;
 use super::mesh::BridgeModel;
-use crate::scenario::{Boat, Current, Profile};
+use super::model::{Boat, Current, Profile};
 
 /// Velocity at a station across the channel [m/s].
 pub fn velocity_at(c: &Current, bridge_length: f64, x: f64) -> f64 {
@@ -179,6 +179,21 @@ impl CurrentLoads {
         }
         f
     }
+}
+
+/// Default form drag coefficient of the pontoon's submerged side. An assumption: the submerged
+/// part is a long flat box (8 m in the flow direction, 0.1–0.5 m deep), for which the flow
+/// reattaches along the bottom and rectangular-section drag falls from ≈ 2 (length/depth ≤ 1)
+/// to ≈ 1 (length/depth ≥ 4) in wind- and water-tunnel data (Nakaguchi et al. 1968; Hoerner,
+/// Fluid-Dynamic Drag, ch. 3). The thesis states no value.
+pub const DEFAULT_DRAG_COEFFICIENT: f64 = 1.0;
+/// Kinematic viscosity of fresh water at 15–20 °C [m²/s] (ITTC recommended value ≈ 1.1e-6 at
+/// 15 °C, 1.0e-6 at 20 °C), for the Reynolds number of the friction line.
+pub const WATER_KINEMATIC_VISCOSITY_M2_S: f64 = 1.0e-6;
+
+/// ITTC-1957 model–ship correlation line, C_F = 0.075 / (log10 Re − 2)².
+pub fn ittc57_friction(reynolds: f64) -> f64 {
+    0.075 / (reynolds.log10() - 2.0).powi(2)
 }
 
 #[cfg(test)]

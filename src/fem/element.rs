@@ -232,6 +232,38 @@ pub fn mat_vec(m: &Mat12, v: &Vec12) -> Vec12 {
     o
 }
 
+/// Heave added-mass coefficient of a rectangular section of aspect ratio `b/d`, heaving normal
+/// to the side `b` (DNV-RP-C205, Appendix A, Table A-1, "rectangle"; C_A is referred to
+/// π(b/2)² per metre). Linear interpolation between the tabulated ratios; beyond b/d = 10 the
+/// value goes linearly in d/b to the flat plate's 1.0. A square gives 1.51; the thesis section
+/// (b/d = 8.13/1.12 = 7.26) gives 1.18.
+pub fn added_mass_coefficient_for(b_over_d: f64) -> f64 {
+    const TABLE: [(f64, f64); 7] = [
+        (0.1, 2.23),
+        (0.2, 1.98),
+        (0.5, 1.70),
+        (1.0, 1.51),
+        (2.0, 1.36),
+        (5.0, 1.21),
+        (10.0, 1.14),
+    ];
+    if !b_over_d.is_finite() || b_over_d <= TABLE[0].0 {
+        return TABLE[0].1;
+    }
+    if b_over_d >= 10.0 {
+        // Between b/d = 10 (1.14) and the flat plate (d/b = 0, 1.0), linear in d/b.
+        let r = 1.0 / b_over_d;
+        return 1.0 + (1.14 - 1.0) * r / 0.1;
+    }
+    for w in TABLE.windows(2) {
+        let ((x0, c0), (x1, c1)) = (w[0], w[1]);
+        if b_over_d <= x1 {
+            return c0 + (b_over_d - x0) / (x1 - x0) * (c1 - c0);
+        }
+    }
+    TABLE[6].1
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -336,5 +368,16 @@ mod tests {
         // Partition of unity in heave.
         let nm = point_shape(0.5, 0.37, 0.0);
         assert!((nm[dof::UY] + nm[dof::N2 + dof::UY] - 1.0).abs() < 1e-15);
+    }
+    /// DNV-RP-C205 Table A-1 points: a square section 1.51; b/d = 10 gives 1.14; the flat-plate
+    /// limit 1.0; the thesis section b/d = 8.13/1.12 lies between 5 (1.21) and 10 (1.14).
+    #[test]
+    fn added_mass_coefficient_follows_dnv_table() {
+        assert!((added_mass_coefficient_for(1.0) - 1.51).abs() < 1e-12);
+        assert!((added_mass_coefficient_for(10.0) - 1.14).abs() < 1e-12);
+        assert!((added_mass_coefficient_for(1e9) - 1.0).abs() < 1e-6);
+        let c = added_mass_coefficient_for(8.13 / 1.12);
+        assert!(c > 1.14 && c < 1.21, "{c}");
+        assert!((c - 1.2).abs() < 0.03, "about 1.2: {c}");
     }
 }

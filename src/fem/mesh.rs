@@ -11,7 +11,7 @@
 
 use super::banded::SymBanded;
 use super::element::{self, Hinge, Mat12, Section, Vec12, WaterTerms, dof};
-use crate::scenario::{Analysis, Bridge, G};
+use super::model::{Analysis, Bridge, G};
 
 /// The three independent DOF blocks.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]

@@ -4,6 +4,8 @@
 //! out; progress and cancellation come in through [`Control`].
 //!
 //! Layout (model → analysis → recorder, as in OpenSees):
+//! - [`model`]: the solver's input — `Scenario`, `Bridge`, `Vehicle`, current, analysis
+//!   settings (SI); the request layer builds it, `fem` imports nothing from that layer.
 //! - [`element`]: the 12-DOF frame element, hinge condensation, water terms.
 //! - [`mesh`]: pontoon layout → nodes, elements, DOF blocks, banded global matrices.
 //! - [`banded`]: symmetric banded storage and Cholesky.
@@ -13,7 +15,12 @@
 //! - [`vehicle`]: vehicle DOFs, axle placement and the coupling terms.
 //! - [`newmark`]: the coupled Newmark stepper (knows nothing of pontoons).
 //! - [`recorder`]: envelopes, histories, internal forces.
+//! - [`verdict`]: one crossing's freeboard verdict (draft + edge deflection against the limit).
 //! - [`result`]: the result contract.
+//!
+//! `analysis` drives a crossing (`prepare`, `assess_prepared`); beside it `statics` (the
+//! quasi-static twin), `water` (the current's coupling and the boats) and `report` (unit
+//! shaping into the [`Outcome`]).
 
 // Numerical kernels index several arrays in lock-step, as the equations do.
 #![allow(clippy::needless_range_loop)]
@@ -24,14 +31,20 @@ pub mod current;
 pub mod element;
 pub mod mesh;
 pub mod modal;
+pub mod model;
 pub mod newmark;
 pub mod recorder;
 pub mod result;
 pub mod vehicle;
 
 mod analysis;
+mod report;
+mod statics;
+pub mod verdict;
+mod water;
 
 pub use analysis::{PreparedBridge, assess, assess_prepared, prepare};
+pub use model::Scenario;
 pub use result::{Outcome, Verdict};
 
 use std::sync::atomic::{AtomicBool, Ordering};

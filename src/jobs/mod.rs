@@ -22,8 +22,9 @@ use tokio::task::JoinHandle;
 use tracing::{Instrument, error, info, info_span, warn};
 
 use crate::config::Config;
-use crate::fem::{self, Control, Outcome, SolveError};
-use crate::scenario::{BridgeSpec, ScenarioRequest};
+use crate::fem::{Control, SolveError};
+use crate::plan::Solved;
+use crate::request::{BridgeSpec, ScenarioRequest};
 use crate::store::{ClaimedJob, Completed, Lease, Status, Store, timestamp};
 
 /// Live counters of the pool, shown by `GET /v1/ready`.
@@ -155,7 +156,7 @@ fn lease_until(config: &Config) -> String {
 
 /// How a solve ended, seen from the worker.
 enum Ending {
-    Solved(Vec<Outcome>),
+    Solved(Solved),
     Cancelled,
     Failed(String),
 }
@@ -246,7 +247,7 @@ impl Worker {
             .remove(&job.id);
 
         let ending = match joined {
-            Ok(Ok(outcomes)) => Ending::Solved(outcomes),
+            Ok(Ok(solved)) => Ending::Solved(solved),
             Ok(Err(SolveError::Cancelled)) => Ending::Cancelled,
             Ok(Err(SolveError::Numerical(m))) => Ending::Failed(format!("solver failed: {m}")),
             Err(e) => {
@@ -260,11 +261,11 @@ impl Worker {
         }
         let now = timestamp(Utc::now());
         match ending {
-            Ending::Solved(outcomes) => {
+            Ending::Solved(solved) => {
                 let permit_id = format!("pmt-{}", uuid::Uuid::new_v4().simple());
                 let c = plan::completion(
                     &plan,
-                    &outcomes,
+                    &solved,
                     &job.id,
                     permit_id,
                     Utc::now(),
@@ -333,40 +334,19 @@ fn parse_plan(job: &ClaimedJob) -> Result<plan::Plan, String> {
     plan::plan(&req, &lookup).map_err(|e| e.to_string())
 }
 
-/// Solve every case of a plan on one prepared bridge. Blocking: call on a blocking thread.
+/// Solve a plan (the planner's bounding cases and refinement on one prepared bridge).
+/// Blocking: call on a blocking thread.
 pub fn solve(
     plan: &plan::Plan,
     cancel: &AtomicBool,
     progress: &AtomicU64,
-) -> Result<Vec<Outcome>, SolveError> {
-    let first = plan.requested();
-    let prepared = fem::prepare(&first.bridge, &first.analysis)?;
-    let weights: Vec<f64> = plan
-        .cases
-        .iter()
-        .map(|(c, _)| crate::permit::case_weight(c))
-        .collect();
-    let total: f64 = weights.iter().sum();
-    let mut done = 0.0;
-    let mut out = Vec::with_capacity(plan.cases.len());
-    for (i, (_, scenario)) in plan.cases.iter().enumerate() {
-        debug_assert_eq!(scenario.bridge, first.bridge);
-        let w = weights[i];
-        let report = move |f: f64| {
-            let p = ((done + f * w) / total).clamp(0.0, 1.0);
-            progress.store(p.to_bits(), Ordering::Relaxed);
-        };
-        let ctl = Control {
-            progress: Some(&report),
-            cancel: Some(cancel),
-        };
-        if cancel.load(Ordering::SeqCst) {
-            return Err(SolveError::Cancelled);
-        }
-        out.push(fem::assess_prepared(&prepared, scenario, &ctl)?);
-        done += w;
-    }
-    Ok(out)
+) -> Result<Solved, SolveError> {
+    let report = |p: f64| progress.store(p.clamp(0.0, 1.0).to_bits(), Ordering::Relaxed);
+    let ctl = Control {
+        progress: Some(&report),
+        cancel: Some(cancel),
+    };
+    crate::plan::execute(plan, &ctl)
 }
 
 #[allow(clippy::too_many_arguments)]

@@ -1,0 +1,76 @@
+//! The quasi-static twin of a crossing: the column's static axle loads placed on the bridge
+//! and solved through K⁻¹ (with lift-off's active set when the hull rises out of the water).
+
+use super::analysis::PreparedBridge;
+use super::buoyancy::LiftOff;
+use super::mesh::BridgeModel;
+use super::newmark::Contact;
+use super::recorder::{self, ElementLoad};
+use super::vehicle::Column;
+
+pub(super) struct Loads {
+    pub contacts: Vec<Contact>,
+    pub dyn_loads: Vec<ElementLoad>,
+    pub static_loads: Vec<ElementLoad>,
+}
+
+impl Loads {
+    pub fn new(n_axles: usize) -> Self {
+        Self {
+            contacts: Vec::with_capacity(n_axles),
+            dyn_loads: Vec::with_capacity(n_axles),
+            static_loads: Vec::with_capacity(n_axles),
+        }
+    }
+    /// Place the column with its leading axle at `x_lead`: contacts and static element loads.
+    pub fn place(&mut self, model: &BridgeModel, column: &Column, x_lead: f64, ecc: f64) {
+        self.contacts.clear();
+        self.static_loads.clear();
+        for (j, ax) in column.axles.iter().enumerate() {
+            let x = x_lead - ax.behind_lead_m;
+            if let Some(l) = recorder::element_load(model, x, ecc, ax.p_static) {
+                let row = recorder::block_row(model, l.element, &l.shape);
+                self.contacts.push(Contact { axle: j, row });
+                self.static_loads.push(l);
+            }
+        }
+    }
+
+    /// The static response with lift-off: the linear answer of [`solve_static`](Self::solve_static),
+    /// then, if part of the hull rose out of the water, the active-set solve without its buoyancy.
+    pub fn solve_static_lifting(
+        &mut self,
+        p: &PreparedBridge,
+        column: &Column,
+        lift: &mut LiftOff,
+        f: &mut [f64],
+        u: &mut [f64],
+    ) {
+        self.solve_static(p, column, u);
+        if lift.update(&p.model, &p.self_weight, u) {
+            f.fill(0.0);
+            for ct in &self.contacts {
+                ct.row.axpy(-column.axles[ct.axle].p_static, f);
+            }
+            lift.static_solve(&p.model, &p.model.vt.k, &p.self_weight, f, u);
+        }
+    }
+
+    /// The static response to the placed axles' static loads, into `u` (linear buoyancy).
+    pub fn solve_static(&mut self, p: &PreparedBridge, column: &Column, u: &mut [f64]) {
+        u.fill(0.0);
+        match &p.k_inv {
+            Some(inv) => {
+                for ct in &self.contacts {
+                    inv.apply_add(&ct.row, -column.axles[ct.axle].p_static, u);
+                }
+            }
+            None => {
+                for ct in &self.contacts {
+                    ct.row.axpy(-column.axles[ct.axle].p_static, u);
+                }
+                p.k_factor.solve_in_place(u);
+            }
+        }
+    }
+}

@@ -1,0 +1,135 @@
+//! The freeboard verdict of one crossing (thesis §4): the model's self-weight draft (its
+//! largest value anywhere) plus the largest downward deflection at either deck edge over the
+//! crossing, dynamic or static, over the depth, against the freeboard fraction. Adding the two
+//! maxima even where they occur at different nodes is conservative: it is never below the
+//! node-by-node total draft. Outside the model's validity no GO is given.
+//!
+//! Which of several crossings governs a request is the planner's rule, not this module's.
+
+use super::recorder::Peak;
+use super::result::Verdict;
+
+/// One crossing's freeboard check.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Freeboard {
+    pub verdict: Verdict,
+    pub utilisation: f64,
+    pub limit: f64,
+    pub governing_node: usize,
+    pub governing_time_s: Option<f64>,
+    /// The edge deflection that governs [m].
+    pub edge_m: f64,
+    pub reason: String,
+}
+
+/// Why the crossing lies outside the model's validity: an axle that would leave the deck
+/// lands with an impact the model cannot predict. `min_contact_n`: the least contact force.
+pub fn outside_validity(min_contact_n: Option<f64>) -> Option<String> {
+    match min_contact_n {
+        Some(f) if f < 0.0 => Some(format!(
+            "an axle would lose contact with the deck (minimum contact force {:.1} kN); the model assumes contact",
+            f / 1000.0
+        )),
+        _ => None,
+    }
+}
+
+/// The freeboard verdict. `edge_dynamic` is `None` for a static analysis.
+pub fn freeboard(
+    draft_m: f64,
+    depth_m: f64,
+    limit: f64,
+    edge_dynamic: Option<Peak>,
+    edge_static: Peak,
+    invalid: Option<&str>,
+    nodes_x: &[f64],
+) -> Freeboard {
+    let dynamic = edge_dynamic.is_some();
+    let (edge, node, time) = match edge_dynamic {
+        Some(d) if d.value >= edge_static.value => (d.value, d.node, Some(d.time_s)),
+        _ => (
+            edge_static.value,
+            edge_static.node,
+            dynamic.then_some(edge_static.time_s),
+        ),
+    };
+    let utilisation = (draft_m + edge) / depth_m;
+    let verdict = if utilisation <= limit && utilisation.is_finite() && invalid.is_none() {
+        Verdict::Go
+    } else {
+        Verdict::NoGo
+    };
+    let mut reason = format!(
+        "self-weight draft {:.3} m + deck-edge deflection {:.3} m (at {:.1} m{}) = {:.1}% of the {:.2} m depth; the limit is {:.0}%",
+        draft_m,
+        edge,
+        nodes_x[node],
+        time.map_or(String::new(), |t| format!(", t = {t:.2} s")),
+        utilisation * 100.0,
+        depth_m,
+        limit * 100.0
+    );
+    if let Some(why) = invalid {
+        reason = format!("NO-GO outside the model's validity: {why}; {reason}");
+    }
+    Freeboard {
+        verdict,
+        utilisation,
+        limit,
+        governing_node: node,
+        governing_time_s: time,
+        edge_m: edge,
+        reason,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn peak(value: f64, node: usize, time_s: f64) -> Peak {
+        Peak {
+            value,
+            node,
+            time_s,
+        }
+    }
+
+    /// (0.1 + 0.7) / 1.0 = 0.8 sits on an 80 % limit: GO; a hair more is NO-GO; the larger of
+    /// the dynamic and static edge deflections governs; a lost contact is NO-GO at any value.
+    #[test]
+    fn utilisation_is_draft_plus_edge_over_depth() {
+        let x = [0.0, 1.0, 2.0];
+        let f = freeboard(
+            0.1,
+            1.0,
+            0.8,
+            Some(peak(0.7, 1, 3.0)),
+            peak(0.5, 2, 4.0),
+            None,
+            &x,
+        );
+        assert_eq!(f.verdict, Verdict::Go);
+        assert!((f.utilisation - 0.8).abs() < 1e-15);
+        assert_eq!((f.governing_node, f.governing_time_s), (1, Some(3.0)));
+        let f = freeboard(
+            0.1,
+            1.0,
+            0.8,
+            Some(peak(0.5, 1, 3.0)),
+            peak(0.71, 2, 4.0),
+            None,
+            &x,
+        );
+        assert_eq!(f.verdict, Verdict::NoGo);
+        assert_eq!((f.governing_node, f.governing_time_s), (2, Some(4.0)));
+        let f = freeboard(0.1, 1.0, 0.8, None, peak(0.2, 0, 0.0), None, &x);
+        assert_eq!((f.verdict, f.governing_time_s), (Verdict::Go, None));
+        let why = outside_validity(Some(-13_700.0)).unwrap();
+        assert!(why.contains("-13.7 kN"));
+        let f = freeboard(0.1, 1.0, 0.8, None, peak(0.2, 0, 0.0), Some(&why), &x);
+        assert_eq!(f.verdict, Verdict::NoGo);
+        assert!(f.reason.starts_with("NO-GO outside the model's validity"));
+        assert!(outside_validity(Some(1.0)).is_none() && outside_validity(None).is_none());
+    }
+}

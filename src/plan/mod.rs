@@ -1,0 +1,415 @@
+//! The planner: the one place that decides which crossings a verdict solves and which of them
+//! governs. `pontoon assess`, the job service (`POST /v1/assessments`) and the coming capacity
+//! studies all call it, so a request gets the same cases, the same governing case, the same
+//! verdict and the same warnings whichever way it comes in.
+//!
+//! Data flows one way: request → [`plan`] (validation and the crossing condition's rules via
+//! `resolve`, then the bounding cases of [`cases`]) → [`execute`] (solve the bounding cases on
+//! one prepared bridge, then [`refine`] around every local maximum along the speed axis) →
+//! [`governing`] (the single worst-case rule) → [`summary`] (the stored and printed shape).
+//!
+//! Hooks for what comes next: a capacity study plans many requests on one bridge and reuses
+//! [`execute_prepared`]; a model-uncertainty choice (e.g. added mass kept/removed on a dry hull)
+//! becomes another axis of cases, and [`governing`] already takes the worse of any set.
+
+pub mod cases;
+pub mod refine;
+pub mod summary;
+
+use serde::Serialize;
+
+use crate::conditions::{Applied, Condition};
+use crate::fem::model::{Mode, Scenario};
+use crate::fem::{self, Control, Outcome, PreparedBridge, SolveError, Verdict};
+use crate::request::{BridgeSpec, ConvoySpec, FieldError, ScenarioRequest, ValidationErrors};
+use cases::{Case, TOLERANCE, bounding_cases, convoy_count};
+
+pub use summary::{CaseSummary, Summary, summarise};
+
+/// A validated request and every bounding case its verdict solves.
+#[derive(Debug, Clone)]
+pub struct Plan {
+    /// The request with any crossing condition made explicit ([`explicit_request`]).
+    pub request: ScenarioRequest,
+    /// The crossing condition it is assessed under.
+    pub condition: Option<Condition>,
+    /// What the condition filled in and its warnings (`None` without a condition).
+    pub applied: Option<Applied>,
+    /// The bounding cases, the requested crossing first, each with its resolved scenario.
+    pub cases: Vec<(Case, Scenario)>,
+}
+
+/// Validate `request` against the built-in presets and plan its cases.
+pub fn plan(request: &ScenarioRequest) -> Result<Plan, ValidationErrors> {
+    plan_with(request, &|name| crate::presets::bridge(name))
+}
+
+/// Validate `request` (named bridges resolved by `lookup`) and every case it implies.
+pub fn plan_with(
+    request: &ScenarioRequest,
+    lookup: &dyn Fn(&str) -> Option<BridgeSpec>,
+) -> Result<Plan, ValidationErrors> {
+    // Condition rules first (they refuse what a condition forbids), then the explicit request.
+    let resolved = request.resolve_with(lookup)?;
+    if resolved.condition.is_some() && request.verify_envelope == Some(false) {
+        // A condition is a promise about every lateral position and speed it allows.
+        return Err(ValidationErrors::single(
+            "verify_envelope",
+            "must not be false with a `condition`: a condition is assessed over every speed and lateral position it allows",
+        ));
+    }
+    let explicit = explicit_request(request, &resolved);
+    let mut cases = Vec::new();
+    for case in bounding_cases(&explicit) {
+        let s = case
+            .request
+            .validate_with(lookup)
+            .map_err(|e| ValidationErrors {
+                errors: e
+                    .errors
+                    .into_iter()
+                    .map(|f| FieldError {
+                        field: f.field,
+                        message: format!("in bounding case \"{}\": {}", case.label, f.message),
+                    })
+                    .collect(),
+            })?;
+        cases.push((case, s));
+    }
+    Ok(Plan {
+        request: explicit,
+        condition: resolved.condition,
+        applied: resolved.applied,
+        cases,
+    })
+}
+
+/// The request with its crossing condition (if any) replaced by the explicit values the
+/// condition resolved to — speed, clear spacing and the largest lateral offset the roadway allows
+/// (its mirror is a bounding case anyway) — so that bounding cases can vary them freely. The
+/// condition's rules were checked on the original request.
+pub fn explicit_request(
+    req: &ScenarioRequest,
+    resolved: &crate::resolve::Resolved,
+) -> ScenarioRequest {
+    if resolved.condition.is_none() {
+        return req.clone();
+    }
+    let s = &resolved.scenario;
+    let e = resolved
+        .eccentricities_m
+        .iter()
+        .copied()
+        .fold(0.0, |m: f64, x| if x.abs() > m.abs() { x } else { m });
+    ScenarioRequest {
+        condition: None,
+        speed_kmh: (s.mode == Mode::Dynamic).then_some(s.speed_ms * 3.6),
+        eccentricity_m: Some(e),
+        convoy: Some(ConvoySpec {
+            count: convoy_count(req),
+            spacing_m: Some(s.spacing_m),
+        }),
+        ..req.clone()
+    }
+}
+
+/// Bounding cases that differ only in speed, sorted by speed (indices into `Plan::cases`).
+/// Empty unless the plan verifies a speed grid.
+fn lines(plan: &Plan) -> Vec<Vec<usize>> {
+    let verified = cases::verifies_envelope(&plan.request)
+        && plan.request.mode == Mode::Dynamic
+        && plan.cases.len() > 1;
+    if !verified {
+        return Vec::new();
+    }
+    let mut out: Vec<Vec<usize>> = Vec::new();
+    for (i, (c, _)) in plan.cases.iter().enumerate() {
+        let same = |j: &usize| {
+            let d = &plan.cases[*j].0;
+            (d.eccentricity_m - c.eccentricity_m).abs() <= TOLERANCE
+                && d.convoy_count == c.convoy_count
+                && d.with_current == c.with_current
+        };
+        match out.iter_mut().find(|l| same(&l[0])) {
+            Some(l) => l.push(i),
+            None => out.push(vec![i]),
+        }
+    }
+    let speed = |i: &usize| plan.cases[*i].0.speed_kmh.unwrap_or(0.0);
+    for l in &mut out {
+        l.sort_by(|a, b| speed(a).total_cmp(&speed(b)));
+    }
+    out
+}
+
+impl Plan {
+    /// The requested crossing's scenario.
+    pub fn requested(&self) -> &Scenario {
+        &self.cases[0].1
+    }
+
+    /// The most refinement solves [`execute`] can add to the bounding cases (known before
+    /// anything is solved, so a job's cost can be bounded before it is queued).
+    pub fn max_refinement_solves(&self) -> usize {
+        lines(self)
+            .iter()
+            .map(|l| {
+                let s = |i: usize| self.cases[i].0.speed_kmh.unwrap_or(0.0);
+                refine::max_solves(l.len(), s(l[l.len() - 1]) - s(l[0]))
+            })
+            .sum()
+    }
+
+    /// Bounding cases plus the most refinement solves: every solve this plan can cost.
+    pub fn max_solves(&self) -> usize {
+        self.cases.len() + self.max_refinement_solves()
+    }
+}
+
+/// Relative cost of a case (simulated seconds ∝ 1 / speed), for progress weighting.
+pub fn case_weight(case: &Case) -> f64 {
+    match case.speed_kmh {
+        Some(v) if v > 0.0 => 1.0 / v,
+        _ => 1.0,
+    }
+}
+
+/// The case that governs: any NO-GO beats every GO, then the highest freeboard utilisation
+/// (a non-finite utilisation counts as the worst); ties go to the lower index. The one
+/// worst-case rule of the project.
+pub fn governing(outcomes: &[&Outcome]) -> Option<usize> {
+    let rank = |o: &Outcome| {
+        (
+            o.verdict == Verdict::NoGo,
+            refine::key(o.freeboard_utilisation),
+        )
+    };
+    let mut best: Option<usize> = None;
+    for (i, o) in outcomes.iter().enumerate() {
+        match best {
+            None => best = Some(i),
+            Some(b) => {
+                let (nb, ub) = rank(outcomes[b]);
+                let (ni, ui) = rank(o);
+                if (ni && !nb) || (ni == nb && ui > ub) {
+                    best = Some(i);
+                }
+            }
+        }
+    }
+    best
+}
+
+/// Whether `a` governs over `b` by [`governing`] (`b` is the earlier case: ties keep it).
+pub fn is_worse(a: &Outcome, b: &Outcome) -> bool {
+    governing(&[b, a]) == Some(1)
+}
+
+/// One solved case.
+#[derive(Debug, Clone, Serialize)]
+pub struct SolvedCase {
+    pub case: Case,
+    /// Clear spacing the case was solved with [m].
+    pub spacing_m: f64,
+    pub outcome: Outcome,
+}
+
+/// Every case a plan solved: the bounding cases (in plan order), then the refinement solves.
+#[derive(Debug, Clone, Serialize)]
+pub struct Solved {
+    pub cases: Vec<SolvedCase>,
+    /// How many of `cases` are bounding cases (the rest are refinement solves).
+    pub bounding: usize,
+    /// Index of the governing case in `cases`.
+    pub governing: usize,
+    /// The bound the refinement stayed within ([`Plan::max_refinement_solves`]).
+    pub max_refinement_solves: usize,
+}
+
+impl Solved {
+    pub fn governing(&self) -> &SolvedCase {
+        &self.cases[self.governing]
+    }
+}
+
+/// Prepare the bridge once and solve the plan.
+pub fn execute(plan: &Plan, ctl: &Control) -> Result<Solved, SolveError> {
+    let first = plan.requested();
+    let prepared = fem::prepare(&first.bridge, &first.analysis)?;
+    execute_prepared(plan, &prepared, ctl)
+}
+
+/// Share of the progress bar the bounding cases take; refinement fills the rest.
+const BOUNDING_PROGRESS: f64 = 0.85;
+
+/// Solve the bounding cases on a prepared bridge, then refine every line of speeds around its
+/// local maxima ([`refine`]), and pick the governing case. Blocking.
+pub fn execute_prepared(
+    plan: &Plan,
+    prepared: &PreparedBridge,
+    ctl: &Control,
+) -> Result<Solved, SolveError> {
+    let weights: Vec<f64> = plan.cases.iter().map(|(c, _)| case_weight(c)).collect();
+    let total: f64 = weights.iter().sum();
+    let lines = lines(plan);
+    let share = if lines.is_empty() {
+        1.0
+    } else {
+        BOUNDING_PROGRESS
+    };
+    let mut done = 0.0;
+    let mut out: Vec<SolvedCase> = Vec::with_capacity(plan.max_solves());
+    for (i, (case, scenario)) in plan.cases.iter().enumerate() {
+        debug_assert_eq!(scenario.bridge, plan.requested().bridge);
+        let w = weights[i];
+        let report = |f: f64| ctl.report(share * (done + f * w) / total);
+        let sub = Control {
+            progress: ctl
+                .progress
+                .is_some()
+                .then_some(&report as &(dyn Fn(f64) + Sync)),
+            cancel: ctl.cancel,
+        };
+        if ctl.cancelled() {
+            return Err(SolveError::Cancelled);
+        }
+        let outcome = fem::assess_prepared(prepared, scenario, &sub)?;
+        out.push(SolvedCase {
+            case: case.clone(),
+            spacing_m: scenario.spacing_m,
+            outcome,
+        });
+        done += w;
+    }
+    let bounding = out.len();
+
+    // Refinement along the speed axis, line by line.
+    let planned: Vec<(usize, (f64, f64))> = lines
+        .iter()
+        .enumerate()
+        .flat_map(|(li, l)| {
+            let points: Vec<(f64, f64)> = l
+                .iter()
+                .map(|&i| {
+                    (
+                        plan.cases[i].0.speed_kmh.unwrap_or(0.0),
+                        out[i].outcome.freeboard_utilisation,
+                    )
+                })
+                .collect();
+            refine::brackets(&points).into_iter().map(move |b| (li, b))
+        })
+        .collect();
+    let expected: usize = planned
+        .iter()
+        .map(|(_, (lo, hi))| refine::evaluations(hi - lo, refine::SPEED_TOLERANCE_KMH))
+        .sum::<usize>()
+        .max(1);
+    let max_refinement_solves = plan.max_refinement_solves();
+    for (li, (lo, hi)) in planned {
+        let template = lines[li][0];
+        let (tcase, tscen) = &plan.cases[template];
+        let mut suffix = Vec::new();
+        if (tcase.eccentricity_m - plan.cases[0].0.eccentricity_m).abs() > TOLERANCE {
+            suffix.push(format!("mirrored eccentricity {} m", tcase.eccentricity_m));
+        }
+        if tcase.convoy_count != plan.cases[0].0.convoy_count {
+            suffix.push("single vehicle".to_string());
+        }
+        if !tcase.with_current && plan.cases[0].0.with_current {
+            suffix.push("still water".to_string());
+        }
+        refine::golden_max(lo, hi, refine::SPEED_TOLERANCE_KMH, |v| {
+            if ctl.cancelled() {
+                return Err(SolveError::Cancelled);
+            }
+            assert!(
+                out.len() < bounding + max_refinement_solves,
+                "refinement stays within its bound"
+            );
+            let scenario = Scenario {
+                speed_ms: v / 3.6,
+                ..tscen.clone()
+            };
+            let mut label = vec![format!("{v} km/h (refined)")];
+            label.extend(suffix.iter().cloned());
+            let case = Case {
+                index: out.len(),
+                label: label.join(", "),
+                requested: false,
+                speed_kmh: Some(v),
+                request: ScenarioRequest {
+                    speed_kmh: Some(v),
+                    ..tcase.request.clone()
+                },
+                ..tcase.clone()
+            };
+            let k = (out.len() - bounding) as f64;
+            let report =
+                |f: f64| ctl.report(share + (1.0 - share) * ((k + f) / expected as f64).min(1.0));
+            let sub = Control {
+                progress: ctl
+                    .progress
+                    .is_some()
+                    .then_some(&report as &(dyn Fn(f64) + Sync)),
+                cancel: ctl.cancel,
+            };
+            let outcome = fem::assess_prepared(prepared, &scenario, &sub)?;
+            let u = outcome.freeboard_utilisation;
+            out.push(SolvedCase {
+                case,
+                spacing_m: scenario.spacing_m,
+                outcome,
+            });
+            Ok(u)
+        })?;
+    }
+    ctl.report(1.0);
+    let refs: Vec<&Outcome> = out.iter().map(|c| &c.outcome).collect();
+    let governing = governing(&refs).expect("at least one case");
+    Ok(Solved {
+        cases: out,
+        bounding,
+        governing,
+        max_refinement_solves,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::request::parse_request;
+
+    fn req(extra: &str) -> ScenarioRequest {
+        parse_request(&format!(
+            r#"{{"bridge": "ribbon-84-hinged-steel", "vehicles": [{{"vehicle_class": "MLC70T"}}] {extra}}}"#
+        ))
+        .unwrap()
+    }
+
+    /// A caution crossing solves the 2.5 km/h grid up to its 12.9 km/h cap on the centre line
+    /// (TM 5-5420-209-12 via mlc-vehicles.md), not the cap alone.
+    #[test]
+    fn a_condition_plans_the_grid_up_to_its_cap() {
+        let p = plan(&req(r#", "condition": "caution""#)).unwrap();
+        let speeds: Vec<f64> = p.cases.iter().map(|c| c.0.speed_kmh.unwrap()).collect();
+        assert_eq!(speeds.len(), 6);
+        assert!((speeds[0] - 12.9).abs() < 1e-9);
+        assert_eq!(&speeds[1..], &[2.5, 5.0, 7.5, 10.0, 12.5]);
+        assert!(p.cases.iter().all(|c| c.0.eccentricity_m == 0.0));
+        // One line of 6 speeds over 2.5–12.9 km/h: ⌈6/2⌉ maxima × evaluations(10.4 km/h).
+        assert_eq!(
+            p.max_refinement_solves(),
+            3 * refine::evaluations(12.9 - 2.5, refine::SPEED_TOLERANCE_KMH)
+        );
+        assert_eq!(p.max_solves(), 6 + p.max_refinement_solves());
+        let one = plan(&req(r#", "speed_kmh": 10, "verify_envelope": false"#)).unwrap();
+        assert_eq!((one.cases.len(), one.max_refinement_solves()), (1, 0));
+        assert!(
+            plan(&req(
+                r#", "condition": "caution", "verify_envelope": false"#
+            ))
+            .is_err()
+        );
+    }
+}

@@ -1,0 +1,322 @@
+//! The crossing request as users send it (the `assess` command's file and the body of
+//! `POST /v1/assessments`): serde types with `deny_unknown_fields`, units in every field name,
+//! and parsing that reports type errors with their JSON path.
+//!
+//! Validation and resolution into the solver's model are in `resolve`; this module only
+//! describes what may be sent.
+
+use serde::{Deserialize, Serialize};
+
+use crate::catalogue::ClassRef;
+use crate::conditions::Condition;
+use crate::fem::model::{Mode, Profile};
+
+pub use crate::conditions::DEFAULT_SPACING_M;
+/// Largest accepted speed [km/h].
+pub const MAX_SPEED_KMH: f64 = 120.0;
+
+/// One invalid field: a JSON path and what is allowed there.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FieldError {
+    pub field: String,
+    pub message: String,
+}
+
+/// Every problem found in a request.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, thiserror::Error)]
+#[error("invalid scenario: {}", .errors.iter().map(|e| format!("{}: {}", e.field, e.message)).collect::<Vec<_>>().join("; "))]
+pub struct ValidationErrors {
+    pub errors: Vec<FieldError>,
+}
+
+impl ValidationErrors {
+    pub fn single(field: impl Into<String>, message: impl Into<String>) -> Self {
+        Self {
+            errors: vec![FieldError {
+                field: field.into(),
+                message: message.into(),
+            }],
+        }
+    }
+}
+
+/// Parse a request from JSON text, reporting type errors with their JSON path.
+pub fn parse_request(text: &str) -> Result<ScenarioRequest, ValidationErrors> {
+    let de = &mut serde_json::Deserializer::from_str(text);
+    serde_path_to_error::deserialize(de).map_err(|e| {
+        let path = e.path().to_string();
+        let field = if path == "." { String::new() } else { path };
+        ValidationErrors::single(field, e.inner().to_string())
+    })
+}
+
+/// Parse a request from an already-decoded JSON value.
+pub fn request_from_value(value: serde_json::Value) -> Result<ScenarioRequest, ValidationErrors> {
+    serde_path_to_error::deserialize(value).map_err(|e| {
+        let path = e.path().to_string();
+        let field = if path == "." { String::new() } else { path };
+        ValidationErrors::single(field, e.inner().to_string())
+    })
+}
+
+// ---------------------------------------------------------------------------------------------
+// Request types (what users send)
+// ---------------------------------------------------------------------------------------------
+
+/// The crossing request as sent by a user or planning tool.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioRequest {
+    /// A preset name, a registered bridge id, or an inline bridge.
+    pub bridge: BridgeRef,
+    /// The vehicles in driving order (the first enters first).
+    #[serde(default)]
+    pub vehicles: Vec<VehicleSpec>,
+    /// Repeats the vehicle list `count` times with `spacing_m` clear gap between vehicles.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub convoy: Option<ConvoySpec>,
+    /// Constant crossing speed (dynamic mode).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub speed_kmh: Option<f64>,
+    /// Lateral offset of the vehicles' centre line from the bridge axis (+ towards +z);
+    /// 0 when omitted. A `condition` sets it itself (see [`crate::conditions`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub eccentricity_m: Option<f64>,
+    /// Crossing condition (`normal`, `caution`, `risk`): fills and checks speed, spacing and
+    /// lateral placement (see [`crate::conditions`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub condition: Option<Condition>,
+    #[serde(default)]
+    pub mode: Mode,
+    /// Static mode: positions of the leading axle to evaluate.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vehicle_positions_m: Option<Vec<f64>>,
+    #[serde(default)]
+    pub analysis: AnalysisSpec,
+    #[serde(default)]
+    pub limits: LimitsSpec,
+    /// Water current across the bridge (thesis §3.11, Appendix A).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub current: Option<CurrentSpec>,
+    /// Supporting boats pushing the bridge upstream.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub boats: Option<Vec<BoatSpec>>,
+    /// Replace the boats' forces by those that minimise the peak lateral bending moment under
+    /// the current (static, self-weight draft); the boats' positions stay as given.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub optimise_boat_forces: Option<bool>,
+    /// Service only: also solve the cases that bound the permit (default true).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub verify_envelope: Option<bool>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CurrentSpec {
+    /// Maximum velocity, at mid-channel.
+    pub velocity_ms: f64,
+    #[serde(default)]
+    pub profile: Profile,
+    /// Channel width, centred on the bridge's mid-span (default: the bridge length, banks at the shores).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub channel_width_m: Option<f64>,
+    /// Form drag coefficient on the submerged projected area (default 1.0, see docs/scenario.md).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub drag_coefficient: Option<f64>,
+    /// Skin-friction coefficient on the wetted bottom (default: ITTC-57 line at the maximum velocity).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub friction_coefficient: Option<f64>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BoatSpec {
+    /// Along the bridge from the entry shore (snapped to the nearest node).
+    pub position_m: f64,
+    /// Upstream push; may be omitted with `optimise_boat_forces`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub force_kn: Option<f64>,
+}
+
+/// A bridge given by name (preset or registered id) or inline.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum BridgeRef {
+    Named(String),
+    Inline(Box<BridgeSpec>),
+}
+
+/// An inline bridge description.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BridgeSpec {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pontoon_count: Option<usize>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pontoon_length_m: Option<f64>,
+    /// A plain beam instead of pontoons (verification examples).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub length_m: Option<f64>,
+    /// Bays of N rigidly joined pontoons with hinges between bays.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hinge_every: Option<usize>,
+    /// Explicit hinge positions measured from the entry shore.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hinge_positions_m: Option<Vec<f64>>,
+    pub width_m: f64,
+    pub depth_m: f64,
+    pub section: SectionSpec,
+    pub material: MaterialSpec,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mass_per_length_kg_m: Option<f64>,
+    #[serde(default)]
+    pub water: WaterSpec,
+    /// Width of the roadway between the curbs (default: the deck width `width_m`); limits
+    /// off-centre driving under crossing conditions.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub roadway_width_m: Option<f64>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SectionSpec {
+    pub area_m2: f64,
+    /// Second moment of area for vertical bending (about z).
+    pub iz_m4: f64,
+    /// Second moment of area for lateral bending (about y).
+    pub iy_m4: f64,
+    /// Torsion constant.
+    pub j_m4: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum MaterialSpec {
+    Named(String),
+    Custom {
+        e_pa: f64,
+        g_pa: f64,
+        density_kg_m3: f64,
+    },
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum WaterSpec {
+    /// `"none"`: no buoyancy and no added mass (non-floating verification examples).
+    Named(String),
+    Props {
+        #[serde(default = "default_water_density")]
+        density_kg_m3: f64,
+    },
+}
+
+fn default_water_density() -> f64 {
+    1000.0
+}
+
+impl Default for WaterSpec {
+    fn default() -> Self {
+        WaterSpec::Props {
+            density_kg_m3: default_water_density(),
+        }
+    }
+}
+
+/// A vehicle as described in a request. Which fields apply depends on `model`:
+/// `force` (`mass_t`), `sprung` (`sprung_mass_t`, `unsprung_mass_t`, `stiffness_kn_m`,
+/// `damping_kns_m`), `rigid` (`body_mass_t`, `pitch_inertia_tm2`, `axles`), or no model with
+/// `mass_t`, `axle_count`, `axle_spacing_m` (filled with documented defaults). Or, instead of a
+/// model, a `vehicle_class` from [`crate::catalogue`] (with optional `mass_t`,
+/// `body_frequency_hz`, `suspension_damping_ratio`). `width_m` applies to every kind.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VehicleSpec {
+    /// A STANAG 2021 hypothetical vehicle: `"MLC70T"` or `{"mlc": 70, "kind": "tracked"}`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vehicle_class: Option<ClassRef>,
+    /// Overall width [m] (crossing conditions: how far off-centre it can drive).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub width_m: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub model: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mass_t: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sprung_mass_t: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub unsprung_mass_t: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stiffness_kn_m: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub damping_kns_m: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub body_mass_t: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pitch_inertia_tm2: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub axles: Option<Vec<AxleSpec>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub axle_count: Option<usize>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub axle_spacing_m: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub body_frequency_hz: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub suspension_damping_ratio: Option<f64>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AxleSpec {
+    /// Distance from the centre of mass, positive forward (towards the far shore).
+    pub offset_m: f64,
+    #[serde(default)]
+    pub unsprung_mass_t: f64,
+    pub stiffness_kn_m: f64,
+    #[serde(default)]
+    pub damping_kns_m: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ConvoySpec {
+    #[serde(default = "one")]
+    pub count: usize,
+    /// Clear gap from the last axle of one vehicle to the first axle of the next
+    /// (default 30.5 m, or the `condition`'s spacing).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub spacing_m: Option<f64>,
+}
+
+fn one() -> usize {
+    1
+}
+
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AnalysisSpec {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub element_length_m: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub time_step_s: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tail_s: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub added_mass_coefficient: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub added_inertia_coefficient: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub damping_ratio: Option<f64>,
+}
+
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LimitsSpec {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub freeboard_fraction: Option<f64>,
+}
