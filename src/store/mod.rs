@@ -190,7 +190,7 @@ pub struct PermitRecord {
     pub coverage_json: String,
     pub issued_at: String,
     pub valid_until: String,
-    /// Signature, solver version and revocation ([`crate::signing`]).
+    /// Signature, solver version and revocation (see the `signing` module).
     #[sqlx(flatten)]
     pub seal: PermitSeal,
 }
