@@ -166,16 +166,16 @@ async fn sigkill_mid_run_then_restart_completes_every_job_once() {
     let c = client_with(&key);
     let mut p = serve(&db, &log).await;
     let mut ids = Vec::new();
+    let mut second_slow = slow_request();
+    second_slow["speed_kmh"] = json!(15);
+    second_slow["verify_envelope"] = json!(false);
     let bodies = [
         slow_request(),
         beam_request(4.0),
-        slow_request(),
+        second_slow,
         beam_request(6.0),
     ];
-    for (i, mut b) in bodies.into_iter().enumerate() {
-        if i == 2 {
-            b["speed_kmh"] = json!(25);
-        }
+    for b in bodies {
         let (st, v, _) = split(
             c.post(format!("{}/v1/assessments", p.base))
                 .json(&b)
@@ -221,9 +221,13 @@ async fn sigkill_mid_run_then_restart_completes_every_job_once() {
         .fetch_one(&db)
         .await
         .unwrap();
+        // The planned cases plus those the planner added when refining around peaks.
+        let refined = v["summary"]["refined_cases"]
+            .as_array()
+            .map_or(0, |a| a.len() as i64);
         assert_eq!(
             results,
-            v["case_count"].as_i64().unwrap(),
+            v["case_count"].as_i64().unwrap() + refined,
             "results of {id}"
         );
         let go = v["summary"]["verdict"] == "GO";
@@ -346,4 +350,47 @@ async fn sigterm_hands_work_back_and_backup_runs_alongside() {
         .unwrap();
     assert_eq!(ok, "ok");
     db.close().await;
+}
+
+#[test]
+fn keys_cli_creates_lists_and_revokes() {
+    let (_d, db, _) = dir();
+    let run = |args: &[&str]| {
+        let out = Command::new(BIN)
+            .args(args)
+            .env("PONTOON_DATABASE_URL", db_url(&db))
+            .output()
+            .unwrap();
+        (
+            out.status.code(),
+            String::from_utf8_lossy(&out.stdout).into_owned(),
+            String::from_utf8_lossy(&out.stderr).into_owned(),
+        )
+    };
+    let (code, token, err) = run(&["keys", "create", "--role", "planner", "--name", "ops 1"]);
+    assert_eq!(code, Some(0), "{err}");
+    let token = token.trim();
+    assert!(token.starts_with("pnt_") && token.len() == 47, "{token}");
+    let id = err
+        .split_whitespace()
+        .find(|w| w.starts_with("key-"))
+        .unwrap()
+        .to_string();
+    let (code, list, _) = run(&["keys", "list"]);
+    assert_eq!(code, Some(0));
+    assert!(
+        list.contains(&id) && list.contains("planner") && list.contains("ops 1"),
+        "{list}"
+    );
+    assert!(!list.contains(token), "the list never shows a token");
+    let (code, _, err) = run(&["keys", "create", "--role", "admin", "--name", "x"]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("--role"), "{err}");
+    let (code, _, err) = run(&["keys", "revoke", &id]);
+    assert_eq!(code, Some(0), "{err}");
+    let (code, _, _) = run(&["keys", "revoke", "key-nonexistent"]);
+    assert_eq!(code, Some(2));
+    let (_, list, _) = run(&["keys", "list"]);
+    let line = list.lines().find(|l| l.contains(&id)).unwrap();
+    assert!(!line.contains(" - "), "revoked_at shown: {line}");
 }

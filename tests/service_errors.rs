@@ -175,8 +175,10 @@ async fn idempotency_keys() {
     // A retry while the first request is still in flight: 409.
     let db = s.db().await;
     sqlx::query(
+        // Idempotency keys are per API key: reserve it for the test client's key.
         "INSERT INTO idempotency_keys (principal, key, request_hash, state, created_at) \
-         VALUES ('', 'key-3', ?, 'in_flight', '2100-01-01T00:00:00.000000Z')",
+         SELECT id, 'key-3', ?, 'in_flight', '2100-01-01T00:00:00.000000Z' FROM api_keys \
+         WHERE name = 'test approver'",
     )
     .bind(pontoon::permit::short_hash(
         beam_request(8.0).to_string().as_bytes(),
