@@ -542,7 +542,7 @@ components:
         spacing_m: {type: number}
         current_ms: {type: number}
         verify_envelope: {type: boolean}
-        case_count: {type: integer}
+        case_count: {type: integer, description: "The bounding cases; refinement between grid speeds adds summary.refinement.solves more (at most refinement.max_solves)."}
         request: {$ref: '#/components/schemas/ScenarioRequest'}
         error: {type: [string, 'null']}
         summary: {oneOf: [{$ref: '#/components/schemas/Summary'}, {type: 'null'}]}

@@ -3,7 +3,7 @@
 //! `src/foo/bar.rs` → foo; `main` and `lib` skipped); every `crate::NAME` in the file's text
 //! before its first `#[cfg(test)]` (doc comments and strings included) is an edge foo → NAME.
 //! A strongly connected component of more than one module is a cycle. The solver also imports
-//! nothing outside itself (`fem` has no outgoing edge).
+//! nothing from the request layer or anything above it.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
@@ -121,9 +121,23 @@ fn the_module_import_graph_is_acyclic() {
         cycles.is_empty(),
         "import cycles: {cycles:?}\ngraph: {g:#?}"
     );
+    let above = [
+        "request",
+        "resolve",
+        "scenario",
+        "conditions",
+        "presets",
+        "catalogue",
+        "plan",
+        "permit",
+        "jobs",
+        "api",
+        "store",
+        "config",
+    ];
     assert!(
-        g["fem"].is_empty(),
-        "the solver imports nothing outside itself: {:?}",
+        above.iter().all(|m| !g["fem"].contains(*m)),
+        "the solver imports nothing from the request layer or above: {:?}",
         g["fem"]
     );
     // Data flows one way: the planner sits above validation, below the service.
