@@ -238,17 +238,7 @@ pub fn assess_prepared(
                     torque,
                     k as f64,
                 );
-                placements.push(Placement {
-                    leading_axle_m: x,
-                    max_deflection_m: one.deflection().value,
-                    max_deflection_position_m: model.nodes_x[one.deflection().node],
-                    max_moment_knm: one.moment().value / 1000.0,
-                    max_moment_position_m: model.nodes_x[one.moment().node],
-                    max_edge_deflection_m: one.edge().value,
-                    x_m: model.nodes_x.clone(),
-                    deflection_m: one.defl_min.clone(),
-                    moment_knm: one.m_min.iter().map(|m| m / 1000.0).collect(),
-                });
+                placements.push(report::placement(p, x, &one));
                 if ctl.cancelled() {
                     return Err(SolveError::Cancelled);
                 }

@@ -87,8 +87,8 @@ pub(super) fn outcome(
                 shear_max_kn: k(&w.rec.v_max),
             }
         }),
-        current: water.map(|w| w.echo.clone()),
-        boats: water.map(|w| w.boats.clone()).unwrap_or_default(),
+        current: water.map(|w| current_echo(p, w)),
+        boats: water.map(boat_echoes).unwrap_or_default(),
         frequencies_hz: p.frequencies.clone(),
         damping: p.damping.clone(),
         max_vehicle_acceleration_ms2: run.max_vehicle_acceleration_ms2,
@@ -112,6 +112,48 @@ pub(super) fn outcome(
         histories: run.histories,
         placements: run.placements,
         warnings: run.warnings,
+    }
+}
+
+fn current_echo(p: &PreparedBridge, w: &Water) -> CurrentEcho {
+    let c = &w.current;
+    CurrentEcho {
+        velocity_ms: c.velocity_ms,
+        profile: format!("{:?}", c.profile).to_lowercase(),
+        channel_width_m: c.channel_width_m,
+        drag_coefficient: c.drag_coefficient,
+        friction_coefficient: c.friction_coefficient,
+        friction_from_reynolds: c.friction_from_reynolds,
+        x_m: p.model.nodes_x.clone(),
+        velocity_profile_ms: w.dynamic.node_velocity.clone(),
+    }
+}
+
+fn boat_echoes(w: &Water) -> Vec<BoatEcho> {
+    w.boats
+        .iter()
+        .map(|(b, at)| BoatEcho {
+            position_m: b.position_m,
+            applied_at_m: *at,
+            force_kn: b.force_n / 1000.0,
+            optimised: w.optimised,
+        })
+        .collect()
+}
+
+/// One static placement's response, in the contract's units.
+pub(super) fn placement(p: &PreparedBridge, leading_axle_m: f64, one: &Recorder) -> Placement {
+    let x = &p.model.nodes_x;
+    Placement {
+        leading_axle_m,
+        max_deflection_m: one.deflection().value,
+        max_deflection_position_m: x[one.deflection().node],
+        max_moment_knm: one.moment().value / 1000.0,
+        max_moment_position_m: x[one.moment().node],
+        max_edge_deflection_m: one.edge().value,
+        x_m: x.clone(),
+        deflection_m: one.defl_min.clone(),
+        moment_knm: one.m_min.iter().map(|m| m / 1000.0).collect(),
     }
 }
 

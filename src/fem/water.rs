@@ -5,7 +5,6 @@ use super::analysis::PreparedBridge;
 use super::current::CurrentLoads;
 use super::model::{Boat, Current};
 use super::recorder::LateralRecorder;
-use super::result::{BoatEcho, CurrentEcho};
 
 /// The current's loads and the lateral response, beside the vertical crossing.
 pub(super) struct Water {
@@ -17,8 +16,12 @@ pub(super) struct Water {
     pub f_tor: Vec<f64>,
     pub u_lat: Vec<f64>,
     pub rec: LateralRecorder,
-    pub echo: CurrentEcho,
-    pub boats: Vec<BoatEcho>,
+    /// The current as modelled (SI; `report` shapes its echo).
+    pub current: Current,
+    /// The boats as applied, with the node position each force acts at [m].
+    pub boats: Vec<(Boat, f64)>,
+    /// Whether the boats' forces came from the optimiser.
+    pub optimised: bool,
 }
 
 impl Water {
@@ -30,24 +33,9 @@ impl Water {
             .map(|b| {
                 let node = ((b.position_m / model.element_length).round() as usize)
                     .min(model.nodes_x.len() - 1);
-                BoatEcho {
-                    position_m: b.position_m,
-                    applied_at_m: model.nodes_x[node],
-                    force_kn: b.force_n / 1000.0,
-                    optimised,
-                }
+                (*b, model.nodes_x[node])
             })
             .collect();
-        let echo = CurrentEcho {
-            velocity_ms: current.velocity_ms,
-            profile: format!("{:?}", current.profile).to_lowercase(),
-            channel_width_m: current.channel_width_m,
-            drag_coefficient: current.drag_coefficient,
-            friction_coefficient: current.friction_coefficient,
-            friction_from_reynolds: current.friction_from_reynolds,
-            x_m: model.nodes_x.clone(),
-            velocity_profile_ms: loads.node_velocity.clone(),
-        };
         Self {
             statics: loads.clone(),
             dynamic: loads,
@@ -55,8 +43,9 @@ impl Water {
             f_tor: vec![0.0; model.vt.n()],
             u_lat: vec![0.0; model.lateral.n()],
             rec: LateralRecorder::new(model),
-            echo,
+            current: *current,
             boats,
+            optimised,
         }
     }
 
