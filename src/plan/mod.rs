@@ -8,9 +8,11 @@
 //! one prepared bridge, then [`refine`] around every local maximum along the speed axis) →
 //! [`governing`] (the single worst-case rule) → [`summary`] (the stored and printed shape).
 //!
-//! Hooks for what comes next: a capacity study plans many requests on one bridge and reuses
-//! [`execute_prepared`]; a model-uncertainty choice (e.g. added mass kept/removed on a dry hull)
-//! becomes another axis of cases, and [`governing`] already takes the worse of any set.
+//! Hooks for what comes next: a capacity study plans many requests on one bridge, bounds its cost
+//! with [`Plan::max_solves`] and reuses [`execute_prepared`]; a model-uncertainty choice (issue
+//! 10: added mass kept or removed on a dry hull) becomes one more attribute of [`cases::Case`]
+//! and one more line of cases — [`governing`] already makes any NO-GO govern (so a permit needs
+//! every choice GO), and the summary's `governing_case` names the choice that governed.
 
 pub mod cases;
 pub mod refine;
