@@ -150,16 +150,27 @@ impl Plan {
         &self.cases[0].1
     }
 
-    /// The most refinement solves [`execute`] can add to the bounding cases (known before
-    /// anything is solved, so a job's cost can be bounded before it is queued).
-    pub fn max_refinement_solves(&self) -> usize {
+    /// Per line of speeds: the index (into `cases`) of its slowest bounding case and the most
+    /// refinement solves the line can need. Every refinement solve of a line is at a speed
+    /// between its grid speeds, so it costs at most what the slowest case costs (its crossing
+    /// takes longest): a job's work is bounded before it is queued by Σ cost(case) · solves.
+    pub fn refinement_bound(&self) -> Vec<(usize, usize)> {
         lines(self)
             .iter()
             .map(|l| {
                 let s = |i: usize| self.cases[i].0.speed_kmh.unwrap_or(0.0);
-                refine::max_solves(l.len(), s(l[l.len() - 1]) - s(l[0]))
+                (
+                    l[0],
+                    refine::max_solves(l.len(), s(l[l.len() - 1]) - s(l[0])),
+                )
             })
-            .sum()
+            .collect()
+    }
+
+    /// The most refinement solves [`execute`] can add to the bounding cases (known before
+    /// anything is solved, so a job's cost can be bounded before it is queued).
+    pub fn max_refinement_solves(&self) -> usize {
+        self.refinement_bound().iter().map(|b| b.1).sum()
     }
 
     /// Bounding cases plus the most refinement solves: every solve this plan can cost.
@@ -405,6 +416,19 @@ mod tests {
             3 * refine::evaluations(12.9 - 2.5, refine::SPEED_TOLERANCE_KMH)
         );
         assert_eq!(p.max_solves(), 6 + p.max_refinement_solves());
+        // The bound is priced at the line's slowest case (2.5 km/h, index 1).
+        assert_eq!(p.refinement_bound(), vec![(1, p.max_refinement_solves())]);
+        // A convoy off the centre line: 4 lines (±e × convoy/single), each its own bound.
+        let c = plan(&req(
+            r#", "speed_kmh": 7, "eccentricity_m": 0.2, "convoy": {"count": 2, "spacing_m": 40}"#,
+        ))
+        .unwrap();
+        let b = c.refinement_bound();
+        assert_eq!(b.len(), 4);
+        for (i, n) in b {
+            assert_eq!(c.cases[i].0.speed_kmh, Some(2.5));
+            assert_eq!(n, 2 * refine::evaluations(4.5, refine::SPEED_TOLERANCE_KMH));
+        }
         let one = plan(&req(r#", "speed_kmh": 10, "verify_envelope": false"#)).unwrap();
         assert_eq!((one.cases.len(), one.max_refinement_solves()), (1, 0));
         assert!(
