@@ -16,6 +16,8 @@
 //! - [`jobs`]: the worker pool (claim, lease, heartbeat, solve) and upkeep.
 //! - [`api`]: the HTTP API (`pontoon serve`): routers, problem+json errors, OpenAPI.
 //! - [`config`]: the service's typed configuration.
+//! - [`auth`]: API keys, roles, the route policy, rate limits (pure; HTTP side in `api::auth`).
+//! - [`signing`]: Ed25519 signatures over permits and revocations; offline verification.
 //! - [`scenario`]: re-exports of the former module, for tools and tests.
 //!
 //! Data flows one way: request JSON → [`request::ScenarioRequest`] → [`resolve`] →
@@ -24,6 +26,7 @@
 //! (`tests/module_graph.rs`).
 
 pub mod api;
+pub mod auth;
 pub mod catalogue;
 pub mod conditions;
 pub mod config;
@@ -35,4 +38,5 @@ pub mod presets;
 pub mod request;
 pub mod resolve;
 pub mod scenario;
+pub mod signing;
 pub mod store;
