@@ -800,7 +800,7 @@ components:
         spacing_m: {type: number}
         current_ms: {type: number}
         verify_envelope: {type: boolean}
-        case_count: {type: integer}
+        case_count: {type: integer, description: "The bounding cases; refinement between grid speeds adds summary.refinement.solves more (at most refinement.max_solves)."}
         submitted_by: {type: [string, 'null'], description: The API key id that submitted it (its owner).}
         request: {$ref: '#/components/schemas/ScenarioRequest'}
         error: {type: [string, 'null']}
