@@ -143,6 +143,10 @@ pub struct FullBand {
     n: usize,
     bw: usize,
     rows: Vec<f64>,
+    /// The same entries by diagonal: `diags[k*n + i]` = A[i][i+k-b] (zero outside), so that
+    /// a block of consecutive rows multiplies as element-wise products of contiguous slices
+    /// (vectorised across rows; each row still sums its terms in the order k = 0..2b).
+    diags: Vec<f64>,
 }
 
 impl FullBand {
@@ -158,7 +162,18 @@ impl FullBand {
                 }
             }
         }
-        Self { n, bw: b, rows }
+        let mut diags = vec![0.0; n * w];
+        for i in 0..n {
+            for k in 0..w {
+                diags[k * n + i] = rows[i * w + k];
+            }
+        }
+        Self {
+            n,
+            bw: b,
+            rows,
+            diags,
+        }
     }
 
     /// y = s1·A1 x1 + s2·A2 x2 for two matrices of the same shape, in one pass.
@@ -212,7 +227,10 @@ impl FullBand {
         }
     }
 
-    /// Interior rows with fixed-size windows (W = 2b+1): unrolled, no bounds checks.
+    /// Interior rows with fixed-size windows (W = 2b+1), eight rows at a time by diagonals.
+    /// Every row's sum is formed in the same order as [`mul2_rows`](Self::mul2_rows) does
+    /// (k = 0..W, then s1·acc1 + s2·acc2), so the result is bitwise the same whichever path or
+    /// instruction set runs it.
     fn mul2_w<const W: usize>(
         a1: &FullBand,
         s1: f64,
@@ -228,19 +246,79 @@ impl FullBand {
             return Self::mul2_rows(a1, s1, x1, a2, s2, x2, y, 0..n);
         }
         Self::mul2_rows(a1, s1, x1, a2, s2, x2, y, 0..b);
-        for i in b..n - b {
-            let r1: &[f64; W] = a1.rows[i * W..(i + 1) * W].try_into().expect("row");
-            let r2: &[f64; W] = a2.rows[i * W..(i + 1) * W].try_into().expect("row");
-            let v1: &[f64; W] = x1[i - b..=i + b].try_into().expect("window");
-            let v2: &[f64; W] = x2[i - b..=i + b].try_into().expect("window");
-            let (mut acc1, mut acc2) = (0.0, 0.0);
-            for k in 0..W {
-                acc1 += r1[k] * v1[k];
-                acc2 += r2[k] * v2[k];
+        let end = b + (n - 2 * b) / BLOCK * BLOCK;
+        simd::dispatch(
+            #[inline(always)]
+            || {
+                for i0 in (b..end).step_by(BLOCK) {
+                    Self::mul2_block::<W>(a1, s1, x1, a2, s2, x2, y, i0);
+                }
+            },
+        );
+        Self::mul2_rows(a1, s1, x1, a2, s2, x2, y, end..n);
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn mul2_block<const W: usize>(
+        a1: &FullBand,
+        s1: f64,
+        x1: &[f64],
+        a2: &FullBand,
+        s2: f64,
+        x2: &[f64],
+        y: &mut [f64],
+        i0: usize,
+    ) {
+        let (n, b) = (a1.n, W / 2);
+        let (mut acc1, mut acc2) = ([0.0; BLOCK], [0.0; BLOCK]);
+        for k in 0..W {
+            let d1: &[f64; BLOCK] = a1.diags[k * n + i0..k * n + i0 + BLOCK]
+                .try_into()
+                .expect("diagonal");
+            let d2: &[f64; BLOCK] = a2.diags[k * n + i0..k * n + i0 + BLOCK]
+                .try_into()
+                .expect("diagonal");
+            let v1: &[f64; BLOCK] = x1[i0 + k - b..i0 + k - b + BLOCK]
+                .try_into()
+                .expect("window");
+            let v2: &[f64; BLOCK] = x2[i0 + k - b..i0 + k - b + BLOCK]
+                .try_into()
+                .expect("window");
+            for r in 0..BLOCK {
+                acc1[r] += d1[r] * v1[r];
+                acc2[r] += d2[r] * v2[r];
             }
-            y[i] = s1 * acc1 + s2 * acc2;
         }
-        Self::mul2_rows(a1, s1, x1, a2, s2, x2, y, n - b..n);
+        let out: &mut [f64; BLOCK] = (&mut y[i0..i0 + BLOCK]).try_into().expect("block");
+        for r in 0..BLOCK {
+            out[r] = s1 * acc1[r] + s2 * acc2[r];
+        }
+    }
+}
+
+/// Rows per block of [`FullBand`]'s product (two AVX registers).
+const BLOCK: usize = 8;
+
+/// Runtime choice of instruction set for the kernels whose loops vectorise across independent
+/// lanes (no reassociation, so results are bitwise the same on every path): AVX2 where the CPU
+/// has it, the baseline otherwise.
+mod simd {
+    #[inline(always)]
+    pub fn dispatch<F: FnMut()>(mut f: F) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2 (checked just above).
+            unsafe { avx2(&mut f) };
+            return;
+        }
+        f()
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn avx2<F: FnMut()>(f: &mut F) {
+        f()
     }
 }
 
@@ -252,6 +330,10 @@ pub struct BandedCholesky {
     l: Vec<f64>,
     /// 1 / L[i][i].
     dinv: Vec<f64>,
+    /// Column form of the forward pass: `fwd[i*(b+1) + k]` = L[i+k][i] / L[i][i].
+    fwd: Vec<f64>,
+    /// Row form of the backward pass: `bwd[i*(b+1) + k]` = L[i][i−k] / L[i][i].
+    bwd: Vec<f64>,
 }
 
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -285,8 +367,25 @@ impl BandedCholesky {
                 }
             }
         }
-        let dinv = (0..n).map(|i| 1.0 / l[i * w]).collect();
-        Ok(Self { n, bw: b, l, dinv })
+        let dinv: Vec<f64> = (0..n).map(|i| 1.0 / l[i * w]).collect();
+        let mut fwd = vec![0.0; n * w];
+        let mut bwd = vec![0.0; n * w];
+        for i in 0..n {
+            for k in 1..w {
+                if i + k < n {
+                    fwd[i * w + k] = l[(i + k) * w + k] * dinv[i];
+                }
+                bwd[i * w + k] = l[i * w + k] * dinv[i];
+            }
+        }
+        Ok(Self {
+            n,
+            bw: b,
+            l,
+            dinv,
+            fwd,
+            bwd,
+        })
     }
     pub fn n(&self) -> usize {
         self.n
@@ -295,7 +394,6 @@ impl BandedCholesky {
     pub fn solve_in_place(&self, x: &mut [f64]) {
         assert_eq!(x.len(), self.n);
         match self.bw {
-            0 => self.solve_w::<1>(x),
             1 => self.solve_w::<2>(x),
             3 => self.solve_w::<4>(x),
             5 => self.solve_w::<6>(x),
@@ -322,42 +420,49 @@ impl BandedCholesky {
         }
     }
 
+    /// Forward and backward substitution for half-bandwidth W−1, both in "axpy" form with the
+    /// pending right-hand sides of the next W−1 rows carried in registers: each row costs one
+    /// multiply–subtract on the critical path (the factor's columns are pre-divided by their
+    /// pivot, `fwd`/`bwd`), instead of a W−1-term dot product followed by the division.
     fn solve_w<const W: usize>(&self, x: &mut [f64]) {
         let b = W - 1;
         let n = self.n;
-        let head = b.min(n);
-        // Forward: L y = b.
-        for i in 0..head {
-            let row = &self.l[i * W..(i + 1) * W];
-            let s: f64 = (1..=i).map(|k| row[k] * x[i - k]).sum();
-            x[i] = (x[i] - s) * self.dinv[i];
+        if n == 0 {
+            return;
         }
-        for i in head..n {
-            let row: &[f64; W] = self.l[i * W..(i + 1) * W].try_into().expect("band row");
-            let xw: &mut [f64; W] = (&mut x[i - b..=i]).try_into().expect("window");
-            let mut s = 0.0;
+        // Forward: L y = r. pend[k] is row i+k's right-hand side less the terms of the rows
+        // solved so far; y[i] = pend[0] / L[i][i].
+        let mut pend = [0.0; W];
+        for k in 0..b {
+            pend[k] = if k < n { x[k] } else { 0.0 };
+        }
+        for i in 0..n {
+            let col: &[f64; W] = self.fwd[i * W..(i + 1) * W].try_into().expect("column");
+            let c = pend[0];
+            x[i] = c * self.dinv[i];
+            for k in 1..b {
+                pend[k - 1] = pend[k] - col[k] * c;
+            }
+            let next = if i + b < n { x[i + b] } else { 0.0 };
+            pend[b - 1] = next - col[b] * c;
+        }
+        // Backward: Lᵀ x = y. pend[k − 1] is the running value of L[i−k][i−k]·x[i−k]'s
+        // right-hand side (k = 1..=b) and `cur` that of row i.
+        for k in 1..=b {
+            pend[k - 1] = if n > k { x[n - 1 - k] } else { 0.0 };
+        }
+        let mut cur = x[n - 1];
+        for i in (0..n).rev() {
+            let row: &[f64; W] = self.bwd[i * W..(i + 1) * W].try_into().expect("band row");
+            x[i] = cur * self.dinv[i];
             for k in 1..W {
-                s += row[k] * xw[b - k];
+                pend[k - 1] -= row[k] * cur;
             }
-            xw[b] = (xw[b] - s) * self.dinv[i];
-        }
-        // Backward: Lᵀ x = y.
-        for i in (head..n).rev() {
-            let row: &[f64; W] = self.l[i * W..(i + 1) * W].try_into().expect("band row");
-            let xw: &mut [f64; W] = (&mut x[i - b..=i]).try_into().expect("window");
-            let xi = xw[b] * self.dinv[i];
-            xw[b] = xi;
-            for k in 1..W {
-                xw[b - k] -= row[k] * xi;
+            cur = pend[0];
+            for k in 0..b - 1 {
+                pend[k] = pend[k + 1];
             }
-        }
-        for i in (0..head).rev() {
-            let row = &self.l[i * W..(i + 1) * W];
-            let xi = x[i] * self.dinv[i];
-            x[i] = xi;
-            for k in 1..=i {
-                x[i - k] -= row[k] * xi;
-            }
+            pend[b - 1] = if i > b { x[i - 1 - b] } else { 0.0 };
         }
     }
 }
@@ -418,13 +523,27 @@ impl DenseInverse {
     }
     /// out += scale · A⁻¹ v (A⁻¹ is symmetric: row k is column k).
     pub fn apply_add(&self, v: &SparseRow, scale: f64, out: &mut [f64]) {
-        for k in 0..v.len {
-            let a = scale * v.val[k];
-            let row = &self.rows[v.idx[k] * self.n..(v.idx[k] + 1) * self.n];
-            for (o, r) in out.iter_mut().zip(row) {
-                *o += a * r;
-            }
+        simd::dispatch(
+            #[inline(always)]
+            || {
+                for k in 0..v.len {
+                    let a = scale * v.val[k];
+                    let row = &self.rows[v.idx[k] * self.n..(v.idx[k] + 1) * self.n];
+                    for (o, r) in out.iter_mut().zip(row) {
+                        *o += a * r;
+                    }
+                }
+            },
+        )
+    }
+    /// uᵀ A⁻¹ v for two sparse vectors.
+    pub fn bilinear(&self, u: &SparseRow, v: &SparseRow) -> f64 {
+        let mut s = 0.0;
+        for a in 0..u.len {
+            let row = &self.rows[u.idx[a] * self.n..(u.idx[a] + 1) * self.n];
+            s += u.val[a] * v.dot(row);
         }
+        s
     }
 }
 
@@ -491,31 +610,62 @@ mod tests {
 
     #[test]
     fn full_band_product_matches_symmetric_product() {
-        let n = 12;
-        let mut a = SymBanded::zeros(n, 3);
-        let mut b = SymBanded::zeros(n, 3);
-        for i in 0..n {
-            for k in 0..=3.min(i) {
-                a.add(i, i - k, 1.0 + (i * 7 + k) as f64 * 0.1);
-                b.add(i, i - k, 2.0 - (i + 3 * k) as f64 * 0.05);
+        // n = 12 stays on the row path; 40 and 37 take the 8-row diagonal blocks too.
+        for (n, bw) in [(12, 3), (40, 5), (37, 3)] {
+            let mut a = SymBanded::zeros(n, bw);
+            let mut b = SymBanded::zeros(n, bw);
+            for i in 0..n {
+                for k in 0..=bw.min(i) {
+                    a.add(i, i - k, 1.0 + (i * 7 + k) as f64 * 0.1);
+                    b.add(i, i - k, 2.0 - (i + 3 * k) as f64 * 0.05);
+                }
+            }
+            let x1: Vec<f64> = (0..n).map(|i| (i as f64 * 0.7).cos()).collect();
+            let x2: Vec<f64> = (0..n).map(|i| (i as f64 * 0.3).sin()).collect();
+            let (mut y1, mut y2, mut y) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+            a.mul_into(&x1, &mut y1);
+            b.mul_into(&x2, &mut y2);
+            FullBand::mul2_into(
+                &FullBand::new(&a),
+                0.5,
+                &x1,
+                &FullBand::new(&b),
+                -2.0,
+                &x2,
+                &mut y,
+            );
+            for i in 0..n {
+                assert!(
+                    (y[i] - (0.5 * y1[i] - 2.0 * y2[i])).abs() < 1e-12,
+                    "n {n} row {i}"
+                );
             }
         }
-        let x1: Vec<f64> = (0..n).map(|i| (i as f64 * 0.7).cos()).collect();
-        let x2: Vec<f64> = (0..n).map(|i| (i as f64 * 0.3).sin()).collect();
-        let (mut y1, mut y2, mut y) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-        a.mul_into(&x1, &mut y1);
-        b.mul_into(&x2, &mut y2);
-        FullBand::mul2_into(
-            &FullBand::new(&a),
-            0.5,
-            &x1,
-            &FullBand::new(&b),
-            -2.0,
-            &x2,
-            &mut y,
-        );
-        for i in 0..n {
-            assert!((y[i] - (0.5 * y1[i] - 2.0 * y2[i])).abs() < 1e-12);
+    }
+
+    /// The register-window substitution (bands 1, 3, 5) against the plain loops and the
+    /// residual, also for matrices shorter than their band.
+    #[test]
+    fn windowed_solve_matches_plain_substitution() {
+        for (n, b) in [(20, 5), (4, 5), (1, 5), (17, 3), (9, 1)] {
+            let mut a = SymBanded::zeros(n, b);
+            for i in 0..n {
+                a.add(i, i, 10.0 + (i % 3) as f64);
+                for k in 1..=b.min(i) {
+                    a.add(i, i - k, 1.0 / (1.0 + k as f64 + (i % 4) as f64));
+                }
+            }
+            let f = BandedCholesky::factor(&a).unwrap();
+            let rhs: Vec<f64> = (0..n).map(|i| (i as f64 * 0.9).cos() - 0.2).collect();
+            let (mut x, mut y) = (rhs.clone(), rhs.clone());
+            f.solve_in_place(&mut x);
+            f.solve_generic(&mut y);
+            let mut r = vec![0.0; n];
+            a.mul_into(&x, &mut r);
+            for i in 0..n {
+                assert!((x[i] - y[i]).abs() < 1e-14, "n {n} b {b} row {i}");
+                assert!((r[i] - rhs[i]).abs() < 1e-12, "n {n} b {b} residual {i}");
+            }
         }
     }
 

@@ -94,8 +94,8 @@ pub fn lowest_modes(kf: &BandedCholesky, m: &SymBanded, q: usize) -> Result<Vec<
     Err(ModalError::NoConvergence(300))
 }
 
-/// Ascending eigenpairs of Kr Q = Mr Q Λ with Qᵀ Mr Q = I.
-fn reduced_eigen(
+/// Ascending eigenpairs of Kr Q = Mr Q Λ with Qᵀ Mr Q = I (public for `benches/kernels.rs`).
+pub fn reduced_eigen(
     kr: &DMatrix<f64>,
     mr: &DMatrix<f64>,
 ) -> Result<(Vec<f64>, DMatrix<f64>), ModalError> {

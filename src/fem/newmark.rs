@@ -303,16 +303,14 @@ impl CoupledStepper {
         self.eff.solve_in_place(&mut y0);
         let m = contacts.len();
         if m > 0 {
-            // Z_j = A0⁻¹ N_j.
-            for (jj, ct) in contacts.iter().enumerate() {
-                let z = &mut self.z[jj];
-                z.fill(0.0);
-                match &self.eff_inv {
-                    Some(inv) => inv.apply_add(&ct.row, 1.0, z),
-                    None => {
-                        ct.row.axpy(1.0, z);
-                        self.eff.solve_in_place(z);
-                    }
+            // Z_j = A0⁻¹ N_j (formed only without the explicit inverse, which gives Uᵀ Z and
+            // the correction directly).
+            if self.eff_inv.is_none() {
+                for (jj, ct) in contacts.iter().enumerate() {
+                    let z = &mut self.z[jj];
+                    z.fill(0.0);
+                    ct.row.axpy(1.0, z);
+                    self.eff.solve_in_place(z);
                 }
             }
             // S over contacts.
@@ -341,7 +339,10 @@ impl CoupledStepper {
             for kk in 0..m {
                 // (Uᵀ Z)_{l,kk} = N_l · Z_kk
                 for l in 0..m {
-                    self.nd[l] = contacts[l].row.dot(&self.z[kk]);
+                    self.nd[l] = match &self.eff_inv {
+                        Some(inv) => inv.bilinear(&contacts[l].row, &contacts[kk].row),
+                        None => contacts[l].row.dot(&self.z[kk]),
+                    };
                 }
                 for jj in 0..m {
                     let mut s = if jj == kk { 1.0 } else { 0.0 };
@@ -355,8 +356,13 @@ impl CoupledStepper {
             for jj in 0..m {
                 let x = self.rhs[jj];
                 if x != 0.0 {
-                    for (a, b) in y0.iter_mut().zip(&self.z[jj]) {
-                        *a -= x * b;
+                    match &self.eff_inv {
+                        Some(inv) => inv.apply_add(&contacts[jj].row, -x, &mut y0),
+                        None => {
+                            for (a, b) in y0.iter_mut().zip(&self.z[jj]) {
+                                *a -= x * b;
+                            }
+                        }
                     }
                 }
             }

@@ -37,6 +37,16 @@ impl Default for Peak {
     }
 }
 
+/// `if v > m { m = v }` without a branch (NaN in `v` is ignored, as the comparison would).
+#[inline(always)]
+fn max(m: f64, v: f64) -> f64 {
+    if v > m { v } else { m }
+}
+#[inline(always)]
+fn min(m: f64, v: f64) -> f64 {
+    if v < m { v } else { m }
+}
+
 fn argmax(values: impl Iterator<Item = f64>, times: &[f64]) -> Peak {
     let mut p = Peak::default();
     for (i, v) in values.enumerate() {
@@ -160,6 +170,138 @@ pub struct Recorder {
     /// Block indices of each node's heave and roll DOFs (`usize::MAX`: constrained).
     node_idx: Vec<[usize; 2]>,
     pub forces: NodeForces,
+    /// Force-recovery rows, precomputed from the elements (see [`Recovery`]).
+    recovery: Recovery,
+}
+
+/// One element's force recovery, precomputed: its six VT indices into the padded displacement
+/// vector (constrained or released DOFs read the trailing zero) and the rows of k_vt that give
+/// the node values it contributes, already carrying the sign and the ½ of the nodal mean.
+#[derive(Debug, Clone)]
+struct ElementRecovery {
+    idx: [usize; 6],
+    /// Heave–pitch rows (over VT_LOCAL 0, 1, 3, 4): moment at node 1, moment at node 2,
+    /// shear right of node 1, shear left of node 2.
+    hp: [[f64; 4]; 4],
+    /// Roll rows (over VT_LOCAL 2, 5): torque right of node 1, torque left of node 2.
+    roll: [[f64; 2]; 2],
+    /// The same signs and weights for the element's own loads (f6 entries 1, 4, 0, 3, 2, 5).
+    w: [f64; 6],
+    length: f64,
+}
+
+/// Everything the per-step recovery needs, laid out for one pass over the elements.
+#[derive(Debug, Clone)]
+struct Recovery {
+    elements: Vec<ElementRecovery>,
+    /// `u` copied with one trailing zero (scratch).
+    padded: Vec<f64>,
+}
+
+impl Recovery {
+    fn new(model: &BridgeModel) -> Self {
+        let n = model.vt.n();
+        let nn = model.nodes_x.len();
+        let elements = model
+            .elements
+            .iter()
+            .enumerate()
+            .map(|(e, el)| {
+                let idx = el.vt_idx.map(|i| if i == usize::MAX { n } else { i });
+                // Node weights of the moment mean (a shore node has one element).
+                let w1 = if e == 0 { 1.0 } else { 0.5 };
+                let w2 = if e + 1 == nn - 1 { 1.0 } else { 0.5 };
+                // Sagging-positive moment M = EI v'': M(0) = −f_θz1 (f6[1]), M(L) = f_θz2 (f6[4]);
+                // V(0) = f_y1 (f6[0]), V(L) = −f_y2 (f6[3]); T(0) = −f_θx1 (f6[2]),
+                // T(L) = f_θx2 (f6[5]). Scaling by ±1 and ½ is exact in binary floating point.
+                let w = [-w1, w2, 1.0, -1.0, -1.0, 1.0];
+                let hp_row = |a: usize, s: f64| {
+                    let r = &el.k_vt[a];
+                    [s * r[0], s * r[1], s * r[3], s * r[4]]
+                };
+                let roll_row = |a: usize, s: f64| [s * el.k_vt[a][2], s * el.k_vt[a][5]];
+                ElementRecovery {
+                    idx,
+                    hp: [
+                        hp_row(1, w[0]),
+                        hp_row(4, w[1]),
+                        hp_row(0, w[2]),
+                        hp_row(3, w[3]),
+                    ],
+                    roll: [roll_row(2, w[4]), roll_row(5, w[5])],
+                    w,
+                    length: el.length,
+                }
+            })
+            .collect();
+        Self {
+            elements,
+            padded: vec![0.0; n + 1],
+        }
+    }
+
+    /// Node forces from `u` (the same quantities as [`NodeForces::compute_with_torque`], in
+    /// one pass over the elements and without zeroing anything: every entry is written).
+    fn compute(
+        &mut self,
+        f: &mut NodeForces,
+        u: &[f64],
+        loads: &[ElementLoad],
+        torque: Option<&[f64]>,
+    ) {
+        let n = self.padded.len() - 1;
+        self.padded[..n].copy_from_slice(u);
+        let x = &self.padded[..];
+        let ne = self.elements.len();
+        let nn = ne + 1;
+        let (moment, shear_left, shear_right, torsion_left, torsion_right) = (
+            &mut f.moment[..nn],
+            &mut f.shear_left[..nn],
+            &mut f.shear_right[..nn],
+            &mut f.torsion_left[..nn],
+            &mut f.torsion_right[..nn],
+        );
+        let mut carry = 0.0;
+        for (e, r) in self.elements.iter().enumerate() {
+            let i = &r.idx;
+            let d = [x[i[0]], x[i[1]], x[i[2]], x[i[3]], x[i[4]], x[i[5]]];
+            let hp = |row: &[f64; 4]| row[0] * d[0] + row[1] * d[1] + row[2] * d[3] + row[3] * d[4];
+            let m1 = hp(&r.hp[0]);
+            let m2 = hp(&r.hp[1]);
+            moment[e] = carry + m1;
+            carry = m2;
+            shear_right[e] = hp(&r.hp[2]);
+            shear_left[e + 1] = hp(&r.hp[3]);
+            let (mut t1, mut t2) = (
+                r.roll[0][0] * d[2] + r.roll[0][1] * d[5],
+                r.roll[1][0] * d[2] + r.roll[1][1] * d[5],
+            );
+            if let Some(t) = torque {
+                // f_eq = t·L/2 on both roll DOFs: f = k d − f_eq.
+                let q = t[e] * r.length / 2.0;
+                t1 -= r.w[4] * q;
+                t2 -= r.w[5] * q;
+            }
+            torsion_right[e] = t1;
+            torsion_left[e + 1] = t2;
+        }
+        f.moment[nn - 1] = carry;
+        for l in loads {
+            // f_eq = −F·N (a downward force); f = k d − f_eq.
+            let (e, r) = (l.element, &self.elements[l.element]);
+            let g = |a: usize| l.force_down_n * l.shape[VT_LOCAL[a]];
+            f.moment[e] += r.w[0] * g(1);
+            f.moment[e + 1] += r.w[1] * g(4);
+            f.shear_right[e] += r.w[2] * g(0);
+            f.shear_left[e + 1] += r.w[3] * g(3);
+            f.torsion_right[e] += r.w[4] * g(2);
+            f.torsion_left[e + 1] += r.w[5] * g(5);
+        }
+        f.shear_left[0] = f.shear_right[0];
+        f.torsion_left[0] = f.torsion_right[0];
+        f.shear_right[nn - 1] = f.shear_left[nn - 1];
+        f.torsion_right[nn - 1] = f.torsion_left[nn - 1];
+    }
 }
 
 impl Recorder {
@@ -194,6 +336,7 @@ impl Recorder {
             t_max: hi,
             node_idx,
             forces: NodeForces::new(n),
+            recovery: Recovery::new(model),
         }
     }
 
@@ -206,6 +349,84 @@ impl Recorder {
     /// As [`record`](Self::record) with the current's distributed torque per element.
     pub fn record_with_torque(
         &mut self,
+        _model: &BridgeModel,
+        u: &[f64],
+        loads: &[ElementLoad],
+        torque: Option<&[f64]>,
+        t: f64,
+    ) {
+        self.recovery.compute(&mut self.forces, u, loads, torque);
+        self.update_envelopes(u, t);
+    }
+
+    /// Fold this step's node values (in `self.forces`) and displacements into the envelopes.
+    fn update_envelopes(&mut self, u: &[f64], t: f64) {
+        let nn = self.node_idx.len();
+        let hw = self.half_width;
+        let f = &self.forces;
+        // Every array sliced to the node count once, so the loop indexes without checks.
+        let (moment, vl, vr, ql, qr) = (
+            &f.moment[..nn],
+            &f.shear_left[..nn],
+            &f.shear_right[..nn],
+            &f.torsion_left[..nn],
+            &f.torsion_right[..nn],
+        );
+        let node_idx = &self.node_idx[..nn];
+        let defl_min = &mut self.defl_min[..nn];
+        let defl_min_time = &mut self.defl_min_time[..nn];
+        let defl_max = &mut self.defl_max[..nn];
+        let edge_max = &mut self.edge_max[..nn];
+        let edge_time = &mut self.edge_time[..nn];
+        let up_max = &mut self.up_max[..nn];
+        let m_min = &mut self.m_min[..nn];
+        let m_max = &mut self.m_max[..nn];
+        let m_abs_time = &mut self.m_abs_time[..nn];
+        let v_min = &mut self.v_min[..nn];
+        let v_max = &mut self.v_max[..nn];
+        let t_min = &mut self.t_min[..nn];
+        let t_max = &mut self.t_max[..nn];
+        let at = |i: usize| if i == usize::MAX { 0.0 } else { u[i] };
+        for i in 0..nn {
+            let idx = node_idx[i];
+            let w = at(idx[0]);
+            let roll = at(idx[1]).abs() * hw;
+            if w < defl_min[i] {
+                defl_min[i] = w;
+                defl_min_time[i] = t;
+            }
+            defl_max[i] = max(defl_max[i], w);
+            let edge = roll - w;
+            if edge > edge_max[i] {
+                edge_max[i] = edge;
+                edge_time[i] = t;
+            }
+            up_max[i] = max(up_max[i], w + roll);
+            let m = moment[i];
+            if m < m_min[i] {
+                m_min[i] = m;
+                if -m >= m_max[i] {
+                    m_abs_time[i] = t;
+                }
+            }
+            if m > m_max[i] {
+                m_max[i] = m;
+                if m >= -m_min[i] {
+                    m_abs_time[i] = t;
+                }
+            }
+            v_min[i] = min(min(v_min[i], vl[i]), vr[i]);
+            v_max[i] = max(max(v_max[i], vl[i]), vr[i]);
+            t_min[i] = min(min(t_min[i], ql[i]), qr[i]);
+            t_max[i] = max(max(t_max[i], ql[i]), qr[i]);
+        }
+    }
+
+    /// The reference recording: [`NodeForces::compute_with_torque`] element by element, then
+    /// the envelopes. [`record_with_torque`](Self::record_with_torque) must agree with it.
+    #[cfg(test)]
+    fn record_reference(
+        &mut self,
         model: &BridgeModel,
         u: &[f64],
         loads: &[ElementLoad],
@@ -213,6 +434,11 @@ impl Recorder {
         t: f64,
     ) {
         self.forces.compute_with_torque(model, u, loads, torque);
+        self.update_envelopes_reference(u, t);
+    }
+
+    #[cfg(test)]
+    fn update_envelopes_reference(&mut self, u: &[f64], t: f64) {
         let f = &self.forces;
         let hw = self.half_width;
         let at = |i: usize| if i == usize::MAX { 0.0 } else { u[i] };
@@ -472,5 +698,88 @@ impl LateralRecorder {
     }
     pub fn max_shear(&self) -> f64 {
         Self::abs_max(&self.v_min, &self.v_max)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The one-pass recovery (precomputed rows, padded gather, loads and torque added
+    /// afterwards) against the element-by-element reference recovery [`NodeForces`], on the
+    /// hinged 84 m bridge (released rotations read the padded zero) under a travelling axle
+    /// pair, a modal oscillation and a varying current torque: every envelope agrees to 1e-9
+    /// of its largest magnitude and every recorded time is the same.
+    #[test]
+    fn one_pass_recovery_matches_reference_envelopes() {
+        let req = r#"{"bridge": "ribbon-84-hinged-steel",
+            "vehicles": [{"mass_t": 50, "axle_count": 2, "axle_spacing_m": 6}],
+            "speed_kmh": 15, "eccentricity_m": 0.4, "analysis": {"element_length_m": 1.0}}"#;
+        let s = crate::scenario::parse_request(req)
+            .unwrap()
+            .validate()
+            .unwrap();
+        let p = crate::fem::prepare(&s.bridge, &s.analysis).unwrap();
+        let model = &p.model;
+        assert!(
+            model
+                .elements
+                .iter()
+                .any(|e| e.vt_idx.contains(&usize::MAX)),
+            "the case must have released or constrained DOFs"
+        );
+        let (mut fast, mut exact) = (Recorder::new(model), Recorder::new(model));
+        let n = model.vt.n();
+        let mode = &p.vt_modes[0].0.shape;
+        let ne = model.elements.len();
+        let steps = 400;
+        for k in 0..=steps {
+            let t = k as f64 * 0.01;
+            let x = model.length() * k as f64 / steps as f64;
+            let mut loads = Vec::new();
+            let mut u = vec![0.0; n];
+            for (dx, f) in [(0.0, 2.4e5), (-6.0, 2.5e5)] {
+                if let Some(l) = element_load(model, x + dx, 0.4, f) {
+                    block_row(model, l.element, &l.shape).axpy(-f, &mut u);
+                    loads.push(l);
+                }
+            }
+            p.k_factor.solve_in_place(&mut u);
+            let a = 0.02 * (7.3 * t).sin();
+            for (ui, m) in u.iter_mut().zip(mode) {
+                *ui += a * m;
+            }
+            let torque: Vec<f64> = (0..ne)
+                .map(|e| 800.0 * (0.3 * e as f64 + 2.0 * t).cos())
+                .collect();
+            let tq = (k % 2 == 0).then_some(torque.as_slice());
+            fast.record_with_torque(model, &u, &loads, tq, t);
+            exact.record_reference(model, &u, &loads, tq, t);
+        }
+        let pairs: [(&str, &Vec<f64>, &Vec<f64>); 13] = [
+            ("defl_min", &fast.defl_min, &exact.defl_min),
+            ("defl_max", &fast.defl_max, &exact.defl_max),
+            ("edge_max", &fast.edge_max, &exact.edge_max),
+            ("up_max", &fast.up_max, &exact.up_max),
+            ("m_min", &fast.m_min, &exact.m_min),
+            ("m_max", &fast.m_max, &exact.m_max),
+            ("v_min", &fast.v_min, &exact.v_min),
+            ("v_max", &fast.v_max, &exact.v_max),
+            ("t_min", &fast.t_min, &exact.t_min),
+            ("t_max", &fast.t_max, &exact.t_max),
+            ("defl_min_time", &fast.defl_min_time, &exact.defl_min_time),
+            ("edge_time", &fast.edge_time, &exact.edge_time),
+            ("m_abs_time", &fast.m_abs_time, &exact.m_abs_time),
+        ];
+        for (name, a, b) in pairs {
+            let scale = b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            assert!(scale > 0.0, "{name}: the case must move it");
+            for (i, (x, y)) in a.iter().zip(b.iter()).enumerate() {
+                assert!(
+                    (x - y).abs() <= 1e-9 * scale,
+                    "{name} at node {i}: {x} vs reference {y}"
+                );
+            }
+        }
     }
 }
