@@ -368,7 +368,7 @@ components:
             required: [field, message]
             properties:
               field: {type: string, example: speed_kmh}
-              message: {type: string, example: 'must be > 0 and <= 120, got 300'}
+              message: {type: string, example: 'must be >= 1 and <= 120, got 300'}
     ScenarioRequest:
       type: object
       description: The crossing request (see docs/scenario.md for every field and its range).

@@ -26,6 +26,52 @@ pub struct Config {
     pub idempotency_ttl: Duration,
     /// `Retry-After` sent while a job is not finished [s].
     pub retry_after_s: u64,
+
+    // Limits on work and connections (see `crate::limits` and docs/service.md "Limits").
+    /// Wall time one job may solve before it is failed (`PONTOON_JOB_TIMEOUT`).
+    pub job_timeout: Duration,
+    /// Queued jobs beyond which submissions get 503 + `Retry-After` (`PONTOON_MAX_QUEUED`).
+    pub max_queued: u64,
+    /// `Retry-After` sent with a 503 for a full queue [s].
+    pub queue_full_retry_after_s: u64,
+    /// Time from when the server waits for a request (new or kept-alive connection) to the end
+    /// of its header (`PONTOON_HEADER_TIMEOUT`).
+    pub header_read_timeout: Duration,
+    /// Time to receive a request body (`PONTOON_BODY_TIMEOUT`).
+    pub body_read_timeout: Duration,
+    /// A connection with no bytes read or written for this long is closed (`PONTOON_IDLE_TIMEOUT`).
+    pub idle_timeout: Duration,
+    /// Open connections served at once; further ones wait in the listen backlog
+    /// (`PONTOON_MAX_CONNECTIONS`).
+    pub max_connections: usize,
+    /// How long finished jobs' results are kept (`PONTOON_RESULT_RETENTION`); a valid permit's
+    /// evidence is kept while the permit is valid.
+    pub result_retention: Duration,
+    /// Origins allowed by CORS (`PONTOON_CORS_ORIGINS`, comma-separated); empty: CORS off.
+    pub cors_origins: Vec<String>,
+    /// Host header values accepted besides the listening address and localhost
+    /// (`PONTOON_ALLOWED_HOSTS`, comma-separated host or host:port; `*` accepts any).
+    pub allowed_hosts: Vec<String>,
+    /// Tests only: called on the blocking thread before a job's solve. Not reachable from a
+    /// request or the environment; lets a test make a solve panic.
+    pub solve_hook: SolveHook,
+}
+
+/// A test hook run before each solve with the job id (see [`Config::solve_hook`]).
+#[derive(Clone, Default)]
+pub struct SolveHook(pub Option<std::sync::Arc<HookFn>>);
+
+/// The hook's signature: called with the job id.
+pub type HookFn = dyn Fn(&str) + Send + Sync;
+
+impl std::fmt::Debug for SolveHook {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(if self.0.is_some() {
+            "SolveHook(set)"
+        } else {
+            "SolveHook(none)"
+        })
+    }
 }
 
 impl Default for Config {
@@ -40,6 +86,17 @@ impl Default for Config {
             idle_poll: Duration::from_millis(500),
             idempotency_ttl: Duration::from_secs(24 * 3600),
             retry_after_s: 2,
+            job_timeout: Duration::from_secs(crate::limits::DEFAULT_JOB_TIMEOUT_S),
+            max_queued: crate::limits::DEFAULT_MAX_QUEUED,
+            queue_full_retry_after_s: 30,
+            header_read_timeout: Duration::from_secs(10),
+            body_read_timeout: Duration::from_secs(30),
+            idle_timeout: Duration::from_secs(60),
+            max_connections: 512,
+            result_retention: Duration::from_secs(30 * 86_400),
+            cors_origins: Vec::new(),
+            allowed_hosts: Vec::new(),
+            solve_hook: SolveHook::default(),
         }
     }
 }
@@ -72,6 +129,30 @@ impl Config {
         if self.permit_validity.is_zero() {
             return Err("permit validity must be positive".into());
         }
+        if self.job_timeout.is_zero() {
+            return Err("the job timeout must be positive".into());
+        }
+        if self.max_queued == 0 {
+            return Err("the queue-depth limit must be at least 1".into());
+        }
+        if self.max_connections == 0 || self.max_connections > 65_536 {
+            return Err(format!(
+                "max connections must be 1 to 65536, got {}",
+                self.max_connections
+            ));
+        }
+        if self.header_read_timeout.is_zero()
+            || self.body_read_timeout.is_zero()
+            || self.idle_timeout.is_zero()
+        {
+            return Err("header, body and idle timeouts must be positive".into());
+        }
+        if self.result_retention < Duration::from_secs(3600) {
+            return Err(format!(
+                "result retention must be at least 1h, got {:?}",
+                self.result_retention
+            ));
+        }
         if !self.database_url.starts_with("sqlite:") {
             return Err(format!(
                 "database url must start with sqlite: (the only adapter so far), got {:?}",
@@ -80,6 +161,15 @@ impl Config {
         }
         Ok(())
     }
+}
+
+/// A comma-separated list (environment), blanks dropped.
+pub fn parse_list(s: &str) -> Vec<String> {
+    s.split(',')
+        .map(str::trim)
+        .filter(|x| !x.is_empty())
+        .map(str::to_string)
+        .collect()
 }
 
 /// Parse durations like `72h`, `30m`, `45s`, `500ms` (flags and environment).

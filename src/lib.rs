@@ -11,6 +11,7 @@
 //! - [`jobs`]: the worker pool (claim, lease, heartbeat, solve) and upkeep.
 //! - [`api`]: the HTTP API (`pontoon serve`): routers, problem+json errors, OpenAPI.
 //! - [`config`]: the service's typed configuration.
+//! - [`limits`]: every limit on the work one request can cause; [`cost`]: a job's cost estimate.
 //!
 //! Data flows one way: request JSON → [`scenario::Scenario`] → [`fem::BridgeModel`](fem::mesh::BridgeModel)
 //! → coupled stepper → recorder → [`fem::Outcome`] (verdict included) → permit conditions → store.
@@ -19,8 +20,10 @@ pub mod api;
 pub mod catalogue;
 pub mod conditions;
 pub mod config;
+pub mod cost;
 pub mod fem;
 pub mod jobs;
+pub mod limits;
 pub mod permit;
 pub mod presets;
 pub mod scenario;

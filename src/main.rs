@@ -34,7 +34,7 @@ enum Command {
         json: bool,
     },
     /// Run the HTTP job service (API, durable SQLite queue, worker pool).
-    Serve(ServeArgs),
+    Serve(Box<ServeArgs>),
 }
 
 #[derive(clap::Args)]
@@ -61,6 +61,40 @@ struct ServeArgs {
     /// Log format.
     #[arg(long, env = "PONTOON_LOG_FORMAT", value_enum, default_value_t = LogFormat::Human)]
     log_format: LogFormat,
+    #[command(flatten)]
+    limits: LimitArgs,
+}
+
+/// Limits on work and connections (docs/service.md, "Limits").
+#[derive(clap::Args)]
+struct LimitArgs {
+    /// Wall time one job may solve before it is failed (e.g. 1h, 20m).
+    #[arg(long, env = "PONTOON_JOB_TIMEOUT", default_value = "1h", value_parser = pontoon::config::parse_duration)]
+    job_timeout: std::time::Duration,
+    /// Queued jobs beyond which submissions get 503 + Retry-After.
+    #[arg(long, env = "PONTOON_MAX_QUEUED", default_value_t = pontoon::limits::DEFAULT_MAX_QUEUED)]
+    max_queued: u64,
+    /// Time to receive a request's header, from when the server waits for it.
+    #[arg(long, env = "PONTOON_HEADER_TIMEOUT", default_value = "10s", value_parser = pontoon::config::parse_duration)]
+    header_timeout: std::time::Duration,
+    /// Time to receive a request body.
+    #[arg(long, env = "PONTOON_BODY_TIMEOUT", default_value = "30s", value_parser = pontoon::config::parse_duration)]
+    body_timeout: std::time::Duration,
+    /// A connection that moves no byte for this long is closed.
+    #[arg(long, env = "PONTOON_IDLE_TIMEOUT", default_value = "60s", value_parser = pontoon::config::parse_duration)]
+    idle_timeout: std::time::Duration,
+    /// Open connections served at once.
+    #[arg(long, env = "PONTOON_MAX_CONNECTIONS", default_value_t = 512)]
+    max_connections: usize,
+    /// How long finished jobs' results are kept (a valid permit's evidence is kept while it is valid).
+    #[arg(long, env = "PONTOON_RESULT_RETENTION", default_value = "30d", value_parser = pontoon::config::parse_duration)]
+    result_retention: std::time::Duration,
+    /// Origins allowed by CORS, comma-separated (default: none, CORS off).
+    #[arg(long, env = "PONTOON_CORS_ORIGINS", default_value = "")]
+    cors_origins: String,
+    /// Host names accepted besides IP literals, localhost and the listening address, comma-separated.
+    #[arg(long, env = "PONTOON_ALLOWED_HOSTS", default_value = "")]
+    allowed_hosts: String,
 }
 
 #[derive(Clone, Copy, clap::ValueEnum)]
@@ -94,7 +128,7 @@ fn main() -> ExitCode {
             }
             ExitCode::SUCCESS
         }
-        Command::Serve(args) => serve(args),
+        Command::Serve(args) => serve(*args),
     }
 }
 
@@ -118,6 +152,15 @@ fn serve(args: ServeArgs) -> ExitCode {
         permit_validity: args.permit_validity,
         lease: args.lease,
         heartbeat: defaults.heartbeat.min(args.lease / 3),
+        job_timeout: args.limits.job_timeout,
+        max_queued: args.limits.max_queued,
+        header_read_timeout: args.limits.header_timeout,
+        body_read_timeout: args.limits.body_timeout,
+        idle_timeout: args.limits.idle_timeout,
+        max_connections: args.limits.max_connections,
+        result_retention: args.limits.result_retention,
+        cors_origins: pontoon::config::parse_list(&args.limits.cors_origins),
+        allowed_hosts: pontoon::config::parse_list(&args.limits.allowed_hosts),
         ..defaults
     };
     let rt = match tokio::runtime::Runtime::new() {

@@ -8,6 +8,7 @@
 //! Units: every field that crosses this boundary carries its unit in its name; the resolved
 //! [`Scenario`] is SI throughout (kg, m, s, N).
 
+use crate::limits;
 use serde::{Deserialize, Serialize};
 
 /// Gravitational acceleration used throughout (the thesis' value).
@@ -665,7 +666,22 @@ impl ScenarioRequest {
             );
         }
         let mut base = Vec::new();
-        for (i, v) in self.vehicles.iter().enumerate() {
+        if self.vehicles.len() > limits::MAX_VEHICLES_PER_REQUEST {
+            c.fail(
+                "vehicles",
+                format!(
+                    "at most {} vehicles per request (limit `max_vehicles_per_request`), got {}",
+                    limits::MAX_VEHICLES_PER_REQUEST,
+                    self.vehicles.len()
+                ),
+            );
+        }
+        for (i, v) in self
+            .vehicles
+            .iter()
+            .take(limits::MAX_VEHICLES_PER_REQUEST)
+            .enumerate()
+        {
             if let Some(v) = resolve_vehicle(v, &format!("vehicles[{i}]"), &mut c) {
                 base.push(v);
             }
@@ -679,7 +695,37 @@ impl ScenarioRequest {
             }
             None => (1, DEFAULT_SPACING_M),
         };
-        let vehicles: Vec<Vehicle> = (0..count).flat_map(|_| base.iter().cloned()).collect();
+        // Expand the convoy only once its size is known to be within the limits.
+        let column_vehicles = base.len().saturating_mul(count);
+        let column_axles = base
+            .iter()
+            .map(|v| v.axles.len())
+            .sum::<usize>()
+            .saturating_mul(count);
+        let vehicles: Vec<Vehicle> = if count > 50 {
+            Vec::new()
+        } else if column_vehicles > limits::MAX_COLUMN_VEHICLES {
+            c.fail(
+                "convoy.count",
+                format!(
+                    "the column would have {column_vehicles} vehicles ({} per convoy unit × convoy.count {count}); at most {} (limit `max_column_vehicles`)",
+                    base.len(),
+                    limits::MAX_COLUMN_VEHICLES
+                ),
+            );
+            Vec::new()
+        } else if column_axles > limits::MAX_COLUMN_AXLES {
+            c.fail(
+                "convoy.count",
+                format!(
+                    "the column would have {column_axles} axles (convoy.count {count}); at most {} (limit `max_column_axles`)",
+                    limits::MAX_COLUMN_AXLES
+                ),
+            );
+            Vec::new()
+        } else {
+            (0..count).flat_map(|_| base.iter().cloned()).collect()
+        };
 
         // Eccentricity within the half-width.
         let mut eccentricity_m = self.eccentricity_m.unwrap_or(0.0);
@@ -696,7 +742,7 @@ impl ScenarioRequest {
         match self.mode {
             Mode::Dynamic => match self.speed_kmh {
                 Some(s) => {
-                    if c.range("speed_kmh", s, 0.0, true, MAX_SPEED_KMH) {
+                    if c.range("speed_kmh", s, limits::MIN_SPEED_KMH, false, MAX_SPEED_KMH) {
                         speed_ms = s / 3.6;
                     }
                 }
@@ -704,7 +750,10 @@ impl ScenarioRequest {
                 None if self.condition.is_some() => {}
                 None => c.fail(
                     "speed_kmh",
-                    format!("required in dynamic mode: > 0 and <= {MAX_SPEED_KMH}"),
+                    format!(
+                        "required in dynamic mode: >= {} and <= {MAX_SPEED_KMH}",
+                        limits::MIN_SPEED_KMH
+                    ),
                 ),
             },
             Mode::Static => match &self.vehicle_positions_m {
@@ -1397,7 +1446,7 @@ mod tests {
             "speed_kmh": 130, "eccentricity_m": 5.0,
             "analysis": {"tail_s": -1, "element_length_m": 0.3}
         }));
-        assert!(has(&errs, "speed_kmh", "> 0 and <= 120"), "{errs:?}");
+        assert!(has(&errs, "speed_kmh", ">= 1 and <= 120"), "{errs:?}");
         assert!(has(&errs, "vehicles[0].sprung_mass_t", "> 0"), "{errs:?}");
         assert!(
             has(&errs, "vehicles[0].unsprung_mass_t", ">= 0"),

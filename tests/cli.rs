@@ -15,7 +15,7 @@ fn invalid_scenario_exits_non_zero_naming_the_field() {
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
-        err.contains("speed_kmh") && err.contains("> 0 and <= 120"),
+        err.contains("speed_kmh") && err.contains(">= 1 and <= 120"),
         "{err}"
     );
     assert!(out.stdout.is_empty());

@@ -13,7 +13,6 @@ use serde_json::{Value, json};
 use super::error::Error;
 use super::extract::{JsonBody, Params, decode_token, encode_token};
 use super::{ApiContext, Routes};
-use crate::jobs::plan;
 use crate::permit::{VehicleIdentity, short_hash};
 use crate::scenario::{BridgeRef, BridgeSpec, FieldError, request_from_value};
 use crate::store::{
@@ -186,6 +185,17 @@ fn idempotency_key(headers: &HeaderMap) -> Result<Option<String>, Error> {
 
 /// Validate a submission into the row to enqueue.
 async fn submission(ctx: &ApiContext, body: &Value) -> Result<NewAssessment, Error> {
+    // Back-pressure: a full queue refuses new work before any of it is planned.
+    let queued = ctx.store.queued_count().await?;
+    if queued >= ctx.config.max_queued as i64 {
+        return Err(Error::Overloaded {
+            message: format!(
+                "{queued} jobs are queued; the queue-depth limit is {} (PONTOON_MAX_QUEUED): retry later",
+                ctx.config.max_queued
+            ),
+            retry_after_s: ctx.config.queue_full_retry_after_s,
+        });
+    }
     let req = request_from_value(body.clone())
         .map_err(|e| Error::Validation(name_root_field(e.errors)))?;
     // A named bridge that is not a preset may be a registered one: fetch it before the
@@ -201,7 +211,8 @@ async fn submission(ctx: &ApiContext, body: &Value) -> Result<NewAssessment, Err
         );
     }
     let lookup = |name: &str| crate::presets::bridge(name).or_else(|| snapshot.clone());
-    let p = plan::plan(&req, &lookup).map_err(|e| Error::Validation(e.errors))?;
+    // Work bounded before a job is queued (crate::limits).
+    let p = crate::jobs::admit(&req, &lookup).map_err(|e| Error::Validation(e.errors))?;
     let requested = p.requested();
     Ok(NewAssessment {
         id: uuid::Uuid::new_v4().to_string(),

@@ -40,6 +40,15 @@ pub enum Error {
     UnsupportedMediaType(String),
     #[error("payload too large")]
     PayloadTooLarge,
+    /// The queue is full (503 with `Retry-After`).
+    #[error("overloaded: {message}")]
+    Overloaded { message: String, retry_after_s: u64 },
+    /// The body did not arrive within the body read timeout (408).
+    #[error("request timeout")]
+    RequestTimeout(String),
+    /// The Host header names a host this service does not answer for (400).
+    #[error("host not allowed")]
+    HostNotAllowed(String),
     #[error("internal error: {0}")]
     Internal(String),
 }
@@ -146,6 +155,27 @@ impl Error {
                 "the request body exceeds the 2 MiB limit".into(),
                 vec![field("body", "must be at most 2 MiB")],
             ),
+            Error::Overloaded { message, .. } => (
+                StatusCode::SERVICE_UNAVAILABLE,
+                "overloaded",
+                "Service overloaded",
+                message.clone(),
+                vec![field("queue", message.clone())],
+            ),
+            Error::RequestTimeout(m) => (
+                StatusCode::REQUEST_TIMEOUT,
+                "request-timeout",
+                "Request timeout",
+                m.clone(),
+                vec![field("body", m.clone())],
+            ),
+            Error::HostNotAllowed(m) => (
+                StatusCode::BAD_REQUEST,
+                "host-not-allowed",
+                "Host not allowed",
+                m.clone(),
+                vec![field("Host", m.clone())],
+            ),
             Error::Internal(_) => (
                 StatusCode::INTERNAL_SERVER_ERROR,
                 "internal",
@@ -191,7 +221,12 @@ impl IntoResponse for Error {
             tracing::error!(error = %m, "internal error");
         }
         let (status, kind, title, detail, errors) = self.parts();
-        problem(status, kind, title, &detail, &errors, None)
+        let mut r = problem(status, kind, title, &detail, &errors, None);
+        if let Error::Overloaded { retry_after_s, .. } = self {
+            r.headers_mut()
+                .insert(header::RETRY_AFTER, HeaderValue::from(retry_after_s));
+        }
+        r
     }
 }
 

@@ -14,22 +14,47 @@ use super::error::Error;
 use crate::scenario::FieldError;
 
 /// A JSON body, decoded to a value (typed decoding is the handler's, with field paths).
+///
+/// `Content-Type: application/json` (or a `+json` type) is required: 415 otherwise, also when
+/// it is missing (a browser page can send a cross-origin POST without a preflight only with
+/// a non-JSON type). The body must arrive within the [`BodyTimeout`] (408 otherwise).
 pub struct JsonBody(pub Value);
+
+/// How long a request body may take to arrive (set per request by the app, from the config).
+#[derive(Debug, Clone, Copy)]
+pub struct BodyTimeout(pub std::time::Duration);
 
 impl<S: Send + Sync> FromRequest<S> for JsonBody {
     type Rejection = Error;
 
     async fn from_request(req: Request, state: &S) -> Result<Self, Error> {
-        if let Some(ct) = req.headers().get(header::CONTENT_TYPE) {
-            let ct = ct.to_str().unwrap_or("").to_ascii_lowercase();
-            let essence = ct.split(';').next().unwrap_or("").trim().to_string();
-            if essence != "application/json" && !essence.ends_with("+json") {
-                return Err(Error::UnsupportedMediaType(format!(
-                    "must be application/json, got {essence:?}"
-                )));
+        let essence = match req.headers().get(header::CONTENT_TYPE) {
+            Some(ct) => {
+                let ct = ct.to_str().unwrap_or("").to_ascii_lowercase();
+                ct.split(';').next().unwrap_or("").trim().to_string()
             }
+            None => String::new(),
+        };
+        if essence != "application/json" && !essence.ends_with("+json") {
+            return Err(Error::UnsupportedMediaType(if essence.is_empty() {
+                "required: Content-Type: application/json".into()
+            } else {
+                format!("must be application/json, got {essence:?}")
+            }));
         }
-        let bytes = Bytes::from_request(req, state).await.map_err(|e| {
+        let limit = req
+            .extensions()
+            .get::<BodyTimeout>()
+            .map_or(std::time::Duration::from_secs(30), |t| t.0);
+        let read = tokio::time::timeout(limit, Bytes::from_request(req, state))
+            .await
+            .map_err(|_| {
+                Error::RequestTimeout(format!(
+                    "the body did not arrive within {} s (PONTOON_BODY_TIMEOUT)",
+                    limit.as_secs_f64()
+                ))
+            })?;
+        let bytes = read.map_err(|e| {
             if e.status() == StatusCode::PAYLOAD_TOO_LARGE {
                 Error::PayloadTooLarge
             } else {

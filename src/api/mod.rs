@@ -10,8 +10,10 @@ pub mod bridges;
 pub mod error;
 pub mod extract;
 pub mod health;
+pub mod hygiene;
 pub mod openapi;
 pub mod permits;
+pub mod server;
 pub mod vehicle_classes;
 
 use std::future::Future;
@@ -96,6 +98,29 @@ pub fn route_table() -> Vec<(&'static str, &'static str)> {
     routes().table
 }
 
+/// The application for a server listening on `addr`: routes, fallbacks and middleware
+/// (Host check, CORS when origins are configured, body read timeout).
+pub fn app_for(ctx: ApiContext, addr: SocketAddr) -> Router {
+    let config = ctx.config.clone();
+    let hosts = Arc::new(hygiene::HostPolicy::new(addr, &config.allowed_hosts));
+    let body_timeout = extract::BodyTimeout(config.body_read_timeout);
+    let mut router = app(ctx)
+        .layer(axum::middleware::from_fn(
+            move |mut req: Request<axum::body::Body>, next: axum::middleware::Next| {
+                req.extensions_mut().insert(body_timeout);
+                next.run(req)
+            },
+        ))
+        .layer(axum::middleware::from_fn_with_state(
+            hosts,
+            hygiene::check_host,
+        ));
+    if let Some(cors) = hygiene::cors(&config.cors_origins) {
+        router = router.layer(cors);
+    }
+    router
+}
+
 /// The application: routes, fallbacks and middleware.
 pub fn app(ctx: ApiContext) -> Router {
     let request_id = axum::http::HeaderName::from_static("x-request-id");
@@ -137,6 +162,8 @@ pub enum ServeError {
 /// A running service.
 pub struct Running {
     pub addr: SocketAddr,
+    /// Open connections now and at most since start.
+    pub connections: Arc<server::ConnectionStats>,
     stop: tokio::sync::oneshot::Sender<()>,
     http: JoinHandle<std::io::Result<()>>,
     pool: Pool,
@@ -175,16 +202,25 @@ pub async fn start(config: Config, listener: TcpListener) -> Result<Running, Ser
     };
     let addr = listener.local_addr()?;
     let (tx, rx) = tokio::sync::oneshot::channel::<()>();
+    let limits = server::ConnectionLimits {
+        max_connections: ctx.config.max_connections,
+        header_read_timeout: ctx.config.header_read_timeout,
+        idle_timeout: ctx.config.idle_timeout,
+        drain: std::time::Duration::from_secs(10),
+    };
+    let connections = Arc::new(server::ConnectionStats::default());
+    let app = app_for(ctx, addr);
+    let conn_stats = connections.clone();
     let http = tokio::spawn(async move {
-        axum::serve(listener, app(ctx))
-            .with_graceful_shutdown(async {
-                let _ = rx.await;
-            })
-            .await
+        server::serve(listener, app, limits, conn_stats, async {
+            let _ = rx.await;
+        })
+        .await
     });
     tracing::info!(%addr, "pontoon service listening");
     Ok(Running {
         addr,
+        connections,
         stop: tx,
         http,
         pool,

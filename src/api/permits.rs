@@ -13,7 +13,7 @@ use super::extract::{Params, decode_token, encode_token};
 use super::{ApiContext, Routes};
 use crate::permit::{Coverage, Crossing};
 use crate::scenario::MAX_SPEED_KMH;
-use crate::store::{Cursor, PermitFilter, PermitRecord, timestamp};
+use crate::store::{Cursor, PermitFilter, PermitQuery, PermitRecord, timestamp};
 
 pub fn routes() -> Routes {
     Routes::new()
@@ -134,25 +134,23 @@ async fn check(State(ctx): State<ApiContext>, RawQuery(q): RawQuery) -> Result<R
         spacing_m: spacing,
     };
     let now = timestamp(Utc::now());
-    let permits = ctx.store.valid_permits(&bridge, &vehicle, &now).await?;
+    // Bounded: the store returns at most CHECK_CANDIDATES permits whose indexed coverage box
+    // contains the crossing; the exact rules decide among them. A "not covered" answer gives
+    // reasons for at most CHECK_REASONS permits, however many are stored.
+    let query = PermitQuery {
+        bridge: bridge.clone(),
+        vehicle: vehicle.clone(),
+        now: now.clone(),
+        speed_kmh: speed,
+        eccentricity_m: ecc,
+        current_ms: current,
+        vehicle_count: count,
+    };
+    let candidates = ctx.store.covering_permits(&query, CHECK_CANDIDATES).await?;
     let mut reasons = Vec::new();
-    for permit in &permits {
-        let cov: Coverage = serde_json::from_str(&permit.coverage_json).map_err(|e| {
-            Error::Internal(format!("permit {} coverage unreadable: {e}", permit.id))
-        })?;
-        let mut why = cov.check(&crossing);
-        // A preset's data may have changed since the permit was issued.
-        if let (Some(h), Some(spec)) = (&cov.bridge_hash, crate::presets::bridge(&bridge))
-            && crate::scenario::validate_bridge(&spec, "bridge")
-                .map(|b| crate::permit::bridge_hash(&b))
-                .ok()
-                .as_ref()
-                != Some(h)
-        {
-            why.push(format!(
-                "preset {bridge:?} has changed since this permit was issued"
-            ));
-        }
+    let mut listed = std::collections::HashSet::new();
+    for permit in &candidates {
+        let why = refusal(permit, &bridge, &crossing)?;
         if why.is_empty() {
             return Ok(axum::Json(json!({
                 "covered": true,
@@ -161,11 +159,32 @@ async fn check(State(ctx): State<ApiContext>, RawQuery(q): RawQuery) -> Result<R
             }))
             .into_response());
         }
-        reasons.push(format!("permit {}: {}", permit.id, why.join("; ")));
+        if reasons.len() < CHECK_REASONS as usize {
+            listed.insert(permit.id.clone());
+            reasons.push(format!("permit {}: {}", permit.id, why.join("; ")));
+        }
     }
-    if permits.is_empty() {
+    let nearest = ctx
+        .store
+        .valid_permits(&bridge, &vehicle, &now, CHECK_REASONS)
+        .await?;
+    if candidates.is_empty() && nearest.is_empty() {
         reasons.push(format!(
             "no valid permit for bridge {bridge:?} and vehicle {vehicle:?}"
+        ));
+    }
+    for permit in &nearest {
+        if reasons.len() >= CHECK_REASONS as usize {
+            break;
+        }
+        if listed.insert(permit.id.clone()) {
+            let why = refusal(permit, &bridge, &crossing)?;
+            reasons.push(format!("permit {}: {}", permit.id, why.join("; ")));
+        }
+    }
+    if reasons.len() >= CHECK_REASONS as usize {
+        reasons.push(format!(
+            "reasons are listed for at most {CHECK_REASONS} valid permits (the longest-valid ones)"
         ));
     }
     let (assess, note) = assess_body(&ctx, &bridge, &vehicle, &crossing).await?;
@@ -180,6 +199,31 @@ async fn check(State(ctx): State<ApiContext>, RawQuery(q): RawQuery) -> Result<R
         "assess": assess.map(|body| json!({"method": "POST", "href": "/v1/assessments", "body": body})),
     }))
     .into_response())
+}
+
+/// Candidate permits a check examines (whose indexed coverage contains the crossing).
+const CHECK_CANDIDATES: i64 = 16;
+/// Permits a "not covered" answer gives reasons for.
+const CHECK_REASONS: i64 = 5;
+
+/// Why `permit` does not cover `crossing` (empty: it covers it).
+fn refusal(permit: &PermitRecord, bridge: &str, crossing: &Crossing) -> Result<Vec<String>, Error> {
+    let cov: Coverage = serde_json::from_str(&permit.coverage_json)
+        .map_err(|e| Error::Internal(format!("permit {} coverage unreadable: {e}", permit.id)))?;
+    let mut why = cov.check(crossing);
+    // A preset's data may have changed since the permit was issued.
+    if let (Some(h), Some(spec)) = (&cov.bridge_hash, crate::presets::bridge(bridge))
+        && crate::scenario::validate_bridge(&spec, "bridge")
+            .map(|b| crate::permit::bridge_hash(&b))
+            .ok()
+            .as_ref()
+            != Some(h)
+    {
+        why.push(format!(
+            "preset {bridge:?} has changed since this permit was issued"
+        ));
+    }
+    Ok(why)
 }
 
 /// The POST body that would assess this crossing: the vehicles of the newest assessment of

@@ -36,8 +36,22 @@ fn numerical(e: impl std::fmt::Display) -> SolveError {
     SolveError::Numerical(e.to_string())
 }
 
+fn stepper_error(e: super::newmark::StepperError) -> SolveError {
+    match e {
+        super::newmark::StepperError::TooLarge(m) => SolveError::Limit(m),
+        other => numerical(other),
+    }
+}
+
 /// Mesh the bridge, solve its self-weight, find its lowest modes and Rayleigh coefficients.
 pub fn prepare(bridge: &Bridge, analysis: &Analysis) -> Result<PreparedBridge, SolveError> {
+    let elements = (bridge.length_m / analysis.element_length_m).round();
+    if !(elements.is_finite() && elements <= crate::limits::MAX_ELEMENTS as f64) {
+        return Err(SolveError::Limit(format!(
+            "{elements} elements; at most {}",
+            crate::limits::MAX_ELEMENTS
+        )));
+    }
     let model = BridgeModel::build(bridge, analysis);
     let k_factor = BandedCholesky::factor(&model.vt.k).map_err(numerical)?;
     let mut self_weight = model.self_weight_load();
@@ -371,6 +385,24 @@ pub fn assess_prepared(
     ctl: &Control,
 ) -> Result<super::Outcome, SolveError> {
     let model = &p.model;
+    let axles: usize = s.vehicles.iter().map(|v| v.axles.len()).sum();
+    if axles > crate::limits::MAX_COLUMN_AXLES {
+        return Err(SolveError::Limit(format!(
+            "{axles} axles in the column; at most {}",
+            crate::limits::MAX_COLUMN_AXLES
+        )));
+    }
+    if s.mode == RunMode::Static
+        && (s.vehicle_positions_m.len() as u64).saturating_mul(model.nodes_x.len() as u64)
+            > crate::limits::MAX_OUTPUT_POINTS_PER_CASE
+    {
+        return Err(SolveError::Limit(format!(
+            "{} placements × {} nodes; at most {} output points",
+            s.vehicle_positions_m.len(),
+            model.nodes_x.len(),
+            crate::limits::MAX_OUTPUT_POINTS_PER_CASE
+        )));
+    }
     let column = Column::new(&s.vehicles, s.spacing_m);
     let mut warnings = p.warnings.clone();
     let n = model.vt.n();
@@ -459,7 +491,17 @@ pub fn assess_prepared(
                 .time_step_s
                 .unwrap_or_else(|| default_time_step(p, &column, v));
             let total = (model.length() + column.length_m) / v + s.analysis.tail_s;
-            let nsteps = (total / h).ceil() as usize;
+            let nsteps_f = (total / h).ceil();
+            if !(nsteps_f.is_finite()
+                && nsteps_f >= 1.0
+                && nsteps_f <= crate::limits::MAX_STEPS_PER_CASE as f64)
+            {
+                return Err(SolveError::Limit(format!(
+                    "{nsteps_f} time steps of {h} s; at most {} per case",
+                    crate::limits::MAX_STEPS_PER_CASE
+                )));
+            }
+            let nsteps = nsteps_f as usize;
             let mut stepper = CoupledStepper::new(
                 &model.vt.m,
                 &model.vt.k,
@@ -468,7 +510,7 @@ pub fn assess_prepared(
                 h,
                 column.clone(),
             )
-            .map_err(numerical)?;
+            .map_err(stepper_error)?;
             // The lateral block, stepped only when a current loads it.
             let mut lat_stepper = match &water {
                 Some(_) => Some(
@@ -480,7 +522,7 @@ pub fn assess_prepared(
                         h,
                         Column::new(&[], 0.0),
                     )
-                    .map_err(numerical)?,
+                    .map_err(stepper_error)?,
                 ),
                 None => None,
             };

@@ -62,4 +62,7 @@ pub enum SolveError {
     Cancelled,
     #[error("numerical failure: {0}")]
     Numerical(String),
+    /// The solve would exceed a size limit of [`crate::limits`]; nothing was allocated.
+    #[error("limit exceeded: {0}")]
+    Limit(String),
 }

@@ -66,6 +66,16 @@ pub struct Contact {
     pub row: SparseRow,
 }
 
+/// Why a stepper could not be built.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum StepperError {
+    #[error(transparent)]
+    NotPositiveDefinite(#[from] NotPositiveDefinite),
+    /// Its buffers would exceed [`crate::limits`]; nothing was allocated.
+    #[error("stepper too large: {0}")]
+    TooLarge(String),
+}
+
 /// The coupled structure–vehicle stepper.
 pub struct CoupledStepper {
     pub c: Constants,
@@ -113,7 +123,17 @@ impl CoupledStepper {
         beta: f64,
         h: f64,
         column: Column,
-    ) -> Result<Self, NotPositiveDefinite> {
+    ) -> Result<Self, StepperError> {
+        let (n, na) = (m.n(), column.axles.len());
+        if na > crate::limits::MAX_COLUMN_AXLES
+            || (na as u64).saturating_mul(n as u64) > crate::limits::MAX_CONTACT_ENTRIES
+        {
+            return Err(StepperError::TooLarge(format!(
+                "{na} axles on {n} DOFs: at most {} axles and {} axles × DOFs",
+                crate::limits::MAX_COLUMN_AXLES,
+                crate::limits::MAX_CONTACT_ENTRIES
+            )));
+        }
         let c = Constants::average_acceleration(h);
         // A0 = K + a0 M + a1 (α M + β K)
         let eff_m = k.combine(1.0 + c.a1 * beta, m, c.a0 + c.a1 * alpha);
@@ -123,9 +143,7 @@ impl CoupledStepper {
         } else {
             DenseInverse::new(&eff)
         };
-        let n = m.n();
         let nb = column.n_body_dofs();
-        let na = column.axles.len();
         let mut avv_inv = Vec::with_capacity(column.vehicle_dofs.len());
         for &(d0, ndof) in &column.vehicle_dofs {
             let mut a = [0.0; 4];

@@ -99,7 +99,13 @@ struct Worker {
 impl Pool {
     /// Run upkeep once, then start the workers and the upkeep timer.
     pub async fn start(store: Arc<dyn Store>, config: &Config) -> Pool {
-        upkeep::run_all(store.as_ref(), Utc::now(), config.idempotency_ttl).await;
+        upkeep::run_all(
+            store.as_ref(),
+            Utc::now(),
+            config.idempotency_ttl,
+            config.result_retention,
+        )
+        .await;
         let handle = Arc::new(JobsHandle {
             stats: Arc::new(PoolStats {
                 configured: config.workers,
@@ -143,7 +149,7 @@ async fn upkeep_loop(store: Arc<dyn Store>, config: Config, mut shutdown: watch:
     tick.tick().await; // the first tick is immediate; upkeep already ran at start
     loop {
         tokio::select! {
-            _ = tick.tick() => upkeep::run_all(store.as_ref(), Utc::now(), config.idempotency_ttl).await,
+            _ = tick.tick() => upkeep::run_all(store.as_ref(), Utc::now(), config.idempotency_ttl, config.result_retention).await,
             _ = shutdown.changed() => break,
         }
     }
@@ -225,19 +231,48 @@ impl Worker {
             .in_current_span(),
         );
 
+        // The per-job wall-time limit: stops the solve like a cancellation, then fails the job.
+        let timed_out = Arc::new(AtomicBool::new(false));
+        let timer = {
+            let (cancel, timed_out) = (cancel.clone(), timed_out.clone());
+            let limit = self.config.job_timeout;
+            tokio::spawn(async move {
+                tokio::time::sleep(limit).await;
+                timed_out.store(true, Ordering::SeqCst);
+                cancel.store(true, Ordering::SeqCst);
+            })
+        };
+
         let solve_plan = plan.clone();
         let stats = self.handle.stats.clone();
         let (c2, p2) = (cancel.clone(), progress.clone());
         let span = tracing::Span::current();
+        let hook = self.config.solve_hook.clone();
+        let job_id = job.id.clone();
         let joined = tokio::task::spawn_blocking(move || {
             let _g = span.enter();
             let now = stats.solving.fetch_add(1, Ordering::SeqCst) + 1;
             stats.max_solving.fetch_max(now, Ordering::SeqCst);
-            let r = solve(&solve_plan, &c2, &p2);
+            // A panic fails this job (once, not retried) and leaves the worker and the process
+            // running; the solver's allocations are bounded by `crate::limits`, so it cannot
+            // abort the process by running out of memory either.
+            let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                if let Some(h) = &hook.0 {
+                    h(&job_id);
+                }
+                solve(&solve_plan, &c2, &p2)
+            }));
             stats.solving.fetch_sub(1, Ordering::SeqCst);
-            r
+            r.map_err(|payload| {
+                payload
+                    .downcast_ref::<&str>()
+                    .map(|s| s.to_string())
+                    .or_else(|| payload.downcast_ref::<String>().cloned())
+                    .unwrap_or_else(|| "unknown panic".into())
+            })
         })
         .await;
+        timer.abort();
         heartbeat.abort();
         self.handle
             .running
@@ -246,11 +281,26 @@ impl Worker {
             .remove(&job.id);
 
         let ending = match joined {
-            Ok(Ok(outcomes)) => Ending::Solved(outcomes),
-            Ok(Err(SolveError::Cancelled)) => Ending::Cancelled,
-            Ok(Err(SolveError::Numerical(m))) => Ending::Failed(format!("solver failed: {m}")),
+            Ok(Ok(Ok(outcomes))) => Ending::Solved(outcomes),
+            Ok(Ok(Err(SolveError::Cancelled))) if timed_out.load(Ordering::SeqCst) => {
+                Ending::Failed(format!(
+                    "the job exceeded the per-job wall-time limit of {} s (PONTOON_JOB_TIMEOUT); not retried",
+                    self.config.job_timeout.as_secs_f64()
+                ))
+            }
+            Ok(Ok(Err(SolveError::Cancelled))) => Ending::Cancelled,
+            Ok(Ok(Err(SolveError::Numerical(m)))) => Ending::Failed(format!("solver failed: {m}")),
+            Ok(Ok(Err(SolveError::Limit(m)))) => {
+                Ending::Failed(format!("solver refused the job: limit exceeded: {m}"))
+            }
+            Ok(Err(panic)) => {
+                error!(panic = %panic, "the solver panicked; failing the job");
+                Ending::Failed(format!(
+                    "internal error: the solver panicked ({panic}); the job is failed, not retried"
+                ))
+            }
             Err(e) => {
-                error!(error = %e, "solver task panicked");
+                error!(error = %e, "solver task failed");
                 Ending::Failed("internal error in the solver (logged)".into())
             }
         };
@@ -319,6 +369,28 @@ impl Worker {
     }
 }
 
+/// What a submission must pass to be queued, and a stored job to be solved: the plan (every
+/// case validated) and its cost estimate within [`crate::limits`].
+pub fn admit(
+    request: &ScenarioRequest,
+    lookup: &dyn Fn(&str) -> Option<BridgeSpec>,
+) -> Result<plan::Plan, crate::scenario::ValidationErrors> {
+    let p = plan::plan(request, lookup)?;
+    let exceeded = crate::cost::check(p.cases.iter().map(|(_, s)| s));
+    if !exceeded.is_empty() {
+        return Err(crate::scenario::ValidationErrors {
+            errors: exceeded
+                .into_iter()
+                .map(|x| crate::scenario::FieldError {
+                    field: x.field,
+                    message: x.message,
+                })
+                .collect(),
+        });
+    }
+    Ok(p)
+}
+
 /// Re-validate the stored request against the bridge snapshot taken at submission.
 fn parse_plan(job: &ClaimedJob) -> Result<plan::Plan, String> {
     let req: ScenarioRequest = serde_json::from_str(&job.request_json)
@@ -330,7 +402,7 @@ fn parse_plan(job: &ClaimedJob) -> Result<plan::Plan, String> {
         None => None,
     };
     let lookup = |name: &str| crate::presets::bridge(name).or_else(|| snapshot.clone());
-    plan::plan(&req, &lookup).map_err(|e| e.to_string())
+    admit(&req, &lookup).map_err(|e| e.to_string())
 }
 
 /// Solve every case of a plan on one prepared bridge. Blocking: call on a blocking thread.
@@ -341,10 +413,11 @@ pub fn solve(
 ) -> Result<Vec<Outcome>, SolveError> {
     let first = plan.requested();
     let prepared = fem::prepare(&first.bridge, &first.analysis)?;
+    // Progress follows the estimated step counts, so progress and ETA are honest.
     let weights: Vec<f64> = plan
         .cases
         .iter()
-        .map(|(c, _)| crate::permit::case_weight(c))
+        .map(|(_, s)| crate::cost::case_steps(s).max(1) as f64)
         .collect();
     let total: f64 = weights.iter().sum();
     let mut done = 0.0;

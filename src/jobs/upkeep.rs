@@ -1,4 +1,4 @@
-//! Upkeep: the queue's housekeeping, run once at start and then on a timer.
+//! Upkeep: the queue's housekeeping (and result retention), run once at start and then on a timer.
 //!
 //! Each step is its own function and its own statement, so each can be tested and reasoned
 //! about alone. Order matters only in one place: jobs that used up their attempts are failed
@@ -61,15 +61,39 @@ pub async fn expire_idempotency_keys(
         .await
 }
 
+/// Result retention: results of jobs finished more than `retention` ago are deleted (and the
+/// whole job when it issued no permit); a job whose permit is still valid keeps its evidence.
+pub async fn expire_results(
+    store: &dyn Store,
+    now: DateTime<Utc>,
+    retention: Duration,
+) -> StoreResult<u64> {
+    let before = timestamp(now - chrono::Duration::from_std(retention).unwrap_or_default());
+    let n = store.purge_results(&before, &timestamp(now)).await?;
+    if n > 0 {
+        info!(rows = n, "deleted results past their retention");
+    }
+    Ok(n)
+}
+
 /// All steps, in order.
-pub async fn run_all(store: &dyn Store, now: DateTime<Utc>, idempotency_ttl: Duration) {
-    let steps: [(&str, StoreResult<u64>); 4] = [
+pub async fn run_all(
+    store: &dyn Store,
+    now: DateTime<Utc>,
+    idempotency_ttl: Duration,
+    result_retention: Duration,
+) {
+    let steps: [(&str, StoreResult<u64>); 5] = [
         ("cancel_abandoned", cancel_abandoned(store, now).await),
         ("fail_exhausted", fail_exhausted(store, now).await),
         ("requeue_expired", requeue_expired(store, now).await),
         (
             "expire_idempotency_keys",
             expire_idempotency_keys(store, now, idempotency_ttl).await,
+        ),
+        (
+            "expire_results",
+            expire_results(store, now, result_retention).await,
         ),
     ];
     for (name, r) in steps {

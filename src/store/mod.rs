@@ -297,6 +297,18 @@ impl SchemaState {
     }
 }
 
+/// A permit check's indexed part ([`Store::covering_permits`]).
+#[derive(Debug, Clone)]
+pub struct PermitQuery {
+    pub bridge: String,
+    pub vehicle: String,
+    pub now: String,
+    pub speed_kmh: f64,
+    pub eccentricity_m: f64,
+    pub current_ms: f64,
+    pub vehicle_count: i64,
+}
+
 /// The service's persistence.
 #[async_trait]
 pub trait Store: Send + Sync + 'static {
@@ -342,13 +354,25 @@ pub trait Store: Send + Sync + 'static {
     -> StoreResult<Option<PermitRecord>>;
     /// Newest first.
     async fn list_permits(&self, f: &PermitFilter) -> StoreResult<Vec<PermitRecord>>;
-    /// Permits for a bridge and vehicle valid at `now`, longest-valid first.
+    /// Permits for a bridge and vehicle valid at `now`, longest-valid first, at most `limit`.
     async fn valid_permits(
         &self,
         bridge: &str,
         vehicle: &str,
         now: &str,
+        limit: i64,
     ) -> StoreResult<Vec<PermitRecord>>;
+    /// Valid permits for a bridge and vehicle whose indexed coverage box contains the crossing
+    /// (speed, eccentricity, current, vehicle count), longest-valid first, at most `limit`.
+    /// The exact rules (speed grid, spacing) are [`crate::permit::Coverage::check`]'s.
+    async fn covering_permits(&self, q: &PermitQuery, limit: i64)
+    -> StoreResult<Vec<PermitRecord>>;
+    /// Jobs waiting in the queue.
+    async fn queued_count(&self) -> StoreResult<i64>;
+    /// Result retention: drop the stored results of jobs finished before `finished_before`,
+    /// and the whole row of such jobs that never issued a permit. A job whose permit is still
+    /// valid at `now` (not revoked) keeps everything.
+    async fn purge_results(&self, finished_before: &str, now: &str) -> StoreResult<u64>;
     /// The request JSON of the newest assessment of this vehicle (to suggest a POST body).
     async fn latest_request_for_vehicle(&self, vehicle: &str) -> StoreResult<Option<String>>;
 

@@ -310,17 +310,90 @@ impl Store for SqliteStore {
         bridge: &str,
         vehicle: &str,
         now: &str,
+        limit: i64,
     ) -> StoreResult<Vec<PermitRecord>> {
         Ok(sqlx::query_as(
             "SELECT * FROM permits WHERE bridge_key = ?1 AND (vehicle_id = ?2 OR vehicle_class = ?2) \
              AND issued_at <= ?3 AND valid_until > ?3 AND revoked_at IS NULL \
-             ORDER BY valid_until DESC, id",
+             ORDER BY valid_until DESC, id LIMIT ?4",
         )
         .bind(bridge)
         .bind(vehicle)
         .bind(now)
+        .bind(limit)
         .fetch_all(&self.readers)
         .await?)
+    }
+
+    async fn covering_permits(
+        &self,
+        q: &PermitQuery,
+        limit: i64,
+    ) -> StoreResult<Vec<PermitRecord>> {
+        // Both arms use the coverage indexes (bridge, vehicle or class, speed range); the
+        // tolerance matches permit::TOLERANCE so the exact check decides borderline cases.
+        let tol = crate::permit::TOLERANCE;
+        let arm = |col: &str| {
+            format!(
+                "SELECT * FROM permits WHERE bridge_key = ?1 AND {col} = ?2 \
+                 AND max_speed_kmh >= ?4 - {tol} AND min_speed_kmh <= ?4 + {tol} \
+                 AND min_eccentricity_m <= ?5 + {tol} AND max_eccentricity_m >= ?5 - {tol} \
+                 AND min_current_ms <= ?6 + {tol} AND max_current_ms >= ?6 - {tol} \
+                 AND max_vehicles >= ?7 \
+                 AND issued_at <= ?3 AND valid_until > ?3 AND revoked_at IS NULL"
+            )
+        };
+        let sql = format!(
+            "SELECT * FROM ({} UNION {}) ORDER BY valid_until DESC, id LIMIT ?8",
+            arm("vehicle_id"),
+            arm("vehicle_class")
+        );
+        Ok(sqlx::query_as(sqlx::AssertSqlSafe(sql))
+            .bind(&q.bridge)
+            .bind(&q.vehicle)
+            .bind(&q.now)
+            .bind(q.speed_kmh)
+            .bind(q.eccentricity_m)
+            .bind(q.current_ms)
+            .bind(q.vehicle_count)
+            .bind(limit)
+            .fetch_all(&self.readers)
+            .await?)
+    }
+
+    async fn queued_count(&self) -> StoreResult<i64> {
+        Ok(
+            sqlx::query_scalar("SELECT COUNT(*) FROM assessments WHERE status = 'queued'")
+                .fetch_one(&self.readers)
+                .await?,
+        )
+    }
+
+    async fn purge_results(&self, finished_before: &str, now: &str) -> StoreResult<u64> {
+        let mut tx = self.writer.begin().await?;
+        // Jobs past retention whose permit (if any) is no longer valid.
+        let expired = "SELECT a.id FROM assessments a WHERE a.finished_at IS NOT NULL \
+             AND a.finished_at < ?1 AND NOT EXISTS (SELECT 1 FROM permits p \
+             WHERE p.assessment_id = a.id AND p.valid_until > ?2 AND p.revoked_at IS NULL)";
+        let results = sqlx::query(sqlx::AssertSqlSafe(format!(
+            "DELETE FROM results WHERE assessment_id IN ({expired})"
+        )))
+        .bind(finished_before)
+        .bind(now)
+        .execute(&mut *tx)
+        .await?
+        .rows_affected();
+        let jobs = sqlx::query(sqlx::AssertSqlSafe(format!(
+            "DELETE FROM assessments WHERE id IN ({expired}) \
+             AND NOT EXISTS (SELECT 1 FROM permits p WHERE p.assessment_id = assessments.id)"
+        )))
+        .bind(finished_before)
+        .bind(now)
+        .execute(&mut *tx)
+        .await?
+        .rows_affected();
+        tx.commit().await?;
+        Ok(results + jobs)
     }
 
     async fn latest_request_for_vehicle(&self, vehicle: &str) -> StoreResult<Option<String>> {

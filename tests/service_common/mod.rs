@@ -42,6 +42,25 @@ pub async fn start(workers: usize) -> TestServer {
     s
 }
 
+/// A server whose configuration `tweak` adjusts (limits, hooks); not kept across restarts.
+pub async fn start_with(workers: usize, tweak: impl FnOnce(&mut Config)) -> TestServer {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let db_path = dir.path().join("pontoon.db");
+    let mut config = test_config(&db_path, workers);
+    tweak(&mut config);
+    let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
+    let running = pontoon::api::start(config, listener)
+        .await
+        .expect("server starts");
+    TestServer {
+        base: format!("http://{}", running.addr),
+        running: Some(running),
+        db_path,
+        dir,
+        client: reqwest::Client::new(),
+    }
+}
+
 impl TestServer {
     /// (Re)start on the same database file, on a new free port.
     pub async fn restart(&mut self, workers: usize) {

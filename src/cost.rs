@@ -1,0 +1,121 @@
+//! The cost of a job, estimated from its resolved cases before it is queued, and checked
+//! against [`crate::limits`].
+//!
+//! The estimate needs no mesh and no modes, so it is cheap at submission time:
+//! - stepped DOFs: 3 vertical–torsional DOFs per node (heave, pitch, roll), plus 2 lateral ones
+//!   per node when a current loads the lateral block (an upper bound: supports remove a few);
+//! - steps of a dynamic case: (bridge length + column length) / speed + tail, divided by the
+//!   time step — the request's `analysis.time_step_s`, or else the longest step the automatic
+//!   rule can choose (0.01 s, one element per step, 40 steps per vehicle body period). The
+//!   automatic step also resolves the bridge's modes and can be shorter, so the solver checks
+//!   the exact count again before it allocates ([`crate::fem`]);
+//! - steps of a static case: its placements (1 for a current-only study).
+
+use crate::fem::vehicle::Column;
+use crate::limits::{Estimate, Exceeded};
+use crate::scenario::{Mode, Scenario};
+
+/// Longest automatic time step [s] (`fem::analysis::default_time_step`).
+const MAX_AUTO_STEP_S: f64 = 0.01;
+
+/// Nodes and elements of the bridge mesh.
+fn elements(s: &Scenario) -> u64 {
+    let n = (s.bridge.length_m / s.analysis.element_length_m).round();
+    if n.is_finite() && n >= 0.0 {
+        n as u64
+    } else {
+        u64::MAX
+    }
+}
+
+/// Time steps (dynamic) or placements (static) of one case.
+pub fn case_steps(s: &Scenario) -> u64 {
+    match s.mode {
+        Mode::Static => (s.vehicle_positions_m.len() as u64).max(1),
+        Mode::Dynamic => {
+            let column = Column::new(&s.vehicles, s.spacing_m);
+            let v = s.speed_ms;
+            let h = s.analysis.time_step_s.unwrap_or_else(|| {
+                let f = column.max_body_frequency_hz().max(1e-3);
+                let mut h = (1.0 / (40.0 * f)).min(MAX_AUTO_STEP_S);
+                if v > 0.0 {
+                    h = h.min(s.analysis.element_length_m / v);
+                }
+                h
+            });
+            let total = (s.bridge.length_m + column.length_m) / v + s.analysis.tail_s;
+            let n = (total / h).ceil();
+            if n.is_finite() && n >= 0.0 && n < u64::MAX as f64 {
+                n as u64
+            } else {
+                u64::MAX
+            }
+        }
+    }
+}
+
+/// The estimate over every case a job solves (`cases` in job order).
+pub fn estimate<'a>(cases: impl IntoIterator<Item = &'a Scenario>) -> Estimate {
+    let mut e = Estimate::default();
+    for (i, s) in cases.into_iter().enumerate() {
+        let el = elements(s);
+        let nodes = el.saturating_add(1);
+        let vt = nodes.saturating_mul(3);
+        let stepped = vt.saturating_add(if s.current.is_some() {
+            nodes.saturating_mul(2)
+        } else {
+            0
+        });
+        let axles: usize = s.vehicles.iter().map(|v| v.axles.len()).sum();
+        let steps = case_steps(s);
+        e.cases += 1;
+        e.steps.push(steps);
+        if steps > e.max_steps {
+            e.max_steps = steps;
+            e.max_steps_case = i;
+        }
+        e.work_units += steps as f64 * (stepped as f64 + (axles as f64).powi(2));
+        e.axles = e.axles.max(axles);
+        e.stepped_dofs = e.stepped_dofs.max(stepped);
+        e.contact_entries = e.contact_entries.max((axles as u64).saturating_mul(vt));
+        e.elements = e.elements.max(el);
+        if s.mode == Mode::Static {
+            e.output_points = e
+                .output_points
+                .max((s.vehicle_positions_m.len() as u64).saturating_mul(nodes));
+        }
+    }
+    e
+}
+
+/// Every limit the job's cases exceed, with the request field to change and its value.
+pub fn check<'a>(cases: impl IntoIterator<Item = &'a Scenario> + Clone) -> Vec<Exceeded> {
+    let e = estimate(cases.clone());
+    let Some(first) = cases.into_iter().next() else {
+        return Vec::new();
+    };
+    let a = &first.analysis;
+    let (field, hint) = match (first.mode, a.time_step_s) {
+        (Mode::Static, _) => (
+            "vehicle_positions_m",
+            format!("{} positions given", first.vehicle_positions_m.len()),
+        ),
+        (Mode::Dynamic, Some(h)) => (
+            "analysis.time_step_s",
+            format!(
+                "the request has analysis.time_step_s {h} s, analysis.tail_s {} s and speed_kmh {}: a longer time step, a shorter tail or a higher speed",
+                a.tail_s,
+                first.speed_ms * 3.6
+            ),
+        ),
+        (Mode::Dynamic, None) => (
+            "speed_kmh",
+            format!(
+                "the request has speed_kmh {} and analysis.tail_s {} s: a higher speed, a shorter tail or fewer vehicles",
+                first.speed_ms * 3.6,
+                a.tail_s
+            ),
+        ),
+    };
+    e.exceeded(field, &hint)
+}

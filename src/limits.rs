@@ -1,0 +1,189 @@
+//! The limits that bound the work one request can cause: one place for every number.
+//!
+//! A request is refused with 422 before it is queued when it exceeds any of these (validation in
+//! [`crate::scenario`] checks the request-shape limits before it expands anything; the cost
+//! estimate [`crate::cost`] checks the work limits on every case a job would solve). The solver
+//! checks the sizes it allocates against the same numbers ([`crate::fem`] returns
+//! [`SolveError::Limit`](crate::fem::SolveError::Limit) instead of allocating), so a stored job
+//! that somehow got past validation fails cleanly instead of taking the process down.
+//!
+//! A leaf module: it imports nothing from the crate, so the request validation, the solver and
+//! the service can all use it without an import cycle. `docs/service.md` ("Limits") and
+//! `openapi/openapi.yaml` state every number here.
+
+/// Lowest crossing speed [km/h]. Below it a crossing takes hours of simulated time.
+pub const MIN_SPEED_KMH: f64 = 1.0;
+/// Vehicles in a request's `vehicles` list.
+pub const MAX_VEHICLES_PER_REQUEST: usize = 20;
+/// Vehicles in the column a job solves: `vehicles` × `convoy.count`.
+pub const MAX_COLUMN_VEHICLES: usize = 100;
+/// Axles (tracked road-wheel stations included) in the column a job solves.
+pub const MAX_COLUMN_AXLES: usize = 500;
+/// Finite elements over the bridge length.
+pub const MAX_ELEMENTS: usize = 20_000;
+/// Cases (bounding cases included) one job solves. The largest envelope the rules allow
+/// (120 km/h on the 2.5 km/h grid × mirrored eccentricity × convoy and single × current and
+/// still water) is 48 × 8 = 384 cases.
+pub const MAX_CASES_PER_JOB: usize = 400;
+/// Time steps of one dynamic case (or placements of one static case).
+pub const MAX_STEPS_PER_CASE: u64 = 5_000_000;
+/// Axles × stepped vertical–torsional DOFs: the coupled stepper keeps one structure-sized
+/// vector per axle (8 bytes per entry, so 160 MB at the limit).
+pub const MAX_CONTACT_ENTRIES: u64 = 20_000_000;
+/// Static placements × bridge nodes: each placement's deflection and moment lines are
+/// stored with the result.
+pub const MAX_OUTPUT_POINTS_PER_CASE: u64 = 500_000;
+/// Work units of one job: Σ over its cases of steps × (stepped DOFs + axles²). The reference
+/// crossing R1 is 4,720 × (503 + 4) ≈ 2.4·10⁶ units and takes ~80 ms; the limit is about
+/// half an hour of solving on one core at that rate.
+pub const MAX_WORK_UNITS_PER_JOB: f64 = 5.0e10;
+
+/// Default per-job wall-time limit (`PONTOON_JOB_TIMEOUT`).
+pub const DEFAULT_JOB_TIMEOUT_S: u64 = 3600;
+/// Default queue-depth limit (`PONTOON_MAX_QUEUED`).
+pub const DEFAULT_MAX_QUEUED: u64 = 1000;
+
+/// One limit a request exceeds: the request field to change and a message naming the limit
+/// and the request's value.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Exceeded {
+    pub field: String,
+    pub message: String,
+}
+
+/// What a job would cost, from its resolved cases ([`crate::cost::estimate`]).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Estimate {
+    pub cases: usize,
+    /// Time steps (or static placements) of each case, in case order.
+    pub steps: Vec<u64>,
+    /// The case with the most steps.
+    pub max_steps_case: usize,
+    pub max_steps: u64,
+    /// Σ steps × (stepped DOFs + axles²).
+    pub work_units: f64,
+    pub axles: usize,
+    pub stepped_dofs: u64,
+    /// Axles × vertical–torsional DOFs (the stepper's contact vectors).
+    pub contact_entries: u64,
+    /// Largest static placements × nodes of a case.
+    pub output_points: u64,
+    pub elements: u64,
+}
+
+impl Estimate {
+    /// Every limit this estimate exceeds. `steps_field` names what controls the step count
+    /// (`speed_kmh` or `analysis.time_step_s`) and `steps_hint` how to reduce it, with the
+    /// request's values.
+    pub fn exceeded(&self, steps_field: &str, steps_hint: &str) -> Vec<Exceeded> {
+        let mut out = Vec::new();
+        let mut push = |field: &str, message: String| {
+            out.push(Exceeded {
+                field: field.into(),
+                message,
+            })
+        };
+        if self.cases > MAX_CASES_PER_JOB {
+            push(
+                "verify_envelope",
+                format!(
+                    "the request needs {} cases; at most {MAX_CASES_PER_JOB} cases per job (limit `max_cases_per_job`)",
+                    self.cases
+                ),
+            );
+        }
+        if self.axles > MAX_COLUMN_AXLES {
+            push(
+                "vehicles",
+                format!(
+                    "the column has {} axles; at most {MAX_COLUMN_AXLES} (limit `max_column_axles`)",
+                    self.axles
+                ),
+            );
+        }
+        if self.elements > MAX_ELEMENTS as u64 {
+            push(
+                "analysis.element_length_m",
+                format!(
+                    "gives {} elements; at most {MAX_ELEMENTS} (limit `max_elements`)",
+                    self.elements
+                ),
+            );
+        }
+        if self.contact_entries > MAX_CONTACT_ENTRIES {
+            push(
+                "vehicles",
+                format!(
+                    "{} axles on a bridge of {} stepped DOFs need {} contact entries; at most {MAX_CONTACT_ENTRIES} (limit `max_contact_entries`): fewer axles or longer elements",
+                    self.axles, self.stepped_dofs, self.contact_entries
+                ),
+            );
+        }
+        if self.output_points > MAX_OUTPUT_POINTS_PER_CASE {
+            push(
+                "vehicle_positions_m",
+                format!(
+                    "placements × bridge nodes is {}; at most {MAX_OUTPUT_POINTS_PER_CASE} (limit `max_output_points_per_case`): fewer positions or longer elements",
+                    self.output_points
+                ),
+            );
+        }
+        if self.max_steps > MAX_STEPS_PER_CASE {
+            push(
+                steps_field,
+                format!(
+                    "case {} needs {} time steps; at most {MAX_STEPS_PER_CASE} per case (limit `max_steps_per_case`); {steps_hint}",
+                    self.max_steps_case, self.max_steps
+                ),
+            );
+        }
+        if self.work_units > MAX_WORK_UNITS_PER_JOB {
+            push(
+                steps_field,
+                format!(
+                    "the job's {} cases need {:.3e} work units (steps × (stepped DOFs + axles²)); at most {MAX_WORK_UNITS_PER_JOB:.1e} per job (limit `max_work_units_per_job`); {steps_hint}",
+                    self.cases, self.work_units
+                ),
+            );
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_estimate_inside_every_limit_passes() {
+        let e = Estimate {
+            cases: 1,
+            steps: vec![4720],
+            max_steps: 4720,
+            work_units: 2.4e6,
+            axles: 2,
+            stepped_dofs: 503,
+            contact_entries: 1006,
+            elements: 168,
+            ..Default::default()
+        };
+        assert!(e.exceeded("speed_kmh", "").is_empty());
+    }
+
+    #[test]
+    fn each_limit_is_named_with_the_value() {
+        let e = Estimate {
+            cases: MAX_CASES_PER_JOB + 1,
+            max_steps: MAX_STEPS_PER_CASE + 1,
+            axles: MAX_COLUMN_AXLES + 1,
+            ..Default::default()
+        };
+        let x = e.exceeded("speed_kmh", "raise the speed");
+        assert_eq!(x.len(), 3, "{x:?}");
+        assert!(x.iter().any(|x| x.message.contains("401 cases")));
+        assert!(
+            x.iter()
+                .any(|x| x.field == "speed_kmh" && x.message.contains("5000001 time steps"))
+        );
+    }
+}
