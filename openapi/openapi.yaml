@@ -27,6 +27,16 @@ paths:
         By default the job also solves every speed on a 2.5 km/h grid below the requested one,
         the mirrored eccentricity and, for convoys, the single vehicle; the verdict is the worst
         case's. `"verify_envelope": false` solves the requested crossing only.
+
+        Work is bounded before a job is queued (docs/service.md, "Limits"); a request beyond
+        any limit is a 422 naming the limit and the request's value: speed_kmh >= 1; at most 20
+        vehicles per request, 100 vehicles and 500 axles in the column (vehicles × convoy.count),
+        20,000 elements, 400 cases per job, 5,000,000 time steps per case, 20,000,000 axles ×
+        stepped DOFs, 500,000 static placements × nodes per case and 5·10¹⁰ work units
+        (Σ steps × (stepped DOFs + axles²)) per job. A full queue (PONTOON_MAX_QUEUED, default
+        1000 queued jobs) is a 503 with Retry-After. JSON bodies need
+        `Content-Type: application/json` (415) and must arrive within the body timeout (408);
+        no field may be null (omit it for its default).
       parameters:
         - name: Idempotency-Key
           in: header
@@ -53,17 +63,25 @@ paths:
             application/json:
               schema: {$ref: '#/components/schemas/Assessment'}
         '400': {$ref: '#/components/responses/Problem'}
+        '408': {$ref: '#/components/responses/Problem'}
         '409': {$ref: '#/components/responses/Problem'}
         '413': {$ref: '#/components/responses/Problem'}
         '415': {$ref: '#/components/responses/Problem'}
         '422': {$ref: '#/components/responses/Problem'}
+        '503':
+          description: The queue is full; retry after `Retry-After` seconds.
+          headers:
+            Retry-After: {schema: {type: integer}, description: Seconds before retrying.}
+          content:
+            application/problem+json:
+              schema: {$ref: '#/components/schemas/Problem'}
     get:
       tags: [assessments]
       operationId: listAssessments
       summary: List assessments, newest first
       parameters:
         - {name: status, in: query, schema: {type: string, enum: [queued, running, succeeded, failed, cancelled]}}
-        - {name: bridge, in: query, schema: {type: string}}
+        - {name: bridge, in: query, schema: {type: string, minLength: 1}}
         - {name: verdict, in: query, schema: {type: string, enum: [GO, NO-GO]}}
         - {$ref: '#/components/parameters/page_size'}
         - {$ref: '#/components/parameters/page_token'}
@@ -98,7 +116,7 @@ paths:
       summary: The full result (envelopes, histories) of the governing case, or of `case`
       parameters:
         - {$ref: '#/components/parameters/id'}
-        - {name: case, in: query, description: Case index (0 is the requested crossing)., schema: {type: integer, minimum: 0}}
+        - {name: case, in: query, description: Case index (0 is the requested crossing)., schema: {type: integer, minimum: 0, maximum: 10000}}
       responses:
         '200':
           description: The solver's Outcome plus `assessment_id` and `case`.
@@ -174,6 +192,7 @@ paths:
               schema: {$ref: '#/components/schemas/Bridge'}
         '400': {$ref: '#/components/responses/Problem'}
         '409': {$ref: '#/components/responses/Problem'}
+        '408': {$ref: '#/components/responses/Problem'}
         '415': {$ref: '#/components/responses/Problem'}
         '422': {$ref: '#/components/responses/Problem'}
   /v1/bridges/{id}:
@@ -222,9 +241,9 @@ paths:
       operationId: listPermits
       summary: Permits issued by GO assessments, newest first
       parameters:
-        - {name: bridge, in: query, schema: {type: string}}
-        - {name: vehicle, in: query, description: Vehicle id (veh-…)., schema: {type: string}}
-        - {name: vehicle_class, in: query, description: Reserved for vehicle classes., schema: {type: string}}
+        - {name: bridge, in: query, schema: {type: string, minLength: 1}}
+        - {name: vehicle, in: query, description: Vehicle id (veh-…)., schema: {type: string, minLength: 1}}
+        - {name: vehicle_class, in: query, description: Reserved for vehicle classes., schema: {type: string, minLength: 1}}
         - {name: valid_now, in: query, schema: {type: boolean}}
         - {$ref: '#/components/parameters/page_size'}
         - {$ref: '#/components/parameters/page_token'}
@@ -248,10 +267,12 @@ paths:
         Covered only if a valid permit for the same bridge and vehicle verified the speed
         (inside its speed range), the eccentricity, the current, the column's vehicle count and,
         for columns of several vehicles, the exact spacing. Otherwise `covered: false`, the
-        reasons, and the POST body that would assess the crossing.
+        reasons, and the POST body that would assess the crossing. The answer is bounded
+        whatever the number of stored permits: at most 16 candidate permits are examined (those
+        whose indexed coverage contains the crossing) and reasons are listed for at most 5.
       parameters:
-        - {name: bridge, in: query, required: true, schema: {type: string}}
-        - {name: vehicle, in: query, required: true, schema: {type: string}}
+        - {name: bridge, in: query, required: true, schema: {type: string, minLength: 1}}
+        - {name: vehicle, in: query, required: true, schema: {type: string, minLength: 1}}
         - {name: speed_kmh, in: query, required: true, schema: {type: number, exclusiveMinimum: 0, maximum: 120}}
         - {name: spacing_m, in: query, schema: {type: number, minimum: 0, maximum: 1000}}
         - {name: current_ms, in: query, schema: {type: number, minimum: 0, maximum: 10, default: 0}}
@@ -343,7 +364,7 @@ components:
       name: page_token
       in: query
       description: Opaque token from `next_page_token`; valid only with the same filters.
-      schema: {type: string}
+      schema: {type: string, minLength: 1}
   responses:
     Problem:
       description: An RFC 9457 problem naming the field at fault.
@@ -380,7 +401,8 @@ components:
             - {$ref: '#/components/schemas/BridgeSpec'}
         vehicles:
           type: array
-          description: In driving order. Each is a model (force, sprung, rigid), a mass-only description, or {vehicle_class} (e.g. MLC70T, or {mlc, kind}).
+          description: In driving order. Each is a model (force, sprung, rigid), a mass-only description, or {vehicle_class} (e.g. MLC70T, or {mlc, kind}). At most 100 vehicles and 500 axles in the whole column (vehicles × convoy.count).
+          maxItems: 20
           items: {type: object}
         condition: {type: string, enum: [normal, caution, risk], description: Crossing condition; fills and checks speed, spacing and lateral placement.}
         convoy:
@@ -388,23 +410,33 @@ components:
           properties:
             count: {type: integer, minimum: 1, maximum: 50}
             spacing_m: {type: number, minimum: 0, maximum: 1000}
-        speed_kmh: {type: number, exclusiveMinimum: 0, maximum: 120}
-        eccentricity_m: {type: number}
+        speed_kmh: {type: number, minimum: 1, maximum: 120}
+        eccentricity_m: {type: number, description: Within half the deck width.}
         mode: {type: string, enum: [dynamic, static]}
-        vehicle_positions_m: {type: array, items: {type: number}}
-        analysis: {type: object}
-        limits: {type: object, properties: {freeboard_fraction: {type: number}}}
+        vehicle_positions_m: {type: array, minItems: 1, maxItems: 1000, items: {type: number}}
+        analysis:
+          type: object
+          description: The job's cost (cases × time steps × DOFs) is also bounded as a whole; see the operation's description.
+          properties:
+            element_length_m: {type: number, minimum: 0.01, maximum: 10, default: 0.5, description: 'Must divide the pontoon length; 4 to 20,000 elements.'}
+            time_step_s: {type: number, minimum: 0.00001, maximum: 0.1}
+            tail_s: {type: number, minimum: 0, maximum: 600, default: 2}
+            added_mass_coefficient: {type: number, minimum: 0, maximum: 10}
+            added_inertia_coefficient: {type: number, minimum: 0, maximum: 10}
+            damping_ratio: {type: number, minimum: 0, maximum: 0.5}
+        limits: {type: object, properties: {freeboard_fraction: {type: number, exclusiveMinimum: 0, maximum: 1}}}
         current:
           type: object
           required: [velocity_ms]
           properties:
             velocity_ms: {type: number, exclusiveMinimum: 0, maximum: 5}
             profile: {type: string, enum: [turbulent, laminar, uniform], default: turbulent}
-            channel_width_m: {type: number}
-            drag_coefficient: {type: number, default: 1.0}
-            friction_coefficient: {type: number, description: Default from the ITTC-57 line.}
+            channel_width_m: {type: number, minimum: 1, maximum: 10000}
+            drag_coefficient: {type: number, minimum: 0, maximum: 5, default: 1.0}
+            friction_coefficient: {type: number, minimum: 0, maximum: 0.1, description: Default from the ITTC-57 line.}
         boats:
           type: array
+          maxItems: 20
           items:
             type: object
             required: [position_m]

@@ -194,7 +194,7 @@ pub(crate) fn apply(
     let mut warnings = Vec::new();
 
     // How many vehicles go on the bridge.
-    let n = base.len() * count;
+    let n = base.len().saturating_mul(count);
     if let Some(max) = rules.max_vehicles_on_bridge
         && n > max
     {

@@ -372,6 +372,18 @@ async fn content_type_host_and_cors_hygiene() {
         .await
         .unwrap();
     assert!(r.headers().get("access-control-allow-origin").is_none());
+    // Found by the fuzz run: an explicit null was accepted, stored and echoed where the
+    // document promises a boolean; an empty query value was taken as absent.
+    let mut with_null = beam_request(5.0);
+    with_null["verify_envelope"] = Value::Null;
+    let (st, v, h) = s.post("/v1/assessments", &with_null).await;
+    assert_problem(st, 422, &v, &h, "verify_envelope");
+    let mut nested = beam_request(5.0);
+    nested["analysis"]["tail_s"] = Value::Null;
+    let (st, v, h) = s.post("/v1/assessments", &nested).await;
+    assert_problem(st, 422, &v, &h, "analysis.tail_s");
+    let (st, v, h) = s.get("/v1/assessments?bridge=").await;
+    assert_problem(st, 400, &v, &h, "bridge");
     let db = s.db().await;
     let n: i64 = sqlx::query_scalar("SELECT COUNT(*) FROM assessments")
         .fetch_one(&db)

@@ -64,9 +64,39 @@ impl<S: Send + Sync> FromRequest<S> for JsonBody {
         if bytes.iter().all(u8::is_ascii_whitespace) {
             return Err(Error::MalformedJson("the body is empty".into()));
         }
-        serde_json::from_slice(&bytes)
-            .map(JsonBody)
-            .map_err(|e| Error::MalformedJson(e.to_string()))
+        let value: Value =
+            serde_json::from_slice(&bytes).map_err(|e| Error::MalformedJson(e.to_string()))?;
+        // No request schema allows null: omitting a field gives its default, and an explicit
+        // null would be stored and echoed where the document promises a value.
+        if let Some(path) = first_null(&value, String::new()) {
+            return Err(Error::Validation(vec![FieldError {
+                field: if path.is_empty() { "body".into() } else { path },
+                message: "must not be null: omit the field to get its default".into(),
+            }]));
+        }
+        Ok(JsonBody(value))
+    }
+}
+
+/// The JSON path (`a.b[2].c`) of the first null in `v`, if any.
+fn first_null(v: &Value, path: String) -> Option<String> {
+    match v {
+        Value::Null => Some(path),
+        Value::Array(items) => items
+            .iter()
+            .enumerate()
+            .find_map(|(i, x)| first_null(x, format!("{path}[{i}]"))),
+        Value::Object(m) => m.iter().find_map(|(k, x)| {
+            first_null(
+                x,
+                if path.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{path}.{k}")
+                },
+            )
+        }),
+        _ => None,
     }
 }
 
@@ -95,7 +125,7 @@ impl Params {
         });
     }
 
-    /// The raw value, if given once (empty strings count as absent).
+    /// The raw value, if given once. An empty value is an error (omit the parameter instead).
     pub fn str(&mut self, name: &str) -> Option<String> {
         self.used.insert(name.to_string());
         let vals: Vec<&String> = self
@@ -106,7 +136,10 @@ impl Params {
             .collect();
         match vals.as_slice() {
             [] => None,
-            [v] if v.is_empty() => None,
+            [v] if v.is_empty() => {
+                self.fail(name, "must not be empty: omit the parameter instead".into());
+                None
+            }
             [v] => Some((*v).clone()),
             _ => {
                 self.fail(name, "give this parameter at most once".into());
