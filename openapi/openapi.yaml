@@ -8,6 +8,13 @@ info:
     result, and check permits before a crossing. Every 4xx and 5xx answer is an RFC 9457
     `application/problem+json` body; 4xx bodies list `errors: [{field, message}]`.
     Units are in every field name (`speed_kmh`, `max_deflection_m`, `max_moment_knm`).
+
+    Every route except `/v1/health` and `/v1/ready` needs an API key sent as
+    `Authorization: Bearer <key>` (401 without a valid one, 403 when the key's role does not
+    allow the route, 429 with `Retry-After` when the key's rate limit is used up). Roles:
+    `viewer` reads; `planner` also submits assessments, registers bridges and cancels its own
+    jobs; `approver` also revokes permits, manages keys, cancels any job and reads the audit.
+    Permits are signed with Ed25519 (`/v1/permit-signing-key`).
 servers:
   - url: http://127.0.0.1:8080
 tags:
@@ -16,6 +23,9 @@ tags:
   - name: permits
   - name: vehicle-classes
   - name: service
+  - name: access
+security:
+  - bearer: []
 paths:
   /v1/assessments:
     post:
@@ -54,6 +64,9 @@ paths:
               vehicles: [{mass_t: 40, axle_count: 2, axle_spacing_m: 4}]
               speed_kmh: 10
       responses:
+        '401': {$ref: '#/components/responses/Unauthenticated'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '429': {$ref: '#/components/responses/RateLimited'}
         '202':
           description: Queued.
           headers:
@@ -86,6 +99,9 @@ paths:
         - {$ref: '#/components/parameters/page_size'}
         - {$ref: '#/components/parameters/page_token'}
       responses:
+        '401': {$ref: '#/components/responses/Unauthenticated'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '429': {$ref: '#/components/responses/RateLimited'}
         '200':
           description: One page.
           content:
@@ -103,6 +119,9 @@ paths:
       summary: Status, progress, timestamps, request and (when done) the summary
       parameters: [{$ref: '#/components/parameters/id'}]
       responses:
+        '401': {$ref: '#/components/responses/Unauthenticated'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '429': {$ref: '#/components/responses/RateLimited'}
         '200':
           description: The assessment. `Retry-After` is set while it is queued or running.
           content:
@@ -118,6 +137,9 @@ paths:
         - {$ref: '#/components/parameters/id'}
         - {name: case, in: query, description: Case index (0 is the requested crossing)., schema: {type: integer, minimum: 0, maximum: 10000}}
       responses:
+        '401': {$ref: '#/components/responses/Unauthenticated'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '429': {$ref: '#/components/responses/RateLimited'}
         '200':
           description: The solver's Outcome plus `assessment_id` and `case`.
           content:
@@ -136,6 +158,9 @@ paths:
       summary: Cancel a queued or running assessment
       parameters: [{$ref: '#/components/parameters/id'}]
       responses:
+        '401': {$ref: '#/components/responses/Unauthenticated'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '429': {$ref: '#/components/responses/RateLimited'}
         '200':
           description: The job was queued and is now cancelled.
           content:
@@ -157,6 +182,9 @@ paths:
         - {$ref: '#/components/parameters/page_size'}
         - {$ref: '#/components/parameters/page_token'}
       responses:
+        '401': {$ref: '#/components/responses/Unauthenticated'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '429': {$ref: '#/components/responses/RateLimited'}
         '200':
           description: One page.
           content:
@@ -183,6 +211,9 @@ paths:
                 id: {type: string, pattern: '^[a-z0-9][a-z0-9._-]{0,63}$'}
                 bridge: {$ref: '#/components/schemas/BridgeSpec'}
       responses:
+        '401': {$ref: '#/components/responses/Unauthenticated'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '429': {$ref: '#/components/responses/RateLimited'}
         '201':
           description: Registered.
           headers:
@@ -202,6 +233,9 @@ paths:
       summary: A preset or registered bridge
       parameters: [{$ref: '#/components/parameters/id'}]
       responses:
+        '401': {$ref: '#/components/responses/Unauthenticated'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '429': {$ref: '#/components/responses/RateLimited'}
         '200':
           description: The bridge.
           content:
@@ -214,6 +248,9 @@ paths:
       operationId: listVehicleClasses
       summary: The STANAG 2021 hypothetical vehicles (MLC classes), tracked and wheeled
       responses:
+        '401': {$ref: '#/components/responses/Unauthenticated'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '429': {$ref: '#/components/responses/RateLimited'}
         '200':
           description: The whole catalogue.
           content:
@@ -229,6 +266,9 @@ paths:
       summary: One vehicle class, e.g. MLC70T or MLC70W
       parameters: [{$ref: '#/components/parameters/id'}]
       responses:
+        '401': {$ref: '#/components/responses/Unauthenticated'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '429': {$ref: '#/components/responses/RateLimited'}
         '200':
           description: The class, its axle loads and spacings and which values are interpolated.
           content:
@@ -248,6 +288,9 @@ paths:
         - {$ref: '#/components/parameters/page_size'}
         - {$ref: '#/components/parameters/page_token'}
       responses:
+        '401': {$ref: '#/components/responses/Unauthenticated'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '429': {$ref: '#/components/responses/RateLimited'}
         '200':
           description: One page.
           content:
@@ -279,6 +322,9 @@ paths:
         - {name: eccentricity_m, in: query, schema: {type: number, minimum: -50, maximum: 50, default: 0}}
         - {name: vehicle_count, in: query, schema: {type: integer, minimum: 1, maximum: 50, default: 1}}
       responses:
+        '401': {$ref: '#/components/responses/Unauthenticated'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '429': {$ref: '#/components/responses/RateLimited'}
         '200':
           description: The answer.
           content:
@@ -305,16 +351,199 @@ paths:
       summary: One permit
       parameters: [{$ref: '#/components/parameters/id'}]
       responses:
+        '401': {$ref: '#/components/responses/Unauthenticated'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '429': {$ref: '#/components/responses/RateLimited'}
         '200':
           description: The permit.
           content:
             application/json:
               schema: {$ref: '#/components/schemas/Permit'}
         '404': {$ref: '#/components/responses/Problem'}
+  /v1/permits/{id}/document:
+    get:
+      tags: [permits]
+      operationId: getPermitDocument
+      summary: The signed permit document (for `pontoon permits verify`)
+      description: |
+        `document` is everything the permit promises; `signature` is Ed25519 (base64) over
+        `pontoon-permit/1` + newline + the document as canonical JSON (keys sorted, no
+        whitespace). A revoked permit carries a signed `revocation` (tag
+        `pontoon-permit-revocation/1`).
+      parameters: [{$ref: '#/components/parameters/id'}]
+      responses:
+        '401': {$ref: '#/components/responses/Unauthenticated'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '429': {$ref: '#/components/responses/RateLimited'}
+        '200':
+          description: The signed document.
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/SignedPermit'}
+        '404': {$ref: '#/components/responses/Problem'}
+  /v1/permits/{id}/revoke:
+    post:
+      tags: [permits]
+      operationId: revokePermit
+      summary: Revoke a permit (approver); the revocation is signed and audited
+      parameters: [{$ref: '#/components/parameters/id'}]
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              type: object
+              additionalProperties: false
+              required: [reason]
+              properties:
+                reason: {type: string, minLength: 1, maxLength: 500}
+      responses:
+        '401': {$ref: '#/components/responses/Unauthenticated'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '429': {$ref: '#/components/responses/RateLimited'}
+        '200':
+          description: The revoked permit; `check` no longer honours it.
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/Permit'}
+        '400': {$ref: '#/components/responses/Problem'}
+        '404': {$ref: '#/components/responses/Problem'}
+        '409': {$ref: '#/components/responses/Problem'}
+        '415': {$ref: '#/components/responses/Problem'}
+        '422': {$ref: '#/components/responses/Problem'}
+  /v1/permit-signing-key:
+    get:
+      tags: [permits]
+      operationId: getPermitSigningKey
+      summary: The public key permits are signed with
+      responses:
+        '401': {$ref: '#/components/responses/Unauthenticated'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '429': {$ref: '#/components/responses/RateLimited'}
+        '200':
+          description: The Ed25519 public key.
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [algorithm, key_id, public_key]
+                properties:
+                  algorithm: {type: string, enum: [Ed25519]}
+                  key_id: {type: string, example: 'ed25519:d2dc3091dfeffe08'}
+                  public_key: {type: string, description: Base64 of the 32-byte public key.}
+                  encoding: {type: string}
+  /v1/keys:
+    get:
+      tags: [access]
+      operationId: listKeys
+      summary: API keys (approver); never their tokens
+      parameters:
+        - {$ref: '#/components/parameters/page_size'}
+        - {$ref: '#/components/parameters/page_token'}
+      responses:
+        '401': {$ref: '#/components/responses/Unauthenticated'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '429': {$ref: '#/components/responses/RateLimited'}
+        '200':
+          description: A page of keys ordered by id.
+          content:
+            application/json:
+              schema:
+                type: object
+                properties:
+                  items: {type: array, items: {$ref: '#/components/schemas/Key'}}
+                  next_page_token: {type: [string, 'null']}
+        '400': {$ref: '#/components/responses/Problem'}
+    post:
+      tags: [access]
+      operationId: createKey
+      summary: Create an API key (approver); the token is in this response only
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              type: object
+              additionalProperties: false
+              required: [name, role]
+              properties:
+                name: {type: string, minLength: 1, maxLength: 100}
+                role: {type: string, enum: [viewer, planner, approver]}
+      responses:
+        '401': {$ref: '#/components/responses/Unauthenticated'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '429': {$ref: '#/components/responses/RateLimited'}
+        '201':
+          description: Created; `token` is shown once.
+          content:
+            application/json:
+              schema:
+                allOf:
+                  - {$ref: '#/components/schemas/Key'}
+                  - type: object
+                    required: [token]
+                    properties:
+                      token: {type: string, example: 'pnt_…'}
+        '400': {$ref: '#/components/responses/Problem'}
+        '415': {$ref: '#/components/responses/Problem'}
+        '422': {$ref: '#/components/responses/Problem'}
+  /v1/keys/{id}/revoke:
+    post:
+      tags: [access]
+      operationId: revokeKey
+      summary: Revoke an API key (approver); refused from the next request on
+      parameters: [{$ref: '#/components/parameters/id'}]
+      responses:
+        '401': {$ref: '#/components/responses/Unauthenticated'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '429': {$ref: '#/components/responses/RateLimited'}
+        '200':
+          description: The key, revoked.
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/Key'}
+        '404': {$ref: '#/components/responses/Problem'}
+  /v1/audit:
+    get:
+      tags: [access]
+      operationId: listAudit
+      summary: Who submitted, cancelled, issued or revoked what, and when (approver)
+      parameters:
+        - name: action
+          in: query
+          schema:
+            type: string
+            enum: [assessment.submit, assessment.cancel, permit.issue, permit.revoke,
+                   bridge.register, key.create, key.revoke]
+        - name: actor
+          in: query
+          description: An API key id, `cli` or `system`.
+          schema: {type: string}
+        - name: target
+          in: query
+          description: The id of the assessment, permit, bridge or key acted on.
+          schema: {type: string}
+        - {$ref: '#/components/parameters/page_size'}
+        - {$ref: '#/components/parameters/page_token'}
+      responses:
+        '401': {$ref: '#/components/responses/Unauthenticated'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '429': {$ref: '#/components/responses/RateLimited'}
+        '200':
+          description: A page of audit rows, newest first.
+          content:
+            application/json:
+              schema:
+                type: object
+                properties:
+                  items: {type: array, items: {$ref: '#/components/schemas/AuditEntry'}}
+                  next_page_token: {type: [string, 'null']}
+        '400': {$ref: '#/components/responses/Problem'}
   /v1/health:
     get:
       tags: [service]
       operationId: health
+      security: []
       summary: Liveness
       responses:
         '200':
@@ -326,6 +555,7 @@ paths:
     get:
       tags: [service]
       operationId: ready
+      security: []
       summary: Readiness (database reachable, migrations applied, workers alive)
       responses:
         '200':
@@ -344,12 +574,21 @@ paths:
       operationId: openapi
       summary: This document as JSON
       responses:
+        '401': {$ref: '#/components/responses/Unauthenticated'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '429': {$ref: '#/components/responses/RateLimited'}
         '200':
           description: The OpenAPI document.
           content:
             application/json:
               schema: {type: object}
 components:
+  securitySchemes:
+    bearer:
+      type: http
+      scheme: bearer
+      description: An API key (`pnt_…`) from `pontoon keys create`, `POST /v1/keys`, or the one
+        printed on a first start with no keys.
   parameters:
     id:
       name: id
@@ -366,6 +605,25 @@ components:
       description: Opaque token from `next_page_token`; valid only with the same filters.
       schema: {type: string, minLength: 1}
   responses:
+    Unauthenticated:
+      description: No API key, or an unknown or revoked one.
+      headers:
+        WWW-Authenticate: {schema: {type: string}, description: 'Bearer realm="pontoon"'}
+      content:
+        application/problem+json:
+          schema: {$ref: '#/components/schemas/Problem'}
+    Forbidden:
+      description: The key's role does not allow this route (or this job is another key's).
+      content:
+        application/problem+json:
+          schema: {$ref: '#/components/schemas/Problem'}
+    RateLimited:
+      description: The key's rate limit is used up.
+      headers:
+        Retry-After: {schema: {type: integer}, description: Seconds until a request is allowed.}
+      content:
+        application/problem+json:
+          schema: {$ref: '#/components/schemas/Problem'}
     Problem:
       description: An RFC 9457 problem naming the field at fault.
       content:
@@ -517,12 +775,16 @@ components:
         max_moment_knm: {type: number}
     Summary:
       type: object
-      description: The governing (worst) case's numbers, the governing case, every case, and
-        the permit or why there is none.
+      description: The governing (worst) case's numbers, the governing case, every case solved
+        (bounding and refined), and the permit or why there is none. `pontoon assess` prints the
+        same fields over the governing case's full result.
       properties:
         verdict: {type: string, enum: [GO, NO-GO]}
         verdict_reason: {type: string}
         condition: {type: string, enum: [normal, caution, risk], description: The crossing condition the request named.}
+        condition_applied:
+          type: object
+          description: What the condition set and why (rules, speed and spacing used, eccentricities assessed, values filled in, warnings).
         freeboard_utilisation: {type: number}
         freeboard_limit: {type: number}
         freeboard_margin: {type: number}
@@ -535,9 +797,19 @@ components:
         daf_moment: {type: [number, 'null']}
         governing_position_m: {type: number}
         governing_time_s: {type: [number, 'null']}
-        warnings: {type: array, items: {type: string}}
+        warnings: {type: array, items: {type: string}, description: The condition's warnings first, then the governing case's, then the other bounding cases'.}
         governing_case: {$ref: '#/components/schemas/CaseSummary'}
-        cases: {type: array, items: {$ref: '#/components/schemas/CaseSummary'}}
+        cases: {type: array, items: {$ref: '#/components/schemas/CaseSummary'}, description: The bounding cases (case_count of them), in plan order.}
+        refined_cases:
+          type: array
+          items: {$ref: '#/components/schemas/CaseSummary'}
+          description: Speeds solved between grid points around local maxima of the utilisation (docs/service.md); indices continue after the bounding cases.
+        refinement:
+          type: object
+          properties:
+            tolerance_kmh: {type: number}
+            solves: {type: integer}
+            max_solves: {type: integer, description: The bound known before solving.}
         permit_id: {type: [string, 'null']}
         no_permit_reason: {type: [string, 'null']}
     Assessment:
@@ -560,7 +832,8 @@ components:
         spacing_m: {type: number}
         current_ms: {type: number}
         verify_envelope: {type: boolean}
-        case_count: {type: integer}
+        case_count: {type: integer, description: "The bounding cases; refinement between grid speeds adds summary.refinement.solves more (at most refinement.max_solves)."}
+        submitted_by: {type: [string, 'null'], description: The API key id that submitted it (its owner).}
         request: {$ref: '#/components/schemas/ScenarioRequest'}
         error: {type: [string, 'null']}
         summary: {oneOf: [{$ref: '#/components/schemas/Summary'}, {type: 'null'}]}
@@ -608,4 +881,58 @@ components:
         assessment_id: {type: string}
         issued_at: {type: string, format: date-time}
         valid_until: {type: string, format: date-time}
-        valid_now: {type: boolean}
+        valid_now: {type: boolean, description: Issued, not expired and not revoked.}
+        revoked_at: {type: [string, 'null'], format: date-time}
+        revocation_reason: {type: [string, 'null']}
+        solver_version: {type: [string, 'null']}
+        signature:
+          type: object
+          description: Whether the stored permit still matches its signature; `check` honours
+            only permits whose signature is valid.
+          properties:
+            key_id: {type: [string, 'null']}
+            valid: {type: boolean}
+            problem: {type: string}
+    SignedPermit:
+      type: object
+      required: [format, algorithm, document, signature]
+      properties:
+        format: {type: string, enum: [pontoon-permit/1]}
+        algorithm: {type: string, enum: [Ed25519]}
+        key_id: {type: [string, 'null']}
+        document:
+          type: object
+          description: Bridge id and hash, vehicle identity, condition, speed, spacing,
+            eccentricity and current bands, coverage, validity, assessment id, solver version.
+        signature: {type: [string, 'null'], description: Base64 Ed25519 signature.}
+        revocation:
+          oneOf:
+            - type: 'null'
+            - type: object
+              properties:
+                document: {type: object}
+                signature: {type: [string, 'null']}
+    Key:
+      type: object
+      properties:
+        id: {type: string, example: key-3f9a1c0d2b7e}
+        name: {type: string}
+        role: {type: string, enum: [viewer, planner, approver]}
+        created_at: {type: string, format: date-time}
+        created_by: {type: [string, 'null']}
+        revoked_at: {type: [string, 'null'], format: date-time}
+        revoked_by: {type: [string, 'null']}
+        links: {type: object}
+    AuditEntry:
+      type: object
+      properties:
+        seq: {type: integer}
+        at: {type: string, format: date-time}
+        actor: {type: string, description: 'An API key id, `cli` or `system`.'}
+        action: {type: string}
+        target:
+          type: object
+          properties:
+            kind: {type: string, enum: [assessment, permit, bridge, key]}
+            id: {type: string}
+        detail: {type: [string, 'null']}

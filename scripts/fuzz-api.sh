@@ -5,7 +5,8 @@
 # target/ (once), starts `pontoon serve` on a free loopback port with a fresh database, runs a
 # bounded pass (FUZZ_MAX_TIME seconds, default 120; FUZZ_MAX_EXAMPLES per operation, default
 # 25) and exits non-zero on any 5xx, any response outside the documented schema, status code
-# or content type. With API keys on, set FUZZ_API_KEY (it is sent as a bearer token).
+# or content type. Requests carry `Authorization: Bearer $FUZZ_API_KEY`; without FUZZ_API_KEY
+# the script creates an approver key in the fresh database (`pontoon keys create`).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -37,9 +38,15 @@ cleanup() {
 }
 trap cleanup EXIT
 
+DB_URL="sqlite://$WORK/fuzz.db"
+if [ -z "$API_KEY" ]; then
+  # API keys are on: an approver key for the fuzzer, created before the server starts.
+  API_KEY="$("$PONTOON_BIN" keys create --role approver --name fuzz --database-url "$DB_URL" 2>/dev/null)"
+fi
+
 echo "== starting $PONTOON_BIN on $BASE"
 PONTOON_WORKERS=1 PONTOON_MAX_QUEUED=50 PONTOON_JOB_TIMEOUT=60s \
-  "$PONTOON_BIN" serve --addr "127.0.0.1:$PORT" --database-url "sqlite://$WORK/fuzz.db" \
+  "$PONTOON_BIN" serve --addr "127.0.0.1:$PORT" --database-url "$DB_URL" \
   >"$WORK/server.log" 2>&1 &
 SERVER_PID=$!
 for _ in $(seq 1 100); do

@@ -11,9 +11,9 @@
 //!   the exact count again before it allocates ([`crate::fem`]);
 //! - steps of a static case: its placements (1 for a current-only study).
 
+use crate::fem::model::{Mode, Scenario};
 use crate::fem::vehicle::Column;
 use crate::limits::{Estimate, Exceeded};
-use crate::scenario::{Mode, Scenario};
 
 /// Longest automatic time step [s] (`fem::analysis::default_time_step`).
 const MAX_AUTO_STEP_S: f64 = 0.01;
@@ -56,6 +56,32 @@ pub fn case_steps(s: &Scenario) -> u64 {
 
 /// The estimate over every case a job solves (`cases` in job order).
 pub fn estimate<'a>(cases: impl IntoIterator<Item = &'a Scenario>) -> Estimate {
+    estimate_with_refinement(cases, &[])
+}
+
+/// The estimate with the planner's refinement solves: `refinement` lists (case index, most
+/// solves) per line of speeds (`plan::Plan::refinement_bound`); each such solve is priced at
+/// that case's cost, the line's slowest.
+pub fn estimate_with_refinement<'a>(
+    cases: impl IntoIterator<Item = &'a Scenario>,
+    refinement: &[(usize, usize)],
+) -> Estimate {
+    let cases: Vec<&Scenario> = cases.into_iter().collect();
+    let mut e = bounding_estimate(cases.iter().copied());
+    for &(i, solves) in refinement {
+        if let Some(s) = cases.get(i) {
+            let axles: usize = s.vehicles.iter().map(|v| v.axles.len()).sum();
+            let nodes = elements(s).saturating_add(1);
+            let stepped = nodes.saturating_mul(if s.current.is_some() { 5 } else { 3 });
+            e.work_units +=
+                solves as f64 * e.steps[i] as f64 * (stepped as f64 + (axles as f64).powi(2));
+            e.refinement_solves += solves;
+        }
+    }
+    e
+}
+
+fn bounding_estimate<'a>(cases: impl IntoIterator<Item = &'a Scenario>) -> Estimate {
     let mut e = Estimate::default();
     for (i, s) in cases.into_iter().enumerate() {
         let el = elements(s);
@@ -90,7 +116,15 @@ pub fn estimate<'a>(cases: impl IntoIterator<Item = &'a Scenario>) -> Estimate {
 
 /// Every limit the job's cases exceed, with the request field to change and its value.
 pub fn check<'a>(cases: impl IntoIterator<Item = &'a Scenario> + Clone) -> Vec<Exceeded> {
-    let e = estimate(cases.clone());
+    check_with_refinement(cases, &[])
+}
+
+/// [`check`] with the planner's refinement solves priced in ([`estimate_with_refinement`]).
+pub fn check_with_refinement<'a>(
+    cases: impl IntoIterator<Item = &'a Scenario> + Clone,
+    refinement: &[(usize, usize)],
+) -> Vec<Exceeded> {
+    let e = estimate_with_refinement(cases.clone(), refinement);
     let Some(first) = cases.into_iter().next() else {
         return Vec::new();
     };

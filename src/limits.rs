@@ -60,8 +60,10 @@ pub struct Estimate {
     /// The case with the most steps.
     pub max_steps_case: usize,
     pub max_steps: u64,
-    /// Σ steps × (stepped DOFs + axles²).
+    /// Σ steps × (stepped DOFs + axles²), refinement solves included.
     pub work_units: f64,
+    /// The most refinement solves the planner can add (priced in `work_units`).
+    pub refinement_solves: usize,
     pub axles: usize,
     pub stepped_dofs: u64,
     /// Axles × vertical–torsional DOFs (the stepper's contact vectors).

@@ -22,8 +22,9 @@ use tokio::task::JoinHandle;
 use tracing::{Instrument, error, info, info_span, warn};
 
 use crate::config::Config;
-use crate::fem::{self, Control, Outcome, SolveError};
-use crate::scenario::{BridgeSpec, ScenarioRequest};
+use crate::fem::{Control, SolveError};
+use crate::plan::Solved;
+use crate::request::{BridgeSpec, ScenarioRequest};
 use crate::store::{ClaimedJob, Completed, Lease, Status, Store, timestamp};
 
 /// Live counters of the pool, shown by `GET /v1/ready`.
@@ -90,6 +91,7 @@ pub struct Pool {
 
 struct Worker {
     store: Arc<dyn Store>,
+    signer: Arc<crate::signing::Signer>,
     config: Config,
     handle: Arc<JobsHandle>,
     shutdown: watch::Receiver<bool>,
@@ -98,7 +100,12 @@ struct Worker {
 
 impl Pool {
     /// Run upkeep once, then start the workers and the upkeep timer.
-    pub async fn start(store: Arc<dyn Store>, config: &Config) -> Pool {
+    /// Permits are signed with `signer`.
+    pub async fn start(
+        store: Arc<dyn Store>,
+        config: &Config,
+        signer: Arc<crate::signing::Signer>,
+    ) -> Pool {
         upkeep::run_all(
             store.as_ref(),
             Utc::now(),
@@ -120,6 +127,7 @@ impl Pool {
         for n in 0..config.workers {
             let w = Worker {
                 store: store.clone(),
+                signer: signer.clone(),
                 config: config.clone(),
                 handle: handle.clone(),
                 shutdown: rx.clone(),
@@ -161,7 +169,7 @@ fn lease_until(config: &Config) -> String {
 
 /// How a solve ended, seen from the worker.
 enum Ending {
-    Solved(Vec<Outcome>),
+    Solved(Solved),
     Cancelled,
     Failed(String),
 }
@@ -281,7 +289,7 @@ impl Worker {
             .remove(&job.id);
 
         let ending = match joined {
-            Ok(Ok(Ok(outcomes))) => Ending::Solved(outcomes),
+            Ok(Ok(Ok(solved))) => Ending::Solved(solved),
             Ok(Ok(Err(SolveError::Cancelled))) if timed_out.load(Ordering::SeqCst) => {
                 Ending::Failed(format!(
                     "the job exceeded the per-job wall-time limit of {} s (PONTOON_JOB_TIMEOUT); not retried",
@@ -310,16 +318,19 @@ impl Worker {
         }
         let now = timestamp(Utc::now());
         match ending {
-            Ending::Solved(outcomes) => {
+            Ending::Solved(solved) => {
                 let permit_id = format!("pmt-{}", uuid::Uuid::new_v4().simple());
-                let c = plan::completion(
+                let mut c = plan::completion(
                     &plan,
-                    &outcomes,
+                    &solved,
                     &job.id,
                     permit_id,
                     Utc::now(),
                     self.config.permit_validity,
                 );
+                if let Some(p) = c.permit.as_mut() {
+                    self.signer.seal(p);
+                }
                 match self.store.complete(&job.id, &self.owner, &now, &c).await {
                     Ok(Completed::Succeeded) => {
                         info!(verdict = %c.verdict, permit = c.permit.is_some(), "job succeeded");
@@ -376,7 +387,8 @@ pub fn admit(
     lookup: &dyn Fn(&str) -> Option<BridgeSpec>,
 ) -> Result<plan::Plan, crate::scenario::ValidationErrors> {
     let p = plan::plan(request, lookup)?;
-    let exceeded = crate::cost::check(p.cases.iter().map(|(_, s)| s));
+    let exceeded =
+        crate::cost::check_with_refinement(p.cases.iter().map(|(_, s)| s), &p.refinement_bound());
     if !exceeded.is_empty() {
         return Err(crate::scenario::ValidationErrors {
             errors: exceeded
@@ -405,41 +417,19 @@ fn parse_plan(job: &ClaimedJob) -> Result<plan::Plan, String> {
     admit(&req, &lookup).map_err(|e| e.to_string())
 }
 
-/// Solve every case of a plan on one prepared bridge. Blocking: call on a blocking thread.
+/// Solve a plan (the planner's bounding cases and refinement on one prepared bridge).
+/// Blocking: call on a blocking thread.
 pub fn solve(
     plan: &plan::Plan,
     cancel: &AtomicBool,
     progress: &AtomicU64,
-) -> Result<Vec<Outcome>, SolveError> {
-    let first = plan.requested();
-    let prepared = fem::prepare(&first.bridge, &first.analysis)?;
-    // Progress follows the estimated step counts, so progress and ETA are honest.
-    let weights: Vec<f64> = plan
-        .cases
-        .iter()
-        .map(|(_, s)| crate::cost::case_steps(s).max(1) as f64)
-        .collect();
-    let total: f64 = weights.iter().sum();
-    let mut done = 0.0;
-    let mut out = Vec::with_capacity(plan.cases.len());
-    for (i, (_, scenario)) in plan.cases.iter().enumerate() {
-        debug_assert_eq!(scenario.bridge, first.bridge);
-        let w = weights[i];
-        let report = move |f: f64| {
-            let p = ((done + f * w) / total).clamp(0.0, 1.0);
-            progress.store(p.to_bits(), Ordering::Relaxed);
-        };
-        let ctl = Control {
-            progress: Some(&report),
-            cancel: Some(cancel),
-        };
-        if cancel.load(Ordering::SeqCst) {
-            return Err(SolveError::Cancelled);
-        }
-        out.push(fem::assess_prepared(&prepared, scenario, &ctl)?);
-        done += w;
-    }
-    Ok(out)
+) -> Result<Solved, SolveError> {
+    let report = |p: f64| progress.store(p.clamp(0.0, 1.0).to_bits(), Ordering::Relaxed);
+    let ctl = Control {
+        progress: Some(&report),
+        cancel: Some(cancel),
+    };
+    crate::plan::execute(plan, &ctl)
 }
 
 #[allow(clippy::too_many_arguments)]
