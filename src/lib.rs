@@ -19,6 +19,7 @@
 //! - [`auth`]: API keys, roles, the route policy, rate limits (pure; HTTP side in `api::auth`).
 //! - [`signing`]: Ed25519 signatures over permits and revocations; offline verification.
 //! - [`scenario`]: re-exports of the former module, for tools and tests.
+//! - [`limits`]: every limit on the work one request can cause; [`cost`]: a job's cost estimate.
 //!
 //! Data flows one way: request JSON → [`request::ScenarioRequest`] → [`resolve`] →
 //! [`fem::model::Scenario`] → [`plan`] (cases) → [`fem`] (solve, one crossing's verdict) →
@@ -30,8 +31,10 @@ pub mod auth;
 pub mod catalogue;
 pub mod conditions;
 pub mod config;
+pub mod cost;
 pub mod fem;
 pub mod jobs;
+pub mod limits;
 pub mod permit;
 pub mod plan;
 pub mod presets;

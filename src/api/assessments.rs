@@ -15,7 +15,6 @@ use super::error::Error;
 use super::extract::{JsonBody, Params, decode_token, encode_token};
 use super::{ApiContext, Routes};
 use crate::auth::{Principal, Role};
-use crate::jobs::plan;
 use crate::permit::{VehicleIdentity, short_hash};
 use crate::scenario::{BridgeRef, BridgeSpec, FieldError, request_from_value};
 use crate::store::{
@@ -195,6 +194,17 @@ async fn submission(
     body: &Value,
     owner: &Principal,
 ) -> Result<NewAssessment, Error> {
+    // Back-pressure: a full queue refuses new work before any of it is planned.
+    let queued = ctx.store.queued_count().await?;
+    if queued >= ctx.config.max_queued as i64 {
+        return Err(Error::Overloaded {
+            message: format!(
+                "{queued} jobs are queued; the queue-depth limit is {} (PONTOON_MAX_QUEUED): retry later",
+                ctx.config.max_queued
+            ),
+            retry_after_s: ctx.config.queue_full_retry_after_s,
+        });
+    }
     let req = request_from_value(body.clone())
         .map_err(|e| Error::Validation(name_root_field(e.errors)))?;
     // A named bridge that is not a preset may be a registered one: fetch it before the
@@ -210,7 +220,8 @@ async fn submission(
         );
     }
     let lookup = |name: &str| crate::presets::bridge(name).or_else(|| snapshot.clone());
-    let p = plan::plan(&req, &lookup).map_err(|e| Error::Validation(e.errors))?;
+    // Work bounded before a job is queued (crate::limits).
+    let p = crate::jobs::admit(&req, &lookup).map_err(|e| Error::Validation(e.errors))?;
     let requested = p.requested();
     Ok(NewAssessment {
         id: uuid::Uuid::new_v4().to_string(),

@@ -40,6 +40,15 @@ pub enum Error {
     UnsupportedMediaType(String),
     #[error("payload too large")]
     PayloadTooLarge,
+    /// The queue is full (503 with `Retry-After`).
+    #[error("overloaded: {message}")]
+    Overloaded { message: String, retry_after_s: u64 },
+    /// The body did not arrive within the body read timeout (408).
+    #[error("request timeout")]
+    RequestTimeout(String),
+    /// The Host header names a host this service does not answer for (400).
+    #[error("host not allowed")]
+    HostNotAllowed(String),
     /// No key, or a key that is unknown or revoked (401 with `WWW-Authenticate: Bearer`).
     #[error("unauthenticated: {message}")]
     Unauthenticated { message: String, token_given: bool },
@@ -155,6 +164,27 @@ impl Error {
                 "the request body exceeds the 2 MiB limit".into(),
                 vec![field("body", "must be at most 2 MiB")],
             ),
+            Error::Overloaded { message, .. } => (
+                StatusCode::SERVICE_UNAVAILABLE,
+                "overloaded",
+                "Service overloaded",
+                message.clone(),
+                vec![field("queue", message.clone())],
+            ),
+            Error::RequestTimeout(m) => (
+                StatusCode::REQUEST_TIMEOUT,
+                "request-timeout",
+                "Request timeout",
+                m.clone(),
+                vec![field("body", m.clone())],
+            ),
+            Error::HostNotAllowed(m) => (
+                StatusCode::BAD_REQUEST,
+                "host-not-allowed",
+                "Host not allowed",
+                m.clone(),
+                vec![field("Host", m.clone())],
+            ),
             Error::Unauthenticated { message, .. } => (
                 StatusCode::UNAUTHORIZED,
                 "unauthenticated",
@@ -236,6 +266,10 @@ impl IntoResponse for Error {
                     .insert(header::WWW_AUTHENTICATE, HeaderValue::from_static(v));
             }
             Error::RateLimited { retry_after_s } => {
+                r.headers_mut()
+                    .insert(header::RETRY_AFTER, HeaderValue::from(*retry_after_s));
+            }
+            Error::Overloaded { retry_after_s, .. } => {
                 r.headers_mut()
                     .insert(header::RETRY_AFTER, HeaderValue::from(*retry_after_s));
             }

@@ -14,22 +14,47 @@ use super::error::Error;
 use crate::scenario::FieldError;
 
 /// A JSON body, decoded to a value (typed decoding is the handler's, with field paths).
+///
+/// `Content-Type: application/json` (or a `+json` type) is required: 415 otherwise, also when
+/// it is missing (a browser page can send a cross-origin POST without a preflight only with
+/// a non-JSON type). The body must arrive within the [`BodyTimeout`] (408 otherwise).
 pub struct JsonBody(pub Value);
+
+/// How long a request body may take to arrive (set per request by the app, from the config).
+#[derive(Debug, Clone, Copy)]
+pub struct BodyTimeout(pub std::time::Duration);
 
 impl<S: Send + Sync> FromRequest<S> for JsonBody {
     type Rejection = Error;
 
     async fn from_request(req: Request, state: &S) -> Result<Self, Error> {
-        if let Some(ct) = req.headers().get(header::CONTENT_TYPE) {
-            let ct = ct.to_str().unwrap_or("").to_ascii_lowercase();
-            let essence = ct.split(';').next().unwrap_or("").trim().to_string();
-            if essence != "application/json" && !essence.ends_with("+json") {
-                return Err(Error::UnsupportedMediaType(format!(
-                    "must be application/json, got {essence:?}"
-                )));
+        let essence = match req.headers().get(header::CONTENT_TYPE) {
+            Some(ct) => {
+                let ct = ct.to_str().unwrap_or("").to_ascii_lowercase();
+                ct.split(';').next().unwrap_or("").trim().to_string()
             }
+            None => String::new(),
+        };
+        if essence != "application/json" && !essence.ends_with("+json") {
+            return Err(Error::UnsupportedMediaType(if essence.is_empty() {
+                "required: Content-Type: application/json".into()
+            } else {
+                format!("must be application/json, got {essence:?}")
+            }));
         }
-        let bytes = Bytes::from_request(req, state).await.map_err(|e| {
+        let limit = req
+            .extensions()
+            .get::<BodyTimeout>()
+            .map_or(std::time::Duration::from_secs(30), |t| t.0);
+        let read = tokio::time::timeout(limit, Bytes::from_request(req, state))
+            .await
+            .map_err(|_| {
+                Error::RequestTimeout(format!(
+                    "the body did not arrive within {} s (PONTOON_BODY_TIMEOUT)",
+                    limit.as_secs_f64()
+                ))
+            })?;
+        let bytes = read.map_err(|e| {
             if e.status() == StatusCode::PAYLOAD_TOO_LARGE {
                 Error::PayloadTooLarge
             } else {
@@ -39,9 +64,39 @@ impl<S: Send + Sync> FromRequest<S> for JsonBody {
         if bytes.iter().all(u8::is_ascii_whitespace) {
             return Err(Error::MalformedJson("the body is empty".into()));
         }
-        serde_json::from_slice(&bytes)
-            .map(JsonBody)
-            .map_err(|e| Error::MalformedJson(e.to_string()))
+        let value: Value =
+            serde_json::from_slice(&bytes).map_err(|e| Error::MalformedJson(e.to_string()))?;
+        // No request schema allows null: omitting a field gives its default, and an explicit
+        // null would be stored and echoed where the document promises a value.
+        if let Some(path) = first_null(&value, String::new()) {
+            return Err(Error::Validation(vec![FieldError {
+                field: if path.is_empty() { "body".into() } else { path },
+                message: "must not be null: omit the field to get its default".into(),
+            }]));
+        }
+        Ok(JsonBody(value))
+    }
+}
+
+/// The JSON path (`a.b[2].c`) of the first null in `v`, if any.
+fn first_null(v: &Value, path: String) -> Option<String> {
+    match v {
+        Value::Null => Some(path),
+        Value::Array(items) => items
+            .iter()
+            .enumerate()
+            .find_map(|(i, x)| first_null(x, format!("{path}[{i}]"))),
+        Value::Object(m) => m.iter().find_map(|(k, x)| {
+            first_null(
+                x,
+                if path.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{path}.{k}")
+                },
+            )
+        }),
+        _ => None,
     }
 }
 
@@ -70,7 +125,7 @@ impl Params {
         });
     }
 
-    /// The raw value, if given once (empty strings count as absent).
+    /// The raw value, if given once. An empty value is an error (omit the parameter instead).
     pub fn str(&mut self, name: &str) -> Option<String> {
         self.used.insert(name.to_string());
         let vals: Vec<&String> = self
@@ -81,7 +136,10 @@ impl Params {
             .collect();
         match vals.as_slice() {
             [] => None,
-            [v] if v.is_empty() => None,
+            [v] if v.is_empty() => {
+                self.fail(name, "must not be empty: omit the parameter instead".into());
+                None
+            }
             [v] => Some((*v).clone()),
             _ => {
                 self.fail(name, "give this parameter at most once".into());

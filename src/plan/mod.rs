@@ -262,7 +262,12 @@ pub fn execute_prepared(
     prepared: &PreparedBridge,
     ctl: &Control,
 ) -> Result<Solved, SolveError> {
-    let weights: Vec<f64> = plan.cases.iter().map(|(c, _)| case_weight(c)).collect();
+    // Progress follows each case's time steps (crate::cost), so progress and ETA are honest.
+    let weights: Vec<f64> = plan
+        .cases
+        .iter()
+        .map(|(_, s)| crate::cost::case_steps(s).max(1) as f64)
+        .collect();
     let total: f64 = weights.iter().sum();
     let lines = lines(plan);
     let share = if lines.is_empty() {

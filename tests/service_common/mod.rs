@@ -51,6 +51,27 @@ pub async fn start(workers: usize) -> TestServer {
     s
 }
 
+/// A server whose configuration `tweak` adjusts (limits, hooks); not kept across restarts.
+pub async fn start_with(workers: usize, tweak: impl FnOnce(&mut Config)) -> TestServer {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let db_path = dir.path().join("pontoon.db");
+    let key = create_key(&db_path, "approver", "test approver").await;
+    let mut config = test_config(&db_path, workers);
+    tweak(&mut config);
+    let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
+    let running = pontoon::api::start(config, listener)
+        .await
+        .expect("server starts");
+    TestServer {
+        base: format!("http://{}", running.addr),
+        running: Some(running),
+        db_path,
+        dir,
+        client: client_with(&key),
+        key,
+    }
+}
+
 /// Create an API key in the database file through the library; returns the token.
 pub async fn create_key(db: &std::path::Path, role: &str, name: &str) -> String {
     let store = pontoon::store::SqliteStore::open(&format!("sqlite://{}", db.display()))
