@@ -221,9 +221,11 @@ async fn sigkill_mid_run_then_restart_completes_every_job_once() {
         .fetch_one(&db)
         .await
         .unwrap();
+        // One row per case solved: the bounding cases and the refinement solves.
+        let refined = v["summary"]["refined_cases"].as_array().unwrap().len() as i64;
         assert_eq!(
             results,
-            v["case_count"].as_i64().unwrap(),
+            v["case_count"].as_i64().unwrap() + refined,
             "results of {id}"
         );
         let go = v["summary"]["verdict"] == "GO";

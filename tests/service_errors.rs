@@ -172,11 +172,13 @@ async fn idempotency_keys() {
     assert_problem(st, 422, &v, &h, "speed_kmh");
     let (st, _, _) = post("key-2", beam_request(7.0)).await;
     assert_eq!(st, 202);
-    // A retry while the first request is still in flight: 409.
+    // A retry while the first request is still in flight: 409 (keys are per API key: the
+    // in-flight reservation is the test client's, as key-1's is).
     let db = s.db().await;
     sqlx::query(
         "INSERT INTO idempotency_keys (principal, key, request_hash, state, created_at) \
-         VALUES ('', 'key-3', ?, 'in_flight', '2100-01-01T00:00:00.000000Z')",
+         SELECT principal, 'key-3', ?, 'in_flight', '2100-01-01T00:00:00.000000Z' \
+         FROM idempotency_keys WHERE key = 'key-1'",
     )
     .bind(pontoon::permit::short_hash(
         beam_request(8.0).to_string().as_bytes(),
