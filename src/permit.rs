@@ -295,6 +295,16 @@ pub fn permit_obstacle(req: &ScenarioRequest) -> Option<String> {
             "the request overrode the analysis with a coarser time step (> 0.01 s), longer elements (> 0.5 m), a shorter tail (< 2 s) or its own added-mass coefficients; permits come only from solves at least as fine as the defaults".into(),
         );
     }
+    if a.buoyancy == Some(crate::scenario::BuoyancyModel::Linear) {
+        return Some(
+            "the request chose the thesis' linear water (analysis.buoyancy \"linear\"), which holds a risen hull down; permits come only from the lift-off water".into(),
+        );
+    }
+    if a.added_mass_when_dry.is_some() {
+        return Some(
+            "the request pinned analysis.added_mass_when_dry; a permit needs both choices solved and GO, so only requests that leave it unset get one".into(),
+        );
+    }
     if req.analysis.damping_ratio.is_some_and(|z| z > 0.05) {
         return Some(
             "the request raised the damping ratio above the 5 % default, which lowers the response"
@@ -501,6 +511,9 @@ mod tests {
         for extra in [
             r#", "speed_kmh": 8, "analysis": {"time_step_s": 0.05}"#,
             r#", "speed_kmh": 8, "analysis": {"element_length_m": 7}"#,
+            r#", "speed_kmh": 8, "analysis": {"buoyancy": "linear"}"#,
+            r#", "speed_kmh": 8, "analysis": {"added_mass_when_dry": "removed"}"#,
+            r#", "speed_kmh": 8, "analysis": {"added_mass_when_dry": "kept"}"#,
             r#", "speed_kmh": 8, "analysis": {"tail_s": 0}"#,
             r#", "speed_kmh": 8, "analysis": {"added_mass_coefficient": 0.5}"#,
             r#", "speed_kmh": 8, "current": {"velocity_ms": 2, "channel_width_m": 1}"#,
@@ -512,6 +525,7 @@ mod tests {
             r#", "speed_kmh": 8"#,
             r#", "speed_kmh": 8, "analysis": {"time_step_s": 0.002, "element_length_m": 0.25, "tail_s": 5}"#,
             r#", "speed_kmh": 8, "current": {"velocity_ms": 2}"#,
+            r#", "speed_kmh": 8, "analysis": {"buoyancy": "lift-off"}"#,
         ] {
             assert!(permit_obstacle(&req(extra)).is_none(), "{extra}");
         }

@@ -34,9 +34,12 @@ const PRESETS: [(&str, bool, bool); 4] = [
 ];
 
 /// Thesis Table 4.1: 12 pontoons × 7 m = 84 m, width 8.13 m, depth 1.12 m, A = 0.103 m²,
-/// Iz = 0.015 m⁴, Iy = 0.048 m⁴, J = 0.063 m⁴, mass 812 kg/m. Hinged: bays of three pontoons
-/// (21 m) hinged to each other. The thesis keeps the mass per metre at 812 kg/m for the
-/// aluminium bridge as well (§4.5 compares materials at equal mass), and so do we.
+/// Iz = 0.015 m⁴, Iy = 0.048 m⁴, J = 0.063 m⁴. Hinged: bays of three pontoons (21 m) hinged to
+/// each other. Steel: the thesis' stated 812 kg/m. Aluminium: the mass follows from the material
+/// and section, ρ·A = 2700 × 0.103 = 278 kg/m — the thesis' aluminium self-weight drafts (§4.5:
+/// 0.038 m rigid, 0.043 m hinged, "about one third" of steel's) are only reproduced at that mass
+/// (reference README item 12). Earlier versions used 812 kg/m for aluminium too, which
+/// over-states the bridge's inertia and gave a wrong GO (issue 10).
 fn ribbon_84(name: &str, hinged: bool, aluminium: bool) -> BridgeSpec {
     BridgeSpec {
         name: Some(name.to_string()),
@@ -54,7 +57,8 @@ fn ribbon_84(name: &str, hinged: bool, aluminium: bool) -> BridgeSpec {
             j_m4: 0.063,
         },
         material: MaterialSpec::Named(if aluminium { "aluminium" } else { "steel" }.to_string()),
-        mass_per_length_kg_m: Some(812.0),
+        // `None`: derived from the material's density and the section (scenario.rs).
+        mass_per_length_kg_m: if aluminium { None } else { Some(812.0) },
         water: WaterSpec::default(),
         // The Standard Ribbon Bridge's roadway (mlc-vehicles.md, "Ribbon bridge facts").
         roadway_width_m: Some(crate::conditions::SRB_ROADWAY_WIDTH_M),

@@ -345,6 +345,44 @@ pub struct AnalysisSpec {
     pub added_inertia_coefficient: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub damping_ratio: Option<f64>,
+    /// `"lift-off"` (default) or `"linear"` (the thesis' water; never a permit).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub buoyancy: Option<BuoyancyModel>,
+    /// `"removed"` or `"kept"`: pins the added mass of hull out of the water (never a permit);
+    /// unset, the verdict takes the worse of both (docs/scenario.md).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub added_mass_when_dry: Option<DryAddedMass>,
+}
+
+/// The water's restoring force on the hull.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum BuoyancyModel {
+    /// No pull on hull out of the water; no more lift than the submerged hull gives.
+    #[default]
+    LiftOff,
+    /// The thesis' linear Winkler water, about the still waterline, without limit.
+    Linear,
+}
+
+/// What happens to the heave and roll added mass (and its mass-proportional damping) of an
+/// element whose hull is out of the water.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DryAddedMass {
+    /// Removed where dry (no water to accelerate); restored on re-entry with momentum kept.
+    Removed,
+    /// Kept everywhere (the thesis' and Pontoon's earlier model).
+    Kept,
+}
+
+impl DryAddedMass {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            DryAddedMass::Removed => "removed",
+            DryAddedMass::Kept => "kept",
+        }
+    }
 }
 
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
@@ -447,6 +485,9 @@ pub struct Analysis {
     pub added_mass_coefficient: f64,
     pub added_inertia_coefficient: f64,
     pub damping_ratio: f64,
+    pub buoyancy: BuoyancyModel,
+    /// `None`: not pinned — where some hull lifts out the solver solves both and keeps the worse.
+    pub added_mass_when_dry: Option<DryAddedMass>,
 }
 
 /// A vehicle model for the solver (SI).
@@ -853,6 +894,8 @@ impl ScenarioRequest {
                 added_mass_coefficient,
                 added_inertia_coefficient,
                 damping_ratio,
+                buoyancy: a.buoyancy.unwrap_or_default(),
+                added_mass_when_dry: a.added_mass_when_dry,
             },
             freeboard_fraction,
             current,

@@ -375,7 +375,7 @@ pub fn assess_prepared(
     let mut warnings = p.warnings.clone();
     let n = model.vt.n();
     let mut loads = Loads::new(column.axles.len());
-    let mut lift = LiftOff::new(model);
+    let mut lift = LiftOff::new(model, s.analysis.buoyancy);
     let mut f_scratch = vec![0.0; n];
     let mut u_static = vec![0.0; n];
     let mut static_rec = Recorder::new(model);
@@ -493,7 +493,7 @@ pub fn assess_prepared(
             }
             let stride = nsteps.div_ceil(2000).max(1);
             // Lift-off correction for the dynamic state (explicit, from the shape at t).
-            let mut dyn_lift = LiftOff::new(model);
+            let mut dyn_lift = LiftOff::new(model, s.analysis.buoyancy);
             let mut f_vt = vec![0.0; n];
             let mid = model.midspan_node();
             let mid_dof = model.node_dofs[mid][super::element::dof::UY];

@@ -12,25 +12,30 @@
 
 use super::banded::{BandedCholesky, SymBanded};
 use super::mesh::BridgeModel;
+use crate::scenario::BuoyancyModel;
 
 /// Which elements are out of the water, and their correction loads.
 #[derive(Debug, Clone)]
 pub struct LiftOff {
     lifted: Vec<bool>,
     any: bool,
+    /// `false` for the thesis' linear water (`buoyancy: "linear"`) or a bridge without water.
+    enabled: bool,
 }
 
 impl LiftOff {
-    pub fn new(model: &BridgeModel) -> Self {
+    pub fn new(model: &BridgeModel, buoyancy: BuoyancyModel) -> Self {
         Self {
             lifted: vec![false; model.elements.len()],
             any: false,
+            enabled: buoyancy == BuoyancyModel::LiftOff
+                && model.bridge.water_density_kg_m3.is_some(),
         }
     }
 
     /// Mark the elements whose mean total heave is above the waterline; `true` if any is.
     pub fn update(&mut self, model: &BridgeModel, sw: &[f64], u: &[f64]) -> bool {
-        if model.bridge.water_density_kg_m3.is_none() {
+        if !self.enabled {
             return false;
         }
         self.any = false;
