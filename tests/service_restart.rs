@@ -61,7 +61,7 @@ async fn a_job_queued_across_a_restart_runs_after_it() {
     db.close().await;
 
     server.restart(1).await;
-    let done = server.wait(&id, Duration::from_secs(120)).await;
+    let done = server.wait(&id, Duration::from_secs(180)).await;
     assert_eq!(done["status"], "succeeded", "{done}");
     assert_eq!(done["attempts"], 1);
     let db = server.db().await;
@@ -90,7 +90,7 @@ async fn a_job_whose_worker_died_is_rerun_once_to_completion() {
     db.close().await;
 
     server.restart(1).await;
-    let done = server.wait(&id, Duration::from_secs(60)).await;
+    let done = server.wait(&id, Duration::from_secs(180)).await;
     assert_eq!(done["status"], "succeeded", "{done}");
     assert_eq!(done["attempts"], 2, "requeued once, claimed again");
     let db = server.db().await;

@@ -2,7 +2,7 @@
 //! damping), step the coupled system, solve the same crossing quasi-statically, and collect.
 
 use super::banded::{BandedCholesky, DenseInverse};
-use super::buoyancy::LiftOff;
+use super::buoyancy::{Excursion, LiftOff};
 use super::current::CurrentLoads;
 use super::mesh::BridgeModel;
 use super::modal::{self, Mode};
@@ -10,8 +10,11 @@ use super::newmark::{Contact, CoupledStepper};
 use super::recorder::{self, ElementLoad, LateralRecorder, Recorder};
 use super::result::*;
 use super::vehicle::Column;
+use super::wetted::WettedMass;
 use super::{Control, SolveError};
-use crate::scenario::{Analysis, Boat, Body, Bridge, Current, Mode as RunMode, Scenario};
+use crate::scenario::{
+    Analysis, Boat, Body, Bridge, BuoyancyModel, Current, DryAddedMass, Mode as RunMode, Scenario,
+};
 
 /// Everything about a bridge that every crossing of it can reuse.
 #[derive(Debug, Clone)]
@@ -204,6 +207,7 @@ impl Loads {
         f: &mut [f64],
         u: &mut [f64],
     ) {
+        let seen = (lift.lift, lift.submersion);
         self.solve_static(p, column, u);
         if lift.update(&p.model, &p.self_weight, u) {
             f.fill(0.0);
@@ -211,6 +215,9 @@ impl Loads {
                 ct.row.axpy(-column.axles[ct.axle].p_static, f);
             }
             lift.static_solve(&p.model, &p.model.vt.k, &p.self_weight, f, u);
+            // Record the converged state only, not the active-set iterates.
+            (lift.lift, lift.submersion) = seen;
+            lift.update(&p.model, &p.self_weight, u);
         }
     }
 
@@ -364,11 +371,24 @@ pub fn optimise_boat_forces(p: &PreparedBridge, current: &Current, boats: &[Boat
     f
 }
 
-/// Run a scenario on a prepared bridge.
+/// Run a scenario on a prepared bridge. Unless the request pins `added_mass_when_dry` (or
+/// chose the linear water), a crossing in which some hull lifted out of the water is solved
+/// with the added mass of dry hull both removed and kept, and the worse governs
+/// ([`super::contact::worse_of`]).
 pub fn assess_prepared(
     p: &PreparedBridge,
     s: &Scenario,
     ctl: &Control,
+) -> Result<super::Outcome, SolveError> {
+    super::contact::assess_both(p, s, ctl, assess_with)
+}
+
+/// One crossing with the given treatment of the added mass of dry hull.
+pub(super) fn assess_with(
+    p: &PreparedBridge,
+    s: &Scenario,
+    ctl: &Control,
+    dry: DryAddedMass,
 ) -> Result<super::Outcome, SolveError> {
     let model = &p.model;
     let column = Column::new(&s.vehicles, s.spacing_m);
@@ -384,6 +404,8 @@ pub fn assess_prepared(
     let mut placements = Vec::new();
     let (mut max_acc, mut min_contact): (Option<f64>, Option<f64>) = (None, None);
     let (time_step, steps, duration);
+    let (mut ever_lifted, mut mass_changes) = (false, 0);
+    let mut dyn_states = (None, None);
     let mut water = s.current.as_ref().map(|c| {
         let boats: Vec<Boat> = if s.optimise_boat_forces {
             let f = optimise_boat_forces(p, c, &s.boats);
@@ -494,6 +516,9 @@ pub fn assess_prepared(
             let stride = nsteps.div_ceil(2000).max(1);
             // Lift-off correction for the dynamic state (explicit, from the shape at t).
             let mut dyn_lift = LiftOff::new(model, s.analysis.buoyancy);
+            let mut wetted = (dry == DryAddedMass::Removed
+                && s.analysis.buoyancy == BuoyancyModel::LiftOff)
+                .then(|| WettedMass::new(model));
             let mut f_vt = vec![0.0; n];
             let mid = model.midspan_node();
             let mid_dof = model.node_dofs[mid][super::element::dof::UY];
@@ -509,13 +534,23 @@ pub fn assess_prepared(
             for i in 1..=nsteps {
                 let t = i as f64 * h;
                 loads.place(model, &column, v * t, s.eccentricity_m);
+                dyn_lift.set_time(t - h);
+                let lifted_now = dyn_lift.update(model, &p.self_weight, &stepper.d);
+                ever_lifted |= dyn_lift.any_lifted();
+                // Added mass follows the wetted hull (fem/wetted.rs), from the shape at t.
+                if let Some(wm) = wetted.as_mut()
+                    && (dyn_lift.any_lifted() || wm.any_dry())
+                    && wm.follow(dyn_lift.lifted())
+                {
+                    stepper.change_mass(&wm.m, &wm.arrived).map_err(numerical)?;
+                }
                 match (water.as_mut(), lat_stepper.as_mut()) {
                     (Some(w), Some(ls)) => {
                         // Current loads for t + h from the shape at t (thesis §3.11.4).
                         w.dynamic
                             .assemble(model, &stepper.d, &mut w.f_lat, &mut w.f_tor);
                         f_vt.copy_from_slice(&w.f_tor);
-                        if dyn_lift.update(model, &p.self_weight, &stepper.d) {
+                        if lifted_now {
                             dyn_lift.add_correction(model, &p.self_weight, &stepper.d, &mut f_vt);
                         }
                         stepper.step(&loads.contacts, Some(&f_vt));
@@ -523,7 +558,7 @@ pub fn assess_prepared(
                         w.rec.record(model, &ls.d, &w.dynamic.q_lateral);
                     }
                     _ => {
-                        if dyn_lift.update(model, &p.self_weight, &stepper.d) {
+                        if lifted_now {
                             f_vt.fill(0.0);
                             dyn_lift.add_correction(model, &p.self_weight, &stepper.d, &mut f_vt);
                             stepper.step(&loads.contacts, Some(&f_vt));
@@ -534,6 +569,7 @@ pub fn assess_prepared(
                 }
                 // Quasi-static twin at the same positions, every `static_stride` steps.
                 if i % static_stride == 0 || i == nsteps {
+                    lift.set_time(t);
                     loads.solve_static_lifting(
                         p,
                         &column,
@@ -601,6 +637,8 @@ pub fn assess_prepared(
                 ));
             }
             ctl.report(1.0);
+            mass_changes = wetted.as_ref().map_or(0, |w| w.changes);
+            dyn_states = (dyn_lift.lift, dyn_lift.submersion);
             time_step = Some(h);
             steps = nsteps;
             duration = Some(nsteps as f64 * h);
@@ -620,6 +658,18 @@ pub fn assess_prepared(
         warnings.push(msg.clone());
         invalid = Some(msg);
     }
+    let dynamic = s.mode == RunMode::Dynamic;
+    let hull_lifted_out = Excursion::merge(dyn_states.0, lift.lift);
+    let deck_submerged = Excursion::merge(dyn_states.1, lift.submersion);
+    let (hull_lifted_out, deck_submerged, why) =
+        super::contact::water_states(model, hull_lifted_out, deck_submerged, dynamic);
+    if let Some(why) = why {
+        warnings.push(why.clone());
+        invalid = Some(match invalid {
+            Some(prev) => format!("{prev}; {why}"),
+            None => why,
+        });
+    }
     if let Some(h) = s.analysis.time_step_s
         && dynamic_speed(s) > 0.0
         && h > model.element_length / dynamic_speed(s)
@@ -629,7 +679,6 @@ pub fn assess_prepared(
             model.element_length / dynamic_speed(s)
         ));
     }
-    let dynamic = s.mode == RunMode::Dynamic;
     let rec_main = if dynamic { &dyn_rec } else { &static_rec };
     for (rec, what) in [(&dyn_rec, "dynamic"), (&static_rec, "static")] {
         let lift = rec.lift(model, &p.self_weight);
@@ -759,6 +808,20 @@ pub fn assess_prepared(
             .collect(),
         histories,
         placements,
+        added_mass_when_dry: (dynamic
+            && s.analysis.buoyancy == BuoyancyModel::LiftOff
+            && model.bridge.water_density_kg_m3.is_some())
+        .then(|| DryHullEcho {
+            used: dry.as_str().into(),
+            pinned: s.analysis.added_mass_when_dry.is_some(),
+            hull_dry: ever_lifted,
+            mass_changes,
+            governing: None,
+            removed_utilisation: None,
+            kept_utilisation: None,
+        }),
+        hull_lifted_out,
+        deck_submerged,
         warnings,
     };
     Ok(out)

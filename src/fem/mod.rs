@@ -10,6 +10,8 @@
 //! - [`modal`]: lowest modes by subspace iteration, Rayleigh coefficients.
 //! - [`current`]: water-current drag and torque on the deflected bridge, supporting boats.
 //! - [`buoyancy`]: lift-off — no buoyancy where the hull rises out of the water.
+//! - [`wetted`]: added mass only where the hull is in the water.
+//! - [`contact`]: the dry-hull added mass as a model uncertainty — both choices, the worse governs.
 //! - [`vehicle`]: vehicle DOFs, axle placement and the coupling terms.
 //! - [`newmark`]: the coupled Newmark stepper (knows nothing of pontoons).
 //! - [`recorder`]: envelopes, histories, internal forces.
@@ -20,6 +22,7 @@
 
 pub mod banded;
 pub mod buoyancy;
+pub mod contact;
 pub mod current;
 pub mod element;
 pub mod mesh;
@@ -28,6 +31,7 @@ pub mod newmark;
 pub mod recorder;
 pub mod result;
 pub mod vehicle;
+pub mod wetted;
 
 mod analysis;
 

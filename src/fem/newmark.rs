@@ -71,6 +71,12 @@ pub struct CoupledStepper {
     pub c: Constants,
     m: FullBand,
     k: FullBand,
+    /// The same M and K in symmetric storage, for a change of mass ([`Self::change_mass`]).
+    m_sym: SymBanded,
+    k_sym: SymBanded,
+    /// Load for the next step that brings arrived mass up to speed ([`Self::change_mass`]).
+    impulse: Vec<f64>,
+    impulse_pending: bool,
     alpha: f64,
     beta: f64,
     eff: BandedCholesky,
@@ -159,6 +165,10 @@ impl CoupledStepper {
             c,
             m: FullBand::new(m),
             k: FullBand::new(k),
+            m_sym: m.clone(),
+            k_sym: k.clone(),
+            impulse: vec![0.0; m.n()],
+            impulse_pending: false,
             alpha,
             beta,
             eff,
@@ -191,6 +201,38 @@ impl CoupledStepper {
 
     pub fn column(&self) -> &Column {
         &self.column
+    }
+
+    /// Replace the structure's mass matrix between steps (C = α M + β K follows it), for added
+    /// mass that leaves or joins the structure. `arrived[i]` is the diagonal mass that joins at
+    /// DOF i. Mass that leaves takes its own momentum with it (v is unchanged). Mass that joins
+    /// arrives at rest, so bringing it up to the structure's speed takes the momentum
+    /// `arrived[i]·v[i]` from the structure: that impulse is applied as the load
+    /// −arrived·v / h over the next step (which the average-acceleration rule integrates to
+    /// exactly the impulse) rather than as a velocity jump, which would leave v and a
+    /// inconsistent and, through the stiffness-proportional damping, excite the element's
+    /// highest modes. Refactors A0 (banded; cheap).
+    pub fn change_mass(
+        &mut self,
+        m_new: &SymBanded,
+        arrived: &[f64],
+    ) -> Result<(), NotPositiveDefinite> {
+        let c = self.c;
+        let eff_m = self
+            .k_sym
+            .combine(1.0 + c.a1 * self.beta, m_new, c.a0 + c.a1 * self.alpha);
+        self.eff = BandedCholesky::factor(&eff_m)?;
+        // The explicit inverse costs n banded solves: after a change the contacts are solved
+        // with the banded factor instead (a few per step, far cheaper than re-inverting).
+        self.eff_inv = None;
+        self.m = FullBand::new(m_new);
+        self.m_sym = m_new.clone();
+        self.impulse_pending = false;
+        for (i, (&m, &v)) in arrived.iter().zip(&self.v).enumerate() {
+            self.impulse[i] = -m * v / c.h;
+            self.impulse_pending |= m != 0.0;
+        }
+        Ok(())
     }
 
     /// out = A_vv⁻¹ r, vehicle by vehicle.
@@ -262,6 +304,12 @@ impl CoupledStepper {
             for i in 0..n {
                 self.r[i] += f[i];
             }
+        }
+        if self.impulse_pending {
+            for i in 0..n {
+                self.r[i] += self.impulse[i];
+            }
+            self.impulse_pending = false;
         }
         // r_v = M_v hm_y + Σ_j g_j c_j (g_j·hc_y − N_j·hc_d)  (N_j·hc_d = 0 off the deck).
         for i in 0..self.y.len() {
@@ -524,6 +572,65 @@ mod tests {
         assert!((s.contact_force[0] - w).abs() < 1e-6 * w);
         // The body follows the deck down: spring unstretched relative to its static state.
         assert!((s.y[0] - s.d[0]).abs() < 1e-9);
+    }
+
+    /// Added mass leaving and re-joining a one-DOF structure (M_s + m_a on a spring k), against
+    /// closed forms: while the added mass is on, the free vibration has ω = √(k/(M_s + m_a));
+    /// once it leaves (at the instant of largest velocity, v unchanged: the water keeps its own
+    /// momentum) the structure oscillates at ω_dry = √(k/M_s) with amplitude v_max/ω_dry. When it
+    /// re-joins at rest the velocity drops as in a perfectly inelastic impact,
+    /// v⁺ = M_s v⁻/(M_s + m_a) (momentum), applied over one step.
+    #[test]
+    fn added_mass_leaves_and_rejoins_with_momentum() {
+        let (ks, ms, ma) = (1.0e4, 10.0, 750.0);
+        let mk = |mass: f64| {
+            let mut m = SymBanded::zeros(1, 0);
+            m.add(0, 0, mass);
+            m
+        };
+        let mut k = SymBanded::zeros(1, 0);
+        k.add(0, 0, ks);
+        let h = 1e-4;
+        let mut s =
+            CoupledStepper::new(&mk(ms + ma), &k, 0.0, 0.0, h, Column::new(&[], 0.0)).unwrap();
+        // Start at rest at u0 and let go: a quarter period later it passes 0 at full speed.
+        let u0 = 0.01;
+        s.d[0] = u0;
+        s.a[0] = -ks * u0 / (ms + ma);
+        let w_wet = (ks / (ms + ma)).sqrt();
+        let quarter = (std::f64::consts::FRAC_PI_2 / w_wet / h).round() as usize;
+        for _ in 0..quarter {
+            s.step(&[], None);
+        }
+        let v_wet = -u0 * w_wet;
+        assert!(
+            (s.v[0] - v_wet).abs() < 1e-3 * v_wet.abs(),
+            "{} vs {v_wet}",
+            s.v[0]
+        );
+        // Dry: v kept, amplitude v/ω_dry, and the displacement is back at 0 after half a period.
+        s.change_mass(&mk(ms), &[0.0]).unwrap();
+        let w_dry = (ks / ms).sqrt();
+        let (mut peak, mut steps) = (0.0_f64, 0);
+        let half = (std::f64::consts::PI / w_dry / h).round() as usize;
+        for _ in 0..half {
+            s.step(&[], None);
+            peak = peak.max(s.d[0].abs());
+            steps += 1;
+        }
+        let amp = v_wet.abs() / w_dry;
+        assert!((peak - amp).abs() < 2e-3 * amp, "{peak} vs {amp}");
+        assert!(s.d[0].abs() < 5e-3 * amp, "{}", s.d[0]);
+        assert_eq!(steps, half);
+        // Re-entry at full speed (u ≈ 0): momentum is shared with the water brought up to speed.
+        let v_before = s.v[0];
+        s.change_mass(&mk(ms + ma), &[ma]).unwrap();
+        s.step(&[], None);
+        s.step(&[], None);
+        let v_after = ms * v_before / (ms + ma);
+        // Over two steps the spring changes the velocity by at most k·|u|·2h/(M_s+m_a).
+        let tol = ks * (2.0 * amp * w_dry * h) * 2.0 * h / (ms + ma) + 1e-3 * v_after.abs();
+        assert!((s.v[0] - v_after).abs() < tol, "{} vs {v_after}", s.v[0]);
     }
 
     #[test]

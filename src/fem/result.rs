@@ -197,5 +197,51 @@ pub struct Outcome {
     pub histories: Histories,
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub placements: Vec<Placement>,
+    /// How the added mass of hull out of the water was treated (dynamic runs on water with the
+    /// lift-off buoyancy; `None` otherwise).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub added_mass_when_dry: Option<DryHullEcho>,
+    /// Where the hull rose out of the water (lift-off buoyancy only), if it did.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hull_lifted_out: Option<WaterState>,
+    /// Where the deck went under water, if it did (always outside the model's validity).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub deck_submerged: Option<WaterState>,
     pub warnings: Vec<String>,
+}
+
+/// A one-sided water state reached during the crossing (dynamic or quasi-static): the furthest
+/// excursion, where and when, and the stretch of bridge that was ever in it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct WaterState {
+    /// Hull bottom above the still waterline, or deck below it [m] (element mean).
+    pub max_m: f64,
+    pub position_m: f64,
+    /// `None` in static mode.
+    pub time_s: Option<f64>,
+    pub from_m: f64,
+    pub to_m: f64,
+    /// Beyond the model's range of validity: the verdict is NO-GO (docs/scenario.md).
+    pub outside_validity: bool,
+}
+
+/// The dry-hull added-mass choice of a crossing (issue 10, part 1; docs/scenario.md).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DryHullEcho {
+    /// The choice this result was solved with: `"removed"` or `"kept"`.
+    pub used: String,
+    /// Whether the request pinned the choice (then only it was solved, and no permit follows).
+    pub pinned: bool,
+    /// Whether any hull was out of the water during the crossing (otherwise the choice is moot).
+    pub hull_dry: bool,
+    /// Changes of the dry set (each a re-factorisation and a momentum balance).
+    pub mass_changes: usize,
+    /// When both were solved: the choice that governs (the worse verdict, then the higher
+    /// utilisation) and both utilisations.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub governing: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub removed_utilisation: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kept_utilisation: Option<f64>,
 }
