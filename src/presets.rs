@@ -2,7 +2,7 @@
 //!
 //! Presets are read-only; the service lists them beside registered bridges.
 
-use crate::scenario::{BridgeSpec, MaterialSpec, SectionSpec, WaterSpec};
+use crate::request::{BridgeSpec, MaterialSpec, SectionSpec, WaterSpec};
 
 /// Names of all presets, in listing order.
 pub fn names() -> Vec<&'static str> {
@@ -57,7 +57,7 @@ fn ribbon_84(name: &str, hinged: bool, aluminium: bool) -> BridgeSpec {
             j_m4: 0.063,
         },
         material: MaterialSpec::Named(if aluminium { "aluminium" } else { "steel" }.to_string()),
-        // `None`: derived from the material's density and the section (scenario.rs).
+        // `None`: derived from the material's density and the section (resolve.rs).
         mass_per_length_kg_m: if aluminium { None } else { Some(812.0) },
         water: WaterSpec::default(),
         // The Standard Ribbon Bridge's roadway (mlc-vehicles.md, "Ribbon bridge facts").

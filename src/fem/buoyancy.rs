@@ -21,7 +21,7 @@
 
 use super::banded::{BandedCholesky, SymBanded};
 use super::mesh::BridgeModel;
-use crate::scenario::BuoyancyModel;
+use super::model::BuoyancyModel;
 
 /// The furthest excursion into one state (hull out of the water, deck under water).
 #[derive(Debug, Clone, Copy, PartialEq)]

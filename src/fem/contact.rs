@@ -12,9 +12,9 @@
 use super::analysis::PreparedBridge;
 use super::buoyancy::Excursion;
 use super::mesh::BridgeModel;
+use super::model::{DryAddedMass, Scenario};
 use super::result::{Outcome, Verdict, WaterState};
 use super::{Control, SolveError};
-use crate::scenario::{DryAddedMass, Scenario};
 
 type Solve = fn(&PreparedBridge, &Scenario, &Control, DryAddedMass) -> Result<Outcome, SolveError>;
 

@@ -225,6 +225,21 @@ pub struct WaterState {
     pub outside_validity: bool,
 }
 
+impl Outcome {
+    /// The one-sided water contact's part of the result (fem/contact.rs).
+    pub fn with_water_contact(
+        mut self,
+        dry: Option<DryHullEcho>,
+        hull_lifted_out: Option<WaterState>,
+        deck_submerged: Option<WaterState>,
+    ) -> Self {
+        self.added_mass_when_dry = dry;
+        self.hull_lifted_out = hull_lifted_out;
+        self.deck_submerged = deck_submerged;
+        self
+    }
+}
+
 /// The dry-hull added-mass choice of a crossing (issue 10, part 1; docs/scenario.md).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DryHullEcho {
