@@ -560,6 +560,19 @@ components:
         max_moment_knm: {type: number}
         envelope: {type: object}
         histories: {type: object}
+        added_mass_when_dry:
+          type: object
+          description: How the added mass of hull out of the water was treated (docs/scenario.md, Water contact).
+          properties:
+            used: {type: string, enum: [removed, kept]}
+            pinned: {type: boolean}
+            hull_dry: {type: boolean}
+            mass_changes: {type: integer}
+            governing: {type: string, enum: [removed, kept]}
+            removed_utilisation: {type: number}
+            kept_utilisation: {type: number}
+        hull_lifted_out: {$ref: '#/components/schemas/WaterState'}
+        deck_submerged: {$ref: '#/components/schemas/WaterState'}
         assessment_id: {type: string}
         case:
           type: object
@@ -567,6 +580,16 @@ components:
             index: {type: integer}
             label: {type: string}
             governing: {type: boolean}
+    WaterState:
+      type: object
+      description: A one-sided water state reached during the crossing.
+      properties:
+        max_m: {type: number}
+        position_m: {type: number}
+        time_s: {type: [number, 'null']}
+        from_m: {type: number}
+        to_m: {type: number}
+        outside_validity: {type: boolean}
     Permit:
       type: object
       properties:

@@ -197,3 +197,51 @@ fn submerged_deck_saturates_the_buoyancy() {
             .any(|w| w.contains("outside the model's validity"))
     );
 }
+
+/// The docs' table (docs/scenario.md, "Water contact"): the hinged-bridge thesis cases under
+/// the three water models. Run with `cargo test --test contact water_model_table -- --ignored
+/// --nocapture`; it prints the table (no assertion: the asserted numbers are above).
+#[test]
+#[ignore]
+fn water_model_table() {
+    let two = json!({"mass_t": 50, "axle_count": 2, "axle_spacing_m": 6});
+    let mut rows: Vec<(String, f64, Option<f64>, Value)> = Vec::new();
+    let speeds = [5.0, 10.0, 15.0, 20.0, 25.0, 30.0];
+    let t45 = [0.552, 0.570, 0.567, 0.732, 0.805, 0.813];
+    let t411 = [0.447, 0.476, 0.531, 0.671, 0.747, 0.762];
+    let t430 = [0.456, 0.465, 0.527, 0.895, 1.266];
+    let t433 = [0.438, 0.476, 0.523, 0.788, 0.788];
+    for (i, v) in speeds.iter().enumerate() {
+        rows.push(("4.5 single axle 50 t".into(), *v, Some(t45[i]),
+            json!({"bridge": "ribbon-84-hinged-steel", "vehicles": [{"mass_t": 50, "axle_count": 1}], "speed_kmh": v})));
+    }
+    for (i, v) in speeds.iter().enumerate() {
+        rows.push(("4.11 two-axle 50 t".into(), *v, Some(t411[i]),
+            json!({"bridge": "ribbon-84-hinged-steel", "vehicles": [two], "speed_kmh": v})));
+    }
+    for (table, gap, vals) in [("4.30 2 × 50 t, S_v 40 m", 34.0, t430), ("4.33 2 × 50 t, S_v 30 m", 24.0, t433)] {
+        for (i, v) in speeds[..5].iter().enumerate() {
+            rows.push((table.into(), *v, Some(vals[i]),
+                json!({"bridge": "ribbon-84-hinged-steel", "vehicles": [two], "convoy": {"count": 2, "spacing_m": gap}, "speed_kmh": v})));
+        }
+    }
+    rows.push(("MLC 70 tracked".into(), 16.0, None,
+        json!({"bridge": "ribbon-84-hinged-steel", "vehicles": [{"vehicle_class": "MLC70T"}], "speed_kmh": 16})));
+    println!("| thesis table | km/h | thesis max displ. (m) | linear | lift-off, added mass kept | lift-off, added mass removed |");
+    println!("|---|---|---|---|---|---|");
+    for (name, v, thesis, case) in rows {
+        let cell = |o: &Outcome| {
+            format!("{:.3} m · {:.3} · {}", o.max_deflection_m, o.freeboard_utilisation, o.verdict.as_str())
+        };
+        let lin = run(with_analysis(case.clone(), json!({"buoyancy": "linear"})));
+        let kept = run(with_analysis(case.clone(), json!({"added_mass_when_dry": "kept"})));
+        let removed = run(with_analysis(case, json!({"added_mass_when_dry": "removed"})));
+        println!(
+            "| {name} | {v} | {} | {} | {} | {} |",
+            thesis.map_or("—".into(), |t| format!("{t:.3}")),
+            cell(&lin),
+            cell(&kept),
+            cell(&removed)
+        );
+    }
+}
