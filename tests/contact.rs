@@ -216,10 +216,17 @@ fn water_model_table() {
             json!({"bridge": "ribbon-84-hinged-steel", "vehicles": [{"mass_t": 50, "axle_count": 1}], "speed_kmh": v})));
     }
     for (i, v) in speeds.iter().enumerate() {
-        rows.push(("4.11 two-axle 50 t".into(), *v, Some(t411[i]),
-            json!({"bridge": "ribbon-84-hinged-steel", "vehicles": [two], "speed_kmh": v})));
+        rows.push((
+            "4.11 two-axle 50 t".into(),
+            *v,
+            Some(t411[i]),
+            json!({"bridge": "ribbon-84-hinged-steel", "vehicles": [two], "speed_kmh": v}),
+        ));
     }
-    for (table, gap, vals) in [("4.30 2 × 50 t, S_v 40 m", 34.0, t430), ("4.33 2 × 50 t, S_v 30 m", 24.0, t433)] {
+    for (table, gap, vals) in [
+        ("4.30 2 × 50 t, S_v 40 m", 34.0, t430),
+        ("4.33 2 × 50 t, S_v 30 m", 24.0, t433),
+    ] {
         for (i, v) in speeds[..5].iter().enumerate() {
             rows.push((table.into(), *v, Some(vals[i]),
                 json!({"bridge": "ribbon-84-hinged-steel", "vehicles": [two], "convoy": {"count": 2, "spacing_m": gap}, "speed_kmh": v})));
@@ -227,15 +234,28 @@ fn water_model_table() {
     }
     rows.push(("MLC 70 tracked".into(), 16.0, None,
         json!({"bridge": "ribbon-84-hinged-steel", "vehicles": [{"vehicle_class": "MLC70T"}], "speed_kmh": 16})));
-    println!("| thesis table | km/h | thesis max displ. (m) | linear | lift-off, added mass kept | lift-off, added mass removed |");
+    println!(
+        "| thesis table | km/h | thesis max displ. (m) | linear | lift-off, added mass kept | lift-off, added mass removed |"
+    );
     println!("|---|---|---|---|---|---|");
     for (name, v, thesis, case) in rows {
         let cell = |o: &Outcome| {
-            format!("{:.3} m · {:.3} · {}", o.max_deflection_m, o.freeboard_utilisation, o.verdict.as_str())
+            format!(
+                "{:.3} m · {:.3} · {}",
+                o.max_deflection_m,
+                o.freeboard_utilisation,
+                o.verdict.as_str()
+            )
         };
         let lin = run(with_analysis(case.clone(), json!({"buoyancy": "linear"})));
-        let kept = run(with_analysis(case.clone(), json!({"added_mass_when_dry": "kept"})));
-        let removed = run(with_analysis(case, json!({"added_mass_when_dry": "removed"})));
+        let kept = run(with_analysis(
+            case.clone(),
+            json!({"added_mass_when_dry": "kept"}),
+        ));
+        let removed = run(with_analysis(
+            case,
+            json!({"added_mass_when_dry": "removed"}),
+        ));
         println!(
             "| {name} | {v} | {} | {} | {} | {} |",
             thesis.map_or("—".into(), |t| format!("{t:.3}")),
