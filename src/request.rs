@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::catalogue::ClassRef;
 use crate::conditions::Condition;
-use crate::fem::model::{Mode, Profile};
+use crate::fem::model::{BuoyancyModel, DryAddedMass, Mode, Profile};
 
 pub use crate::conditions::DEFAULT_SPACING_M;
 /// Largest accepted speed [km/h].
@@ -312,6 +312,13 @@ pub struct AnalysisSpec {
     pub added_inertia_coefficient: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub damping_ratio: Option<f64>,
+    /// `"lift-off"` (default) or `"linear"` (the thesis' water; never a permit).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub buoyancy: Option<BuoyancyModel>,
+    /// `"removed"` or `"kept"`: pins the added mass of hull out of the water (never a permit);
+    /// unset, the verdict takes the worse of both (docs/scenario.md).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub added_mass_when_dry: Option<DryAddedMass>,
 }
 
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]

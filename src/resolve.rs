@@ -424,6 +424,8 @@ impl ScenarioRequest {
                 added_mass_coefficient,
                 added_inertia_coefficient,
                 damping_ratio,
+                buoyancy: a.buoyancy.unwrap_or_default(),
+                added_mass_when_dry: a.added_mass_when_dry,
             },
             freeboard_fraction,
             current,

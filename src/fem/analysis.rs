@@ -4,16 +4,19 @@
 //! to the verdict (`verdict`) and the unit shaping (`report`).
 
 use super::banded::{BandedCholesky, DenseInverse};
-use super::buoyancy::LiftOff;
+use super::buoyancy::{Excursion, LiftOff};
 use super::mesh::BridgeModel;
 use super::modal::{self, Mode};
-use super::model::{Analysis, Boat, Bridge, Mode as RunMode, Scenario};
+use super::model::{
+    Analysis, Boat, Bridge, BuoyancyModel, DryAddedMass, Mode as RunMode, Scenario,
+};
 use super::newmark::CoupledStepper;
 use super::recorder::{ElementLoad, Recorder};
 use super::result::*;
 use super::statics::Loads;
 use super::vehicle::Column;
 use super::water::{Water, optimise_boat_forces};
+use super::wetted::WettedMass;
 use super::{Control, SolveError, report, verdict};
 
 /// Everything about a bridge that every crossing of it can reuse.
@@ -183,11 +186,24 @@ pub fn default_time_step(p: &PreparedBridge, column: &Column, speed_ms: f64) -> 
     h
 }
 
-/// Run a scenario on a prepared bridge.
+/// Run a scenario on a prepared bridge. Unless the request pins `added_mass_when_dry` (or
+/// chose the linear water), a crossing in which some hull lifted out of the water is solved
+/// with the added mass of dry hull both removed and kept, and the worse governs
+/// ([`super::contact::assess_both`]).
 pub fn assess_prepared(
     p: &PreparedBridge,
     s: &Scenario,
     ctl: &Control,
+) -> Result<super::Outcome, SolveError> {
+    super::contact::assess_both(p, s, ctl, assess_with)
+}
+
+/// One crossing with the given treatment of the added mass of dry hull.
+pub(super) fn assess_with(
+    p: &PreparedBridge,
+    s: &Scenario,
+    ctl: &Control,
+    dry: DryAddedMass,
 ) -> Result<super::Outcome, SolveError> {
     let model = &p.model;
     let axles: usize = s.vehicles.iter().map(|v| v.axles.len()).sum();
@@ -212,7 +228,7 @@ pub fn assess_prepared(
     let mut warnings = p.warnings.clone();
     let n = model.vt.n();
     let mut loads = Loads::new(column.axles.len());
-    let mut lift = LiftOff::new(model);
+    let mut lift = LiftOff::new(model, s.analysis.buoyancy);
     let mut f_scratch = vec![0.0; n];
     let mut u_static = vec![0.0; n];
     let mut static_rec = Recorder::new(model);
@@ -221,6 +237,8 @@ pub fn assess_prepared(
     let mut placements = Vec::new();
     let (mut max_acc, mut min_contact): (Option<f64>, Option<f64>) = (None, None);
     let (time_step, steps, duration);
+    let (mut ever_lifted, mut mass_changes) = (false, 0);
+    let mut dyn_states = (None, None);
     let mut water = s.current.as_ref().map(|c| {
         let boats: Vec<Boat> = if s.optimise_boat_forces {
             let f = optimise_boat_forces(p, c, &s.boats);
@@ -330,7 +348,10 @@ pub fn assess_prepared(
             }
             let stride = nsteps.div_ceil(2000).max(1);
             // Lift-off correction for the dynamic state (explicit, from the shape at t).
-            let mut dyn_lift = LiftOff::new(model);
+            let mut dyn_lift = LiftOff::new(model, s.analysis.buoyancy);
+            let mut wetted = (dry == DryAddedMass::Removed
+                && s.analysis.buoyancy == BuoyancyModel::LiftOff)
+                .then(|| WettedMass::new(model));
             let mut f_vt = vec![0.0; n];
             let mid = model.midspan_node();
             let mid_dof = model.node_dofs[mid][super::element::dof::UY];
@@ -346,13 +367,23 @@ pub fn assess_prepared(
             for i in 1..=nsteps {
                 let t = i as f64 * h;
                 loads.place(model, &column, v * t, s.eccentricity_m);
+                dyn_lift.set_time(t - h);
+                let lifted_now = dyn_lift.update(model, &p.self_weight, &stepper.d);
+                ever_lifted |= dyn_lift.any_lifted();
+                // Added mass follows the wetted hull (fem/wetted.rs), from the shape at t.
+                if let Some(wm) = wetted.as_mut()
+                    && (dyn_lift.any_lifted() || wm.any_dry())
+                    && wm.follow(dyn_lift.lifted())
+                {
+                    stepper.change_mass(&wm.m, &wm.arrived).map_err(numerical)?;
+                }
                 match (water.as_mut(), lat_stepper.as_mut()) {
                     (Some(w), Some(ls)) => {
                         // Current loads for t + h from the shape at t (thesis §3.11.4).
                         w.dynamic
                             .assemble(model, &stepper.d, &mut w.f_lat, &mut w.f_tor);
                         f_vt.copy_from_slice(&w.f_tor);
-                        if dyn_lift.update(model, &p.self_weight, &stepper.d) {
+                        if lifted_now {
                             dyn_lift.add_correction(model, &p.self_weight, &stepper.d, &mut f_vt);
                         }
                         stepper.step(&loads.contacts, Some(&f_vt));
@@ -360,7 +391,7 @@ pub fn assess_prepared(
                         w.rec.record(model, &ls.d, &w.dynamic.q_lateral);
                     }
                     _ => {
-                        if dyn_lift.update(model, &p.self_weight, &stepper.d) {
+                        if lifted_now {
                             f_vt.fill(0.0);
                             dyn_lift.add_correction(model, &p.self_weight, &stepper.d, &mut f_vt);
                             stepper.step(&loads.contacts, Some(&f_vt));
@@ -371,6 +402,7 @@ pub fn assess_prepared(
                 }
                 // Quasi-static twin at the same positions, every `static_stride` steps.
                 if i % static_stride == 0 || i == nsteps {
+                    lift.set_time(t);
                     loads.solve_static_lifting(
                         p,
                         &column,
@@ -438,16 +470,32 @@ pub fn assess_prepared(
                 ));
             }
             ctl.report(1.0);
+            mass_changes = wetted.as_ref().map_or(0, |w| w.changes);
+            dyn_states = (dyn_lift.lift, dyn_lift.submersion);
             time_step = Some(h);
             steps = nsteps;
             duration = Some(nsteps as f64 * h);
         }
     }
 
-    // Outside the model's validity no GO is given (`verdict`).
-    let invalid = verdict::outside_validity(min_contact);
+    // Outside the model's validity no GO is given (`verdict`, `contact::water_states`).
+    let mut invalid = verdict::outside_validity(min_contact);
     if let Some(msg) = &invalid {
         warnings.push(msg.clone());
+    }
+    let dynamic = s.mode == RunMode::Dynamic;
+    let (hull_lifted_out, deck_submerged, why) = super::contact::water_states(
+        model,
+        Excursion::merge(dyn_states.0, lift.lift),
+        Excursion::merge(dyn_states.1, lift.submersion),
+        dynamic,
+    );
+    if let Some(why) = why {
+        warnings.push(why.clone());
+        invalid = Some(match invalid {
+            Some(prev) => format!("{prev}; {why}"),
+            None => why,
+        });
     }
     if let Some(h) = s.analysis.time_step_s
         && dynamic_speed(s) > 0.0
@@ -458,7 +506,6 @@ pub fn assess_prepared(
             model.element_length / dynamic_speed(s)
         ));
     }
-    let dynamic = s.mode == RunMode::Dynamic;
     for (rec, what) in [(&dyn_rec, "dynamic"), (&static_rec, "static")] {
         let lift = rec.lift(model, &p.self_weight);
         if (dynamic || what == "static") && lift.value > 0.0 {
@@ -494,6 +541,22 @@ pub fn assess_prepared(
             min_contact_force_n: min_contact,
             warnings,
         },
+    )
+    .with_water_contact(
+        (dynamic
+            && s.analysis.buoyancy == BuoyancyModel::LiftOff
+            && model.bridge.water_density_kg_m3.is_some())
+        .then(|| DryHullEcho {
+            used: dry.as_str().into(),
+            pinned: s.analysis.added_mass_when_dry.is_some(),
+            hull_dry: ever_lifted,
+            mass_changes,
+            governing: None,
+            removed_utilisation: None,
+            kept_utilisation: None,
+        }),
+        hull_lifted_out,
+        deck_submerged,
     ))
 }
 

@@ -116,6 +116,40 @@ pub struct Analysis {
     pub added_mass_coefficient: f64,
     pub added_inertia_coefficient: f64,
     pub damping_ratio: f64,
+    pub buoyancy: BuoyancyModel,
+    /// `None`: not pinned — where some hull lifts out the solver solves both and keeps the worse.
+    pub added_mass_when_dry: Option<DryAddedMass>,
+}
+
+/// The water's restoring force on the hull.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum BuoyancyModel {
+    /// No pull on hull out of the water; no more lift than the submerged hull gives.
+    #[default]
+    LiftOff,
+    /// The thesis' linear Winkler water, about the still waterline, without limit.
+    Linear,
+}
+
+/// What happens to the heave and roll added mass (and its mass-proportional damping) of an
+/// element whose hull is out of the water.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DryAddedMass {
+    /// Removed where dry (no water to accelerate); the water brought up to speed on re-entry.
+    Removed,
+    /// Kept everywhere (the thesis' and Pontoon's earlier model).
+    Kept,
+}
+
+impl DryAddedMass {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            DryAddedMass::Removed => "removed",
+            DryAddedMass::Kept => "kept",
+        }
+    }
 }
 
 /// A vehicle model for the solver (SI).

@@ -111,6 +111,9 @@ pub(super) fn outcome(
             .collect(),
         histories: run.histories,
         placements: run.placements,
+        added_mass_when_dry: None,
+        hull_lifted_out: None,
+        deck_submerged: None,
         warnings: run.warnings,
     }
 }

@@ -36,8 +36,9 @@ impl Loads {
         }
     }
 
-    /// The static response with lift-off: the linear answer of [`solve_static`](Self::solve_static),
-    /// then, if part of the hull rose out of the water, the active-set solve without its buoyancy.
+    /// The static response with lift-off and saturation: the linear answer of
+    /// [`solve_static`](Self::solve_static), then, if part of the hull rose out of the water or
+    /// went under, the active-set solve (`buoyancy::LiftOff::static_solve`).
     pub fn solve_static_lifting(
         &mut self,
         p: &PreparedBridge,
@@ -46,6 +47,7 @@ impl Loads {
         f: &mut [f64],
         u: &mut [f64],
     ) {
+        let seen = (lift.lift, lift.submersion);
         self.solve_static(p, column, u);
         if lift.update(&p.model, &p.self_weight, u) {
             f.fill(0.0);
@@ -53,6 +55,9 @@ impl Loads {
                 ct.row.axpy(-column.axles[ct.axle].p_static, f);
             }
             lift.static_solve(&p.model, &p.model.vt.k, &p.self_weight, f, u);
+            // Record the converged state only, not the active-set iterates.
+            (lift.lift, lift.submersion) = seen;
+            lift.update(&p.model, &p.self_weight, u);
         }
     }
 
