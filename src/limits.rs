@@ -1,11 +1,11 @@
 //! The limits that bound the work one request can cause: one place for every number.
 //!
 //! A request is refused with 422 before it is queued when it exceeds any of these (validation in
-//! [`crate::scenario`] checks the request-shape limits before it expands anything; the cost
-//! estimate [`crate::cost`] checks the work limits on every case a job would solve). The solver
-//! checks the sizes it allocates against the same numbers ([`crate::fem`] returns
-//! [`SolveError::Limit`](crate::fem::SolveError::Limit) instead of allocating), so a stored job
-//! that somehow got past validation fails cleanly instead of taking the process down.
+//! `resolve` checks the request-shape limits before it expands anything; the cost estimate in
+//! `cost` checks the work limits on every case a job would solve). The solver checks the sizes it
+//! allocates against the same numbers (`fem` returns `SolveError::Limit` instead of allocating),
+//! so a stored job that somehow got past validation fails cleanly instead of taking the process
+//! down.
 //!
 //! A leaf module: it imports nothing from the crate, so the request validation, the solver and
 //! the service can all use it without an import cycle. `docs/service.md` ("Limits") and
@@ -51,7 +51,7 @@ pub struct Exceeded {
     pub message: String,
 }
 
-/// What a job would cost, from its resolved cases ([`crate::cost::estimate`]).
+/// What a job would cost, from its resolved cases (`cost::estimate`).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Estimate {
     pub cases: usize,
