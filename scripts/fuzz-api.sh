@@ -41,7 +41,7 @@ trap cleanup EXIT
 DB_URL="sqlite://$WORK/fuzz.db"
 if [ -z "$API_KEY" ]; then
   # API keys are on: an approver key for the fuzzer, created before the server starts.
-  API_KEY="$("$PONTOON_BIN" keys create --role approver --name fuzz --database-url "$DB_URL" 2>/dev/null)"
+  API_KEY="$("$PONTOON_BIN" keys --database-url "$DB_URL" create --role approver --name fuzz)"
 fi
 
 echo "== starting $PONTOON_BIN on $BASE"
