@@ -62,9 +62,20 @@ pub struct Control<'a> {
     pub cancel: Option<&'a AtomicBool>,
 }
 
-impl Control<'_> {
+impl<'a> Control<'a> {
     pub fn cancelled(&self) -> bool {
         self.cancel.is_some_and(|c| c.load(Ordering::Relaxed))
+    }
+    /// The same cancellation flag, with progress sent to `progress` when this control reports
+    /// progress at all (a sub-task's share of a larger solve).
+    pub fn with_progress<'b>(&self, progress: &'b (dyn Fn(f64) + Sync)) -> Control<'b>
+    where
+        'a: 'b,
+    {
+        Control {
+            progress: self.progress.is_some().then_some(progress),
+            cancel: self.cancel,
+        }
     }
     pub fn report(&self, fraction: f64) {
         if let Some(p) = self.progress {

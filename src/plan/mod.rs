@@ -281,13 +281,7 @@ pub fn execute_prepared(
         debug_assert_eq!(scenario.bridge, plan.requested().bridge);
         let w = weights[i];
         let report = |f: f64| ctl.report(share * (done + f * w) / total);
-        let sub = Control {
-            progress: ctl
-                .progress
-                .is_some()
-                .then_some(&report as &(dyn Fn(f64) + Sync)),
-            cancel: ctl.cancel,
-        };
+        let sub = ctl.with_progress(&report);
         if ctl.cancelled() {
             return Err(SolveError::Cancelled);
         }
@@ -365,13 +359,7 @@ pub fn execute_prepared(
             let k = (out.len() - bounding) as f64;
             let report =
                 |f: f64| ctl.report(share + (1.0 - share) * ((k + f) / expected as f64).min(1.0));
-            let sub = Control {
-                progress: ctl
-                    .progress
-                    .is_some()
-                    .then_some(&report as &(dyn Fn(f64) + Sync)),
-                cancel: ctl.cancel,
-            };
+            let sub = ctl.with_progress(&report);
             let outcome = fem::assess_prepared(prepared, &scenario, &sub)?;
             let u = outcome.freeboard_utilisation;
             out.push(SolvedCase {
