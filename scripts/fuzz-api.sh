@@ -45,7 +45,9 @@ if [ -z "$API_KEY" ]; then
 fi
 
 echo "== starting $PONTOON_BIN on $BASE"
-PONTOON_WORKERS=1 PONTOON_MAX_QUEUED=50 PONTOON_JOB_TIMEOUT=60s \
+# The per-key rate limit has its own tests (tests/service_auth.rs); here it would turn most of
+# the fuzzer's requests into 429s and hide the handlers behind it.
+PONTOON_RATE_LIMIT_PER_S=1000000 PONTOON_RATE_LIMIT_BURST=1000000 PONTOON_WORKERS=1 PONTOON_MAX_QUEUED=50 PONTOON_JOB_TIMEOUT=60s \
   "$PONTOON_BIN" serve --addr "127.0.0.1:$PORT" --database-url "$DB_URL" \
   >"$WORK/server.log" 2>&1 &
 SERVER_PID=$!
