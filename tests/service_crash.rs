@@ -294,23 +294,13 @@ async fn sigterm_hands_work_back_and_backup_runs_alongside() {
 
     // A backup while the job runs (heartbeats write every second).
     let copy = d.path().join("copy.db");
-    let out = Command::new(BIN)
-        .arg("backup")
-        .arg(&copy)
-        .env("PONTOON_DATABASE_URL", db_url(&db))
-        .output()
-        .unwrap();
+    let out = backup(&db, &copy);
     assert!(
         out.status.success(),
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let again = Command::new(BIN)
-        .arg("backup")
-        .arg(&copy)
-        .env("PONTOON_DATABASE_URL", db_url(&db))
-        .output()
-        .unwrap();
+    let again = backup(&db, &copy);
     assert!(
         !again.status.success(),
         "an existing file is never overwritten"
@@ -393,4 +383,14 @@ fn keys_cli_creates_lists_and_revokes() {
     let (_, list, _) = run(&["keys", "list"]);
     let line = list.lines().find(|l| l.contains(&id)).unwrap();
     assert!(!line.contains(" - "), "revoked_at shown: {line}");
+}
+
+/// `pontoon backup COPY` of the database at `db`.
+fn backup(db: &Path, copy: &Path) -> std::process::Output {
+    Command::new(BIN)
+        .arg("backup")
+        .arg(copy)
+        .env("PONTOON_DATABASE_URL", db_url(db))
+        .output()
+        .unwrap()
 }

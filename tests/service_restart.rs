@@ -80,15 +80,7 @@ async fn a_job_whose_worker_died_is_rerun_once_to_completion() {
 
     // Simulate a worker killed mid-run: running, leased to a dead worker, lease expired.
     let db = server.db().await;
-    sqlx::query(
-        "UPDATE assessments SET status = 'running', lease_owner = 'dead-worker', \
-         lease_expires_at = '2000-01-01T00:00:00.000000Z', attempts = 1, progress = 0.4, \
-         started_at = '2000-01-01T00:00:00.000000Z' WHERE id = ?",
-    )
-    .bind(&id)
-    .execute(&db)
-    .await
-    .unwrap();
+    orphan(&db, &id, 1).await;
     db.close().await;
 
     server.restart(1).await;
@@ -113,14 +105,7 @@ async fn a_job_that_lost_its_worker_three_times_fails() {
     let id = server.submit(&slow_request()).await;
     server.stop().await;
     let db = server.db().await;
-    sqlx::query(
-        "UPDATE assessments SET status = 'running', lease_owner = 'dead-worker', \
-         lease_expires_at = '2000-01-01T00:00:00.000000Z', attempts = 3 WHERE id = ?",
-    )
-    .bind(&id)
-    .execute(&db)
-    .await
-    .unwrap();
+    orphan(&db, &id, 3).await;
     db.close().await;
     server.restart(1).await;
     let done = server.wait(&id, Duration::from_secs(30)).await;
@@ -142,4 +127,19 @@ async fn a_job_that_lost_its_worker_three_times_fails() {
         0
     );
     server.stop().await;
+}
+
+/// Leaves job `id` as a worker killed mid-run would: running, leased to a worker that no longer
+/// exists, the lease long expired, after `attempts` claims.
+async fn orphan(db: &sqlx::SqlitePool, id: &str, attempts: i64) {
+    sqlx::query(
+        "UPDATE assessments SET status = 'running', lease_owner = 'dead-worker', \
+         lease_expires_at = '2000-01-01T00:00:00.000000Z', attempts = ?, progress = 0.4, \
+         started_at = '2000-01-01T00:00:00.000000Z' WHERE id = ?",
+    )
+    .bind(attempts)
+    .bind(id)
+    .execute(db)
+    .await
+    .unwrap();
 }
