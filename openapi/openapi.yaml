@@ -864,6 +864,11 @@ components:
             kept_utilisation: {type: number}
         hull_lifted_out: {$ref: '#/components/schemas/WaterState'}
         deck_submerged: {$ref: '#/components/schemas/WaterState'}
+        axle_separations:
+          type: array
+          description: Every flight of an axle off the deck (docs/scenario.md, Wheels that leave the deck); at most 200, then axle_separations_truncated.
+          items: {$ref: '#/components/schemas/AxleSeparation'}
+        axle_separations_truncated: {type: boolean}
         assessment_id: {type: string}
         case:
           type: object
@@ -871,6 +876,18 @@ components:
             index: {type: integer}
             label: {type: string}
             governing: {type: boolean}
+    AxleSeparation:
+      type: object
+      description: One flight of an axle's unsprung mass off the deck.
+      properties:
+        vehicle: {type: integer, description: Index of the vehicle in the column (convoy copies counted).}
+        axle: {type: integer, description: Index of the axle in its vehicle.}
+        position_m: {type: number, description: Where the axle lifted off, from the bridge's start.}
+        start_s: {type: number}
+        duration_s: {type: number}
+        max_gap_m: {type: number}
+        landing_speed_ms: {type: [number, 'null']}
+        landing_impulse_ns: {type: [number, 'null']}
     WaterState:
       type: object
       description: A one-sided water state reached during the crossing.

@@ -38,6 +38,17 @@ pub const MAX_OUTPUT_POINTS_PER_CASE: u64 = 500_000;
 /// half an hour of solving on one core at that rate.
 pub const MAX_WORK_UNITS_PER_JOB: f64 = 5.0e10;
 
+/// Active-set passes of one time step of the unilateral wheel–deck contact (`fem::newmark`):
+/// each pass after the first re-solves the step with axles separated or landed. Each axle
+/// changes state at most once per step, so a step needs at most one pass more than the axles
+/// that change in it; a step that has not settled within this many passes keeps its last
+/// solve and is counted (`fem` then gives no GO). Only steps in which some axle lifts off or
+/// lands take more than one pass, so the cost estimate counts one per step.
+pub const MAX_CONTACT_PASSES: usize = 8;
+/// Axle separations one crossing reports (`axle_separations`); beyond it the list is marked
+/// truncated, the verdict still counts every one.
+pub const MAX_AXLE_SEPARATIONS_REPORTED: usize = 200;
+
 /// Default per-job wall-time limit (`PONTOON_JOB_TIMEOUT`).
 pub const DEFAULT_JOB_TIMEOUT_S: u64 = 3600;
 /// Default queue-depth limit (`PONTOON_MAX_QUEUED`).

@@ -169,21 +169,32 @@ fn chapter_4_trends() {
 
 /// A convoy in resonance with the hinged bridge: three 60 t vehicles 30.5 m apart at 25 km/h pass
 /// one every 36.5 m / 6.9 m/s = 5.3 s, the period of the bays' first mode (0.18 Hz). The bays
-/// swing so hard that an axle would leave the deck. Even with a deck deep enough that the
-/// freeboard rule alone would pass, that is outside the model's validity: NO-GO.
+/// swing so hard that axles leave the deck. Before the unilateral wheel contact this was NO-GO
+/// as "outside the model's validity"; now the flights are modelled and the axles land at more
+/// than 1 m/s (the speed of a free fall from 5 cm and more), beyond the 0.3 m/s landing limit
+/// (fem/wheels.rs): still NO-GO, for that reason, although the freeboard rule alone (a deck
+/// deep enough) would pass.
 #[test]
-fn contact_loss_is_never_a_go() {
+fn hard_landings_are_never_a_go() {
     let o = run(json!({
         "bridge": {"pontoon_count": 12, "pontoon_length_m": 7, "hinge_every": 3, "width_m": 8.13, "depth_m": 5.0,
                    "section": {"area_m2": 0.103, "iz_m4": 0.015, "iy_m4": 0.048, "j_m4": 0.063},
                    "material": "steel", "mass_per_length_kg_m": 812},
         "vehicles": [{"mass_t": 60, "axle_count": 2}], "convoy": {"count": 3, "spacing_m": 30.5},
         "speed_kmh": 25, "analysis": {"added_mass_coefficient": 1.18}}));
-    assert!(o.min_contact_force_kn.unwrap() < 0.0);
+    // A separated axle carries nothing; in contact the force is never negative.
+    assert!(o.min_contact_force_kn.unwrap() >= 0.0);
+    let fastest = o
+        .axle_separations
+        .iter()
+        .filter_map(|s| s.landing_speed_ms)
+        .fold(0.0, f64::max);
+    assert!(fastest > 1.0, "{:?}", o.axle_separations);
     assert!(o.freeboard_utilisation < o.freeboard_limit);
     assert_eq!(o.verdict, pontoon::fem::Verdict::NoGo);
     assert!(
-        o.verdict_reason.contains("lose contact"),
+        o.verdict_reason
+            .starts_with("NO-GO: wheels leave the deck: an axle lands at"),
         "{}",
         o.verdict_reason
     );

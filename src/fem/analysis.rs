@@ -17,6 +17,7 @@ use super::statics::Loads;
 use super::vehicle::Column;
 use super::water::{Water, optimise_boat_forces};
 use super::wetted::WettedMass;
+use super::wheels::Separations;
 use super::{Control, SolveError, report, verdict};
 
 /// Everything about a bridge that every crossing of it can reuse.
@@ -239,6 +240,7 @@ pub(super) fn assess_with(
     let (time_step, steps, duration);
     let (mut ever_lifted, mut mass_changes) = (false, 0);
     let mut dyn_states = (None, None);
+    let (mut separations, mut unsettled_steps) = (None, 0);
     let mut water = s.current.as_ref().map(|c| {
         let boats: Vec<Boat> = if s.optimise_boat_forces {
             let f = optimise_boat_forces(p, c, &s.boats);
@@ -353,6 +355,7 @@ pub(super) fn assess_with(
                 && s.analysis.buoyancy == BuoyancyModel::LiftOff)
                 .then(|| WettedMass::new(model));
             let mut f_vt = vec![0.0; n];
+            let mut seps = Separations::new(&column);
             let mid = model.midspan_node();
             let mid_dof = model.node_dofs[mid][super::element::dof::UY];
             let bounce_dofs: Vec<usize> = column
@@ -400,6 +403,7 @@ pub(super) fn assess_with(
                         }
                     }
                 }
+                seps.observe(t, v * t, stepper.wheels());
                 // Quasi-static twin at the same positions, every `static_stride` steps.
                 if i % static_stride == 0 || i == nsteps {
                     lift.set_time(t);
@@ -470,6 +474,9 @@ pub(super) fn assess_with(
                 ));
             }
             ctl.report(1.0);
+            seps.finish(nsteps as f64 * h);
+            separations = Some(seps);
+            unsettled_steps = stepper.unsettled_steps();
             mass_changes = wetted.as_ref().map_or(0, |w| w.changes);
             dyn_states = (dyn_lift.lift, dyn_lift.submersion);
             time_step = Some(h);
@@ -478,10 +485,17 @@ pub(super) fn assess_with(
         }
     }
 
-    // Outside the model's validity no GO is given (`verdict`, `contact::water_states`).
-    let mut invalid = verdict::outside_validity(min_contact);
+    // Outside the model's validity no GO is given (`wheels`, `contact::water_states`).
+    let mut invalid = super::wheels::unsettled(unsettled_steps);
     if let Some(msg) = &invalid {
         warnings.push(msg.clone());
+    }
+    let refused = separations.as_ref().and_then(Separations::beyond_limits);
+    if let Some(msg) = separations
+        .as_ref()
+        .and_then(|s| refused.clone().or_else(|| s.summary()))
+    {
+        warnings.push(msg);
     }
     let dynamic = s.mode == RunMode::Dynamic;
     let (hull_lifted_out, deck_submerged, why) = super::contact::water_states(
@@ -522,6 +536,7 @@ pub(super) fn assess_with(
         dynamic.then(|| dyn_rec.edge()),
         static_rec.edge(),
         invalid.as_deref(),
+        refused.as_deref(),
         &model.nodes_x,
     );
     Ok(report::outcome(
@@ -539,6 +554,7 @@ pub(super) fn assess_with(
             placements,
             max_vehicle_acceleration_ms2: max_acc,
             min_contact_force_n: min_contact,
+            separations,
             warnings,
         },
     )

@@ -18,6 +18,7 @@
 //! - [`newmark`]: the coupled Newmark stepper (knows nothing of pontoons).
 //! - [`recorder`]: envelopes, histories, internal forces.
 //! - [`verdict`]: one crossing's freeboard verdict (draft + edge deflection against the limit).
+//! - [`wheels`]: axles that leave the deck — their separations and the limit on them.
 //! - [`result`]: the result contract.
 //!
 //! `analysis` drives a crossing (`prepare`, `assess_prepared`); beside it `statics` (the
@@ -40,6 +41,7 @@ pub mod recorder;
 pub mod result;
 pub mod vehicle;
 pub mod wetted;
+pub mod wheels;
 
 mod analysis;
 mod report;

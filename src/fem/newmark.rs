@@ -18,6 +18,15 @@
 //! Woodbury identity: one banded solve for the load and one per contact, then an m×m system.
 //! A0 is factored once; the loop allocates nothing.
 //!
+//! The wheel–deck contact is one-sided (issue 10, part 4): an axle whose contact force would
+//! turn negative separates, its unsprung mass flying on its suspension under gravity (one more
+//! DOF per separated axle, eliminated into its vehicle's body block), and lands again when the
+//! gap closes. Each step is solved with an active set, re-solved when an axle lifts off or
+//! lands (at most `limits::MAX_CONTACT_PASSES` passes). The tyre is rigid, as in the thesis: a
+//! landing is a perfectly inelastic impact whose momentum the deck receives over one step, so
+//! the landing speed and impulse converge with the time step and the landing force does not
+//! (docs/scenario.md, "Wheels that leave the deck").
+//!
 //! Simplification (as in the thesis' assembled equations): the contact point's convective
 //! terms (v·N'·u, v²·N''·u) are neglected; for these bridges they change the contact force by
 //! well under 1 %.
@@ -93,8 +102,13 @@ pub struct CoupledStepper {
     /// A0⁻¹ when the block is small enough (contact solves become axpys).
     eff_inv: Option<DenseInverse>,
     column: Column,
-    /// Per vehicle: inverse of its body block (row-major 2×2; 1×1 uses [0]).
+    /// Per vehicle: its body block a0 M_v + Σ α g gᵀ over all its axles (row-major 2×2; 1×1
+    /// uses [0]) and the inverse in use (separated wheels eliminated into it).
+    avv: Vec<[f64; 4]>,
     avv_inv: Vec<[f64; 4]>,
+    /// Per axle: the unilateral wheel–deck contact.
+    wheels: Vec<Wheel>,
+    unsettled_steps: usize,
     // State.
     pub d: Vec<f64>,
     pub v: Vec<f64>,
@@ -119,6 +133,13 @@ pub struct CoupledStepper {
     s_mat: Vec<f64>,
     uy0: Vec<f64>,
     nd: Vec<f64>,
+    /// The contacts of axles not separated, this pass.
+    active: Vec<Contact>,
+    /// Per axle: its index in this step's contacts, or `OFF_DECK`.
+    row_of: Vec<usize>,
+    /// The structure's load of this step before the contacts (kept over the passes).
+    r_base: Vec<f64>,
+    y_next: Vec<f64>,
 }
 
 impl CoupledStepper {
@@ -150,7 +171,7 @@ impl CoupledStepper {
             DenseInverse::new(&eff)
         };
         let nb = column.n_body_dofs();
-        let mut avv_inv = Vec::with_capacity(column.vehicle_dofs.len());
+        let mut avv = Vec::with_capacity(column.vehicle_dofs.len());
         for &(d0, ndof) in &column.vehicle_dofs {
             let mut a = [0.0; 4];
             for i in 0..ndof {
@@ -168,16 +189,14 @@ impl CoupledStepper {
                     }
                 }
             }
-            let inv = match ndof {
-                0 => [0.0; 4],
-                1 => [1.0 / a[0], 0.0, 0.0, 0.0],
-                _ => {
-                    let det = a[0] * a[3] - a[1] * a[2];
-                    [a[3] / det, -a[1] / det, -a[2] / det, a[0] / det]
-                }
-            };
-            avv_inv.push(inv);
+            avv.push(a);
         }
+        let avv_inv = column
+            .vehicle_dofs
+            .iter()
+            .zip(&avv)
+            .map(|(&(_, ndof), a)| invert_body_block(*a, ndof))
+            .collect();
         let contact_force = column.axles.iter().map(|a| a.p_static).collect();
         Ok(Self {
             c,
@@ -191,7 +210,10 @@ impl CoupledStepper {
             beta,
             eff,
             eff_inv,
+            avv,
             avv_inv,
+            wheels: vec![Wheel::default(); na],
+            unsettled_steps: 0,
             d: vec![0.0; n],
             v: vec![0.0; n],
             a: vec![0.0; n],
@@ -213,6 +235,10 @@ impl CoupledStepper {
             s_mat: vec![0.0; na * na],
             uy0: vec![0.0; na],
             nd: vec![0.0; na],
+            active: Vec::with_capacity(na),
+            row_of: vec![OFF_DECK; na],
+            r_base: vec![0.0; n],
+            y_next: vec![0.0; nb],
             column,
         })
     }
@@ -286,8 +312,51 @@ impl CoupledStepper {
         }
     }
 
-    /// Advance one step with the axles in `contacts` on the deck and an optional external
-    /// load on the structure (at the new time).
+    /// The wheels: which axles are off the deck (or the ground) and where their unsprung
+    /// masses are.
+    pub fn wheels(&self) -> &[Wheel] {
+        &self.wheels
+    }
+
+    /// Steps whose wheel–deck active set had not settled within
+    /// `limits::MAX_CONTACT_PASSES` passes.
+    pub fn unsettled_steps(&self) -> usize {
+        self.unsettled_steps
+    }
+
+    /// Recompute each vehicle's body block inverse with its separated axles' unsprung masses
+    /// eliminated into it: a free wheel (mass μ, spring α = k + a1 c to the body) adds
+    /// α g gᵀ − α² g gᵀ / (a0 μ + α) instead of α g gᵀ.
+    fn refresh_body_blocks(&mut self) {
+        let c = self.c;
+        for (vi, &(d0, ndof)) in self.column.vehicle_dofs.iter().enumerate() {
+            let mut a = self.avv[vi];
+            for (ax, wh) in self.column.axles.iter().zip(&self.wheels) {
+                if wh.separated && ax.dof0 == d0 && ax.ndof == ndof && ndof > 0 {
+                    let al = ax.k + c.a1 * ax.c;
+                    let s = al * al / (c.a0 * ax.mu + al);
+                    for i in 0..ndof {
+                        for j in 0..ndof {
+                            a[i * 2 + j] -= s * ax.g[i] * ax.g[j];
+                        }
+                    }
+                }
+            }
+            self.avv_inv[vi] = invert_body_block(a, ndof);
+        }
+    }
+
+    /// Advance one step with the axles in `contacts` over the deck and an optional external
+    /// load on the structure (at the new time). Axles not in `contacts` stand on rigid ground.
+    ///
+    /// The wheel–deck contact is unilateral: the step is solved with the present active set;
+    /// an axle in contact whose contact force at the end of the step would be negative
+    /// separates (its unsprung mass then flies under gravity and its suspension, from the deck
+    /// point's state at the start of the step), and a separated axle whose gap would close
+    /// lands (perfectly inelastic: the tyre is rigid, the unsprung mass joins the deck point,
+    /// and the relative momentum μ·(ẇ − N·u̇) is handed to the deck as a load over the step, as
+    /// [`Self::change_mass`] does for arriving water); then the step is solved again. Each axle
+    /// changes state at most once per step, at most `limits::MAX_CONTACT_PASSES` passes.
     pub fn step(&mut self, contacts: &[Contact], f_ext: Option<&[f64]>) {
         let c = self.c;
         let n = self.d.len();
@@ -316,19 +385,55 @@ impl CoupledStepper {
             &self.k,
             self.beta,
             &self.hc,
-            &mut self.r,
+            &mut self.r_base,
         );
         if let Some(f) = f_ext {
             for i in 0..n {
-                self.r[i] += f[i];
+                self.r_base[i] += f[i];
             }
         }
         if self.impulse_pending {
             for i in 0..n {
-                self.r[i] += self.impulse[i];
+                self.r_base[i] += self.impulse[i];
             }
             self.impulse_pending = false;
         }
+        self.row_of.fill(OFF_DECK);
+        for (i, ct) in contacts.iter().enumerate() {
+            self.row_of[ct.axle] = i;
+        }
+        for wh in self.wheels.iter_mut() {
+            wh.lifted = false;
+            wh.landed = None;
+            wh.locked = false;
+        }
+        let mut pass = 1;
+        self.solve_pass(contacts);
+        while self.active_set_changes(contacts, pass < crate::limits::MAX_CONTACT_PASSES) {
+            if pass == crate::limits::MAX_CONTACT_PASSES {
+                self.unsettled_steps += 1;
+                break;
+            }
+            self.refresh_body_blocks();
+            self.solve_pass(contacts);
+            pass += 1;
+        }
+        self.commit();
+    }
+
+    /// One solve of the step with the present active set: d_{n+1} into `r`, the bodies into
+    /// `y_next`, each separated wheel into its `w_next`.
+    fn solve_pass(&mut self, contacts: &[Contact]) {
+        let c = self.c;
+        let mut active = std::mem::take(&mut self.active);
+        active.clear();
+        active.extend(
+            contacts
+                .iter()
+                .filter(|ct| !self.wheels[ct.axle].separated)
+                .copied(),
+        );
+        self.r.copy_from_slice(&self.r_base);
         // r_v = M_v hm_y + Σ_j g_j c_j (g_j·hc_y − N_j·hc_d)  (N_j·hc_d = 0 off the deck).
         for i in 0..self.y.len() {
             self.rv[i] = self.column.body_mass[i] * self.hmy[i];
@@ -342,7 +447,7 @@ impl CoupledStepper {
                 }
             }
         }
-        for ct in contacts {
+        for ct in &active {
             let ax = self.column.axles[ct.axle];
             let nhc = ct.row.dot(&self.hc);
             if ax.ndof > 0 && ax.c != 0.0 {
@@ -350,14 +455,32 @@ impl CoupledStepper {
                     self.rv[ax.dof0 + i] -= ax.g[i] * ax.c * nhc;
                 }
             }
-            // Bridge load: −N [P − μ N·hm + c (g·hc_y − N·hc)].
-            let load =
+            // Bridge load: −N [P − μ N·hm + c (g·hc_y − N·hc)], and a landing's impulse.
+            let mut load =
                 ax.p_static - ax.mu * ct.row.dot(&self.hm) + ax.c * (ax.body_disp(&self.hcy) - nhc);
+            if let Some(l) = self.wheels[ct.axle].landed {
+                load += l.impulse_ns / c.h;
+            }
             ct.row.axpy(-load, &mut self.r);
+        }
+        // Separated wheels: (a0 μ + α) w − α g·y = R_w, R_w = −P + μ hm_w + c (hc_w − g·hc_y),
+        // eliminated into the body block (refresh_body_blocks) and its load.
+        for (ax, wh) in self.column.axles.iter().zip(self.wheels.iter_mut()) {
+            if !wh.separated {
+                continue;
+            }
+            let hm_w = c.a0 * wh.w + c.a2 * wh.wv + c.a3 * wh.wa;
+            let hc_w = c.a1 * wh.w + c.a4 * wh.wv + c.a5 * wh.wa;
+            wh.rhs = -ax.p_static + ax.mu * hm_w + ax.c * (hc_w - ax.body_disp(&self.hcy));
+            let al = ax.k + c.a1 * ax.c;
+            let b = c.a0 * ax.mu + al;
+            for i in 0..ax.ndof {
+                self.rv[ax.dof0 + i] += ax.g[i] * (al * wh.rhs / b - ax.c * hc_w);
+            }
         }
         let mut wv = std::mem::take(&mut self.wv);
         self.apply_avv_inv(&self.rv, &mut wv);
-        for ct in contacts {
+        for ct in &active {
             let ax = self.column.axles[ct.axle];
             if ax.ndof > 0 {
                 let al = ax.k + c.a1 * ax.c;
@@ -367,12 +490,12 @@ impl CoupledStepper {
         // y0 = A0⁻¹ r.
         let mut y0 = std::mem::take(&mut self.r);
         self.eff.solve_in_place(&mut y0);
-        let m = contacts.len();
+        let m = active.len();
         if m > 0 {
             // Z_j = A0⁻¹ N_j (formed only without the explicit inverse, which gives Uᵀ Z and
             // the correction directly).
             if self.eff_inv.is_none() {
-                for (jj, ct) in contacts.iter().enumerate() {
+                for (jj, ct) in active.iter().enumerate() {
                     let z = &mut self.z[jj];
                     z.fill(0.0);
                     ct.row.axpy(1.0, z);
@@ -380,10 +503,10 @@ impl CoupledStepper {
                 }
             }
             // S over contacts.
-            for (jj, cj) in contacts.iter().enumerate() {
+            for (jj, cj) in active.iter().enumerate() {
                 let aj = self.column.axles[cj.axle];
                 let alj = aj.k + c.a1 * aj.c;
-                for (kk, ck) in contacts.iter().enumerate() {
+                for (kk, ck) in active.iter().enumerate() {
                     let ak = self.column.axles[ck.axle];
                     let alk = ak.k + c.a1 * ak.c;
                     let mut s = -alj * alk * self.q(cj.axle, ck.axle);
@@ -406,8 +529,8 @@ impl CoupledStepper {
                 // (Uᵀ Z)_{l,kk} = N_l · Z_kk
                 for l in 0..m {
                     self.nd[l] = match &self.eff_inv {
-                        Some(inv) => inv.bilinear(&contacts[l].row, &contacts[kk].row),
-                        None => contacts[l].row.dot(&self.z[kk]),
+                        Some(inv) => inv.bilinear(&active[l].row, &active[kk].row),
+                        None => active[l].row.dot(&self.z[kk]),
                     };
                 }
                 for jj in 0..m {
@@ -423,7 +546,7 @@ impl CoupledStepper {
                 let x = self.rhs[jj];
                 if x != 0.0 {
                     match &self.eff_inv {
-                        Some(inv) => inv.apply_add(&contacts[jj].row, -x, &mut y0),
+                        Some(inv) => inv.apply_add(&active[jj].row, -x, &mut y0),
                         None => {
                             for (a, b) in y0.iter_mut().zip(&self.z[jj]) {
                                 *a -= x * b;
@@ -437,23 +560,108 @@ impl CoupledStepper {
         for i in 0..self.rv.len() {
             self.rv[i] = 0.0;
         }
-        for (jj, ct) in contacts.iter().enumerate() {
+        for ct in &active {
             let ax = self.column.axles[ct.axle];
-            let nd = ct.row.dot(&y0);
-            self.nd[jj] = nd;
             if ax.ndof > 0 {
+                let nd = ct.row.dot(&y0);
                 let al = ax.k + c.a1 * ax.c;
                 for i in 0..ax.ndof {
                     self.rv[ax.dof0 + i] += al * ax.g[i] * nd;
                 }
             }
         }
-        let mut ynew = std::mem::take(&mut self.hmy);
+        let mut ynew = std::mem::take(&mut self.y_next);
         self.apply_avv_inv(&self.rv, &mut ynew);
         for i in 0..ynew.len() {
             ynew[i] += wv[i];
         }
-        // Newmark updates.
+        for (ax, wh) in self.column.axles.iter().zip(self.wheels.iter_mut()) {
+            if wh.separated {
+                let al = ax.k + c.a1 * ax.c;
+                wh.w_next = (wh.rhs + al * ax.body_disp(&ynew)) / (c.a0 * ax.mu + al);
+            }
+        }
+        self.y_next = ynew;
+        self.r = y0;
+        self.wv = wv;
+        self.active = active;
+    }
+
+    /// Check the last solve against the unilateral contact: each axle's contact force (in
+    /// contact) or gap (separated) at the end of the step, kept for the commit. Returns whether
+    /// some axle not yet changed in this step wants to change; with `apply`, changes it.
+    fn active_set_changes(&mut self, contacts: &[Contact], apply: bool) -> bool {
+        let c = self.c;
+        let next = |dn: f64, d: f64, v: f64, a: f64| {
+            let an = c.a0 * (dn - d) - c.a2 * v - c.a3 * a;
+            (v + c.a6 * a + c.a7 * an, an)
+        };
+        let mut changes = false;
+        for j in 0..self.column.axles.len() {
+            let ax = self.column.axles[j];
+            // The surface under the axle: the deck point, or the ground at rest.
+            let (s0, sv0, sa0, s1) = match self.row_of[j] {
+                OFF_DECK => (0.0, 0.0, 0.0, 0.0),
+                i => {
+                    let row = &contacts[i].row;
+                    (
+                        row.dot(&self.d),
+                        row.dot(&self.v),
+                        row.dot(&self.a),
+                        row.dot(&self.r),
+                    )
+                }
+            };
+            let (sv1, sa1) = next(s1, s0, sv0, sa0);
+            let wh = &mut self.wheels[j];
+            wh.surface = s1;
+            if !wh.separated {
+                let gy = ax.body_disp(&self.y);
+                let gy1 = ax.body_disp(&self.y_next);
+                let (gyv1, _) = next(gy1, gy, ax.body_disp(&self.yv), ax.body_disp(&self.ya));
+                let landing = wh.landed.map_or(0.0, |l| l.impulse_ns / c.h);
+                wh.force =
+                    ax.p_static + ax.mu * sa1 - ax.k * (gy1 - s1) - ax.c * (gyv1 - sv1) + landing;
+                // A massless point load cannot fly: only an unsprung mass separates.
+                if wh.force < 0.0 && ax.mu > 0.0 && !wh.locked {
+                    changes = true;
+                    if apply {
+                        wh.separated = true;
+                        wh.lifted = true;
+                        wh.locked = true;
+                        (wh.w, wh.wv, wh.wa) = (s0, sv0, sa0);
+                    }
+                }
+            } else {
+                wh.force = 0.0;
+                if wh.w_next < s1 && !wh.locked {
+                    changes = true;
+                    if apply {
+                        // The closing speed where the gap closed, interpolated in the step.
+                        let (wv1, _) = next(wh.w_next, wh.w, wh.wv, wh.wa);
+                        let (gap0, gap1) = (wh.w - s0, wh.w_next - s1);
+                        let at = (gap0 / (gap0 - gap1)).clamp(0.0, 1.0);
+                        let speed_ms = ((1.0 - at) * (sv0 - wh.wv) + at * (sv1 - wv1)).max(0.0);
+                        let on_deck = self.row_of[j] != OFF_DECK;
+                        wh.separated = false;
+                        wh.locked = true;
+                        wh.landed = Some(Landing {
+                            speed_ms,
+                            impulse_ns: ax.mu * speed_ms,
+                            on_deck,
+                        });
+                    }
+                }
+            }
+        }
+        changes
+    }
+
+    /// Accept the last solve: Newmark updates of the structure, the bodies and the free wheels;
+    /// the contact forces.
+    fn commit(&mut self) {
+        let c = self.c;
+        let y0 = &mut self.r;
         for ((dn, d), (v, a)) in y0
             .iter()
             .zip(&self.d)
@@ -463,28 +671,80 @@ impl CoupledStepper {
             *v += c.a6 * *a + c.a7 * an;
             *a = an;
         }
-        std::mem::swap(&mut self.d, &mut y0);
-        self.r = y0;
-        for i in 0..ynew.len() {
-            let an = c.a0 * (ynew[i] - self.y[i]) - c.a2 * self.yv[i] - c.a3 * self.ya[i];
+        std::mem::swap(&mut self.d, y0);
+        for i in 0..self.y.len() {
+            let an = c.a0 * (self.y_next[i] - self.y[i]) - c.a2 * self.yv[i] - c.a3 * self.ya[i];
             self.yv[i] += c.a6 * self.ya[i] + c.a7 * an;
             self.ya[i] = an;
         }
-        std::mem::swap(&mut self.y, &mut ynew);
-        self.hmy = ynew;
-        self.wv = wv;
-        // Contact forces (downward on the deck).
-        for j in 0..self.column.axles.len() {
-            self.contact_force[j] = self.column.axles[j].p_static;
-        }
-        for ct in contacts {
-            let ax = self.column.axles[ct.axle];
-            let rel = ax.body_disp(&self.y) - ct.row.dot(&self.d);
-            let relv = ax.body_disp(&self.yv) - ct.row.dot(&self.v);
-            self.contact_force[ct.axle] =
-                ax.p_static + ax.mu * ct.row.dot(&self.a) - ax.k * rel - ax.c * relv;
+        std::mem::swap(&mut self.y, &mut self.y_next);
+        for (j, wh) in self.wheels.iter_mut().enumerate() {
+            if wh.separated {
+                let an = c.a0 * (wh.w_next - wh.w) - c.a2 * wh.wv - c.a3 * wh.wa;
+                wh.wv += c.a6 * wh.wa + c.a7 * an;
+                wh.wa = an;
+                wh.w = wh.w_next;
+                wh.gap = wh.w - wh.surface;
+            } else {
+                wh.gap = 0.0;
+            }
+            // Off the deck an axle in contact reports its static load (the ground is rigid).
+            self.contact_force[j] = if wh.separated {
+                0.0
+            } else if self.row_of[j] == OFF_DECK {
+                self.column.axles[j].p_static
+            } else {
+                wh.force
+            };
         }
     }
+}
+
+/// `row_of` for an axle off the deck.
+const OFF_DECK: usize = usize::MAX;
+
+/// Inverse of a vehicle's body block (row-major 2×2; 1×1 uses [0]).
+fn invert_body_block(a: [f64; 4], ndof: usize) -> [f64; 4] {
+    match ndof {
+        0 => [0.0; 4],
+        1 => [1.0 / a[0], 0.0, 0.0, 0.0],
+        _ => {
+            let det = a[0] * a[3] - a[1] * a[2];
+            [a[3] / det, -a[1] / det, -a[2] / det, a[0] / det]
+        }
+    }
+}
+
+/// One axle's unilateral contact state.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Wheel {
+    /// The unsprung mass is off the deck (or the ground).
+    pub separated: bool,
+    /// While separated: the unsprung mass's displacement, velocity and acceleration (upward,
+    /// from its static equilibrium) [m, m/s, m/s²].
+    pub w: f64,
+    pub wv: f64,
+    pub wa: f64,
+    /// Height of the unsprung mass above the deck point (or ground) after the last step [m].
+    pub gap: f64,
+    /// The axle lifted off during the last step.
+    pub lifted: bool,
+    /// The axle landed during the last step.
+    pub landed: Option<Landing>,
+    locked: bool,
+    rhs: f64,
+    w_next: f64,
+    surface: f64,
+    force: f64,
+}
+
+/// A landing: the closing speed of the unsprung mass on the deck (or ground) and the momentum
+/// the rigid tyre hands over, μ × speed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Landing {
+    pub speed_ms: f64,
+    pub impulse_ns: f64,
+    pub on_deck: bool,
 }
 
 /// Solve the small dense system A x = b (row-major, m×m) in place by Gaussian elimination with

@@ -8,6 +8,7 @@ use super::recorder::{self, Recorder};
 use super::result::*;
 use super::verdict::Freeboard;
 use super::water::Water;
+use super::wheels::Separations;
 
 /// What the driver measured beside the recorders (SI).
 pub(super) struct Run {
@@ -18,6 +19,7 @@ pub(super) struct Run {
     pub placements: Vec<Placement>,
     pub max_vehicle_acceleration_ms2: Option<f64>,
     pub min_contact_force_n: Option<f64>,
+    pub separations: Option<Separations>,
     pub warnings: Vec<String>,
 }
 
@@ -114,6 +116,8 @@ pub(super) fn outcome(
         added_mass_when_dry: None,
         hull_lifted_out: None,
         deck_submerged: None,
+        axle_separations_truncated: run.separations.as_ref().is_some_and(|s| s.truncated),
+        axle_separations: run.separations.map(|s| s.list).unwrap_or_default(),
         warnings: run.warnings,
     }
 }

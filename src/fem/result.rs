@@ -207,7 +207,32 @@ pub struct Outcome {
     /// Where the deck went under water, if it did (always outside the model's validity).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub deck_submerged: Option<WaterState>,
+    /// Every time an axle left the deck (dynamic runs), in the order they ended; at most
+    /// `limits::MAX_AXLE_SEPARATIONS_REPORTED`, then `axle_separations_truncated`.
+    #[serde(default)]
+    pub axle_separations: Vec<AxleSeparation>,
+    #[serde(default)]
+    pub axle_separations_truncated: bool,
     pub warnings: Vec<String>,
+}
+
+/// One flight of an axle's unsprung mass off the deck (fem/wheels.rs; docs/scenario.md).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct AxleSeparation {
+    /// Index of the vehicle in the column (convoy copies counted) and of the axle in it
+    /// (in the order the vehicle lists them).
+    pub vehicle: usize,
+    pub axle: usize,
+    /// Where the axle was when it lifted off, from the bridge's start [m].
+    pub position_m: f64,
+    pub start_s: f64,
+    pub duration_s: f64,
+    /// Largest height of the unsprung mass above the deck point [m].
+    pub max_gap_m: f64,
+    /// Closing speed at landing [m/s] and the momentum handed to the deck, unsprung mass ×
+    /// speed [N·s]; `None` if the crossing ended with the axle in the air.
+    pub landing_speed_ms: Option<f64>,
+    pub landing_impulse_ns: Option<f64>,
 }
 
 /// A one-sided water state reached during the crossing (dynamic or quasi-static): the furthest

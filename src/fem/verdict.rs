@@ -22,19 +22,10 @@ pub struct Freeboard {
     pub reason: String,
 }
 
-/// Why the crossing lies outside the model's validity: an axle that would leave the deck
-/// lands with an impact the model cannot predict. `min_contact_n`: the least contact force.
-pub fn outside_validity(min_contact_n: Option<f64>) -> Option<String> {
-    match min_contact_n {
-        Some(f) if f < 0.0 => Some(format!(
-            "an axle would lose contact with the deck (minimum contact force {:.1} kN); the model assumes contact",
-            f / 1000.0
-        )),
-        _ => None,
-    }
-}
-
-/// The freeboard verdict. `edge_dynamic` is `None` for a static analysis.
+/// The freeboard verdict. `edge_dynamic` is `None` for a static analysis. `invalid`: why the
+/// crossing lies outside the model's validity; `refused`: another rule the crossing breaks
+/// (wheels leaving the deck beyond their limit, fem/wheels.rs). Either is NO-GO.
+#[allow(clippy::too_many_arguments)]
 pub fn freeboard(
     draft_m: f64,
     depth_m: f64,
@@ -42,6 +33,7 @@ pub fn freeboard(
     edge_dynamic: Option<Peak>,
     edge_static: Peak,
     invalid: Option<&str>,
+    refused: Option<&str>,
     nodes_x: &[f64],
 ) -> Freeboard {
     let dynamic = edge_dynamic.is_some();
@@ -54,7 +46,11 @@ pub fn freeboard(
         ),
     };
     let utilisation = (draft_m + edge) / depth_m;
-    let verdict = if utilisation <= limit && utilisation.is_finite() && invalid.is_none() {
+    let verdict = if utilisation <= limit
+        && utilisation.is_finite()
+        && invalid.is_none()
+        && refused.is_none()
+    {
         Verdict::Go
     } else {
         Verdict::NoGo
@@ -69,6 +65,9 @@ pub fn freeboard(
         depth_m,
         limit * 100.0
     );
+    if let Some(why) = refused {
+        reason = format!("NO-GO: {why}; {reason}");
+    }
     if let Some(why) = invalid {
         reason = format!("NO-GO outside the model's validity: {why}; {reason}");
     }
@@ -96,7 +95,8 @@ mod tests {
     }
 
     /// (0.1 + 0.7) / 1.0 = 0.8 sits on an 80 % limit: GO; a hair more is NO-GO; the larger of
-    /// the dynamic and static edge deflections governs; a lost contact is NO-GO at any value.
+    /// the dynamic and static edge deflections governs; outside the model's validity, or with
+    /// wheels beyond their separation limit, it is NO-GO at any value.
     #[test]
     fn utilisation_is_draft_plus_edge_over_depth() {
         let x = [0.0, 1.0, 2.0];
@@ -106,6 +106,7 @@ mod tests {
             0.8,
             Some(peak(0.7, 1, 3.0)),
             peak(0.5, 2, 4.0),
+            None,
             None,
             &x,
         );
@@ -119,17 +120,39 @@ mod tests {
             Some(peak(0.5, 1, 3.0)),
             peak(0.71, 2, 4.0),
             None,
+            None,
             &x,
         );
         assert_eq!(f.verdict, Verdict::NoGo);
         assert_eq!((f.governing_node, f.governing_time_s), (2, Some(4.0)));
-        let f = freeboard(0.1, 1.0, 0.8, None, peak(0.2, 0, 0.0), None, &x);
+        let f = freeboard(0.1, 1.0, 0.8, None, peak(0.2, 0, 0.0), None, None, &x);
         assert_eq!((f.verdict, f.governing_time_s), (Verdict::Go, None));
-        let why = outside_validity(Some(-13_700.0)).unwrap();
-        assert!(why.contains("-13.7 kN"));
-        let f = freeboard(0.1, 1.0, 0.8, None, peak(0.2, 0, 0.0), Some(&why), &x);
+        let f = freeboard(
+            0.1,
+            1.0,
+            0.8,
+            None,
+            peak(0.2, 0, 0.0),
+            Some("deck"),
+            None,
+            &x,
+        );
         assert_eq!(f.verdict, Verdict::NoGo);
-        assert!(f.reason.starts_with("NO-GO outside the model's validity"));
-        assert!(outside_validity(Some(1.0)).is_none() && outside_validity(None).is_none());
+        assert!(
+            f.reason
+                .starts_with("NO-GO outside the model's validity: deck")
+        );
+        let f = freeboard(
+            0.1,
+            1.0,
+            0.8,
+            None,
+            peak(0.2, 0, 0.0),
+            None,
+            Some("wheels"),
+            &x,
+        );
+        assert_eq!(f.verdict, Verdict::NoGo);
+        assert!(f.reason.starts_with("NO-GO: wheels"), "{}", f.reason);
     }
 }

@@ -1,0 +1,261 @@
+//! Wheels that leave the deck (issue 10, part 4): the unilateral wheel–deck contact of the
+//! coupled stepper against a closed-form free flight, and MLC 70W on the hinged bridge against
+//! the issue's independent model.
+
+mod common;
+use common::run;
+use pontoon::fem::Verdict;
+use pontoon::fem::banded::{SparseRow, SymBanded};
+use pontoon::fem::newmark::{Contact, CoupledStepper};
+use pontoon::fem::vehicle::Column;
+use pontoon::scenario::{Axle, Body, Vehicle};
+use serde_json::json;
+
+const G: f64 = 9.81;
+
+/// The sprung axle: body M on a spring k (no damper) over an unsprung mass μ.
+const M: f64 = 9000.0;
+const MU: f64 = 1000.0;
+const K: f64 = 4.0e5;
+/// The deck under the axle falls away with a constant downward acceleration A_C: a convex crest
+/// of radius R taken at speed v has A_C = v²/R (7 m/s² is R = 11 m at 32 km/h).
+const A_C: f64 = 7.0;
+
+/// The closed form, written here from the equations of motion (c = 0, all from the static
+/// equilibrium at t = 0, upward positive, P = (M + μ) g):
+/// - in contact the wheel follows the deck, w = −A t²/2, and the body on its spring,
+///   M ÿ = k (w − y), is y = w + (A/ω_b²)(1 − cos ω_b t), ω_b² = k/M; the contact force
+///   F = P + μ ẅ − k (y − w) = P − μ A − M A (1 − cos ω_b t) reaches 0 at
+///   cos ω_b t_s = 1 − (P − μ A)/(M A);
+/// - in flight the centre of mass falls ballistically (z̈ = −g) and the spring's extension
+///   r = w − y obeys r̈ = −P/μ − ω² r, ω² = k (M + μ)/(M μ), so w = z + M/(M + μ) r;
+/// - it lands when w meets the deck, −A t²/2 again.
+struct FreeFlight {
+    t_lift: f64,
+    t_land: f64,
+    max_gap: f64,
+    landing_speed: f64,
+}
+
+fn closed_form() -> FreeFlight {
+    let p = (M + MU) * G;
+    let wb = (K / M).sqrt();
+    let t_lift = (1.0 - (p - MU * A_C) / (M * A_C)).acos() / wb;
+    let (w0, wv0) = (-A_C * t_lift * t_lift / 2.0, -A_C * t_lift);
+    let y0 = w0 + A_C / (wb * wb) * (1.0 - (wb * t_lift).cos());
+    let yv0 = wv0 + A_C / wb * (wb * t_lift).sin();
+    let (z0, zv0) = (
+        (MU * w0 + M * y0) / (M + MU),
+        (MU * wv0 + M * yv0) / (M + MU),
+    );
+    let w2 = K * (M + MU) / (M * MU);
+    let om = w2.sqrt();
+    let rp = -p / (MU * w2);
+    let (r0, rv0) = (w0 - y0, wv0 - yv0);
+    let w = |tau: f64| {
+        let z = z0 + zv0 * tau - G * tau * tau / 2.0;
+        let r = rp + (r0 - rp) * (om * tau).cos() + rv0 / om * (om * tau).sin();
+        z + M / (M + MU) * r
+    };
+    let wv = |tau: f64| {
+        let zv = zv0 - G * tau;
+        let rv = -(r0 - rp) * om * (om * tau).sin() + rv0 * (om * tau).cos();
+        zv + M / (M + MU) * rv
+    };
+    let deck = |t: f64| -A_C * t * t / 2.0;
+    let gap = |tau: f64| w(tau) - deck(t_lift + tau);
+    // The first return of the gap to zero: scan, then bisect.
+    let (mut a, mut max_gap, dt) = (1e-6, 0.0_f64, 1e-5);
+    while gap(a + dt) > 0.0 {
+        a += dt;
+        max_gap = max_gap.max(gap(a));
+        assert!(a < 5.0, "no landing within 5 s");
+    }
+    let mut b = a + dt;
+    for _ in 0..60 {
+        let c = 0.5 * (a + b);
+        if gap(c) > 0.0 { a = c } else { b = c }
+    }
+    let tau = 0.5 * (a + b);
+    FreeFlight {
+        t_lift,
+        t_land: t_lift + tau,
+        max_gap,
+        landing_speed: -A_C * (t_lift + tau) - wv(tau),
+    }
+}
+
+struct Stepped {
+    t_lift: f64,
+    t_land: f64,
+    max_gap: f64,
+    landing_speed: f64,
+    landing_impulse: f64,
+}
+
+/// The same axle in the coupled stepper: the deck is one DOF of 10⁹ kg without stiffness,
+/// driven down at A_C by an external force (the axle's forces change its acceleration by
+/// 10⁻⁴ m/s²), so it is the prescribed rigid surface.
+fn stepped(h: f64) -> Stepped {
+    let md = 1.0e9;
+    let mut k = SymBanded::zeros(1, 0);
+    k.add(0, 0, 0.0);
+    let mut m = SymBanded::zeros(1, 0);
+    m.add(0, 0, md);
+    let v = Vehicle {
+        name: "axle".into(),
+        body: Body::Bounce { mass_kg: M },
+        axles: vec![Axle {
+            offset_m: 0.0,
+            unsprung_mass_kg: MU,
+            stiffness_n_m: K,
+            damping_ns_m: 0.0,
+            static_load_n: (M + MU) * G,
+        }],
+        class_id: None,
+        width_m: None,
+    };
+    let mut s = CoupledStepper::new(&m, &k, 0.0, 0.0, h, Column::new(&[v], 0.0)).unwrap();
+    let mut row = SparseRow::default();
+    row.push(0, 1.0);
+    let ct = [Contact { axle: 0, row }];
+    // The external force cancels the axle's static load and drives the deck at −A_C.
+    let f = [-md * A_C + (M + MU) * G];
+    s.a[0] = -A_C;
+    let (mut t_lift, mut t_land, mut max_gap) = (None, None, 0.0_f64);
+    let (mut landing_speed, mut landing_impulse) = (0.0, 0.0);
+    let mut t = 0.0;
+    while t_land.is_none() && t < 3.0 {
+        s.step(&ct, Some(&f));
+        t += h;
+        let wh = s.wheels()[0];
+        if wh.lifted {
+            assert!(t_lift.is_none(), "lifted twice");
+            t_lift = Some(t);
+        }
+        max_gap = max_gap.max(wh.gap);
+        if let Some(l) = wh.landed {
+            t_land = Some(t);
+            (landing_speed, landing_impulse) = (l.speed_ms, l.impulse_ns);
+        }
+    }
+    assert_eq!(s.unsettled_steps(), 0);
+    Stepped {
+        t_lift: t_lift.expect("lifts off"),
+        t_land: t_land.expect("lands"),
+        max_gap,
+        landing_speed,
+        landing_impulse,
+    }
+}
+
+/// A sprung axle over a crest on a rigid deck: lift-off instant, airborne time, largest gap and
+/// landing speed against the closed form above, at h and h/2 (the error halves or better: the
+/// events are resolved to a step, the flight itself to second order).
+#[test]
+fn sprung_axle_over_a_crest_flies_as_the_closed_form() {
+    let cf = closed_form();
+    let p = (M + MU) * G;
+    // The closed form's own numbers, printed for the record.
+    println!(
+        "closed form: lift-off {:.4} s, landing {:.4} s, airborne {:.4} s, gap {:.5} m, landing {:.4} m/s (P = {p:.0} N)",
+        cf.t_lift,
+        cf.t_land,
+        cf.t_land - cf.t_lift,
+        cf.max_gap,
+        cf.landing_speed
+    );
+    let mut prev_err = f64::INFINITY;
+    for h in [1e-3, 5e-4] {
+        let s = stepped(h);
+        println!(
+            "h = {h}: lift-off {:.4} s, landing {:.4} s, gap {:.5} m, landing {:.4} m/s, {:.1} N·s",
+            s.t_lift, s.t_land, s.max_gap, s.landing_speed, s.landing_impulse
+        );
+        // Events land on the step after they happen.
+        assert!(
+            (s.t_lift - cf.t_lift).abs() <= 1.01 * h,
+            "lift-off {} vs {}",
+            s.t_lift,
+            cf.t_lift
+        );
+        assert!(
+            (s.t_land - cf.t_land).abs() <= 2.01 * h,
+            "landing {} vs {}",
+            s.t_land,
+            cf.t_land
+        );
+        assert!(
+            (s.max_gap - cf.max_gap).abs() < 0.01 * cf.max_gap,
+            "gap {} vs {}",
+            s.max_gap,
+            cf.max_gap
+        );
+        let err = (s.landing_speed - cf.landing_speed).abs();
+        assert!(
+            err < 0.03 * cf.landing_speed,
+            "landing {} vs {}",
+            s.landing_speed,
+            cf.landing_speed
+        );
+        assert!(err < prev_err, "landing-speed error does not shrink with h");
+        prev_err = err;
+        assert!((s.landing_impulse - MU * s.landing_speed).abs() < 1e-9 * s.landing_impulse);
+    }
+}
+
+/// MLC 70W on the hinged steel bridge at 10 km/h. Before the unilateral contact the model
+/// refused it as "outside the model's validity: an axle would lose contact" (issue 10: minimum
+/// contact force −13.7 kN at a freeboard utilisation of 0.66). The independent model of issue 10
+/// (a 2-D finite-element bridge with the same no-tension buoyancy and unilateral tyres) lets
+/// the third axle fly 0.2–0.8 s at a time, with gaps ≤ 42 mm and landings ≤ 0.08 m/s, and finds
+/// utilisation ≈ 0.673, GO. The time step halved moves the deflection by less than 0.5 %.
+#[test]
+fn mlc70w_on_the_hinged_bridge_flies_and_is_go() {
+    let case = json!({"bridge": "ribbon-84-hinged-steel", "vehicles": [{"vehicle_class": "MLC70W"}],
+                      "speed_kmh": 10});
+    let o = run(case.clone());
+    for s in &o.axle_separations {
+        println!("{s:?}");
+    }
+    println!(
+        "utilisation {:.4}, deflection {:.4} m, verdict {:?}: {}",
+        o.freeboard_utilisation, o.max_deflection_m, o.verdict, o.verdict_reason
+    );
+    let mut half = case;
+    half["analysis"] = json!({"time_step_s": o.time_step_s.unwrap() / 2.0});
+    let h = run(half);
+    for s in &h.axle_separations {
+        println!("dt/2 {s:?}");
+    }
+    println!(
+        "dt/2: utilisation {:.4}, deflection {:.4} m",
+        h.freeboard_utilisation, h.max_deflection_m
+    );
+    assert_eq!(o.verdict, Verdict::Go, "{}", o.verdict_reason);
+    assert!((o.freeboard_utilisation - 0.673).abs() < 0.01 * 0.673);
+    // The third axle flies (the independent model: 0.2–0.8 s, gap ≤ 42 mm, landing ≤ 0.08 m/s);
+    // the airborne times are held to that range widened by 0.1 s (the two models' lift-off
+    // and landing instants differ by their time steps and tyres).
+    assert!(!o.axle_separations.is_empty() && !o.axle_separations_truncated);
+    for s in &o.axle_separations {
+        assert_eq!((s.vehicle, s.axle), (0, 2), "{s:?}");
+        assert!((0.1..=0.9).contains(&s.duration_s), "{s:?}");
+        assert!(s.max_gap_m > 0.0 && s.max_gap_m <= 0.042, "{s:?}");
+        assert!(s.landing_speed_ms.is_some_and(|v| v <= 0.08), "{s:?}");
+        assert!((0.0..=84.0).contains(&s.position_m), "{s:?}");
+    }
+    // Time-step convergence (the issue's criterion for part 1, 0.5 %, applied here too).
+    assert!(common::rel(h.max_deflection_m, o.max_deflection_m) < 0.005);
+    assert!(common::rel(h.freeboard_utilisation, o.freeboard_utilisation) < 0.005);
+    assert_eq!(h.axle_separations.len(), o.axle_separations.len());
+    for (a, b) in o.axle_separations.iter().zip(&h.axle_separations) {
+        let dt = o.time_step_s.unwrap();
+        assert!((a.start_s - b.start_s).abs() <= 2.0 * dt, "{a:?} {b:?}");
+        assert!(
+            (a.duration_s - b.duration_s).abs() <= 2.0 * dt,
+            "{a:?} {b:?}"
+        );
+        assert!(common::rel(b.max_gap_m, a.max_gap_m) < 0.05, "{a:?} {b:?}");
+    }
+}
