@@ -89,6 +89,9 @@ pub struct LiftOff {
     pub submersion: Option<Excursion>,
     /// `false` for the thesis' linear water (`buoyancy: "linear"`) or a bridge without water.
     enabled: bool,
+    /// Per element: the VT indices of its two nodes' heave (`usize::MAX` where constrained), so
+    /// the per-step test reads four numbers instead of gathering two six-vectors.
+    heave_idx: Vec<[usize; 2]>,
 }
 
 impl LiftOff {
@@ -104,6 +107,12 @@ impl LiftOff {
             submersion: None,
             enabled: buoyancy == BuoyancyModel::LiftOff
                 && model.bridge.water_density_kg_m3.is_some(),
+            // VT_LOCAL[0] and [3]: heave of node 1 and node 2.
+            heave_idx: model
+                .elements
+                .iter()
+                .map(|el| [el.vt_idx[0], el.vt_idx[3]])
+                .collect(),
         }
     }
 
@@ -114,16 +123,15 @@ impl LiftOff {
 
     /// Mark the elements whose mean total heave is above the waterline (lifted) or below the
     /// deck's submersion (−depth); `true` if any element is in either state.
-    pub fn update(&mut self, model: &BridgeModel, sw: &[f64], u: &[f64]) -> bool {
+    pub fn update(&mut self, _model: &BridgeModel, sw: &[f64], u: &[f64]) -> bool {
         if !self.enabled {
             return false;
         }
         self.any_lifted = false;
         let mut any_sub = false;
-        for (e, el) in model.elements.iter().enumerate() {
-            let (s, d) = (el.gather_vt(sw), el.gather_vt(u));
-            // VT_LOCAL[0] and [3]: heave of node 1 and node 2.
-            let up = 0.5 * (s[0] + d[0] + s[3] + d[3]);
+        let at = |v: &[f64], i: usize| if i == usize::MAX { 0.0 } else { v[i] };
+        for (e, &[i1, i2]) in self.heave_idx.iter().enumerate() {
+            let up = 0.5 * (at(sw, i1) + at(u, i1) + at(sw, i2) + at(u, i2));
             let lifted = up > 0.0;
             let sub = up < -self.depth;
             self.lifted[e] = lifted;
