@@ -169,6 +169,9 @@ pub struct Recorder {
     pub t_max: Vec<f64>,
     /// Block indices of each node's heave and roll DOFs (`usize::MAX`: constrained).
     node_idx: Vec<[usize; 2]>,
+    /// The same into the recovery's padded copy of `u` (constrained: its trailing zero), so
+    /// the per-step envelope update reads without a branch.
+    node_pad: Vec<[usize; 2]>,
     pub forces: NodeForces,
     /// Force-recovery rows, precomputed from the elements (see [`Recovery`]).
     recovery: Recovery,
@@ -309,7 +312,7 @@ impl Recorder {
         let n = model.nodes_x.len();
         let lo = vec![f64::INFINITY; n];
         let hi = vec![f64::NEG_INFINITY; n];
-        let node_idx = model
+        let node_idx: Vec<[usize; 2]> = model
             .node_dofs
             .iter()
             .map(|d| {
@@ -334,6 +337,10 @@ impl Recorder {
             v_max: hi.clone(),
             t_min: lo,
             t_max: hi,
+            node_pad: node_idx
+                .iter()
+                .map(|d: &[usize; 2]| d.map(|i| if i == usize::MAX { model.vt.n() } else { i }))
+                .collect(),
             node_idx,
             forces: NodeForces::new(n),
             recovery: Recovery::new(model),
@@ -356,11 +363,12 @@ impl Recorder {
         t: f64,
     ) {
         self.recovery.compute(&mut self.forces, u, loads, torque);
-        self.update_envelopes(u, t);
+        self.update_envelopes(t);
     }
 
     /// Fold this step's node values (in `self.forces`) and displacements into the envelopes.
-    fn update_envelopes(&mut self, u: &[f64], t: f64) {
+    /// `u` is read from the recovery's padded copy, filled by the recovery just before.
+    fn update_envelopes(&mut self, t: f64) {
         let nn = self.node_idx.len();
         let hw = self.half_width;
         let f = &self.forces;
@@ -372,7 +380,8 @@ impl Recorder {
             &f.torsion_left[..nn],
             &f.torsion_right[..nn],
         );
-        let node_idx = &self.node_idx[..nn];
+        let node_idx = &self.node_pad[..nn];
+        let x = &self.recovery.padded[..];
         let defl_min = &mut self.defl_min[..nn];
         let defl_min_time = &mut self.defl_min_time[..nn];
         let defl_max = &mut self.defl_max[..nn];
@@ -386,11 +395,10 @@ impl Recorder {
         let v_max = &mut self.v_max[..nn];
         let t_min = &mut self.t_min[..nn];
         let t_max = &mut self.t_max[..nn];
-        let at = |i: usize| if i == usize::MAX { 0.0 } else { u[i] };
         for i in 0..nn {
             let idx = node_idx[i];
-            let w = at(idx[0]);
-            let roll = at(idx[1]).abs() * hw;
+            let w = x[idx[0]];
+            let roll = x[idx[1]].abs() * hw;
             if w < defl_min[i] {
                 defl_min[i] = w;
                 defl_min_time[i] = t;
