@@ -123,11 +123,43 @@ paths:
         '403': {$ref: '#/components/responses/Forbidden'}
         '429': {$ref: '#/components/responses/RateLimited'}
         '200':
-          description: The assessment. `Retry-After` is set while it is queued or running.
+          description: |
+            The assessment. `Retry-After` is set while it is queued or running. A client that
+            asks for `text/html` before `application/json` in `Accept` (a browser) gets the HTML
+            report of a succeeded assessment instead, as `GET /v1/assessments/{id}/report`.
           content:
             application/json:
               schema: {$ref: '#/components/schemas/Assessment'}
+            text/html:
+              schema: {type: string}
         '404': {$ref: '#/components/responses/Problem'}
+  /v1/assessments/{id}/report:
+    get:
+      tags: [assessments]
+      operationId: getAssessmentReport
+      summary: The report of a succeeded assessment as one self-contained HTML page
+      description: |
+        The verdict in words, the governing case, the deflection and deck-edge envelopes
+        against the freeboard budget line, the moment envelope, the mid-span and vehicle
+        acceleration histories, the hull's lift-off region, and every solved case. Inline SVG
+        and style only (no scripts, nothing fetched: the `Content-Security-Policy` forbids it);
+        readable offline and printable. `pontoon assess FILE --report out.html` writes the same
+        page.
+      parameters: [{$ref: '#/components/parameters/id'}]
+      responses:
+        '401': {$ref: '#/components/responses/Unauthenticated'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '429': {$ref: '#/components/responses/RateLimited'}
+        '200':
+          description: The page.
+          content:
+            text/html:
+              schema: {type: string}
+        '404':
+          description: Unknown id, or the assessment has not succeeded (yet).
+          content:
+            application/problem+json:
+              schema: {$ref: '#/components/schemas/Problem'}
   /v1/assessments/{id}/result:
     get:
       tags: [assessments]
@@ -355,10 +387,33 @@ paths:
         '403': {$ref: '#/components/responses/Forbidden'}
         '429': {$ref: '#/components/responses/RateLimited'}
         '200':
-          description: The permit.
+          description: The permit (with `Accept` preferring `text/html`, its printable page).
           content:
             application/json:
               schema: {$ref: '#/components/schemas/Permit'}
+            text/html:
+              schema: {type: string}
+        '404': {$ref: '#/components/responses/Problem'}
+  /v1/permits/{id}/page:
+    get:
+      tags: [permits]
+      operationId: getPermitPage
+      summary: The printable permit, one A4 sheet of self-contained HTML
+      description: |
+        Bridge, vehicle and class, condition, speed band, spacing, current, validity, the
+        permit's id and its verification data: the signing key's id and SHA-256 fingerprint,
+        the public key and the signature over the document `…/document` serves. Its state
+        (valid, expired, revoked, or a signature that does not verify) is printed on it.
+      parameters: [{$ref: '#/components/parameters/id'}]
+      responses:
+        '401': {$ref: '#/components/responses/Unauthenticated'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '429': {$ref: '#/components/responses/RateLimited'}
+        '200':
+          description: The page.
+          content:
+            text/html:
+              schema: {type: string}
         '404': {$ref: '#/components/responses/Problem'}
   /v1/permits/{id}/document:
     get:
@@ -837,6 +892,7 @@ components:
         request: {$ref: '#/components/schemas/ScenarioRequest'}
         error: {type: [string, 'null']}
         summary: {oneOf: [{$ref: '#/components/schemas/Summary'}, {type: 'null'}]}
+        report_href: {type: [string, 'null'], description: The HTML report (once succeeded).}
         links: {type: object}
     Outcome:
       type: object

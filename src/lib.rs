@@ -19,6 +19,8 @@
 //! - [`auth`]: API keys, roles, the route policy, rate limits (pure; HTTP side in `api::auth`).
 //! - [`signing`]: Ed25519 signatures over permits and revocations; offline verification.
 //! - [`scenario`]: re-exports of the former module, for tools and tests.
+//! - [`report`]: HTML pages (assessment report, printable permit, crossing card) with SVG plots.
+//! - [`validate`]: the validation report against thesis Chapter 4 (`pontoon validate`).
 //! - [`limits`]: every limit on the work one request can cause; [`cost`]: a job's cost estimate.
 //!
 //! Data flows one way: request JSON → [`request::ScenarioRequest`] → [`resolve`] →
@@ -38,8 +40,10 @@ pub mod limits;
 pub mod permit;
 pub mod plan;
 pub mod presets;
+pub mod report;
 pub mod request;
 pub mod resolve;
 pub mod scenario;
 pub mod signing;
 pub mod store;
+pub mod validate;

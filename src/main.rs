@@ -25,6 +25,9 @@ enum Command {
         /// Print a one-line summary to stderr as well.
         #[arg(long)]
         summary: bool,
+        /// Also write the HTML report (the page `GET /v1/assessments/{id}/report` serves) to FILE.
+        #[arg(long, value_name = "FILE")]
+        report: Option<std::path::PathBuf>,
     },
     /// List the built-in bridge presets.
     Bridges,
@@ -47,6 +50,18 @@ enum Command {
     Permits {
         #[command(subcommand)]
         command: PermitsCommand,
+    },
+    /// Rerun thesis Chapter 4 (Tables 4.2–4.39) with linear and lift-off water and write the
+    /// validation report (README.md, results.json, one SVG per table) into DIR.
+    Validate {
+        #[arg(long, value_name = "DIR", default_value = "docs/validation")]
+        out: std::path::PathBuf,
+        /// Only the few rows the drift test regenerates.
+        #[arg(long)]
+        subset: bool,
+        /// Solver threads.
+        #[arg(long, default_value_t = 2)]
+        threads: usize,
     },
     /// Copy the live database consistently into a new FILE (safe while the server runs).
     Backup {
@@ -190,7 +205,16 @@ enum LogFormat {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
-        Command::Assess { scenario, summary } => assess(&scenario, summary),
+        Command::Validate {
+            out,
+            subset,
+            threads,
+        } => validate(&out, subset, threads),
+        Command::Assess {
+            scenario,
+            summary,
+            report,
+        } => assess(&scenario, summary, report.as_deref()),
         Command::Bridges => {
             for (name, spec) in pontoon::presets::all() {
                 println!(
@@ -557,7 +581,48 @@ fn classes_table() -> String {
     out
 }
 
-fn assess(path: &str, summary: bool) -> ExitCode {
+fn validate(out: &std::path::Path, subset: bool, threads: usize) -> ExitCode {
+    let report = match pontoon::validate::run(subset, threads) {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(1);
+        }
+    };
+    let command = format!(
+        "pontoon validate --out {}{}",
+        out.display(),
+        if subset { " --subset" } else { "" }
+    );
+    let write = || -> std::io::Result<()> {
+        std::fs::create_dir_all(out)?;
+        std::fs::write(
+            out.join("README.md"),
+            pontoon::validate::markdown(&report, &command),
+        )?;
+        std::fs::write(
+            out.join("results.json"),
+            serde_json::to_string_pretty(&report).expect("report serialises") + "\n",
+        )?;
+        for (name, svg) in pontoon::validate::plots(&report) {
+            std::fs::write(out.join(name), svg)?;
+        }
+        Ok(())
+    };
+    if let Err(e) = write() {
+        eprintln!("error: cannot write the report into {}: {e}", out.display());
+        return ExitCode::from(2);
+    }
+    eprintln!(
+        "{} crossings in {:.1} s; report in {}",
+        report.crossings,
+        report.wall_s,
+        out.join("README.md").display()
+    );
+    ExitCode::SUCCESS
+}
+
+fn assess(path: &str, summary: bool, report: Option<&std::path::Path>) -> ExitCode {
     let text = if path == "-" {
         let mut s = String::new();
         if let Err(e) = std::io::Read::read_to_string(&mut std::io::stdin(), &mut s) {
@@ -605,6 +670,18 @@ fn assess(path: &str, summary: bool) -> ExitCode {
                     s.daf_deflection.map_or("-".into(), |d| format!("{d:.3}")),
                     s.max_moment_knm
                 );
+            }
+            if let Some(file) = report {
+                let html =
+                    pontoon::report::assessment::render(&pontoon::report::assessment::Assessment {
+                        id: None,
+                        summary: &s,
+                        governing: &solved.governing().outcome,
+                    });
+                if let Err(e) = std::fs::write(file, html) {
+                    eprintln!("error: cannot write the report to {}: {e}", file.display());
+                    return ExitCode::from(2);
+                }
             }
             let printed = pontoon::plan::summary::printed(&s, &solved.governing().outcome);
             println!(

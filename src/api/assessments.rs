@@ -28,6 +28,7 @@ pub fn routes() -> Routes {
         .add("GET", "/v1/assessments", get(list))
         .add("GET", "/v1/assessments/{id}", get(show))
         .add("GET", "/v1/assessments/{id}/result", get(result))
+        .add("GET", "/v1/assessments/{id}/report", get(report))
         .add("POST", "/v1/assessments/{id}/cancel", post(cancel))
 }
 
@@ -69,6 +70,9 @@ struct View {
     request: Value,
     error: Option<String>,
     summary: Option<Value>,
+    /// The HTML report (once succeeded); `GET` this route, or this resource with
+    /// `Accept: text/html`.
+    report_href: Option<String>,
     links: Links,
 }
 
@@ -111,6 +115,7 @@ fn view(r: &AssessmentRecord) -> View {
         request: serde_json::from_str(&r.request_json).unwrap_or(Value::Null),
         error: r.error.clone(),
         summary,
+        report_href: (status == Status::Succeeded).then(|| format!("{base}/report")),
         links: Links {
             result: (status == Status::Succeeded).then(|| format!("{base}/result")),
             cancel: (!status.is_terminal()).then(|| format!("{base}/cancel")),
@@ -347,10 +352,67 @@ async fn find(ctx: &ApiContext, id: &str) -> Result<AssessmentRecord, Error> {
         .ok_or_else(|| Error::not_found("id", format!("no assessment with id {id:?}")))
 }
 
-async fn show(State(ctx): State<ApiContext>, Path(id): Path<String>) -> Result<Response, Error> {
+async fn show(
+    State(ctx): State<ApiContext>,
+    Path(id): Path<String>,
+    headers: HeaderMap,
+) -> Result<Response, Error> {
     let r = find(&ctx, &id).await?;
+    if super::html::wants_html(&headers) && r.status() == Status::Succeeded {
+        return report_of(&ctx, &r).await;
+    }
     let resp = axum::Json(view(&r)).into_response();
     Ok(with_retry_after(resp, &ctx, r.status()))
+}
+
+/// 404 (with `Retry-After` while it may still succeed) unless the job succeeded.
+fn require_succeeded(ctx: &ApiContext, r: &AssessmentRecord) -> Result<(), Response> {
+    let status = r.status();
+    if status == Status::Succeeded {
+        return Ok(());
+    }
+    let id = &r.id;
+    let message = if status.is_terminal() {
+        format!("assessment {id} ended {}; it has no result", r.status)
+    } else {
+        format!(
+            "assessment {id} is {}; poll GET /v1/assessments/{id} until it succeeded",
+            r.status
+        )
+    };
+    let resp = Error::not_found("id", message).into_response();
+    Err(with_retry_after(resp, ctx, status))
+}
+
+/// The HTML report of a succeeded assessment: its summary and its governing case's outcome.
+async fn report(State(ctx): State<ApiContext>, Path(id): Path<String>) -> Result<Response, Error> {
+    let r = find(&ctx, &id).await?;
+    report_of(&ctx, &r).await
+}
+
+async fn report_of(ctx: &ApiContext, r: &AssessmentRecord) -> Result<Response, Error> {
+    if let Err(resp) = require_succeeded(ctx, r) {
+        return Ok(resp);
+    }
+    let unreadable = |what: &str, e: serde_json::Error| {
+        Error::Internal(format!("stored {what} of {} unreadable: {e}", r.id))
+    };
+    let summary: crate::plan::Summary =
+        serde_json::from_str(r.summary_json.as_deref().unwrap_or("null"))
+            .map_err(|e| unreadable("summary", e))?;
+    let stored = ctx
+        .store
+        .get_case(&r.id, None)
+        .await?
+        .ok_or_else(|| Error::Internal(format!("assessment {} has no governing case", r.id)))?;
+    let governing: crate::fem::Outcome =
+        serde_json::from_str(&stored.outcome_json).map_err(|e| unreadable("outcome", e))?;
+    let html = crate::report::assessment::render(&crate::report::assessment::Assessment {
+        id: Some(&r.id),
+        summary: &summary,
+        governing: &governing,
+    });
+    Ok(super::html::page(html))
 }
 
 async fn result(
@@ -362,18 +424,8 @@ async fn result(
     let case = p.int_in("case", 0, 10_000);
     p.finish()?;
     let r = find(&ctx, &id).await?;
-    let status = r.status();
-    if status != Status::Succeeded {
-        let message = if status.is_terminal() {
-            format!("assessment {id} ended {}; it has no result", r.status)
-        } else {
-            format!(
-                "assessment {id} is {}; poll GET /v1/assessments/{id} until it succeeded",
-                r.status
-            )
-        };
-        let resp = Error::not_found("id", message).into_response();
-        return Ok(with_retry_after(resp, &ctx, status));
+    if let Err(resp) = require_succeeded(&ctx, &r) {
+        return Ok(resp);
     }
     let stored = ctx.store.get_case(&id, case).await?.ok_or_else(|| {
         Error::not_found(

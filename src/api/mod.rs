@@ -11,6 +11,7 @@ pub mod bridges;
 pub mod error;
 pub mod extract;
 pub mod health;
+pub mod html;
 pub mod hygiene;
 pub mod openapi;
 pub mod permits;

@@ -29,6 +29,7 @@ pub fn routes() -> Routes {
         .add("GET", "/v1/permits/check", get(check))
         .add("GET", "/v1/permits/{id}", get(show))
         .add("GET", "/v1/permits/{id}/document", get(document))
+        .add("GET", "/v1/permits/{id}/page", get(page))
         .add("POST", "/v1/permits/{id}/revoke", post(revoke))
         .add("GET", "/v1/permit-signing-key", get(signing_key))
 }
@@ -61,8 +62,7 @@ fn view(ctx: &ApiContext, p: &PermitRecord, now: &str) -> Value {
         "assessment_id": p.assessment_id,
         "issued_at": p.issued_at,
         "valid_until": p.valid_until,
-        "valid_now": p.issued_at.as_str() <= now && now < p.valid_until.as_str()
-            && p.seal.revoked_at.is_none(),
+        "valid_now": valid_now(p, now),
         "revoked_at": p.seal.revoked_at,
         "revocation_reason": p.seal.revocation_reason,
         "solver_version": p.seal.solver_version,
@@ -70,9 +70,15 @@ fn view(ctx: &ApiContext, p: &PermitRecord, now: &str) -> Value {
         "links": {
             "self": format!("/v1/permits/{}", p.id),
             "document": format!("/v1/permits/{}/document", p.id),
+            "page": format!("/v1/permits/{}/page", p.id),
             "assessment": format!("/v1/assessments/{}", p.assessment_id),
         },
     })
+}
+
+/// Issued, not expired, not revoked at `now` (the signature is checked separately).
+fn valid_now(p: &PermitRecord, now: &str) -> bool {
+    p.issued_at.as_str() <= now && now < p.valid_until.as_str() && p.seal.revoked_at.is_none()
 }
 
 async fn find(ctx: &ApiContext, id: &str) -> Result<PermitRecord, Error> {
@@ -82,9 +88,39 @@ async fn find(ctx: &ApiContext, id: &str) -> Result<PermitRecord, Error> {
         .ok_or_else(|| Error::not_found("id", format!("no permit with id {id:?}")))
 }
 
-async fn show(State(ctx): State<ApiContext>, Path(id): Path<String>) -> Result<Response, Error> {
+async fn show(
+    State(ctx): State<ApiContext>,
+    Path(id): Path<String>,
+    headers: axum::http::HeaderMap,
+) -> Result<Response, Error> {
     let p = find(&ctx, &id).await?;
+    if super::html::wants_html(&headers) {
+        return page_of(&ctx, &p);
+    }
     Ok(axum::Json(view(&ctx, &p, &timestamp(Utc::now()))).into_response())
+}
+
+/// The printable permit (one A4 sheet) with its verification data.
+async fn page(State(ctx): State<ApiContext>, Path(id): Path<String>) -> Result<Response, Error> {
+    let p = find(&ctx, &id).await?;
+    page_of(&ctx, &p)
+}
+
+fn page_of(ctx: &ApiContext, p: &PermitRecord) -> Result<Response, Error> {
+    let doc = crate::signing::PermitDocument::from_record(p)
+        .map_err(|e| Error::Internal(format!("permit {} cannot be rendered: {e}", p.id)))?;
+    let v = crate::report::permit::Verification {
+        key_id: ctx.signer.key_id().to_string(),
+        fingerprint_sha256: crate::permit::short_hash(ctx.signer.public().as_bytes(), 32),
+        public_key_b64: ctx.signer.public_b64(),
+        signature_b64: p.seal.signature.clone(),
+        signature: ctx.signer.verify(p),
+        valid_now: valid_now(p, &timestamp(Utc::now())),
+        revoked_at: p.seal.revoked_at.clone(),
+        revocation_reason: p.seal.revocation_reason.clone(),
+        document_href: format!("/v1/permits/{}/document", p.id),
+    };
+    Ok(super::html::page(crate::report::permit::render(&doc, &v)))
 }
 
 /// The signed permit document (and its signed revocation), for `pontoon permits verify`.

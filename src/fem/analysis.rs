@@ -431,12 +431,15 @@ pub(super) fn assess_with(
                 }
                 let torque = water.as_ref().map(|w| w.dynamic.t_torsion.as_slice());
                 dyn_rec.record_with_torque(model, &stepper.d, &loads.dyn_loads, torque, t);
+                let mut step_acc = 0.0f64;
                 for &d0 in &bounce_dofs {
                     let a = stepper.ya[d0].abs();
+                    step_acc = step_acc.max(a);
                     max_acc = Some(max_acc.map_or(a, |m: f64| m.max(a)));
                 }
                 if i % stride == 0 || i == nsteps {
                     histories.t_s.push(t);
+                    histories.vehicle_acceleration_ms2.push(step_acc);
                     histories
                         .midspan_deflection_m
                         .push(mid_dof.map_or(0.0, |k| stepper.d[k]));

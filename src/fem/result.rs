@@ -53,6 +53,10 @@ pub struct Histories {
     pub t_s: Vec<f64>,
     pub midspan_deflection_m: Vec<f64>,
     pub midspan_acceleration_ms2: Vec<f64>,
+    /// The largest |vertical acceleration| of any vehicle body at each instant (results
+    /// stored before it was recorded read as empty).
+    #[serde(default)]
+    pub vehicle_acceleration_ms2: Vec<f64>,
 }
 
 /// Per-node lateral envelopes (current and boats).

@@ -1,0 +1,352 @@
+//! The pages in a real headless browser (Debian's `chromium`): the real server on a free port
+//! with a fresh database solves a crossing; its report and its permit's page are fetched over
+//! HTTP, rendered at desktop (1280 px) and phone (390 px) widths with screenshots kept in
+//! `target/page-artefacts/` (not committed), read back as the browser's DOM, and the permit
+//! printed to PDF. Asserted: no console errors (a page that tried to fetch or run anything
+//! would log a Content-Security-Policy refusal), every SVG parses as XML, the verdict and the
+//! utilisation the browser shows are the JSON summary's, the budget line is limit × depth −
+//! draft computed here from the JSON result, and the permit prints on one A4 sheet.
+//!
+//! Without chromium the test says so loudly and passes, except under CI (`CI` set), where
+//! `.ci/run` installs chromium and the test must run.
+
+mod service_common;
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Duration;
+
+use serde_json::Value;
+use service_common::{beam_request, start};
+
+fn chromium() -> Option<PathBuf> {
+    let candidates = ["/usr/bin/chromium", "/usr/bin/chromium-browser"];
+    let found = candidates.iter().map(PathBuf::from).find(|p| p.exists());
+    if found.is_none() {
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "chromium is required under CI (.ci/run installs it: apt-get install -y chromium)"
+        );
+        eprintln!(
+            "\n!!!!!!!! SKIPPED: chromium not installed (apt-get install -y chromium); the page tests did not run !!!!!!!!\n"
+        );
+    }
+    found
+}
+
+fn artefacts() -> PathBuf {
+    let d = Path::new(env!("CARGO_MANIFEST_DIR")).join("target/page-artefacts");
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// One headless run with a fresh profile; returns (stdout, stderr).
+fn run_chromium(bin: &Path, args: &[String]) -> (String, String) {
+    let profile = tempfile::tempdir().unwrap();
+    let out = Command::new(bin)
+        .args([
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--disable-quic",
+            "--no-first-run",
+            "--disable-background-networking",
+            "--disable-component-update",
+            "--disable-sync",
+            "--disable-extensions",
+            "--hide-scrollbars",
+            "--enable-logging=stderr",
+            "--v=0",
+        ])
+        .arg(format!("--user-data-dir={}", profile.path().display()))
+        .args(args)
+        .output()
+        .expect("chromium runs");
+    let (o, e) = (
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    );
+    assert!(out.status.success(), "chromium failed: {e}");
+    (o, e)
+}
+
+/// The page's console messages. The pages run no script, so any message is an error: chromium
+/// logs each as `…:CONSOLE:…` with its source — a Content-Security-Policy violation ("Executing
+/// inline script violates …", "Loading the image … violates …") at INFO level, an exception as
+/// "Uncaught …" (both seen when a script and a remote image were planted in a report by hand).
+fn console_errors(stderr: &str) -> Vec<&str> {
+    stderr
+        .lines()
+        .filter(|l| {
+            l.contains(":CONSOLE")
+                || l.contains("Uncaught")
+                || l.contains("violates the following Content Security Policy")
+        })
+        .collect()
+}
+
+/// Render `file` at desktop and phone widths (screenshots) and return the DOM as rendered.
+fn render(bin: &Path, file: &Path, name: &str) -> String {
+    let url = format!("file://{}", file.display());
+    for (w, tag) in [(1280, "desktop"), (390, "phone")] {
+        let shot = artefacts().join(format!("{name}-{tag}.png"));
+        let (_, err) = run_chromium(
+            bin,
+            &[
+                format!("--window-size={w},2400"),
+                format!("--screenshot={}", shot.display()),
+                url.clone(),
+            ],
+        );
+        assert!(
+            console_errors(&err).is_empty(),
+            "{name} at {w} px: console errors {:?}",
+            console_errors(&err)
+        );
+        let png = std::fs::read(&shot).expect("screenshot written");
+        assert!(
+            png.starts_with(b"\x89PNG") && png.len() > 5_000,
+            "{name} {tag}"
+        );
+    }
+    let (dom, err) = run_chromium(bin, &["--dump-dom".into(), url]);
+    assert!(
+        console_errors(&err).is_empty(),
+        "{name}: {:?}",
+        console_errors(&err)
+    );
+    dom
+}
+
+/// Every `<svg>…</svg>` of a page, each parsed as XML; returns how many.
+fn parse_svgs(html: &str) -> usize {
+    let mut n = 0;
+    let mut rest = html;
+    while let Some(i) = rest.find("<svg") {
+        let end = rest[i..].find("</svg>").expect("svg closed") + i + "</svg>".len();
+        let svg = &rest[i..end];
+        let doc = roxmltree::Document::parse(svg).unwrap_or_else(|e| {
+            panic!(
+                "SVG {n} does not parse: {e}\n{}",
+                &svg[..svg.len().min(300)]
+            )
+        });
+        assert_eq!(doc.root_element().tag_name().name(), "svg");
+        n += 1;
+        rest = &rest[end..];
+    }
+    n
+}
+
+/// The text of the element with `id="…"` in a DOM dump (tags stripped).
+fn text_of(dom: &str, id: &str) -> String {
+    let start = dom
+        .find(&format!("id=\"{id}\""))
+        .unwrap_or_else(|| panic!("no #{id}"));
+    let open_end = dom[start..].find('>').unwrap() + start + 1;
+    let close = dom[open_end..].find("</").unwrap() + open_end;
+    dom[open_end..close].to_string()
+}
+
+/// The `<dd>` following the `<dt>` whose text is `term`.
+fn fact(dom: &str, term: &str) -> String {
+    let i = dom
+        .find(&format!("<dt>{term}</dt>"))
+        .unwrap_or_else(|| panic!("no fact {term}"));
+    let dd = dom[i..].find("<dd>").unwrap() + i + 4;
+    let end = dom[dd..].find("</dd>").unwrap() + dd;
+    dom[dd..end].to_string()
+}
+
+/// Pages of a PDF (`/Type /Page` objects, not `/Pages`) and the first MediaBox.
+fn pdf_pages(pdf: &[u8]) -> (usize, Vec<f64>) {
+    let text = String::from_utf8_lossy(pdf);
+    let mut pages = 0;
+    for (i, _) in text.match_indices("/Type /Page") {
+        let next = text[i + "/Type /Page".len()..].chars().next();
+        if next != Some('s') {
+            pages += 1;
+        }
+    }
+    let mbox = text
+        .find("/MediaBox [")
+        .map(|i| {
+            let s = &text[i + "/MediaBox [".len()..];
+            s[..s.find(']').unwrap()]
+                .split_whitespace()
+                .filter_map(|x| x.parse().ok())
+                .collect()
+        })
+        .unwrap_or_default();
+    (pages, mbox)
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn report_and_permit_pages_render_in_a_headless_browser() {
+    let Some(bin) = chromium() else { return };
+    let s = start(1).await;
+    // The cheap beam with a sprung vehicle (the default model), so the vehicle's acceleration
+    // has a history to plot.
+    let mut req = beam_request(10.0);
+    req["vehicles"] = serde_json::json!([{"mass_t": 10}]);
+    let id = s.submit(&req).await;
+    let v = s.wait(&id, Duration::from_secs(120)).await;
+    assert_eq!(v["status"], "succeeded", "{v}");
+    let summary = &v["summary"];
+    let href = v["report_href"]
+        .as_str()
+        .expect("report_href once succeeded");
+    assert_eq!(href, format!("/v1/assessments/{id}/report"));
+
+    // The report route, and the resource itself with a browser's Accept header: one page.
+    let r = s.client.get(s.url(href)).send().await.unwrap();
+    assert_eq!(r.status(), 200);
+    assert!(
+        r.headers()["content-type"]
+            .to_str()
+            .unwrap()
+            .starts_with("text/html")
+    );
+    assert!(
+        r.headers()["content-security-policy"]
+            .to_str()
+            .unwrap()
+            .contains("default-src 'none'")
+    );
+    let report = r.text().await.unwrap();
+    let negotiated = s
+        .client
+        .get(s.url(&format!("/v1/assessments/{id}")))
+        .header("accept", "text/html,application/xhtml+xml,*/*;q=0.8")
+        .send()
+        .await
+        .unwrap()
+        .text()
+        .await
+        .unwrap();
+    assert_eq!(negotiated, report);
+    // Plots: deflection, moment, mid-span history, accelerations.
+    assert_eq!(parse_svgs(&report), 4);
+
+    let file = artefacts().join("report.html");
+    std::fs::write(&file, &report).unwrap();
+    let dom = render(&bin, &file, "report");
+    assert_eq!(parse_svgs(&dom), 4, "the browser kept every chart");
+    // What the browser shows is what the JSON says.
+    let verdict = summary["verdict"].as_str().unwrap();
+    assert!(dom.contains(&format!("data-verdict=\"{verdict}\"")));
+    assert!(text_of(&dom, "verdict").starts_with(&format!("{verdict}:")));
+    let shown: f64 = fact(&dom, "Freeboard utilisation").parse().unwrap();
+    let json_u = summary["freeboard_utilisation"].as_f64().unwrap();
+    assert!((shown - json_u).abs() <= 5e-5, "{shown} vs {json_u}");
+    let pct = format!("{:.1} %", json_u * 100.0);
+    assert!(text_of(&dom, "verdict").contains(&pct), "{pct}");
+    // The budget line: limit × depth − self-weight draft, from the governing case's JSON.
+    let (_, res, _) = s.get(&format!("/v1/assessments/{id}/result")).await;
+    let budget = res["freeboard_limit"].as_f64().unwrap() * res["depth_m"].as_f64().unwrap()
+        - res["self_weight_draft_m"].as_f64().unwrap();
+    assert!(
+        dom.contains(&format!("budget {budget:.3} m")),
+        "budget {budget:.3}"
+    );
+    // Every solved case is a row of the table.
+    let cases = summary["cases"].as_array().unwrap().len()
+        + summary["refined_cases"].as_array().map_or(0, Vec::len);
+    assert_eq!(dom.matches("<tr").count() - 1, cases);
+
+    // The permit's page: screen, phone, and one A4 sheet in print.
+    let permit = summary["permit_id"].as_str().expect("a GO issues a permit");
+    let (_, pj, _) = s.get(&format!("/v1/permits/{permit}")).await;
+    assert_eq!(pj["links"]["page"], format!("/v1/permits/{permit}/page"));
+    let page = s
+        .client
+        .get(s.url(&format!("/v1/permits/{permit}/page")))
+        .send()
+        .await
+        .unwrap()
+        .text()
+        .await
+        .unwrap();
+    let file = artefacts().join("permit.html");
+    std::fs::write(&file, &page).unwrap();
+    let dom = render(&bin, &file, "permit");
+    assert_eq!(text_of(&dom, "permit-id"), permit);
+    assert_eq!(text_of(&dom, "state"), "VALID");
+    let (_, key, _) = s.get("/v1/permit-signing-key").await;
+    assert_eq!(fact(&dom, "Key id"), key["key_id"].as_str().unwrap());
+    // The fingerprint is SHA-256 of the public key; its first 8 bytes are the key id.
+    let fp = fact(&dom, "Key fingerprint (SHA-256)");
+    assert_eq!(fp.len(), 64);
+    assert_eq!(
+        format!("ed25519:{}", &fp[..16]),
+        key["key_id"].as_str().unwrap()
+    );
+    let pdf = artefacts().join("permit.pdf");
+    let (_, err) = run_chromium(
+        &bin,
+        &[
+            "--no-pdf-header-footer".into(),
+            format!("--print-to-pdf={}", pdf.display()),
+            format!("file://{}", file.display()),
+        ],
+    );
+    assert!(console_errors(&err).is_empty(), "{err}");
+    let (pages, mbox) = pdf_pages(&std::fs::read(&pdf).unwrap());
+    assert_eq!(pages, 1, "the permit prints on one sheet");
+    // A4 is 210 × 297 mm = 595.3 × 841.9 pt.
+    assert_eq!(mbox.len(), 4, "{mbox:?}");
+    assert!((mbox[2] - mbox[0] - 595.3).abs() < 2.0, "{mbox:?}");
+    assert!((mbox[3] - mbox[1] - 841.9).abs() < 2.0, "{mbox:?}");
+
+    // `pontoon assess --report` writes the same kind of page for the same verdict.
+    let dir = tempfile::tempdir().unwrap();
+    let req = dir.path().join("req.json");
+    std::fs::write(&req, beam_request(10.0).to_string()).unwrap();
+    let out_html = dir.path().join("out.html");
+    let out = Command::new(env!("CARGO_BIN_EXE_pontoon"))
+        .args(["assess", req.to_str().unwrap(), "--report"])
+        .arg(&out_html)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let printed: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let cli = std::fs::read_to_string(&out_html).unwrap();
+    assert!(cli.contains(&format!(
+        "data-verdict=\"{}\"",
+        printed["verdict"].as_str().unwrap()
+    )));
+    assert_eq!(parse_svgs(&cli), 4);
+}
+
+/// The console check can fail: a report with a script and a remote image planted in it (both
+/// refused by the page's own Content-Security-Policy) is caught.
+#[test]
+fn the_console_check_catches_a_planted_script_and_fetch() {
+    let Some(bin) = chromium() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let page = pontoon::report::card::render(
+        "planted",
+        "none",
+        &serde_json::from_value(serde_json::json!({"classes": [], "card": []})).unwrap(),
+    )
+    .replace(
+        "</body>",
+        "<script>undefinedFn()</script><img src=\"http://127.0.0.1:9/x.png\"></body>",
+    );
+    let file = dir.path().join("planted.html");
+    std::fs::write(&file, page).unwrap();
+    let (_, err) = run_chromium(
+        &bin,
+        &["--dump-dom".into(), format!("file://{}", file.display())],
+    );
+    let found = console_errors(&err);
+    assert!(found.iter().any(|l| l.contains("inline script")), "{err}");
+    assert!(
+        found.iter().any(|l| l.contains("Loading the image")),
+        "{err}"
+    );
+}
