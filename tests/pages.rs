@@ -350,3 +350,36 @@ fn the_console_check_catches_a_planted_script_and_fetch() {
         "{err}"
     );
 }
+
+/// Where the hull lifts out of the water the report shades it on the envelopes and says where:
+/// the hinged bridge under 50 t at 30 km/h lifts (thesis Table 4.5's case; its default-water
+/// deflection exceeds the linear one in docs/validation). The stretch printed is the result's.
+#[test]
+fn a_lifted_hull_is_shaded_and_stated() {
+    let req = pontoon::request::parse_request(
+        r#"{"bridge": "ribbon-84-hinged-steel", "vehicles": [{"mass_t": 50, "axle_count": 1}],
+            "speed_kmh": 30, "verify_envelope": false}"#,
+    )
+    .unwrap();
+    let plan = pontoon::plan::plan(&req).unwrap();
+    let solved = pontoon::plan::execute(&plan, &Default::default()).unwrap();
+    let summary = pontoon::plan::summarise(&plan, &solved);
+    let o = &solved.governing().outcome;
+    let w = o.hull_lifted_out.as_ref().expect("the hull lifts out");
+    let html = pontoon::report::assessment::render(&pontoon::report::assessment::Assessment {
+        id: None,
+        summary: &summary,
+        governing: o,
+    });
+    let said = text_of(&html, "lift-off");
+    assert!(
+        said.contains(&format!("between {:.1} m and {:.1} m", w.from_m, w.to_m)),
+        "{said}"
+    );
+    // Shaded (and in the legend) on both envelope charts.
+    assert_eq!(html.matches(">\nhull out of the water\n</text>").count(), 2);
+    assert_eq!(parse_svgs(&html), 4);
+    assert!(
+        html.contains("data-verdict=\"NO-GO\"") == (summary.verdict == pontoon::fem::Verdict::NoGo)
+    );
+}
