@@ -201,6 +201,10 @@ mod tests {
             Access::Needs(Role::Approver)
         );
         assert_eq!(access("GET", None), Access::Needs(Role::Viewer));
+        // The pages read what a viewer may read as JSON; never public.
+        for p in ["/v1/assessments/{id}/report", "/v1/permits/{id}/page"] {
+            assert_eq!(access("GET", Some(p)), Access::Needs(Role::Viewer), "{p}");
+        }
         assert_eq!(
             access("DELETE", Some("/v1/x")),
             Access::Needs(Role::Approver)

@@ -198,6 +198,9 @@ async fn report_and_permit_pages_render_in_a_headless_browser() {
         .expect("report_href once succeeded");
     assert_eq!(href, format!("/v1/assessments/{id}/report"));
 
+    // No key, no page (the pages are viewer routes like the JSON).
+    let anon = reqwest::get(s.url(href)).await.unwrap();
+    assert_eq!(anon.status(), 401);
     // The report route, and the resource itself with a browser's Accept header: one page.
     let r = s.client.get(s.url(href)).send().await.unwrap();
     assert_eq!(r.status(), 200);
