@@ -34,7 +34,7 @@ while i < len(text):
                 if c == "":
                     continue
                 try:
-                    nums.append(float(c.replace("$", "").replace(" ", "")))
+                    nums.append(float(c.replace("$", "").replace("\\mathrm{e}", "e").replace(" ", "")))
                 except ValueError:
                     ok = False
                     break

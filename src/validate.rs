@@ -1,4 +1,5 @@
-//! The validation report: every crossing of thesis Chapter 4 (Tables 4.2–4.39) solved twice —
+//! The validation report: every crossing of thesis Chapter 4 (Tables 4.2–4.39) and the
+//! current-only studies of Appendix A (Tables A.1 and A.3) solved twice —
 //! with the thesis' water (linear buoyancy) and with Pontoon's default (lift-off) — beside the
 //! thesis' printed value, as `docs/validation/README.md` with one table per thesis table and
 //! an SVG plot of each. `pontoon validate --out DIR [--subset]` runs it; the thesis' numbers
@@ -32,6 +33,7 @@ pub const ASSUMPTIONS: &[&str] = &[
     "Convoys (Tables 4.18–4.35): the thesis' separation is front axle to front axle; Pontoon's spacing is the clear gap, so the gap used is the separation minus the 6 m axle spacing [item 11].",
     "Aluminium (Tables 4.16–4.17): mass per metre ρ·A ≈ 278 kg/m, not the steel bridge's 812 kg/m [item 12].",
     "Signs: the thesis prints downward deflection and sagging moment as negative; the tables compare magnitudes.",
+    "Appendix A: the 84 m rigid bridge in a current alone (static). Table A.2 (two and three boats) is left out: the thesis does not give the boats' positions. Table A.3 puts its one boat at mid-span (as §A.3 describes) and prints 10 kN twice; its last row continues the 2 kN steps (12 kN) but is solved as printed, so that row disagrees. Here Pontoon's defaults (C_D = 1.0, turbulent profile) give about 0.4× the thesis' lateral values (a uniform profile 0.46×), although the same defaults give 1.5× the thesis' lateral moment with a vehicle on the bridge at the same 1 m/s (Table 4.36): the thesis prints 116 kN·m for the current alone (A.1) but 60 kN·m with the vehicle (4.36), so its two parts imply different drag. Not resolved here; the lateral response enters a verdict only through the roll it adds to the deck-edge deflection.",
 ];
 
 /// One thesis table as extracted.
@@ -50,6 +52,7 @@ pub enum Quantity {
     TorsionKnm,
     LateralDeflectionM,
     LateralMomentKnm,
+    LateralShearKn,
 }
 
 impl Quantity {
@@ -60,6 +63,7 @@ impl Quantity {
             Quantity::TorsionKnm => "max torsion [kN·m]",
             Quantity::LateralDeflectionM => "max lat. defl. [m]",
             Quantity::LateralMomentKnm => "max lat. B.M. [kN·m]",
+            Quantity::LateralShearKn => "max lat. S.F. [kN]",
         }
     }
 
@@ -70,13 +74,15 @@ impl Quantity {
             Quantity::TorsionKnm => o.max_torsion_knm.abs(),
             Quantity::LateralDeflectionM => o.max_lateral_deflection_m.abs(),
             Quantity::LateralMomentKnm => o.max_lateral_moment_knm.abs(),
+            Quantity::LateralShearKn => o.max_lateral_shear_kn.abs(),
         }
     }
 
     fn digits(self) -> usize {
         match self {
-            Quantity::DeflectionM | Quantity::LateralDeflectionM => 3,
-            Quantity::TorsionKnm | Quantity::LateralMomentKnm => 1,
+            Quantity::DeflectionM => 3,
+            Quantity::LateralDeflectionM => 5,
+            Quantity::TorsionKnm | Quantity::LateralMomentKnm | Quantity::LateralShearKn => 1,
             Quantity::MomentKnm => 0,
         }
     }
@@ -88,9 +94,12 @@ impl Quantity {
 struct Layout {
     bridge: &'static str,
     two_axle: bool,
-    /// Column of the vehicle mass [t].
-    mass: usize,
-    speed: usize,
+    /// Column of the vehicle mass [t]; `None`: the current alone (static, no vehicle).
+    mass: Option<usize>,
+    /// Column of the speed; `None` for the static current-only studies of Appendix A.
+    speed: Option<usize>,
+    /// Column of the one supporting boat's force at mid-span (Table A.3).
+    boat_force: Option<usize>,
     eccentricity: Option<usize>,
     /// Eccentricity the caption states when no column holds it.
     fixed_eccentricity_m: f64,
@@ -104,13 +113,37 @@ struct Layout {
 const AXLE_SPACING_M: f64 = 6.0;
 
 fn layout(id: &str) -> Option<Layout> {
-    let n: u32 = id.strip_prefix("4.")?.parse().ok()?;
     use Quantity::*;
+    // Appendix A: the 84 m rigid bridge in a current alone, static (stage 1: no boats; stage 3:
+    // one boat at mid-span with the force of column 3). Stage 2 (two and three boats) is left
+    // out: the thesis does not give their positions.
+    if id == "A.1" || id == "A.3" {
+        let lateral = vec![
+            (LateralDeflectionM, if id == "A.1" { 2 } else { 4 }),
+            (LateralMomentKnm, if id == "A.1" { 3 } else { 5 }),
+            (TorsionKnm, if id == "A.1" { 4 } else { 6 }),
+            (LateralShearKn, if id == "A.1" { 5 } else { 7 }),
+        ];
+        return Some(Layout {
+            bridge: "ribbon-84-rigid-steel",
+            two_axle: false,
+            mass: None,
+            speed: None,
+            boat_force: (id == "A.3").then_some(3),
+            eccentricity: None,
+            fixed_eccentricity_m: 0.0,
+            current: Some(1),
+            separation: None,
+            quantities: lateral,
+        });
+    }
+    let n: u32 = id.strip_prefix("4.")?.parse().ok()?;
     let plain = |bridge, two_axle| Layout {
         bridge,
         two_axle,
-        mass: 1,
-        speed: 2,
+        mass: Some(1),
+        speed: Some(2),
+        boat_force: None,
         eccentricity: None,
         fixed_eccentricity_m: 0.0,
         current: None,
@@ -153,7 +186,7 @@ fn layout(id: &str) -> Option<Layout> {
                 (LateralMomentKnm, 7),
                 (TorsionKnm, 8),
             ],
-            mass: 0,
+            mass: Some(0),
             ..plain(rigid, true)
         },
         // Span, mass, speed, current; the caption's eccentricity (0.3 m, as Tables 4.14–4.15).
@@ -175,19 +208,31 @@ fn layout(id: &str) -> Option<Layout> {
 
 /// The request for one row, with the water `buoyancy` ("linear" or "lift-off").
 fn request(l: &Layout, row: &[f64], buoyancy: &str) -> Value {
-    let mass = row[l.mass];
-    let vehicle = if l.two_axle {
-        json!({"mass_t": mass, "axle_count": 2, "axle_spacing_m": AXLE_SPACING_M})
-    } else {
-        json!({"mass_t": mass, "axle_count": 1})
-    };
     let mut r = json!({
         "bridge": l.bridge,
-        "vehicles": [vehicle],
-        "speed_kmh": row[l.speed],
         "eccentricity_m": l.eccentricity.map_or(l.fixed_eccentricity_m, |c| row[c]),
         "analysis": {"buoyancy": buoyancy},
     });
+    match (l.mass, l.speed) {
+        (Some(m), Some(v)) => {
+            let mass = row[m];
+            r["vehicles"] = json!([if l.two_axle {
+                json!({"mass_t": mass, "axle_count": 2, "axle_spacing_m": AXLE_SPACING_M})
+            } else {
+                json!({"mass_t": mass, "axle_count": 1})
+            }]);
+            r["speed_kmh"] = json!(row[v]);
+        }
+        _ => {
+            r["vehicles"] = json!([]);
+            r["mode"] = json!("static");
+        }
+    }
+    if let Some(c) = l.boat_force
+        && row[c] > 0.0
+    {
+        r["boats"] = json!([{"position_m": 42.0, "force_kn": row[c]}]);
+    }
     if let Some(c) = l.current {
         r["current"] = json!({"velocity_ms": row[c]});
     }
@@ -200,6 +245,9 @@ fn request(l: &Layout, row: &[f64], buoyancy: &str) -> Value {
 /// One row: its conditions, the thesis' values and Pontoon's two.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Row {
+    /// The table's varied parameter (its plot's x): speed [km/h], or for Appendix A the current
+    /// [m/s] (A.1) or the boat's force [kN] (A.3).
+    pub x: f64,
     pub speed_kmh: f64,
     pub eccentricity_m: f64,
     pub current_ms: f64,
@@ -215,6 +263,8 @@ pub struct Row {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TableResult {
     pub id: String,
+    /// What `Row::x` is.
+    pub x_label: String,
     pub caption: String,
     pub bridge: String,
     pub quantities: Vec<Quantity>,
@@ -230,9 +280,10 @@ pub struct Report {
     pub subset: bool,
 }
 
-/// The rows of the subset: Table 4.2 (rigid, single axle) at 30 km/h and Table 4.5 (hinged)
-/// at 30 km/h — one of each bridge, cheap, and the hinged one lifts the hull.
-pub const SUBSET: &[(&str, f64)] = &[("4.2", 30.0), ("4.5", 30.0)];
+/// The rows of the subset (table, x): Table 4.2 (rigid, single axle) at 30 km/h and Table 4.5
+/// (hinged) at 30 km/h — one of each bridge, cheap, and the hinged one lifts the hull — and
+/// Table A.1 at 1 m/s (the current alone).
+pub const SUBSET: &[(&str, f64)] = &[("4.2", 30.0), ("4.5", 30.0), ("A.1", 1.0)];
 
 fn solve(v: Value) -> Result<Outcome, String> {
     let req =
@@ -247,7 +298,7 @@ pub fn run(subset: bool, threads: usize) -> Result<Report, String> {
     let tables: std::collections::BTreeMap<String, ThesisTable> =
         serde_json::from_str(THESIS_TABLES).map_err(|e| format!("thesis tables: {e}"))?;
     let mut ids: Vec<&String> = tables.keys().filter(|k| layout(k).is_some()).collect();
-    ids.sort_by_key(|k| k[2..].parse::<u32>().unwrap_or(0));
+    ids.sort_by_key(|k| (k[..1].to_string(), k[2..].parse::<u32>().unwrap_or(0)));
     // Every (table, row, water) job, solved by a small pool of threads.
     struct Job {
         table: usize,
@@ -260,9 +311,15 @@ pub fn run(subset: bool, threads: usize) -> Result<Report, String> {
     for id in ids {
         let (t, l) = (&tables[id], layout(id).expect("filtered"));
         let mut rows = Vec::new();
+        let (x_col, x_label) = match (l.speed, l.boat_force, l.current) {
+            (Some(c), _, _) => (c, "speed km/h"),
+            (None, Some(c), _) => (c, "boat force kN"),
+            (None, None, Some(c)) => (c, "current m/s"),
+            _ => return Err(format!("table {id}: no varied parameter")),
+        };
         for r in &t.rows {
-            let speed = r[l.speed];
-            if subset && !SUBSET.contains(&(id.as_str(), speed)) {
+            let x = r[x_col];
+            if subset && !SUBSET.contains(&(id.as_str(), x)) {
                 continue;
             }
             if r.len() <= l.quantities.iter().map(|q| q.1).max().unwrap_or(0) {
@@ -277,11 +334,12 @@ pub fn run(subset: bool, threads: usize) -> Result<Report, String> {
                 });
             }
             rows.push(Row {
-                speed_kmh: speed,
+                x,
+                speed_kmh: l.speed.map_or(0.0, |c| r[c]),
                 eccentricity_m: l.eccentricity.map_or(l.fixed_eccentricity_m, |c| r[c]),
                 current_ms: l.current.map_or(0.0, |c| r[c]),
                 separation_m: l.separation.map(|c| r[c]),
-                mass_t: r[l.mass],
+                mass_t: l.mass.map_or(0.0, |c| r[c]),
                 thesis: l.quantities.iter().map(|q| r[q.1].abs()).collect(),
                 linear: Vec::new(),
                 default: Vec::new(),
@@ -290,6 +348,7 @@ pub fn run(subset: bool, threads: usize) -> Result<Report, String> {
         if !rows.is_empty() {
             out.push(TableResult {
                 id: id.clone(),
+                x_label: x_label.to_string(),
                 caption: t.caption.clone(),
                 bridge: l.bridge.to_string(),
                 quantities: l.quantities.iter().map(|q| q.0).collect(),
@@ -352,18 +411,18 @@ pub fn plot_name(id: &str) -> String {
     format!("table-{id}.svg")
 }
 
-/// Each table's plot: the first quantity (the deflection) against speed, thesis and both
-/// waters. Convoy and current tables plot against speed too (one separation or current each).
+/// Each table's plot: the first quantity (the deflection) against the varied parameter (speed;
+/// the current or the boat's force in Appendix A), thesis and both waters.
 pub fn plots(r: &Report) -> Vec<(String, String)> {
     r.tables
         .iter()
         .filter_map(|t| {
-            let x: Vec<f64> = t.rows.iter().map(|r| r.speed_kmh).collect();
+            let x: Vec<f64> = t.rows.iter().map(|r| r.x).collect();
             let q = t.quantities[0];
             let col = |f: fn(&Row) -> &Vec<f64>| t.rows.iter().map(|r| f(r)[0]).collect();
             let chart = Chart {
                 title: format!("Table {}: {}", t.id, q.label()),
-                x_label: "vehicle speed [km/h]".into(),
+                x_label: t.x_label.clone(),
                 y_label: q.label().into(),
                 series: vec![
                     Series::new("thesis", &x, col(|r| &r.thesis)),
@@ -382,7 +441,7 @@ pub fn markdown(r: &Report, command: &str) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "# Validation against the thesis, Chapter 4\n\n\
+        "# Validation against the thesis, Chapter 4 and Appendix A\n\n\
          Generated by `{command}` — do not edit by hand. {} crossings (each solved twice: the \
          thesis' linear water and Pontoon's default lift-off water) in {:.0} s on this machine.{}\n\n\
          Each table compares the thesis' printed dynamic maxima (magnitudes) with Pontoon's: \
@@ -400,7 +459,7 @@ pub fn markdown(r: &Report, command: &str) -> String {
     }
     s.push('\n');
     // Summary of agreement per table: the deflection ratio range of each water.
-    s.push_str("## Summary\n\n| table | bridge | rows | defl. lin./thesis | defl. def./thesis |\n|---|---|---|---|---|\n");
+    s.push_str("## Summary\n\n| table | bridge | rows | quantity | lin./thesis | def./thesis |\n|---|---|---|---|---|---|\n");
     for t in &r.tables {
         let range = |f: fn(&Row) -> f64| {
             let v: Vec<f64> = t.rows.iter().map(f).collect();
@@ -410,11 +469,12 @@ pub fn markdown(r: &Report, command: &str) -> String {
         };
         let _ = writeln!(
             s,
-            "| [{}](#table-{}) | {} | {} | {} | {} |",
+            "| [{}](#table-{}) | {} | {} | {} | {} | {} |",
             t.id,
-            t.id.replace('.', ""),
+            t.id.replace('.', "").to_lowercase(),
             t.bridge,
             t.rows.len(),
+            t.quantities[0].label(),
             range(|r| r.linear[0] / r.thesis[0]),
             range(|r| r.default[0] / r.thesis[0]),
         );
@@ -422,13 +482,13 @@ pub fn markdown(r: &Report, command: &str) -> String {
     s.push('\n');
     for t in &r.tables {
         let _ = writeln!(s, "## Table {}\n\n{} (`{}`).\n", t.id, t.caption, t.bridge);
-        let mut head = String::from("| speed km/h |");
+        let mut head = format!("| {} |", t.x_label);
         let mut rule = String::from("|---|");
         let extra = |f: fn(&Row) -> bool| t.rows.iter().any(f);
         let (has_sep, has_ecc, has_cur) = (
             extra(|r| r.separation_m.is_some()),
             extra(|r| r.eccentricity_m != 0.0),
-            extra(|r| r.current_ms != 0.0),
+            extra(|r| r.current_ms != 0.0) && t.x_label != "current m/s",
         );
         if has_sep {
             head.push_str(" separation m |");
@@ -452,7 +512,7 @@ pub fn markdown(r: &Report, command: &str) -> String {
         }
         let _ = writeln!(s, "{head}\n{rule}");
         for r in &t.rows {
-            let mut line = format!("| {} |", r.speed_kmh);
+            let mut line = format!("| {} |", r.x);
             if has_sep {
                 let _ = write!(line, " {} |", r.separation_m.unwrap_or(0.0));
             }

@@ -3,6 +3,7 @@
 //! committed `results.json` (1e-5 relative — solver speed-ups are held to 1e-6 on the
 //! verification tests); those rows must still agree with the thesis' printed values; and the
 //! README has a section for every Chapter 4 table of the thesis with its regeneration command.
+//! Rows are matched by their varied parameter `x` (speed; the current in Table A.1).
 
 use pontoon::validate::{Report, SUBSET, THESIS_TABLES};
 
@@ -25,11 +26,7 @@ fn the_subset_reproduces_the_committed_report() {
             .find(|c| c.id == t.id)
             .unwrap_or_else(|| panic!("table {} missing from the committed report", t.id));
         for r in &t.rows {
-            let cr = c
-                .rows
-                .iter()
-                .find(|x| x.speed_kmh == r.speed_kmh)
-                .expect("row committed");
+            let cr = c.rows.iter().find(|c| c.x == r.x).expect("row committed");
             assert_eq!(r.thesis, cr.thesis, "table {} thesis values", t.id);
             for (a, b) in r
                 .linear
@@ -39,9 +36,9 @@ fn the_subset_reproduces_the_committed_report() {
             {
                 assert!(
                     (a - b).abs() <= 1e-5 * b.abs().max(1e-9),
-                    "table {} at {} km/h drifted: {a} now, {b} committed — rerun `pontoon validate --out docs/validation` and commit it if the change is intended",
+                    "table {} at x = {} drifted: {a} now, {b} committed — rerun `pontoon validate --out docs/validation` and commit it if the change is intended",
                     t.id,
-                    r.speed_kmh
+                    r.x
                 );
             }
         }
