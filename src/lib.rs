@@ -19,6 +19,7 @@
 //! - [`auth`]: API keys, roles, the route policy, rate limits (pure; HTTP side in `api::auth`).
 //! - [`signing`]: Ed25519 signatures over permits and revocations; offline verification.
 //! - [`scenario`]: re-exports of the former module, for tools and tests.
+//! - [`study`]: capacity studies — the crossing card on top of the planner (pure).
 //! - [`limits`]: every limit on the work one request can cause; [`cost`]: a job's cost estimate.
 //!
 //! Data flows one way: request JSON → [`request::ScenarioRequest`] → [`resolve`] →
@@ -43,3 +44,4 @@ pub mod resolve;
 pub mod scenario;
 pub mod signing;
 pub mod store;
+pub mod study;

@@ -38,6 +38,28 @@ pub const MAX_OUTPUT_POINTS_PER_CASE: u64 = 500_000;
 /// half an hour of solving on one core at that rate.
 pub const MAX_WORK_UNITS_PER_JOB: f64 = 5.0e10;
 
+/// Capacity studies (`study`): catalogue classes one study names.
+pub const MAX_STUDY_CLASSES: usize = 64;
+/// Current velocities one study names.
+pub const MAX_STUDY_CURRENTS: usize = 4;
+/// Highest current velocity of a study [m/s] (the assessments' own `current.velocity_ms` limit).
+pub const MAX_STUDY_CURRENT_MS: f64 = 5.0;
+/// Convoy spacings one study names.
+pub const MAX_STUDY_SPACINGS: usize = 12;
+/// Range of a convoy spacing [m].
+pub const MIN_STUDY_SPACING_M: f64 = 1.0;
+pub const MAX_STUDY_SPACING_M: f64 = 1000.0;
+/// Range of a study's speed step [km/h].
+pub const MIN_STUDY_SPEED_STEP_KMH: f64 = 0.5;
+pub const MAX_STUDY_SPEED_STEP_KMH: f64 = 10.0;
+/// Class × condition × current lines of one study (the whole catalogue × 3 conditions × 4
+/// currents is 384).
+pub const MAX_STUDY_LINES: usize = 400;
+/// Assessments one study can make (every line's grid speeds and its convoy spacings).
+pub const MAX_STUDY_ASSESSMENTS: usize = 20_000;
+/// Work units of one study (`study::admit`'s bound): about 40 times the per-job limit.
+pub const MAX_WORK_UNITS_PER_STUDY: f64 = 2.0e12;
+
 /// Default per-job wall-time limit (`PONTOON_JOB_TIMEOUT`).
 pub const DEFAULT_JOB_TIMEOUT_S: u64 = 3600;
 /// Default queue-depth limit (`PONTOON_MAX_QUEUED`).

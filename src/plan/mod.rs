@@ -262,6 +262,21 @@ pub fn execute_prepared(
     prepared: &PreparedBridge,
     ctl: &Control,
 ) -> Result<Solved, SolveError> {
+    execute_with(plan, ctl, &mut |s, c| fem::assess_prepared(prepared, s, c))
+}
+
+/// One crossing's solve as the planner calls it: a scenario of the plan (or a refinement speed
+/// of one) in, its outcome out. [`execute_prepared`] passes the solver itself; the service
+/// passes the solver behind its outcome cache (a case with the same content hash is not
+/// solved twice), so the cases, the refinement and the governing case stay the planner's.
+pub type SolveCase<'s> = dyn FnMut(&Scenario, &Control) -> Result<Outcome, SolveError> + 's;
+
+/// [`execute_prepared`] with the crossing solve supplied by the caller ([`SolveCase`]).
+pub fn execute_with(
+    plan: &Plan,
+    ctl: &Control,
+    solve: &mut SolveCase<'_>,
+) -> Result<Solved, SolveError> {
     // Progress follows each case's time steps (crate::cost), so progress and ETA are honest.
     let weights: Vec<f64> = plan
         .cases
@@ -285,7 +300,7 @@ pub fn execute_prepared(
         if ctl.cancelled() {
             return Err(SolveError::Cancelled);
         }
-        let outcome = fem::assess_prepared(prepared, scenario, &sub)?;
+        let outcome = solve(scenario, &sub)?;
         out.push(SolvedCase {
             case: case.clone(),
             spacing_m: scenario.spacing_m,
@@ -360,7 +375,7 @@ pub fn execute_prepared(
             let report =
                 |f: f64| ctl.report(share + (1.0 - share) * ((k + f) / expected as f64).min(1.0));
             let sub = ctl.with_progress(&report);
-            let outcome = fem::assess_prepared(prepared, &scenario, &sub)?;
+            let outcome = solve(&scenario, &sub)?;
             let u = outcome.freeboard_utilisation;
             out.push(SolvedCase {
                 case,

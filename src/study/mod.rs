@@ -1,0 +1,881 @@
+//! Capacity studies: the bridge's crossing card — which vehicle classes may cross under which
+//! condition and current, how fast, and how close in a convoy.
+//!
+//! A study is many assessments of one bridge, each made by the one planner (`plan`): the
+//! answer for a class at a speed is the planner's governing verdict of the assessment
+//! `{bridge, vehicle_class, condition, speed_kmh, current}` — the same cases, refinement and
+//! utilisation that `POST /v1/assessments` with that body gets. On top of those verdicts:
+//!
+//! - **highest permitted speed** ([`rule::highest_permitted`]): per class × condition ×
+//!   current ("a line"), the largest speed of the study grid (`speed_step_kmh` up to
+//!   `max_speed_kmh`, capped by the condition's own limit, the cap itself the last point)
+//!   such that the assessment at it and at every lower grid speed is GO. Each assessment
+//!   already covers the planner's 2.5 km/h grid below its speed and the peaks its refinement
+//!   finds; requiring every lower study speed too makes a NO-GO anywhere below final.
+//! - **pruning** ([`rule::next_speed`]): speeds are solved in ascending order and a line stops
+//!   at its first NO-GO — no higher speed can be permitted by the rule above, so none is
+//!   solved, and a speed that was not solved is never permitted. No other pruning: every
+//!   class the study reports was solved.
+//! - **convoys** (normal condition, `spacings_m`): at the class's permitted speed, spacings
+//!   are solved largest first until the first NO-GO; the smallest spacing such that it and
+//!   every larger grid spacing are GO is reported with the column's throughput.
+//! - **the card** ([`card`]): per condition and current, the heaviest tracked and the
+//!   heaviest wheeled class with a permitted speed.
+//!
+//! Pure: the crossing solve comes in as a callback ([`crate::plan::SolveCase`]), so the
+//! service puts its outcome cache and the CLI its threads behind it; this module imports the
+//! planner and below, never the service.
+
+pub mod rule;
+
+use serde::{Deserialize, Serialize};
+
+use crate::catalogue::{self, Kind};
+use crate::conditions::Condition;
+use crate::fem::{Control, SolveError, Verdict};
+use crate::limits;
+use crate::permit::{self, Coverage};
+use crate::plan::cases::TOLERANCE;
+use crate::plan::{self, SolveCase, Summary};
+use crate::request::{
+    AnalysisSpec, BridgeRef, BridgeSpec, ConvoySpec, FieldError, ScenarioRequest, ValidationErrors,
+};
+pub use rule::Step;
+
+/// Default grid step of a study [km/h] (the planner's own grid).
+pub const DEFAULT_SPEED_STEP_KMH: f64 = 2.5;
+/// Default top speed of a study [km/h].
+pub const DEFAULT_MAX_SPEED_KMH: f64 = 45.0;
+
+/// `POST /v1/capacity-studies` and `pontoon card`: what to study.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StudyRequest {
+    /// A preset name, a registered bridge id, or an inline bridge.
+    pub bridge: BridgeRef,
+    /// Catalogue class ids (default: the whole catalogue).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vehicle_classes: Option<Vec<String>>,
+    /// Default: normal, caution, risk.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub conditions: Option<Vec<Condition>>,
+    /// Maximum current velocities [m/s] (default `[0]`: still water).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub currents_ms: Option<Vec<f64>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub speed_step_kmh: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_speed_kmh: Option<f64>,
+    /// Clear gaps for the convoy study [m] (normal condition only; none: no convoy study).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub spacings_m: Option<Vec<f64>>,
+    /// Analysis settings of every assessment (as in an assessment request).
+    #[serde(default, skip_serializing_if = "is_default")]
+    pub analysis: AnalysisSpec,
+}
+
+fn is_default(a: &AnalysisSpec) -> bool {
+    *a == AnalysisSpec::default()
+}
+
+/// Parse a study request with the JSON path of any error (`""`: the body itself).
+pub fn parse_study(text: &str) -> Result<StudyRequest, ValidationErrors> {
+    let de = &mut serde_json::Deserializer::from_str(text);
+    serde_path_to_error::deserialize(de).map_err(|e| {
+        let path = e.path().to_string();
+        ValidationErrors::single(
+            if path == "." { String::new() } else { path },
+            e.into_inner().to_string(),
+        )
+    })
+}
+
+/// One class × condition × current of a study.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Line {
+    pub index: usize,
+    pub vehicle_class: String,
+    pub condition: Condition,
+    pub current_ms: f64,
+    /// The study grid of this line, ascending, the condition's cap the last point.
+    pub speeds_kmh: Vec<f64>,
+}
+
+/// A validated study: its lines and the spacing grid.
+#[derive(Debug, Clone)]
+pub struct Study {
+    pub request: StudyRequest,
+    pub lines: Vec<Line>,
+    /// Ascending, without duplicates.
+    pub spacings_m: Vec<f64>,
+    /// The most assessments the study can make (every line's speeds, and its spacings).
+    pub max_assessments: usize,
+}
+
+/// The study grid up to `cap`: `step`, 2·`step`, … strictly below `cap`, then `cap`.
+pub fn speed_grid(step: f64, cap: f64) -> Vec<f64> {
+    let mut out = Vec::new();
+    let mut k = 1u32;
+    while f64::from(k) * step < cap - TOLERANCE {
+        // Rounded to the planner's stored precision so 3 × 0.1 prints as 0.3.
+        out.push(((f64::from(k) * step) * 1e6).round() / 1e6);
+        k += 1;
+    }
+    out.push(cap);
+    out
+}
+
+fn range(errs: &mut Vec<FieldError>, field: String, x: f64, lo: f64, hi: f64) {
+    if !(x.is_finite() && x >= lo && x <= hi) {
+        errs.push(FieldError {
+            field,
+            message: format!("must be >= {lo} and <= {hi}, got {x}"),
+        });
+    }
+}
+
+impl Study {
+    /// Validate the study's own fields and build its lines (the assessments themselves are
+    /// planned, and priced, by [`admit`]).
+    pub fn new(request: &StudyRequest) -> Result<Study, ValidationErrors> {
+        let mut errs = Vec::new();
+        let classes: Vec<String> = match &request.vehicle_classes {
+            None => catalogue::all().iter().map(|c| c.id.clone()).collect(),
+            Some(v) => {
+                if v.is_empty() || v.len() > limits::MAX_STUDY_CLASSES {
+                    errs.push(FieldError {
+                        field: "vehicle_classes".into(),
+                        message: format!(
+                            "give 1 to {} catalogue class ids, or omit it for the whole catalogue",
+                            limits::MAX_STUDY_CLASSES
+                        ),
+                    });
+                }
+                let mut out: Vec<String> = Vec::new();
+                for (i, id) in v.iter().enumerate() {
+                    match catalogue::get(id) {
+                        Some(c) if !out.contains(&c.id) => out.push(c.id.clone()),
+                        Some(_) => {}
+                        None => errs.push(FieldError {
+                            field: format!("vehicle_classes[{i}]"),
+                            message: format!(
+                                "unknown vehicle class {id:?}; one of {}",
+                                catalogue::ids().join(", ")
+                            ),
+                        }),
+                    }
+                }
+                out
+            }
+        };
+        let mut conditions: Vec<Condition> = request
+            .conditions
+            .clone()
+            .unwrap_or_else(|| vec![Condition::Normal, Condition::Caution, Condition::Risk]);
+        conditions.dedup();
+        if conditions.is_empty() {
+            errs.push(FieldError {
+                field: "conditions".into(),
+                message: "give at least one of normal, caution, risk, or omit it for all three"
+                    .into(),
+            });
+        }
+        let currents = request.currents_ms.clone().unwrap_or_else(|| vec![0.0]);
+        if currents.is_empty() || currents.len() > limits::MAX_STUDY_CURRENTS {
+            errs.push(FieldError {
+                field: "currents_ms".into(),
+                message: format!(
+                    "give 1 to {} current velocities, or omit it for still water",
+                    limits::MAX_STUDY_CURRENTS
+                ),
+            });
+        }
+        for (i, &c) in currents.iter().enumerate() {
+            range(
+                &mut errs,
+                format!("currents_ms[{i}]"),
+                c,
+                0.0,
+                limits::MAX_STUDY_CURRENT_MS,
+            );
+        }
+        let step = request.speed_step_kmh.unwrap_or(DEFAULT_SPEED_STEP_KMH);
+        range(
+            &mut errs,
+            "speed_step_kmh".into(),
+            step,
+            limits::MIN_STUDY_SPEED_STEP_KMH,
+            limits::MAX_STUDY_SPEED_STEP_KMH,
+        );
+        let top = request.max_speed_kmh.unwrap_or(DEFAULT_MAX_SPEED_KMH);
+        range(
+            &mut errs,
+            "max_speed_kmh".into(),
+            top,
+            limits::MIN_SPEED_KMH.max(step.min(limits::MAX_STUDY_SPEED_STEP_KMH)),
+            crate::request::MAX_SPEED_KMH,
+        );
+        let mut spacings = request.spacings_m.clone().unwrap_or_default();
+        if spacings.len() > limits::MAX_STUDY_SPACINGS {
+            errs.push(FieldError {
+                field: "spacings_m".into(),
+                message: format!("at most {} spacings", limits::MAX_STUDY_SPACINGS),
+            });
+        }
+        for (i, &s) in spacings.iter().enumerate() {
+            range(
+                &mut errs,
+                format!("spacings_m[{i}]"),
+                s,
+                limits::MIN_STUDY_SPACING_M,
+                limits::MAX_STUDY_SPACING_M,
+            );
+        }
+        if !spacings.is_empty() && !conditions.contains(&Condition::Normal) {
+            errs.push(FieldError {
+                field: "spacings_m".into(),
+                message:
+                    "the convoy study runs under the normal condition; add \"normal\" to conditions"
+                        .into(),
+            });
+        }
+        if !errs.is_empty() {
+            return Err(ValidationErrors { errors: errs });
+        }
+        spacings.sort_by(f64::total_cmp);
+        spacings.dedup_by(|a, b| (*a - *b).abs() <= TOLERANCE);
+
+        let mut lines = Vec::new();
+        let mut max_assessments = 0usize;
+        for class in &classes {
+            for &condition in &conditions {
+                for &current_ms in &currents {
+                    let cap = condition.rules().max_speed_kmh.map_or(top, |c| c.min(top));
+                    let speeds_kmh = speed_grid(step, cap);
+                    max_assessments += speeds_kmh.len();
+                    if condition == Condition::Normal {
+                        max_assessments += spacings.len();
+                    }
+                    lines.push(Line {
+                        index: lines.len(),
+                        vehicle_class: class.clone(),
+                        condition,
+                        current_ms,
+                        speeds_kmh,
+                    });
+                }
+            }
+        }
+        if lines.len() > limits::MAX_STUDY_LINES || max_assessments > limits::MAX_STUDY_ASSESSMENTS
+        {
+            return Err(ValidationErrors::single(
+                "vehicle_classes",
+                format!(
+                    "the study has {} class × condition × current lines and up to {max_assessments} assessments; at most {} lines and {} assessments per study (limits `max_study_lines`, `max_study_assessments`): fewer classes, conditions, currents or spacings, or a coarser speed_step_kmh",
+                    lines.len(),
+                    limits::MAX_STUDY_LINES,
+                    limits::MAX_STUDY_ASSESSMENTS
+                ),
+            ));
+        }
+        Ok(Study {
+            request: request.clone(),
+            lines,
+            spacings_m: spacings,
+            max_assessments,
+        })
+    }
+
+    /// The assessment of `line` at `speed_kmh` (the vehicle alone), exactly as a client would
+    /// submit it to `POST /v1/assessments`.
+    pub fn request(&self, line: &Line, speed_kmh: f64) -> ScenarioRequest {
+        let mut v = serde_json::json!({
+            "bridge": self.request.bridge,
+            "vehicles": [{"vehicle_class": line.vehicle_class}],
+            "condition": line.condition,
+            "speed_kmh": speed_kmh,
+        });
+        if line.current_ms > 0.0 {
+            v["current"] = serde_json::json!({"velocity_ms": line.current_ms});
+        }
+        if !is_default(&self.request.analysis) {
+            v["analysis"] = serde_json::to_value(self.request.analysis).expect("analysis");
+        }
+        serde_json::from_value(v).expect("a study's request is well-formed")
+    }
+}
+
+/// A convoy of `explicit` (a planned request: condition made explicit) at clear gap `gap_m`:
+/// enough vehicles that the bridge is full at once — ⌊L / (span + gap)⌋ + 2 — within the
+/// column limit.
+pub fn convoy_request(
+    explicit: &ScenarioRequest,
+    bridge_length_m: f64,
+    gap_m: f64,
+) -> ScenarioRequest {
+    let span = class_span_m(explicit);
+    let n = ((bridge_length_m / (span + gap_m)).floor() as usize + 2)
+        .min(limits::MAX_COLUMN_VEHICLES / explicit.vehicles.len().max(1));
+    ScenarioRequest {
+        convoy: Some(ConvoySpec {
+            count: n,
+            spacing_m: Some(gap_m),
+        }),
+        ..explicit.clone()
+    }
+}
+
+/// First to last axle of the request's (single) catalogue vehicle [m].
+fn class_span_m(req: &ScenarioRequest) -> f64 {
+    req.vehicles
+        .first()
+        .and_then(|v| v.vehicle_class.as_ref())
+        .and_then(|c| c.resolve())
+        .map_or(0.0, |c| {
+            c.axle_positions_behind_front_m()
+                .last()
+                .copied()
+                .unwrap_or(0.0)
+        })
+}
+
+/// One assessment as a study needs it: the planner's summary, the request with its condition
+/// made explicit, and the permit coverage a GO would carry.
+#[derive(Debug, Clone)]
+pub struct Assessed {
+    pub request: ScenarioRequest,
+    pub summary: Summary,
+    pub explicit: ScenarioRequest,
+    pub bridge_length_m: f64,
+}
+
+/// Plan, solve (through `solve`) and summarise one assessment — `pontoon assess` and the job
+/// service do exactly this with the solver itself as `solve`.
+pub fn assess(
+    request: &ScenarioRequest,
+    lookup: &dyn Fn(&str) -> Option<BridgeSpec>,
+    ctl: &Control,
+    solve: &mut SolveCase<'_>,
+) -> Result<Assessed, SolveError> {
+    let p = plan::plan_with(request, lookup)
+        .map_err(|e| SolveError::Numerical(format!("the study's assessment does not plan: {e}")))?;
+    let solved = plan::execute_with(&p, ctl, solve)?;
+    Ok(Assessed {
+        request: request.clone(),
+        summary: plan::summarise(&p, &solved),
+        explicit: p.request.clone(),
+        bridge_length_m: p.requested().bridge.length_m,
+    })
+}
+
+/// A GO assessment a study issues a permit for.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StudyPermit {
+    /// The assessment as submitted (the permit's vehicle and bridge names come from it).
+    pub request: ScenarioRequest,
+    pub coverage: Coverage,
+    /// The planner's summary of that assessment.
+    pub summary: Summary,
+}
+
+/// What one line's run leaves: every assessment made, in order, and the permits.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LineResult {
+    pub line: usize,
+    pub steps: Vec<Step>,
+    pub permits: Vec<StudyPermit>,
+}
+
+fn step_of(a: &Assessed, speed_kmh: f64, spacing_m: Option<f64>) -> Step {
+    let s = &a.summary;
+    Step {
+        speed_kmh,
+        spacing_m,
+        go: s.verdict == Verdict::Go,
+        utilisation: s.freeboard_utilisation,
+        daf_deflection: s.daf_deflection,
+        governing_case: s.governing_case.label.clone(),
+        reason: s.verdict_reason.clone(),
+    }
+}
+
+fn permit_of(a: &Assessed, condition: Condition) -> Option<StudyPermit> {
+    if a.summary.verdict != Verdict::Go {
+        return None;
+    }
+    let coverage = permit::coverage(&a.explicit)?;
+    Some(StudyPermit {
+        request: a.request.clone(),
+        coverage: Coverage {
+            condition: Some(condition.as_str().to_string()),
+            ..coverage
+        },
+        summary: a.summary.clone(),
+    })
+}
+
+/// Run one line: speeds ascending until the first NO-GO ([`rule::next_speed`]), then (normal
+/// condition, a permitted speed) spacings descending until the first NO-GO. `assess` makes one
+/// assessment (normally [`assess`] with the caller's cached solve). The permits are the GO
+/// assessment at the highest permitted speed and every GO convoy spacing at or above the
+/// smallest permitted one.
+pub fn run_line(
+    study: &Study,
+    line: &Line,
+    assess: &mut dyn FnMut(&ScenarioRequest) -> Result<Assessed, SolveError>,
+) -> Result<LineResult, SolveError> {
+    let mut steps = Vec::new();
+    let mut top: Option<Assessed> = None;
+    while let Some(v) = rule::next_speed(&line.speeds_kmh, &steps) {
+        let a = assess(&study.request(line, v))?;
+        steps.push(step_of(&a, v, None));
+        if a.summary.verdict == Verdict::Go {
+            top = Some(a);
+        }
+    }
+    let mut permits = Vec::new();
+    let permitted = rule::highest_permitted(&line.speeds_kmh, &steps);
+    if let (Some(k), Some(a)) = (permitted, &top) {
+        let v = line.speeds_kmh[k];
+        permits.extend(permit_of(a, line.condition));
+        if line.condition == Condition::Normal {
+            let mut convoys = Vec::new();
+            while let Some(s) = rule::next_spacing(&study.spacings_m, v, &steps) {
+                let c = assess(&convoy_request(&a.explicit, a.bridge_length_m, s))?;
+                steps.push(step_of(&c, v, Some(s)));
+                convoys.push(c);
+            }
+            permits.extend(convoys.iter().filter_map(|c| permit_of(c, line.condition)));
+        }
+    }
+    Ok(LineResult {
+        line: line.index,
+        steps,
+        permits,
+    })
+}
+
+/// One class × condition × current of a finished study (the contract's `classes[]`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ClassResult {
+    pub vehicle_class: String,
+    pub kind: Kind,
+    pub mlc: u32,
+    pub condition: Condition,
+    pub current_ms: f64,
+    /// `null`: not permitted (even the slowest speed fails; see `reason`).
+    pub max_speed_kmh: Option<f64>,
+    /// Governing utilisation at `max_speed_kmh` (not permitted: at the speed that failed).
+    pub utilisation: f64,
+    pub daf_deflection: Option<f64>,
+    pub governing_case: String,
+    pub reason: String,
+    /// The next grid speed above `max_speed_kmh`, solved NO-GO (`null`: the cap was reached).
+    pub nogo_speed_kmh: Option<f64>,
+    pub nogo_utilisation: Option<f64>,
+    /// Smallest convoy gap on the study's grid such that it and every larger one are GO at
+    /// `max_speed_kmh` (`null`: no convoy study, or no spacing on the grid is GO).
+    pub min_spacing_m: Option<f64>,
+    /// Vehicles per hour of that convoy.
+    pub vehicles_per_hour: Option<f64>,
+    /// Assessments made on this line.
+    pub assessments: usize,
+}
+
+/// The heaviest permitted class of one kind on the card.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CardClass {
+    pub vehicle_class: String,
+    pub mlc: u32,
+    pub max_speed_kmh: f64,
+}
+
+/// One row of the card (the contract's `card[]`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CardEntry {
+    pub condition: Condition,
+    pub current_ms: f64,
+    pub heaviest_tracked: Option<CardClass>,
+    pub heaviest_wheeled: Option<CardClass>,
+}
+
+/// A finished study's `result`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StudyResult {
+    pub classes: Vec<ClassResult>,
+    pub card: Vec<CardEntry>,
+    /// Crossings solved by this study.
+    pub cases_solved: u64,
+    /// Crossings whose outcome was reused (the outcome cache).
+    pub cases_reused: u64,
+    pub wall_s: f64,
+}
+
+/// The class result of a finished line.
+pub fn class_result(study: &Study, line: &Line, r: &LineResult) -> ClassResult {
+    let class = catalogue::get(&line.vehicle_class).expect("validated class");
+    let speeds: Vec<&Step> = r.steps.iter().filter(|s| s.spacing_m.is_none()).collect();
+    let permitted = rule::highest_permitted(&line.speeds_kmh, &r.steps);
+    let nogo = speeds.iter().find(|s| !s.go).copied();
+    let at: Option<&Step> = permitted
+        .and_then(|k| {
+            speeds
+                .iter()
+                .find(|s| (s.speed_kmh - line.speeds_kmh[k]).abs() <= TOLERANCE)
+                .copied()
+        })
+        .or(nogo);
+    let max_speed_kmh = permitted.map(|k| line.speeds_kmh[k]);
+    let mut reason = match (max_speed_kmh, nogo) {
+        (Some(v), Some(n)) => format!(
+            "GO at every grid speed up to {v} km/h; NO-GO at {} km/h: {}",
+            n.speed_kmh, n.reason
+        ),
+        (Some(v), None) => format!(
+            "GO at every grid speed up to {v} km/h, the {} cap",
+            if line.condition == Condition::Normal {
+                "study's".to_string()
+            } else {
+                format!("{} condition's", line.condition.as_str())
+            }
+        ),
+        (None, Some(n)) => format!(
+            "not permitted: NO-GO at the slowest grid speed {} km/h: {}",
+            n.speed_kmh, n.reason
+        ),
+        (None, None) => "not permitted: no speed was solved".to_string(),
+    };
+    let (mut min_spacing_m, mut vehicles_per_hour) = (None, None);
+    if let (Some(v), false, Condition::Normal) =
+        (max_speed_kmh, study.spacings_m.is_empty(), line.condition)
+    {
+        match rule::smallest_permitted_spacing(&study.spacings_m, v, &r.steps) {
+            Some(k) => {
+                let s = study.spacings_m[k];
+                min_spacing_m = Some(s);
+                let span = class
+                    .axle_positions_behind_front_m()
+                    .last()
+                    .copied()
+                    .unwrap_or(0.0);
+                vehicles_per_hour = Some(rule::vehicles_per_hour(v, span, s));
+                if let Some(f) = r.steps.iter().find(|x| x.spacing_m.is_some() && !x.go) {
+                    reason.push_str(&format!(
+                        "; convoys GO at {s} m and every larger grid spacing, NO-GO at {} m",
+                        f.spacing_m.unwrap_or(0.0)
+                    ));
+                }
+            }
+            None => {
+                if let Some(f) = r.steps.iter().find(|x| x.spacing_m.is_some() && !x.go) {
+                    reason.push_str(&format!(
+                        "; no convoy spacing on the grid is GO at {v} km/h (NO-GO at {} m: {})",
+                        f.spacing_m.unwrap_or(0.0),
+                        f.reason
+                    ));
+                }
+            }
+        }
+    }
+    ClassResult {
+        vehicle_class: line.vehicle_class.clone(),
+        kind: class.kind,
+        mlc: class.mlc,
+        condition: line.condition,
+        current_ms: line.current_ms,
+        max_speed_kmh,
+        utilisation: at.map_or(f64::NAN, |s| s.utilisation),
+        daf_deflection: at.and_then(|s| s.daf_deflection),
+        governing_case: at.map_or_else(String::new, |s| s.governing_case.clone()),
+        reason,
+        nogo_speed_kmh: nogo.map(|n| n.speed_kmh),
+        nogo_utilisation: nogo.map(|n| n.utilisation),
+        min_spacing_m,
+        vehicles_per_hour,
+        assessments: r.steps.len(),
+    }
+}
+
+/// The card: per condition and current (in the study's order), the heaviest tracked and
+/// wheeled class with a permitted speed ([`rule::heaviest`]).
+pub fn card(classes: &[ClassResult]) -> Vec<CardEntry> {
+    let mut out: Vec<CardEntry> = Vec::new();
+    for c in classes {
+        if out
+            .iter()
+            .any(|e| e.condition == c.condition && e.current_ms == c.current_ms)
+        {
+            continue;
+        }
+        let pick = |kind: Kind| {
+            rule::heaviest(
+                classes
+                    .iter()
+                    .filter(|x| {
+                        x.condition == c.condition && x.current_ms == c.current_ms && x.kind == kind
+                    })
+                    .map(|x| (x, x.mlc, x.max_speed_kmh)),
+            )
+            .map(|(x, v)| CardClass {
+                vehicle_class: x.vehicle_class.clone(),
+                mlc: x.mlc,
+                max_speed_kmh: v,
+            })
+        };
+        out.push(CardEntry {
+            condition: c.condition,
+            current_ms: c.current_ms,
+            heaviest_tracked: pick(Kind::Tracked),
+            heaviest_wheeled: pick(Kind::Wheeled),
+        });
+    }
+    out
+}
+
+/// The finished study from every line's result (any order).
+pub fn result(
+    study: &Study,
+    lines: &[LineResult],
+    cases_solved: u64,
+    cases_reused: u64,
+    wall_s: f64,
+) -> StudyResult {
+    let classes: Vec<ClassResult> = study
+        .lines
+        .iter()
+        .filter_map(|l| {
+            lines
+                .iter()
+                .find(|r| r.line == l.index)
+                .map(|r| class_result(study, l, r))
+        })
+        .collect();
+    StudyResult {
+        card: card(&classes),
+        classes,
+        cases_solved,
+        cases_reused,
+        wall_s,
+    }
+}
+
+/// Plan every line's most demanding assessments — the top speed alone and, under the normal
+/// condition, its convoy at the smallest spacing — so a study that cannot be solved is refused
+/// before it is queued, and bound the study's work: every assessment of a line solves a subset
+/// of its top assessment's bounding cases plus at most its refinement bound, so the line
+/// costs at most the top's bounding cases plus (assessments × the top's refinement).
+pub fn admit(
+    study: &Study,
+    lookup: &dyn Fn(&str) -> Option<BridgeSpec>,
+) -> Result<f64, ValidationErrors> {
+    let mut work = 0.0;
+    let mut length: Option<f64> = None;
+    let mut check =
+        |req: &ScenarioRequest, n: usize, what: &str| -> Result<plan::Plan, ValidationErrors> {
+            let p = plan::plan_with(req, lookup).map_err(|e| prefix(e, what))?;
+            let scaled: Vec<(usize, usize)> = p
+                .refinement_bound()
+                .into_iter()
+                .map(|(i, s)| (i, s.saturating_mul(n)))
+                .collect();
+            let exceeded = crate::cost::check_with_refinement(
+                p.cases.iter().map(|(_, s)| s),
+                &p.refinement_bound(),
+            );
+            if !exceeded.is_empty() {
+                return Err(prefix(
+                    ValidationErrors {
+                        errors: exceeded
+                            .into_iter()
+                            .map(|x| FieldError {
+                                field: x.field,
+                                message: x.message,
+                            })
+                            .collect(),
+                    },
+                    what,
+                ));
+            }
+            work += crate::cost::estimate_with_refinement(p.cases.iter().map(|(_, s)| s), &scaled)
+                .work_units;
+            Ok(p)
+        };
+    for line in &study.lines {
+        let top = *line.speeds_kmh.last().expect("a grid has its cap");
+        let what = format!(
+            "{} {} at {top} km/h{}",
+            line.vehicle_class,
+            line.condition.as_str(),
+            if line.current_ms > 0.0 {
+                format!(" in a {} m/s current", line.current_ms)
+            } else {
+                String::new()
+            }
+        );
+        let p = check(&study.request(line, top), line.speeds_kmh.len(), &what)?;
+        let l = *length.get_or_insert(p.requested().bridge.length_m);
+        if line.condition == Condition::Normal
+            && let Some(&s) = study.spacings_m.first()
+        {
+            check(
+                &convoy_request(&p.request, l, s),
+                study.spacings_m.len(),
+                &format!("{what}, convoy at {s} m"),
+            )?;
+        }
+    }
+    if work > limits::MAX_WORK_UNITS_PER_STUDY {
+        return Err(ValidationErrors::single(
+            "vehicle_classes",
+            format!(
+                "the study can cost up to {work:.3e} work units; at most {:.1e} per study (limit `max_work_units_per_study`): fewer classes, conditions, currents or spacings, a lower max_speed_kmh or a coarser speed_step_kmh",
+                limits::MAX_WORK_UNITS_PER_STUDY
+            ),
+        ));
+    }
+    Ok(work)
+}
+
+/// A planning error of one of the study's assessments, named as such. Fields of the study
+/// request keep their names; the assessment's own fields are reported under the study's
+/// `bridge` or `analysis`, which is where a study sets them.
+fn prefix(e: ValidationErrors, what: &str) -> ValidationErrors {
+    ValidationErrors {
+        errors: e
+            .errors
+            .into_iter()
+            .map(|f| FieldError {
+                field: if f.field.starts_with("analysis") || f.field.starts_with("bridge") {
+                    f.field
+                } else {
+                    "vehicle_classes".into()
+                },
+                message: format!("in the study's assessment of {what}: {}", f.message),
+            })
+            .collect(),
+    }
+}
+
+/// The card as a table for people (`pontoon card`).
+pub fn table(r: &StudyResult) -> String {
+    let mut out = String::new();
+    let speed = |v: Option<f64>| v.map_or("not permitted".to_string(), |v| format!("{v} km/h"));
+    for e in &r.card {
+        let show = |c: &Option<CardClass>| {
+            c.as_ref().map_or("none".to_string(), |c| {
+                format!(
+                    "{} (MLC {}) up to {} km/h",
+                    c.vehicle_class, c.mlc, c.max_speed_kmh
+                )
+            })
+        };
+        out.push_str(&format!(
+            "{:<8} current {} m/s: tracked {}; wheeled {}\n",
+            e.condition.as_str(),
+            e.current_ms,
+            show(&e.heaviest_tracked),
+            show(&e.heaviest_wheeled)
+        ));
+    }
+    out.push_str(&format!(
+        "\n{:<8} {:<8} {:>7} {:>14} {:>6} {:>11} {:>8}\n",
+        "class", "cond.", "I m/s", "max speed", "util.", "min gap", "veh/h"
+    ));
+    for c in &r.classes {
+        out.push_str(&format!(
+            "{:<8} {:<8} {:>7} {:>14} {:>6.3} {:>11} {:>8}\n",
+            c.vehicle_class,
+            c.condition.as_str(),
+            c.current_ms,
+            speed(c.max_speed_kmh),
+            c.utilisation,
+            c.min_spacing_m
+                .map_or("-".to_string(), |s| format!("{s} m")),
+            c.vehicles_per_hour
+                .map_or("-".to_string(), |v| format!("{v:.0}"))
+        ));
+    }
+    out.push_str(&format!(
+        "\n{} crossings solved, {} reused, {:.1} s\n",
+        r.cases_solved, r.cases_reused, r.wall_s
+    ));
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn study(extra: &str) -> Study {
+        Study::new(
+            &parse_study(&format!(r#"{{"bridge": "ribbon-84-hinged-steel"{extra}}}"#)).unwrap(),
+        )
+        .unwrap()
+    }
+
+    /// The grid up to each condition's cap (caution 12.9 km/h, risk 4.8 km/h: TM 5-5420-209-12
+    /// via conditions), the cap itself the last point; the default card is the 32 catalogue
+    /// classes × 3 conditions.
+    #[test]
+    fn lines_and_grids() {
+        let s = study("");
+        assert_eq!(s.lines.len(), catalogue::all().len() * 3);
+        let grid = |c: Condition| {
+            s.lines
+                .iter()
+                .find(|l| l.condition == c)
+                .unwrap()
+                .speeds_kmh
+                .clone()
+        };
+        assert_eq!(grid(Condition::Risk), vec![2.5, 4.8]);
+        assert_eq!(
+            grid(Condition::Caution),
+            vec![2.5, 5.0, 7.5, 10.0, 12.5, 12.9]
+        );
+        let n = grid(Condition::Normal);
+        assert_eq!((n.len(), n[0], n[17]), (18, 2.5, 45.0));
+        assert_eq!(speed_grid(4.0, 10.0), vec![4.0, 8.0, 10.0]);
+        // The study's request is an ordinary assessment request.
+        let line = &s.lines[0];
+        let r = s.request(line, 7.5);
+        assert_eq!(r.speed_kmh, Some(7.5));
+        assert_eq!(r.condition, Some(Condition::Normal));
+        assert!(r.current.is_none());
+    }
+
+    #[test]
+    fn bad_fields_are_named() {
+        let bad = |body: &str| {
+            Study::new(
+                &parse_study(&format!(
+                    r#"{{"bridge": "ribbon-84-hinged-steel", {body}}}"#
+                ))
+                .unwrap(),
+            )
+            .unwrap_err()
+            .errors[0]
+                .field
+                .clone()
+        };
+        assert_eq!(
+            bad(r#""vehicle_classes": ["MLC70T", "MLC999X"]"#),
+            "vehicle_classes[1]"
+        );
+        assert_eq!(bad(r#""currents_ms": [0, 9]"#), "currents_ms[1]");
+        assert_eq!(bad(r#""speed_step_kmh": 0.01"#), "speed_step_kmh");
+        assert_eq!(bad(r#""max_speed_kmh": 500"#), "max_speed_kmh");
+        assert_eq!(bad(r#""spacings_m": [-1]"#), "spacings_m[0]");
+        assert_eq!(
+            bad(r#""conditions": ["risk"], "spacings_m": [30.5]"#),
+            "spacings_m"
+        );
+        assert_eq!(
+            parse_study(r#"{"bridge": "x", "speeds": 1}"#)
+                .unwrap_err()
+                .errors[0]
+                .field,
+            "speeds"
+        );
+    }
+}
