@@ -8,7 +8,9 @@
 //! ours). While it runs, a heartbeat renews the lease, stores progress and picks up
 //! cancellation requests. A worker that dies leaves an expiring lease; upkeep requeues it.
 
+pub mod cache;
 pub mod plan;
+pub mod study;
 pub mod upkeep;
 
 use std::collections::HashMap;
@@ -96,6 +98,8 @@ struct Worker {
     handle: Arc<JobsHandle>,
     shutdown: watch::Receiver<bool>,
     owner: String,
+    /// The bridge this worker prepared last (studies: prepared once per worker and bridge).
+    prepared: Arc<study::PreparedSlot>,
 }
 
 impl Pool {
@@ -132,6 +136,7 @@ impl Pool {
                 handle: handle.clone(),
                 shutdown: rx.clone(),
                 owner: format!("{}-w{n}", &instance[..12]),
+                prepared: Arc::default(),
             };
             tasks.push(tokio::spawn(w.run()));
         }
@@ -189,6 +194,10 @@ impl Worker {
                     self.run_job(job).instrument(span).await;
                 }
                 Ok(None) => {
+                    // No assessment queued: a study's line, if any.
+                    if self.study_work().await {
+                        continue;
+                    }
                     tokio::select! {
                         _ = self.handle.wake.notified() => {}
                         _ = tokio::time::sleep(self.config.idle_poll) => {}
@@ -257,6 +266,7 @@ impl Worker {
         let span = tracing::Span::current();
         let hook = self.config.solve_hook.clone();
         let job_id = job.id.clone();
+        let cache = cache::Cache::store(self.store.clone(), tokio::runtime::Handle::current());
         let joined = tokio::task::spawn_blocking(move || {
             let _g = span.enter();
             let now = stats.solving.fetch_add(1, Ordering::SeqCst) + 1;
@@ -268,7 +278,7 @@ impl Worker {
                 if let Some(h) = &hook.0 {
                     h(&job_id);
                 }
-                solve(&solve_plan, &c2, &p2)
+                solve(&solve_plan, &c2, &p2, &cache)
             }));
             stats.solving.fetch_sub(1, Ordering::SeqCst);
             r.map_err(|payload| {
@@ -417,19 +427,22 @@ fn parse_plan(job: &ClaimedJob) -> Result<plan::Plan, String> {
     admit(&req, &lookup).map_err(|e| e.to_string())
 }
 
-/// Solve a plan (the planner's bounding cases and refinement on one prepared bridge).
-/// Blocking: call on a blocking thread.
+/// Solve a plan (the planner's bounding cases and refinement on one prepared bridge), every
+/// crossing through the outcome cache ([`cache`]). Blocking: call on a blocking thread.
 pub fn solve(
     plan: &plan::Plan,
     cancel: &AtomicBool,
     progress: &AtomicU64,
+    cache: &cache::Cache,
 ) -> Result<Solved, SolveError> {
     let report = |p: f64| progress.store(p.clamp(0.0, 1.0).to_bits(), Ordering::Relaxed);
     let ctl = Control {
         progress: Some(&report),
         cancel: Some(cancel),
     };
-    crate::plan::execute(plan, &ctl)
+    let first = plan.requested();
+    let prepared = crate::fem::prepare(&first.bridge, &first.analysis)?;
+    crate::plan::execute_with(plan, &ctl, &mut |s, c| cache.solve(&prepared, s, c))
 }
 
 #[allow(clippy::too_many_arguments)]

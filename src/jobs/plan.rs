@@ -9,7 +9,7 @@ use crate::fem::Verdict;
 use crate::permit::{self, VehicleIdentity};
 use crate::plan::{Solved, summarise};
 use crate::request::{BridgeSpec, ScenarioRequest, ValidationErrors};
-use crate::store::{CaseResult, Completion, PermitRecord, timestamp};
+use crate::store::{CaseResult, Completion, NewAssessment, PermitRecord, timestamp};
 
 /// A validated job: the planner's cases and the names permits will use.
 #[derive(Debug, Clone)]
@@ -80,37 +80,18 @@ pub fn completion(
                         .unwrap_or_else(|| "the request cannot be covered by a permit".into()),
                 ),
             ),
-            Some(cov) => {
-                let valid_until = now
-                    + chrono::Duration::from_std(validity)
-                        .unwrap_or_else(|_| chrono::Duration::hours(72));
-                let max_vehicles = cov.vehicle_counts.iter().copied().max().unwrap_or(1);
-                (
-                    Some(PermitRecord {
-                        id: permit_id,
-                        assessment_id: assessment_id.to_string(),
-                        bridge_key: plan.bridge_key.clone(),
-                        vehicle_id: plan.vehicle.id.clone(),
-                        vehicle_label: plan.vehicle.label.clone(),
-                        vehicle_class: plan.vehicle.class.clone(),
-                        min_speed_kmh: cov.min_speed_kmh,
-                        max_speed_kmh: cov.max_speed_kmh,
-                        spacing_m: cov.spacing_m,
-                        max_vehicles: max_vehicles as i64,
-                        min_eccentricity_m: cov.min_eccentricity_m,
-                        max_eccentricity_m: cov.max_eccentricity_m,
-                        min_current_ms: cov.min_current_ms,
-                        max_current_ms: cov.max_current_ms,
-                        freeboard_utilisation: gov.freeboard_utilisation,
-                        freeboard_limit: gov.freeboard_limit,
-                        coverage_json: serde_json::to_string(&cov).expect("coverage serialises"),
-                        issued_at: timestamp(now),
-                        valid_until: timestamp(valid_until),
-                        seal: Default::default(),
-                    }),
-                    None,
-                )
-            }
+            Some(cov) => (
+                Some(permit_record(
+                    plan,
+                    cov,
+                    (gov.freeboard_utilisation, gov.freeboard_limit),
+                    assessment_id,
+                    permit_id,
+                    now,
+                    validity,
+                )),
+                None,
+            ),
         }
     };
     summary.permit_id = permit.as_ref().map(|p| p.id.clone());
@@ -145,5 +126,74 @@ pub fn completion(
         summary_json: serde_json::to_string(&summary).expect("summary serialises"),
         results,
         permit,
+    }
+}
+
+/// The permit row for a GO of `plan` covering `cov`, with the governing `(utilisation, limit)`
+/// — for an assessment job, and for each permit a capacity study issues.
+pub fn permit_record(
+    plan: &Plan,
+    cov: permit::Coverage,
+    (utilisation, limit): (f64, f64),
+    assessment_id: &str,
+    permit_id: String,
+    now: DateTime<Utc>,
+    validity: std::time::Duration,
+) -> PermitRecord {
+    let valid_until =
+        now + chrono::Duration::from_std(validity).unwrap_or_else(|_| chrono::Duration::hours(72));
+    let max_vehicles = cov.vehicle_counts.iter().copied().max().unwrap_or(1);
+    PermitRecord {
+        id: permit_id,
+        assessment_id: assessment_id.to_string(),
+        bridge_key: plan.bridge_key.clone(),
+        vehicle_id: plan.vehicle.id.clone(),
+        vehicle_label: plan.vehicle.label.clone(),
+        vehicle_class: plan.vehicle.class.clone(),
+        min_speed_kmh: cov.min_speed_kmh,
+        max_speed_kmh: cov.max_speed_kmh,
+        spacing_m: cov.spacing_m,
+        max_vehicles: max_vehicles as i64,
+        min_eccentricity_m: cov.min_eccentricity_m,
+        max_eccentricity_m: cov.max_eccentricity_m,
+        min_current_ms: cov.min_current_ms,
+        max_current_ms: cov.max_current_ms,
+        freeboard_utilisation: utilisation,
+        freeboard_limit: limit,
+        coverage_json: serde_json::to_string(&cov).expect("coverage serialises"),
+        issued_at: timestamp(now),
+        valid_until: timestamp(valid_until),
+        seal: Default::default(),
+    }
+}
+
+/// The queue row of an assessment of `req` planned as `p` (`request_json`: the body as
+/// submitted); `created_by` is left for the caller.
+pub fn new_assessment(
+    p: &Plan,
+    req: &ScenarioRequest,
+    id: String,
+    bridge_spec_json: Option<String>,
+    created_at: String,
+) -> NewAssessment {
+    let requested = p.requested();
+    NewAssessment {
+        id,
+        request_json: serde_json::to_string(req).expect("request serialises"),
+        bridge_spec_json,
+        bridge_key: p.bridge_key.clone(),
+        vehicle_id: p.vehicle.id.clone(),
+        vehicle_label: p.vehicle.label.clone(),
+        vehicle_class: p.vehicle.class.clone(),
+        convoy_count: req.convoy.map_or(1, |c| c.count.max(1)) as i64,
+        spacing_m: requested.spacing_m,
+        speed_kmh: (requested.mode == crate::fem::model::Mode::Dynamic)
+            .then_some(requested.speed_ms * 3.6),
+        eccentricity_m: requested.eccentricity_m,
+        current_ms: permit::current_ms(req),
+        verify_envelope: permit::verifies_envelope(req),
+        case_count: p.cases.len() as i64,
+        created_at,
+        created_by: None,
     }
 }

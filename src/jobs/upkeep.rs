@@ -49,6 +49,22 @@ pub async fn requeue_expired(store: &dyn Store, now: DateTime<Utc>) -> StoreResu
     Ok(n)
 }
 
+/// Study lines whose lease expired go back to the queue (their finished lines are kept, and
+/// the outcome cache keeps every crossing the lost worker solved); a line that lost its worker
+/// on every allowed attempt fails its study.
+pub async fn requeue_expired_lines(store: &dyn Store, now: DateTime<Utc>) -> StoreResult<u64> {
+    let n = store
+        .requeue_expired_lines(&timestamp(now), MAX_LINE_ATTEMPTS)
+        .await?;
+    if n > 0 {
+        warn!(lines = n, "requeued study lines whose lease expired");
+    }
+    Ok(n)
+}
+
+/// Attempts a study line gets before its study fails (as a job's `max_attempts`).
+pub const MAX_LINE_ATTEMPTS: i64 = 3;
+
 /// Forget idempotency keys older than `ttl` and reservations of requests that died.
 pub async fn expire_idempotency_keys(
     store: &dyn Store,
@@ -83,10 +99,14 @@ pub async fn run_all(
     idempotency_ttl: Duration,
     result_retention: Duration,
 ) {
-    let steps: [(&str, StoreResult<u64>); 5] = [
+    let steps: [(&str, StoreResult<u64>); 6] = [
         ("cancel_abandoned", cancel_abandoned(store, now).await),
         ("fail_exhausted", fail_exhausted(store, now).await),
         ("requeue_expired", requeue_expired(store, now).await),
+        (
+            "requeue_expired_lines",
+            requeue_expired_lines(store, now).await,
+        ),
         (
             "expire_idempotency_keys",
             expire_idempotency_keys(store, now, idempotency_ttl).await,

@@ -8,12 +8,17 @@
 //! Time is passed in (`now`) rather than read inside, so upkeep and leases are testable.
 
 pub mod sqlite;
+pub mod studies;
 
 use async_trait::async_trait;
 use chrono::{DateTime, Utc};
 use serde::{Deserialize, Serialize};
 
 pub use sqlite::SqliteStore;
+pub use studies::{
+    ClaimedLine, LineFinished, NewStudy, StudyCancel, StudyFilter, StudyPermitRow, StudyRecord,
+    StudyStore,
+};
 
 /// Timestamps as stored: RFC 3339 UTC with microseconds, which sorts lexically.
 pub fn timestamp(t: DateTime<Utc>) -> String {
@@ -364,7 +369,7 @@ pub struct AuditFilter {
 
 /// The service's persistence.
 #[async_trait]
-pub trait Store: Send + Sync + 'static {
+pub trait Store: StudyStore + Send + Sync + 'static {
     /// The database answers and the schema is at the version this build expects.
     async fn schema_state(&self) -> StoreResult<SchemaState>;
 

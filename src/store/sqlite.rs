@@ -14,6 +14,8 @@ use sqlx::sqlite::{
 
 use super::*;
 
+mod studies;
+
 /// The migrations compiled into this binary.
 pub static MIGRATOR: sqlx::migrate::Migrator = sqlx::migrate!("./migrations");
 
@@ -620,38 +622,7 @@ impl Store for SqliteStore {
             .await?;
         }
         if let Some(p) = &c.permit {
-            sqlx::query(
-                "INSERT INTO permits (id, assessment_id, bridge_key, vehicle_id, vehicle_label, \
-                 vehicle_class, min_speed_kmh, max_speed_kmh, spacing_m, max_vehicles, \
-                 min_eccentricity_m, max_eccentricity_m, min_current_ms, max_current_ms, \
-                 freeboard_utilisation, freeboard_limit, coverage_json, issued_at, valid_until, \
-                 solver_version, signing_key_id, signature) \
-                 VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
-            )
-            .bind(&p.id)
-            .bind(id)
-            .bind(&p.bridge_key)
-            .bind(&p.vehicle_id)
-            .bind(&p.vehicle_label)
-            .bind(&p.vehicle_class)
-            .bind(p.min_speed_kmh)
-            .bind(p.max_speed_kmh)
-            .bind(p.spacing_m)
-            .bind(p.max_vehicles)
-            .bind(p.min_eccentricity_m)
-            .bind(p.max_eccentricity_m)
-            .bind(p.min_current_ms)
-            .bind(p.max_current_ms)
-            .bind(p.freeboard_utilisation)
-            .bind(p.freeboard_limit)
-            .bind(&p.coverage_json)
-            .bind(&p.issued_at)
-            .bind(&p.valid_until)
-            .bind(&p.seal.solver_version)
-            .bind(&p.seal.signing_key_id)
-            .bind(&p.seal.signature)
-            .execute(&mut *tx)
-            .await?;
+            insert_permit(&mut tx, p, id).await?;
             // Issued on behalf of the key that submitted the assessment.
             audit(
                 &mut tx,
@@ -947,6 +918,47 @@ impl Store for SqliteStore {
         tx.commit().await?;
         Ok(done)
     }
+}
+
+/// One permit row for assessment `id`, inside the caller's transaction.
+async fn insert_permit(
+    tx: &mut sqlx::SqliteConnection,
+    p: &PermitRecord,
+    id: &str,
+) -> StoreResult<()> {
+    sqlx::query(
+        "INSERT INTO permits (id, assessment_id, bridge_key, vehicle_id, vehicle_label, \
+         vehicle_class, min_speed_kmh, max_speed_kmh, spacing_m, max_vehicles, \
+         min_eccentricity_m, max_eccentricity_m, min_current_ms, max_current_ms, \
+         freeboard_utilisation, freeboard_limit, coverage_json, issued_at, valid_until, \
+         solver_version, signing_key_id, signature) \
+         VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+    )
+    .bind(&p.id)
+    .bind(id)
+    .bind(&p.bridge_key)
+    .bind(&p.vehicle_id)
+    .bind(&p.vehicle_label)
+    .bind(&p.vehicle_class)
+    .bind(p.min_speed_kmh)
+    .bind(p.max_speed_kmh)
+    .bind(p.spacing_m)
+    .bind(p.max_vehicles)
+    .bind(p.min_eccentricity_m)
+    .bind(p.max_eccentricity_m)
+    .bind(p.min_current_ms)
+    .bind(p.max_current_ms)
+    .bind(p.freeboard_utilisation)
+    .bind(p.freeboard_limit)
+    .bind(&p.coverage_json)
+    .bind(&p.issued_at)
+    .bind(&p.valid_until)
+    .bind(&p.seal.solver_version)
+    .bind(&p.seal.signing_key_id)
+    .bind(&p.seal.signature)
+    .execute(&mut *tx)
+    .await?;
+    Ok(())
 }
 
 /// One audit row, inside the caller's transaction.

@@ -1,0 +1,135 @@
+//! The outcome cache: a crossing whose fully resolved scenario (bridge, vehicles, speed,
+//! spacing, eccentricity, current, analysis settings) and solver build were solved before is
+//! not solved again. The key is the SHA-256 of the solver build's id and the scenario's JSON;
+//! the value is the `Outcome` JSON, kept in memory (`pontoon card` without a database) or in
+//! the store (the service and `pontoon card --database`: reused across studies, assessments
+//! and restarts).
+//!
+//! The solver build's id is the crate version with the executable's length and modification
+//! time: any rebuild of the binary starts a fresh cache, so an outcome is never reused by a
+//! solver that might compute it differently (docs/service.md, *Outcome cache*).
+
+use std::collections::HashMap;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Arc, Mutex, OnceLock};
+
+use sha2::{Digest, Sha256};
+
+use crate::fem::model::Scenario;
+use crate::fem::{self, Control, Outcome, PreparedBridge, SolveError};
+use crate::store::{Store, timestamp};
+
+/// The id of this solver build (see the module docs).
+pub fn solver_build() -> &'static str {
+    static ID: OnceLock<String> = OnceLock::new();
+    ID.get_or_init(|| {
+        let exe = std::env::current_exe()
+            .and_then(std::fs::metadata)
+            .map(|m| {
+                let t = m
+                    .modified()
+                    .ok()
+                    .and_then(|t| t.duration_since(std::time::UNIX_EPOCH).ok())
+                    .map_or(0, |d| d.as_nanos());
+                format!("{}-{t}", m.len())
+            })
+            // Unknown executable: a per-process id, so nothing is ever shared.
+            .unwrap_or_else(|_| uuid::Uuid::new_v4().to_string());
+        format!("{}+{exe}", crate::signing::SOLVER_VERSION)
+    })
+}
+
+/// The cache key of one crossing.
+pub fn key(s: &Scenario) -> String {
+    let mut h = Sha256::new();
+    h.update(solver_build().as_bytes());
+    h.update(b"\n");
+    h.update(serde_json::to_vec(s).expect("scenario serialises"));
+    h.finalize().iter().map(|b| format!("{b:02x}")).collect()
+}
+
+enum Backend {
+    Memory(Mutex<HashMap<String, String>>),
+    Store(Arc<dyn Store>, tokio::runtime::Handle),
+}
+
+/// The cache with its counters.
+pub struct Cache {
+    backend: Backend,
+    pub solved: AtomicU64,
+    pub reused: AtomicU64,
+}
+
+impl Cache {
+    /// Kept in this process only.
+    pub fn memory() -> Cache {
+        Cache {
+            backend: Backend::Memory(Mutex::new(HashMap::new())),
+            solved: AtomicU64::new(0),
+            reused: AtomicU64::new(0),
+        }
+    }
+
+    /// Kept in `store`; lookups run on `rt` (call [`Cache::solve`] from a blocking thread).
+    pub fn store(store: Arc<dyn Store>, rt: tokio::runtime::Handle) -> Cache {
+        Cache {
+            backend: Backend::Store(store, rt),
+            solved: AtomicU64::new(0),
+            reused: AtomicU64::new(0),
+        }
+    }
+
+    fn get(&self, k: &str) -> Option<Outcome> {
+        let text = match &self.backend {
+            Backend::Memory(m) => m.lock().expect("cache").get(k).cloned(),
+            Backend::Store(s, rt) => rt.block_on(s.get_outcome(k)).unwrap_or_else(|e| {
+                tracing::warn!(error = %e, "outcome cache lookup failed; solving");
+                None
+            }),
+        }?;
+        // An unreadable entry (e.g. a non-finite number) is a miss: the crossing is solved.
+        serde_json::from_str(&text).ok()
+    }
+
+    fn put(&self, k: String, o: &Outcome) {
+        let text = serde_json::to_string(o).expect("outcome serialises");
+        match &self.backend {
+            Backend::Memory(m) => {
+                m.lock().expect("cache").insert(k, text);
+            }
+            Backend::Store(s, rt) => {
+                let now = timestamp(chrono::Utc::now());
+                if let Err(e) = rt.block_on(s.put_outcome(&k, &text, &now)) {
+                    tracing::warn!(error = %e, "storing an outcome in the cache failed");
+                }
+            }
+        }
+    }
+
+    /// The outcome of `s` on `prepared`: from the cache, or solved and stored. Blocking.
+    pub fn solve(
+        &self,
+        prepared: &PreparedBridge,
+        s: &Scenario,
+        ctl: &Control,
+    ) -> Result<Outcome, SolveError> {
+        let k = key(s);
+        if let Some(o) = self.get(&k) {
+            self.reused.fetch_add(1, Ordering::Relaxed);
+            ctl.report(1.0);
+            return Ok(o);
+        }
+        let o = fem::assess_prepared(prepared, s, ctl)?;
+        self.solved.fetch_add(1, Ordering::Relaxed);
+        self.put(k, &o);
+        Ok(o)
+    }
+
+    /// (solved, reused) so far.
+    pub fn counts(&self) -> (u64, u64) {
+        (
+            self.solved.load(Ordering::Relaxed),
+            self.reused.load(Ordering::Relaxed),
+        )
+    }
+}

@@ -1,0 +1,421 @@
+//! The worker's side of capacity studies. A study is split into its lines (class × condition
+//! × current), each claimed by any idle worker with a lease like a job, so a study's lines run
+//! in parallel across the pool and no worker holds a whole study. A line runs
+//! `study::run_line` on a blocking thread: each assessment through the planner, each crossing
+//! through the outcome cache ([`super::cache`]) on the worker's prepared bridge (prepared once
+//! per worker and bridge). The worker that finishes the last line (or any worker, if that one
+//! stopped) assembles the result and writes it with the study's permits in one transaction.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+
+use chrono::{DateTime, Utc};
+use tracing::{Instrument, error, info, info_span, warn};
+
+use super::cache::Cache;
+use super::{Worker, lease_until};
+use crate::fem::model::Scenario;
+use crate::fem::{self, Control, PreparedBridge, SolveError};
+use crate::request::{BridgeSpec, ValidationErrors};
+use crate::store::{ClaimedLine, Lease, LineFinished, NewAssessment, StudyPermitRow, timestamp};
+use crate::study::{self, LineResult, Study, StudyRequest};
+
+/// A worker's prepared bridge, keyed by the bridge and analysis it was prepared for.
+#[derive(Default)]
+pub struct PreparedSlot(Mutex<Option<(String, Arc<PreparedBridge>)>>);
+
+impl PreparedSlot {
+    /// The prepared bridge of `s` (prepared now if the slot holds another one).
+    pub fn get(&self, s: &Scenario) -> Result<Arc<PreparedBridge>, SolveError> {
+        let key = serde_json::to_string(&(&s.bridge, &s.analysis)).expect("bridge serialises");
+        let mut slot = self.0.lock().expect("prepared slot");
+        if let Some((k, p)) = slot.as_ref()
+            && *k == key
+        {
+            return Ok(p.clone());
+        }
+        let p = Arc::new(fem::prepare(&s.bridge, &s.analysis)?);
+        *slot = Some((key, p.clone()));
+        Ok(p)
+    }
+}
+
+/// Named bridges: presets, else the snapshot stored with the study.
+fn lookup(snapshot: Option<BridgeSpec>) -> impl Fn(&str) -> Option<BridgeSpec> + Send + Sync {
+    move |name: &str| crate::presets::bridge(name).or_else(|| snapshot.clone())
+}
+
+/// What a submission must pass to be queued: the study's own fields, and every line's most
+/// demanding assessments planned and priced within `crate::limits` (`study::admit`).
+pub fn admit(
+    request: &StudyRequest,
+    lookup: &dyn Fn(&str) -> Option<BridgeSpec>,
+) -> Result<Study, ValidationErrors> {
+    let s = Study::new(request)?;
+    study::admit(&s, lookup)?;
+    Ok(s)
+}
+
+fn parse(
+    request_json: &str,
+    bridge_spec_json: Option<&str>,
+) -> Result<(Study, Option<BridgeSpec>), String> {
+    let req: StudyRequest =
+        serde_json::from_str(request_json).map_err(|e| format!("stored study unreadable: {e}"))?;
+    let snapshot: Option<BridgeSpec> = bridge_spec_json
+        .map(serde_json::from_str)
+        .transpose()
+        .map_err(|e| format!("stored bridge unreadable: {e}"))?;
+    let s = Study::new(&req).map_err(|e| e.to_string())?;
+    Ok((s, snapshot))
+}
+
+enum LineEnd {
+    Done(LineResult, (u64, u64)),
+    Cancelled,
+    Failed(String),
+}
+
+impl Worker {
+    /// Complete a study left waiting, else claim and run one line. `true` if it did either.
+    pub(super) async fn study_work(&mut self) -> bool {
+        match self.store.study_awaiting_completion().await {
+            Ok(Some(id)) => {
+                self.complete_study(&id).await;
+                return true;
+            }
+            Ok(None) => {}
+            Err(e) => warn!(error = %e, "looking for studies to complete failed"),
+        }
+        let now = timestamp(Utc::now());
+        match self
+            .store
+            .claim_line(&self.owner, &now, &lease_until(&self.config))
+            .await
+        {
+            Ok(Some(line)) => {
+                let span = info_span!("study", id = %line.study_id, line = line.line_index);
+                self.run_line(line).instrument(span).await;
+                true
+            }
+            Ok(None) => false,
+            Err(e) => {
+                error!(error = %e, "claiming a study line failed");
+                false
+            }
+        }
+    }
+
+    async fn run_line(&mut self, claimed: ClaimedLine) {
+        let now = || timestamp(Utc::now());
+        let (study, snapshot) =
+            match parse(&claimed.request_json, claimed.bridge_spec_json.as_deref()) {
+                Ok(x) => x,
+                Err(m) => {
+                    let _ = self.store.fail_study(&claimed.study_id, &now(), &m).await;
+                    return;
+                }
+            };
+        let Some(line) = usize::try_from(claimed.line_index)
+            .ok()
+            .and_then(|i| study.lines.get(i).cloned())
+        else {
+            let m = format!("line {} is not a line of the study", claimed.line_index);
+            let _ = self.store.fail_study(&claimed.study_id, &now(), &m).await;
+            return;
+        };
+        let cancel = Arc::new(AtomicBool::new(false));
+        let lost = Arc::new(AtomicBool::new(false));
+        let released = Arc::new(AtomicBool::new(false));
+        let heartbeat = {
+            let (store, config, owner) =
+                (self.store.clone(), self.config.clone(), self.owner.clone());
+            let (id, idx) = (claimed.study_id.clone(), claimed.line_index);
+            let (cancel, lost, released) = (cancel.clone(), lost.clone(), released.clone());
+            let mut shutdown = self.shutdown.clone();
+            tokio::spawn(
+                async move {
+                    let mut tick = tokio::time::interval(config.heartbeat);
+                    tick.tick().await;
+                    loop {
+                        tokio::select! {
+                            _ = tick.tick() => {}
+                            _ = shutdown.changed() => {
+                                released.store(true, Ordering::SeqCst);
+                                cancel.store(true, Ordering::SeqCst);
+                                return;
+                            }
+                        }
+                        let t = timestamp(Utc::now());
+                        match store
+                            .renew_line(&id, idx, &owner, &t, &lease_until(&config))
+                            .await
+                        {
+                            Ok(Lease::Held { cancel_requested }) => {
+                                if cancel_requested {
+                                    cancel.store(true, Ordering::SeqCst);
+                                }
+                            }
+                            Ok(Lease::Lost) => {
+                                lost.store(true, Ordering::SeqCst);
+                                cancel.store(true, Ordering::SeqCst);
+                                return;
+                            }
+                            Err(e) => warn!(error = %e, "line heartbeat failed; retrying"),
+                        }
+                    }
+                }
+                .in_current_span(),
+            )
+        };
+
+        let store = self.store.clone();
+        let rt = tokio::runtime::Handle::current();
+        let prepared = self.prepared.clone();
+        let stats = self.handle.stats.clone();
+        let hook = self.config.solve_hook.clone();
+        let hook_id = format!("{}#{}", claimed.study_id, claimed.line_index);
+        let c2 = cancel.clone();
+        let span = tracing::Span::current();
+        let joined = tokio::task::spawn_blocking(move || {
+            let _g = span.enter();
+            let n = stats.solving.fetch_add(1, Ordering::SeqCst) + 1;
+            stats.max_solving.fetch_max(n, Ordering::SeqCst);
+            let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                if let Some(h) = &hook.0 {
+                    h(&hook_id);
+                }
+                let cache = Cache::store(store, rt);
+                let lookup = lookup(snapshot);
+                let ctl = Control {
+                    progress: None,
+                    cancel: Some(&c2),
+                };
+                let r = study::run_line(&study, &line, &mut |req| {
+                    study::assess(req, &lookup, &ctl, &mut |s, c| {
+                        cache.solve(&*prepared.get(s)?, s, c)
+                    })
+                });
+                (r, cache.counts())
+            }));
+            stats.solving.fetch_sub(1, Ordering::SeqCst);
+            r
+        })
+        .await;
+        heartbeat.abort();
+        let end = match joined {
+            Ok(Ok((Ok(r), counts))) => LineEnd::Done(r, counts),
+            Ok(Ok((Err(SolveError::Cancelled), _))) => LineEnd::Cancelled,
+            Ok(Ok((Err(e), _))) => LineEnd::Failed(format!("line {}: {e}", claimed.line_index)),
+            Ok(Err(_)) => LineEnd::Failed(format!(
+                "internal error: the solver panicked on line {}; the study is failed",
+                claimed.line_index
+            )),
+            Err(e) => {
+                error!(error = %e, "study line task failed");
+                LineEnd::Failed("internal error in the solver (logged)".into())
+            }
+        };
+        if lost.load(Ordering::SeqCst) {
+            warn!("line lease lost while solving; discarding");
+            return;
+        }
+        match end {
+            LineEnd::Done(r, (solved, reused)) => {
+                let json = serde_json::to_string(&r).expect("line result serialises");
+                match self
+                    .store
+                    .finish_line(
+                        &claimed.study_id,
+                        claimed.line_index,
+                        &self.owner,
+                        &now(),
+                        &json,
+                        solved as i64,
+                        reused as i64,
+                    )
+                    .await
+                {
+                    Ok(LineFinished::Done { remaining }) => {
+                        info!(solved, reused, remaining, "study line done");
+                        if remaining == 0 {
+                            self.complete_study(&claimed.study_id).await;
+                        }
+                    }
+                    Ok(LineFinished::Lost) => warn!("line lost before it was stored; discarded"),
+                    Err(e) => error!(error = %e, "storing the line failed; its lease will expire"),
+                }
+            }
+            LineEnd::Cancelled if released.load(Ordering::SeqCst) || *self.shutdown.borrow() => {
+                let _ = self
+                    .store
+                    .release_line(&claimed.study_id, claimed.line_index, &self.owner)
+                    .await;
+            }
+            LineEnd::Cancelled => info!("study cancelled; line stopped"),
+            LineEnd::Failed(m) => {
+                warn!(error = %m, "study line failed");
+                let _ = self.store.fail_study(&claimed.study_id, &now(), &m).await;
+            }
+        }
+    }
+
+    /// Assemble a study whose lines are all done, and store it with its permits.
+    async fn complete_study(&self, id: &str) {
+        match self.assemble(id).await {
+            Ok((result_json, rows)) => {
+                let n = rows.len();
+                match self
+                    .store
+                    .complete_study(id, &timestamp(Utc::now()), &result_json, &rows)
+                    .await
+                {
+                    Ok(true) => {
+                        info!(study = id, permits = n, "study succeeded");
+                        self.handle
+                            .stats
+                            .jobs_finished
+                            .fetch_add(1, Ordering::SeqCst);
+                    }
+                    Ok(false) => info!(study = id, "study completed by another worker"),
+                    Err(e) => error!(error = %e, "storing the study failed"),
+                }
+            }
+            Err(m) => {
+                error!(study = id, error = %m, "assembling the study failed");
+                let _ = self.store.fail_study(id, &timestamp(Utc::now()), &m).await;
+            }
+        }
+    }
+
+    async fn assemble(&self, id: &str) -> Result<(String, Vec<StudyPermitRow>), String> {
+        let rec = self
+            .store
+            .get_study(id)
+            .await
+            .map_err(|e| e.to_string())?
+            .ok_or_else(|| format!("no study {id}"))?;
+        let (study, snapshot) = parse(&rec.request_json, rec.bridge_spec_json.as_deref())?;
+        let lines: Vec<LineResult> = self
+            .store
+            .line_results(id)
+            .await
+            .map_err(|e| e.to_string())?
+            .into_iter()
+            .map(|(_, j)| serde_json::from_str(&j).map_err(|e| format!("line unreadable: {e}")))
+            .collect::<Result<_, _>>()?;
+        if lines.len() != study.lines.len() {
+            return Err(format!(
+                "{} of {} lines have results",
+                lines.len(),
+                study.lines.len()
+            ));
+        }
+        let now = Utc::now();
+        let started = rec
+            .started_at
+            .as_deref()
+            .and_then(|t| DateTime::parse_from_rfc3339(t).ok())
+            .map_or(now, |t| t.with_timezone(&Utc));
+        let wall_s = (now - started).num_milliseconds() as f64 / 1000.0;
+        let result = study::result(
+            &study,
+            &lines,
+            rec.cases_solved as u64,
+            rec.cases_reused as u64,
+            wall_s,
+        );
+        let lookup = lookup(snapshot);
+        let mut rows = Vec::new();
+        for p in lines.iter().flat_map(|l| l.permits.iter()) {
+            let jp = super::plan::plan(&p.request, &lookup).map_err(|e| e.to_string())?;
+            let assessment_id = uuid::Uuid::new_v4().to_string();
+            let mut permit = super::plan::permit_record(
+                &jp,
+                crate::permit::Coverage {
+                    bridge_hash: Some(jp.bridge_hash.clone()),
+                    ..p.coverage.clone()
+                },
+                (p.summary.freeboard_utilisation, p.summary.freeboard_limit),
+                &assessment_id,
+                format!("pmt-{}", uuid::Uuid::new_v4().simple()),
+                now,
+                self.config.permit_validity,
+            );
+            self.signer.seal(&mut permit);
+            let mut summary = p.summary.clone();
+            summary.permit_id = Some(permit.id.clone());
+            rows.push(StudyPermitRow {
+                assessment: NewAssessment {
+                    created_by: rec.created_by.clone(),
+                    ..super::plan::new_assessment(
+                        &jp,
+                        &p.request,
+                        assessment_id,
+                        rec.bridge_spec_json.clone(),
+                        timestamp(now),
+                    )
+                },
+                summary_json: serde_json::to_string(&summary).expect("summary serialises"),
+                permit,
+            });
+        }
+        let json = serde_json::to_string(&result).expect("study result serialises");
+        Ok((json, rows))
+    }
+}
+
+/// Run a whole study in this process on `workers` threads (`pontoon card`, the card
+/// benchmark): the same lines, assessments and cache as the service, each thread with its own
+/// prepared bridge, lines taken in order by whichever thread is free. Blocking.
+pub fn run_local(
+    study: &Study,
+    lookup: &(dyn Fn(&str) -> Option<BridgeSpec> + Sync),
+    workers: usize,
+    cache: &Cache,
+) -> Result<study::StudyResult, SolveError> {
+    let start = std::time::Instant::now();
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let results: Mutex<Vec<LineResult>> = Mutex::new(Vec::with_capacity(study.lines.len()));
+    let failed: Mutex<Option<SolveError>> = Mutex::new(None);
+    std::thread::scope(|scope| {
+        for _ in 0..workers.max(1) {
+            scope.spawn(|| {
+                let prepared = PreparedSlot::default();
+                let ctl = Control::default();
+                loop {
+                    let i = next.fetch_add(1, Ordering::SeqCst);
+                    let Some(line) = study.lines.get(i) else {
+                        return;
+                    };
+                    if failed.lock().expect("failed").is_some() {
+                        return;
+                    }
+                    let r = study::run_line(study, line, &mut |req| {
+                        study::assess(req, lookup, &ctl, &mut |s, c| {
+                            cache.solve(&*prepared.get(s)?, s, c)
+                        })
+                    });
+                    match r {
+                        Ok(r) => results.lock().expect("results").push(r),
+                        Err(e) => {
+                            *failed.lock().expect("failed") = Some(e);
+                            return;
+                        }
+                    }
+                }
+            });
+        }
+    });
+    if let Some(e) = failed.into_inner().expect("failed") {
+        return Err(e);
+    }
+    let (solved, reused) = cache.counts();
+    Ok(study::result(
+        study,
+        &results.into_inner().expect("results"),
+        solved,
+        reused,
+        start.elapsed().as_secs_f64(),
+    ))
+}

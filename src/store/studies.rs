@@ -1,0 +1,163 @@
+//! The capacity-study side of the store: studies, their lines (the unit a worker claims, with
+//! a lease like a job), the outcome cache, and the permit-bearing assessments a finished study
+//! writes. A supertrait of `Store`, so `Arc<dyn Store>` has these methods too; the SQLite
+//! adapter implements it in `sqlite/studies.rs`.
+
+use async_trait::async_trait;
+
+use super::{Cursor, IdempotentResponse, Lease, NewAssessment, PermitRecord, Status, StoreResult};
+
+#[derive(Debug, Clone)]
+pub struct NewStudy {
+    pub id: String,
+    pub request_json: String,
+    pub bridge_spec_json: Option<String>,
+    pub bridge_key: String,
+    pub line_count: i64,
+    pub created_at: String,
+    pub created_by: Option<String>,
+}
+
+#[derive(Debug, Clone, sqlx::FromRow)]
+pub struct StudyRecord {
+    pub id: String,
+    pub status: String,
+    pub request_json: String,
+    pub bridge_spec_json: Option<String>,
+    pub bridge_key: String,
+    pub line_count: i64,
+    pub lines_done: i64,
+    pub cancel_requested: bool,
+    pub error: Option<String>,
+    pub result_json: Option<String>,
+    pub cases_solved: i64,
+    pub cases_reused: i64,
+    pub created_at: String,
+    pub started_at: Option<String>,
+    pub finished_at: Option<String>,
+    pub updated_at: String,
+    pub created_by: Option<String>,
+}
+
+impl StudyRecord {
+    pub fn status(&self) -> Status {
+        Status::parse(&self.status).unwrap_or(Status::Failed)
+    }
+}
+
+/// A line a worker claimed.
+#[derive(Debug, Clone, sqlx::FromRow)]
+pub struct ClaimedLine {
+    pub study_id: String,
+    pub line_index: i64,
+    pub request_json: String,
+    pub bridge_spec_json: Option<String>,
+    pub attempts: i64,
+}
+
+/// What storing a finished line did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LineFinished {
+    /// The lease was gone or the study no longer running: nothing written.
+    Lost,
+    /// Stored; the study has `remaining` lines not done.
+    Done { remaining: i64 },
+}
+
+/// One permit a finished study issues, with the assessment it rests on (the study's
+/// assessment at the permitted speed, stored as a succeeded assessment).
+#[derive(Debug, Clone)]
+pub struct StudyPermitRow {
+    pub assessment: NewAssessment,
+    pub summary_json: String,
+    pub permit: PermitRecord,
+}
+
+#[derive(Debug, Clone, Default)]
+pub struct StudyFilter {
+    pub status: Option<String>,
+    pub bridge: Option<String>,
+    pub after: Option<Cursor>,
+    pub limit: i64,
+}
+
+#[derive(Debug, Clone)]
+pub enum StudyCancel {
+    Cancelled(StudyRecord),
+    Finished(StudyRecord),
+    NotFound,
+}
+
+#[async_trait]
+pub trait StudyStore: Send + Sync + 'static {
+    // --- the outcome cache ---------------------------------------------------------------
+    async fn get_outcome(&self, key: &str) -> StoreResult<Option<String>>;
+    /// Insert (a second insert of one key keeps the first: both are the same outcome).
+    async fn put_outcome(&self, key: &str, outcome_json: &str, now: &str) -> StoreResult<()>;
+
+    // --- submission and reads ------------------------------------------------------------
+    /// The study, its `line_count` queued lines, its audit row and idempotency record, in one
+    /// transaction.
+    async fn create_study(
+        &self,
+        s: &NewStudy,
+        idempotent: Option<&IdempotentResponse>,
+    ) -> StoreResult<()>;
+    async fn get_study(&self, id: &str) -> StoreResult<Option<StudyRecord>>;
+    async fn list_studies(&self, f: &StudyFilter) -> StoreResult<Vec<StudyRecord>>;
+    /// The most recently finished succeeded study of `bridge_key`.
+    async fn latest_study_for_bridge(&self, bridge_key: &str) -> StoreResult<Option<StudyRecord>>;
+    /// A queued or running study → cancelled at once (running lines see it on their next
+    /// heartbeat and write nothing).
+    async fn cancel_study(&self, id: &str, now: &str, actor: &str) -> StoreResult<StudyCancel>;
+
+    // --- the worker's side ---------------------------------------------------------------
+    /// The next queued line of the oldest queued or running study (the study becomes running).
+    async fn claim_line(
+        &self,
+        owner: &str,
+        now: &str,
+        lease_until: &str,
+    ) -> StoreResult<Option<ClaimedLine>>;
+    /// Extend a line's lease; `cancel_requested` when its study is no longer running.
+    async fn renew_line(
+        &self,
+        study_id: &str,
+        line: i64,
+        owner: &str,
+        now: &str,
+        lease_until: &str,
+    ) -> StoreResult<Lease>;
+    #[allow(clippy::too_many_arguments)]
+    async fn finish_line(
+        &self,
+        study_id: &str,
+        line: i64,
+        owner: &str,
+        now: &str,
+        result_json: &str,
+        solved: i64,
+        reused: i64,
+    ) -> StoreResult<LineFinished>;
+    /// Hand a line we own back to the queue (shutdown).
+    async fn release_line(&self, study_id: &str, line: i64, owner: &str) -> StoreResult<bool>;
+    /// A running study whose lines are all done but which is not completed yet (its completing
+    /// worker stopped): any worker may complete it.
+    async fn study_awaiting_completion(&self) -> StoreResult<Option<String>>;
+    /// The `result_json` of every done line, by line index.
+    async fn line_results(&self, study_id: &str) -> StoreResult<Vec<(i64, String)>>;
+    /// Mark a running study succeeded with its result, and write its permits (each with its
+    /// assessment) in the same transaction. `false` (nothing written) unless it was running.
+    async fn complete_study(
+        &self,
+        id: &str,
+        now: &str,
+        result_json: &str,
+        permits: &[StudyPermitRow],
+    ) -> StoreResult<bool>;
+    /// Mark a running or queued study failed.
+    async fn fail_study(&self, id: &str, now: &str, error: &str) -> StoreResult<bool>;
+    /// Upkeep: expired line leases → queued again, or the study failed once a line used
+    /// `max_attempts` attempts.
+    async fn requeue_expired_lines(&self, now: &str, max_attempts: i64) -> StoreResult<u64>;
+}
