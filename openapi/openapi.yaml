@@ -19,6 +19,7 @@ servers:
   - url: http://127.0.0.1:8080
 tags:
   - name: assessments
+  - name: studies
   - name: bridges
   - name: permits
   - name: vehicle-classes
@@ -173,6 +174,142 @@ paths:
               schema: {$ref: '#/components/schemas/Assessment'}
         '404': {$ref: '#/components/responses/Problem'}
         '409': {$ref: '#/components/responses/Problem'}
+  /v1/capacity-studies:
+    post:
+      tags: [studies]
+      operationId: createCapacityStudy
+      summary: Queue a capacity study (the bridge's crossing card)
+      description: |
+        Per vehicle class × condition × current: the highest grid speed such that the
+        assessment at it and at every lower grid speed is GO (each assessment is exactly what
+        `POST /v1/assessments` with `{bridge, vehicles: [{vehicle_class}], condition, speed_kmh,
+        current}` solves), capped by the condition's own limit; under `normal` with
+        `spacings_m`, the smallest convoy gap such that it and every larger grid gap are GO.
+        The card names the heaviest tracked and wheeled class permitted per condition and
+        current. A succeeded study issues a signed permit for each permitted class ×
+        condition × current (and each GO convoy gap); `GET /v1/permits/check` answers from them.
+
+        Every line's most demanding assessments are planned and priced before the study is
+        queued: at most 64 classes, 4 currents (0–5 m/s), 12 spacings (1–1000 m), 400 lines,
+        20,000 assessments and 2·10¹² work units per study; speed_step_kmh 0.5–10,
+        max_speed_kmh up to 120 (docs/service.md, "Capacity studies").
+      parameters:
+        - name: Idempotency-Key
+          in: header
+          required: false
+          description: Same key and same body replay the first response; same key and a
+            different body are a 422; a retry while the first request is processed is a 409.
+          schema: {type: string, minLength: 1, maxLength: 255}
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: {$ref: '#/components/schemas/StudyRequest'}
+            example:
+              bridge: ribbon-84-hinged-steel
+              vehicle_classes: [MLC40T, MLC70T, MLC40W]
+              conditions: [normal, risk]
+              currents_ms: [0, 1.5]
+              spacings_m: [20, 30.5, 45]
+      responses:
+        '401': {$ref: '#/components/responses/Unauthenticated'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '429': {$ref: '#/components/responses/RateLimited'}
+        '202':
+          description: Queued.
+          headers:
+            Location: {schema: {type: string}, description: 'The study: /v1/capacity-studies/{id}'}
+            Retry-After: {schema: {type: integer}, description: Seconds before polling.}
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/Study'}
+        '400': {$ref: '#/components/responses/Problem'}
+        '408': {$ref: '#/components/responses/Problem'}
+        '409': {$ref: '#/components/responses/Problem'}
+        '413': {$ref: '#/components/responses/Problem'}
+        '415': {$ref: '#/components/responses/Problem'}
+        '422': {$ref: '#/components/responses/Problem'}
+        '503': {$ref: '#/components/responses/Problem'}
+    get:
+      tags: [studies]
+      operationId: listCapacityStudies
+      summary: List capacity studies, oldest first
+      parameters:
+        - {name: status, in: query, schema: {type: string, enum: [queued, running, succeeded, failed, cancelled]}}
+        - {name: bridge, in: query, schema: {type: string, minLength: 1}}
+        - {$ref: '#/components/parameters/page_size'}
+        - {$ref: '#/components/parameters/page_token'}
+      responses:
+        '401': {$ref: '#/components/responses/Unauthenticated'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '429': {$ref: '#/components/responses/RateLimited'}
+        '200':
+          description: One page.
+          content:
+            application/json:
+              schema:
+                type: object
+                properties:
+                  items: {type: array, items: {$ref: '#/components/schemas/Study'}}
+                  next_page_token: {type: [string, 'null']}
+        '400': {$ref: '#/components/responses/Problem'}
+  /v1/capacity-studies/{id}:
+    get:
+      tags: [studies]
+      operationId: getCapacityStudy
+      summary: Status, progress (lines done of lines), request and (when done) the result
+      parameters: [{$ref: '#/components/parameters/id'}]
+      responses:
+        '401': {$ref: '#/components/responses/Unauthenticated'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '429': {$ref: '#/components/responses/RateLimited'}
+        '200':
+          description: The study. `Retry-After` is set while it is queued or running.
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/Study'}
+        '404': {$ref: '#/components/responses/Problem'}
+  /v1/capacity-studies/{id}/cancel:
+    post:
+      tags: [studies]
+      operationId: cancelCapacityStudy
+      summary: Cancel a queued or running study (running lines stop within a heartbeat)
+      parameters: [{$ref: '#/components/parameters/id'}]
+      responses:
+        '401': {$ref: '#/components/responses/Unauthenticated'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '429': {$ref: '#/components/responses/RateLimited'}
+        '200':
+          description: Cancelled.
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/Study'}
+        '404': {$ref: '#/components/responses/Problem'}
+        '409': {$ref: '#/components/responses/Problem'}
+  /v1/bridges/{id}/card:
+    get:
+      tags: [studies]
+      operationId: getBridgeCard
+      summary: The latest succeeded capacity study's card for a bridge
+      parameters: [{$ref: '#/components/parameters/id'}]
+      responses:
+        '401': {$ref: '#/components/responses/Unauthenticated'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '429': {$ref: '#/components/responses/RateLimited'}
+        '200':
+          description: The card and the class results it was chosen from.
+          content:
+            application/json:
+              schema:
+                type: object
+                properties:
+                  bridge: {type: string}
+                  study_id: {type: string}
+                  finished_at: {type: string, format: date-time}
+                  request: {$ref: '#/components/schemas/StudyRequest'}
+                  card: {type: array, items: {$ref: '#/components/schemas/CardEntry'}}
+                  classes: {type: array, items: {$ref: '#/components/schemas/StudyClass'}}
+        '404': {$ref: '#/components/responses/Problem'}
   /v1/bridges:
     get:
       tags: [bridges]
@@ -321,6 +458,7 @@ paths:
         - {name: current_ms, in: query, schema: {type: number, minimum: 0, maximum: 10, default: 0}}
         - {name: eccentricity_m, in: query, schema: {type: number, minimum: -50, maximum: 50, default: 0}}
         - {name: vehicle_count, in: query, schema: {type: integer, minimum: 1, maximum: 50, default: 1}}
+        - {name: condition, in: query, description: "The crossing condition; when given, only a permit issued for it (an assessment or capacity study under that condition) covers the crossing.", schema: {type: string, enum: [normal, caution, risk]}}
       responses:
         '401': {$ref: '#/components/responses/Unauthenticated'}
         '403': {$ref: '#/components/responses/Forbidden'}
@@ -959,3 +1097,77 @@ components:
             kind: {type: string, enum: [assessment, permit, bridge, key]}
             id: {type: string}
         detail: {type: [string, 'null']}
+    StudyRequest:
+      type: object
+      required: [bridge]
+      additionalProperties: false
+      properties:
+        bridge: {description: A preset name, a registered bridge id, or an inline bridge.}
+        vehicle_classes: {type: array, items: {type: string}, minItems: 1, maxItems: 64, description: Catalogue class ids (default the whole catalogue).}
+        conditions: {type: array, items: {type: string, enum: [normal, caution, risk]}, description: Default all three.}
+        currents_ms: {type: array, items: {type: number, minimum: 0, maximum: 5}, maxItems: 4, description: 'Default [0].'}
+        speed_step_kmh: {type: number, minimum: 0.5, maximum: 10, default: 2.5}
+        max_speed_kmh: {type: number, maximum: 120, default: 45}
+        spacings_m: {type: array, items: {type: number, minimum: 1, maximum: 1000}, maxItems: 12, description: Convoy gaps (normal condition).}
+        analysis: {type: object, description: As in an assessment request.}
+    StudyClass:
+      type: object
+      properties:
+        vehicle_class: {type: string}
+        kind: {type: string, enum: [tracked, wheeled]}
+        mlc: {type: integer}
+        condition: {type: string, enum: [normal, caution, risk]}
+        current_ms: {type: number}
+        max_speed_kmh: {type: [number, 'null'], description: 'null: not permitted (see reason).'}
+        utilisation: {type: number, description: Governing freeboard utilisation at max_speed_kmh (not permitted: at the speed that failed).}
+        daf_deflection: {type: [number, 'null']}
+        governing_case: {type: string}
+        reason: {type: string}
+        nogo_speed_kmh: {type: [number, 'null'], description: The next grid speed, solved NO-GO.}
+        nogo_utilisation: {type: [number, 'null']}
+        min_spacing_m: {type: [number, 'null']}
+        vehicles_per_hour: {type: [number, 'null']}
+        assessments: {type: integer}
+    CardEntry:
+      type: object
+      properties:
+        condition: {type: string, enum: [normal, caution, risk]}
+        current_ms: {type: number}
+        heaviest_tracked:
+          oneOf:
+            - {type: 'null'}
+            - {type: object, properties: {vehicle_class: {type: string}, mlc: {type: integer}, max_speed_kmh: {type: number}}}
+        heaviest_wheeled:
+          oneOf:
+            - {type: 'null'}
+            - {type: object, properties: {vehicle_class: {type: string}, mlc: {type: integer}, max_speed_kmh: {type: number}}}
+    Study:
+      type: object
+      properties:
+        id: {type: string}
+        status: {type: string, enum: [queued, running, succeeded, failed, cancelled]}
+        progress: {type: number, minimum: 0, maximum: 1, description: Lines done / lines.}
+        lines_done: {type: integer}
+        line_count: {type: integer, description: Class × condition × current lines.}
+        cancel_requested: {type: boolean}
+        created_at: {type: string, format: date-time}
+        started_at: {type: [string, 'null'], format: date-time}
+        finished_at: {type: [string, 'null'], format: date-time}
+        updated_at: {type: string, format: date-time}
+        bridge: {type: string}
+        submitted_by: {type: [string, 'null']}
+        request: {$ref: '#/components/schemas/StudyRequest'}
+        error: {type: [string, 'null']}
+        cases_solved: {type: integer}
+        cases_reused: {type: integer}
+        result:
+          oneOf:
+            - {type: 'null'}
+            - type: object
+              properties:
+                classes: {type: array, items: {$ref: '#/components/schemas/StudyClass'}}
+                card: {type: array, items: {$ref: '#/components/schemas/CardEntry'}}
+                cases_solved: {type: integer}
+                cases_reused: {type: integer}
+                wall_s: {type: number}
+        links: {type: object}

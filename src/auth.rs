@@ -113,6 +113,7 @@ pub fn access(method: &str, pattern: Option<&str>) -> Access {
         ("POST", "/v1/keys" | "/v1/keys/{id}/revoke" | "/v1/permits/{id}/revoke") => Approver,
         // Planners may cancel only their own jobs: the handler checks the owner.
         ("POST", "/v1/assessments" | "/v1/bridges" | "/v1/assessments/{id}/cancel") => Planner,
+        ("POST", "/v1/capacity-studies" | "/v1/capacity-studies/{id}/cancel") => Planner,
         ("GET" | "HEAD", _) => Viewer,
         // Fail closed: a new write route must be added here to be reachable.
         _ => Approver,

@@ -1,6 +1,6 @@
 //! The `pontoon` command line: `assess` a scenario file, list `bridges` and vehicle `classes`,
-//! `serve` the job service, manage API `keys`, `permits verify` an exported permit offline, and
-//! `backup` the live database.
+//! `serve` the job service, manage API `keys`, `permits verify` an exported permit offline,
+//! `backup` the live database, and run a capacity study for a bridge's crossing `card`.
 
 use std::process::ExitCode;
 
@@ -48,12 +48,50 @@ enum Command {
         #[command(subcommand)]
         command: PermitsCommand,
     },
+    /// Run a capacity study of a bridge here and print its crossing card (the same study as
+    /// `POST /v1/capacity-studies`).
+    Card(Box<CardArgs>),
     /// Copy the live database consistently into a new FILE (safe while the server runs).
     Backup {
         file: std::path::PathBuf,
         #[command(flatten)]
         db: DbArgs,
     },
+}
+
+#[derive(clap::Args)]
+struct CardArgs {
+    /// A preset name (`pontoon bridges`).
+    #[arg(long)]
+    bridge: String,
+    /// Current velocity [m/s]; repeat for several (default: still water).
+    #[arg(long = "current")]
+    currents_ms: Vec<f64>,
+    /// Catalogue class ids, comma-separated (default: the whole catalogue).
+    #[arg(long, value_delimiter = ',')]
+    classes: Vec<String>,
+    /// Crossing conditions, comma-separated (default: normal,caution,risk).
+    #[arg(long, value_delimiter = ',')]
+    conditions: Vec<String>,
+    /// Grid step [km/h] (default 2.5).
+    #[arg(long)]
+    speed_step_kmh: Option<f64>,
+    /// Top speed [km/h] (default 45).
+    #[arg(long)]
+    max_speed_kmh: Option<f64>,
+    /// Convoy spacings [m], comma-separated (normal condition).
+    #[arg(long, value_delimiter = ',')]
+    spacings_m: Vec<f64>,
+    /// Threads solving lines in parallel.
+    #[arg(long, default_value_t = 2)]
+    workers: usize,
+    /// Keep the outcome cache in this SQLite database (e.g. `sqlite://card.db`), so a repeat
+    /// reuses every crossing; without it the cache lives for this run only.
+    #[arg(long)]
+    database_url: Option<String>,
+    /// Print the study result as JSON (the service's `result`).
+    #[arg(long)]
+    json: bool,
 }
 
 #[derive(clap::Args)]
@@ -218,6 +256,7 @@ fn main() -> ExitCode {
             command: PermitsCommand::Verify { file, key },
         } => verify_permit(&file, &key),
         Command::Backup { file, db } => backup(&file, &db.database_url),
+        Command::Card(args) => card(*args),
     }
 }
 
@@ -616,6 +655,94 @@ fn assess(path: &str, summary: bool) -> ExitCode {
         Err(e) => {
             eprintln!("error: solver failed: {e}");
             ExitCode::from(1)
+        }
+    }
+}
+
+/// `pontoon card`: the study request from the flags, validated and priced like a submission,
+/// run on `--workers` threads through the outcome cache.
+fn card(a: CardArgs) -> ExitCode {
+    let mut body = serde_json::json!({"bridge": a.bridge});
+    if !a.currents_ms.is_empty() {
+        body["currents_ms"] = serde_json::json!(a.currents_ms);
+    }
+    if !a.classes.is_empty() {
+        body["vehicle_classes"] = serde_json::json!(a.classes);
+    }
+    if !a.conditions.is_empty() {
+        body["conditions"] = serde_json::json!(a.conditions);
+    }
+    if let Some(v) = a.speed_step_kmh {
+        body["speed_step_kmh"] = serde_json::json!(v);
+    }
+    if let Some(v) = a.max_speed_kmh {
+        body["max_speed_kmh"] = serde_json::json!(v);
+    }
+    if !a.spacings_m.is_empty() {
+        body["spacings_m"] = serde_json::json!(a.spacings_m);
+    }
+    let lookup = |name: &str| pontoon::presets::bridge(name);
+    let study = match pontoon::study::parse_study(&body.to_string())
+        .and_then(|r| pontoon::jobs::study::admit(&r, &lookup))
+    {
+        Ok(s) => s,
+        Err(errs) => {
+            eprintln!("error: invalid study:");
+            for e in &errs.errors {
+                let f = if e.field.is_empty() {
+                    "(body)"
+                } else {
+                    &e.field
+                };
+                eprintln!("  {f}: {}", e.message);
+            }
+            return ExitCode::from(2);
+        }
+    };
+    // A multi-thread runtime: the solving threads' cache lookups block on it from outside.
+    let rt = match tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(1)
+        .enable_all()
+        .build()
+    {
+        Ok(rt) => rt,
+        Err(e) => {
+            eprintln!("error: cannot start the runtime: {e}");
+            return ExitCode::FAILURE;
+        }
+    };
+    let cache = match &a.database_url {
+        None => pontoon::jobs::cache::Cache::memory(),
+        Some(url) => match rt.block_on(pontoon::store::SqliteStore::open(url)) {
+            Ok(s) => {
+                pontoon::jobs::cache::Cache::store(std::sync::Arc::new(s), rt.handle().clone())
+            }
+            Err(e) => {
+                eprintln!("error: cannot open {url}: {e}");
+                return ExitCode::FAILURE;
+            }
+        },
+    };
+    eprintln!(
+        "studying {} line(s) (class × condition × current) on {} thread(s)…",
+        study.lines.len(),
+        a.workers
+    );
+    match pontoon::jobs::study::run_local(&study, &lookup, a.workers, &cache) {
+        Ok(r) if a.json => {
+            println!(
+                "{}",
+                serde_json::to_string_pretty(&r).expect("result serialises")
+            );
+            ExitCode::SUCCESS
+        }
+        Ok(r) => {
+            print!("{}", pontoon::study::table(&r));
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: the study failed: {e}");
+            ExitCode::FAILURE
         }
     }
 }

@@ -150,6 +150,10 @@ pub struct Crossing {
     pub vehicle_count: usize,
     /// Clear gap between vehicles; needed when the column has more than one vehicle.
     pub spacing_m: Option<f64>,
+    /// The crossing condition it will be made under; when given, only a permit issued for
+    /// that condition covers it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub condition: Option<String>,
 }
 
 impl Coverage {
@@ -189,6 +193,14 @@ impl Coverage {
                 "{} vehicle(s) in column: verified counts are {:?}",
                 c.vehicle_count, self.vehicle_counts
             ));
+        }
+        if let Some(want) = &c.condition
+            && self.condition.as_ref() != Some(want)
+        {
+            why.push(match &self.condition {
+                Some(had) => format!("issued for the {had} condition, not {want}"),
+                None => format!("issued without a crossing condition, not for {want}"),
+            });
         }
         if c.vehicle_count * self.vehicles_per_unit > 1 {
             match c.spacing_m {
@@ -373,6 +385,7 @@ mod tests {
             current_ms: 0.0,
             vehicle_count: 1,
             spacing_m: None,
+            condition: None,
         };
         assert!(cov.check(&q).is_empty());
         q.speed_kmh = 17.5;
@@ -456,6 +469,7 @@ mod tests {
             current_ms,
             vehicle_count: 1,
             spacing_m: None,
+            condition: None,
         };
         assert!(cov.check(&q(0.7)).is_empty());
         assert_eq!(cov.check(&q(1.6)).len(), 1);
@@ -506,6 +520,7 @@ mod tests {
             current_ms: 0.0,
             vehicle_count,
             spacing_m,
+            condition: None,
         };
         assert!(cov.check(&q(7.5, -1.0, 4, Some(35.0))).is_empty());
         assert!(cov.check(&q(3.0, 0.3, 1, None)).is_empty());

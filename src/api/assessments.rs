@@ -120,7 +120,7 @@ fn view(r: &AssessmentRecord) -> View {
     }
 }
 
-fn with_retry_after(mut resp: Response, ctx: &ApiContext, status: Status) -> Response {
+pub(super) fn with_retry_after(mut resp: Response, ctx: &ApiContext, status: Status) -> Response {
     if !status.is_terminal() {
         resp.headers_mut().insert(
             header::RETRY_AFTER,
@@ -130,14 +130,21 @@ fn with_retry_after(mut resp: Response, ctx: &ApiContext, status: Status) -> Res
     resp
 }
 
-fn accepted(ctx: &ApiContext, id: &str, body: String, replayed: bool) -> Response {
+/// 202 Accepted with `Location: {base}/{id}` and `Retry-After` (assessments and studies).
+pub(super) fn accepted(
+    ctx: &ApiContext,
+    base: &str,
+    id: &str,
+    body: String,
+    replayed: bool,
+) -> Response {
     let mut r = (StatusCode::ACCEPTED, body).into_response();
     let h = r.headers_mut();
     h.insert(
         header::CONTENT_TYPE,
         HeaderValue::from_static("application/json"),
     );
-    if let Ok(v) = HeaderValue::from_str(&format!("/v1/assessments/{id}")) {
+    if let Ok(v) = HeaderValue::from_str(&format!("{base}/{id}")) {
         h.insert(header::LOCATION, v);
     }
     h.insert(
@@ -151,7 +158,7 @@ fn accepted(ctx: &ApiContext, id: &str, body: String, replayed: bool) -> Respons
 }
 
 /// Root-level serde errors have no path; name the field from the message when it does.
-fn name_root_field(mut errs: Vec<FieldError>) -> Vec<FieldError> {
+pub(super) fn name_root_field(mut errs: Vec<FieldError>) -> Vec<FieldError> {
     for e in &mut errs {
         if e.field.is_empty() {
             let quoted = e.message.split('`').nth(1).map(str::to_string);
@@ -169,7 +176,7 @@ fn name_root_field(mut errs: Vec<FieldError>) -> Vec<FieldError> {
     errs
 }
 
-fn idempotency_key(headers: &HeaderMap) -> Result<Option<String>, Error> {
+pub(super) fn idempotency_key(headers: &HeaderMap) -> Result<Option<String>, Error> {
     let Some(v) = headers.get("idempotency-key") else {
         return Ok(None);
     };
@@ -188,13 +195,47 @@ fn idempotency_key(headers: &HeaderMap) -> Result<Option<String>, Error> {
     Ok(Some(s.to_string()))
 }
 
-/// Validate a submission into the row to enqueue.
-async fn submission(
+const BASE: &str = "/v1/assessments";
+
+/// Reserve an `Idempotency-Key` for `body` (none: nothing to do). `Some(response)`: the
+/// stored 202 of the first request with this key and body, replayed (under `base`).
+pub(super) async fn reserve(
     ctx: &ApiContext,
+    who: &Principal,
+    key: Option<&str>,
     body: &Value,
-    owner: &Principal,
-) -> Result<NewAssessment, Error> {
-    // Back-pressure: a full queue refuses new work before any of it is planned.
+    base: &str,
+) -> Result<Option<Response>, Error> {
+    let Some(key) = key else {
+        return Ok(None);
+    };
+    // serde_json's maps are ordered by key, so this string is canonical.
+    let hash = short_hash(body.to_string().as_bytes(), 16);
+    match ctx
+        .store
+        .reserve_idempotency_key(&who.key_id, key, &hash, &timestamp(Utc::now()))
+        .await?
+    {
+        Reservation::Reserved => Ok(None),
+        Reservation::Replay { body, .. } => {
+            let id = serde_json::from_str::<Value>(&body)
+                .ok()
+                .and_then(|v| v.get("id").and_then(Value::as_str).map(str::to_string))
+                .unwrap_or_default();
+            Ok(Some(accepted(ctx, base, &id, body, true)))
+        }
+        Reservation::Mismatch => Err(Error::KeyReused(format!(
+            "key {key:?} was used with a different body; use a new key for a new request"
+        ))),
+        Reservation::InFlight => Err(Error::conflict(
+            "Idempotency-Key",
+            format!("a request with key {key:?} is still being processed; retry later"),
+        )),
+    }
+}
+
+/// Back-pressure: a full queue refuses new work before any of it is planned.
+pub(super) async fn queue_has_room(ctx: &ApiContext) -> Result<(), Error> {
     let queued = ctx.store.queued_count().await?;
     if queued >= ctx.config.max_queued as i64 {
         return Err(Error::Overloaded {
@@ -205,44 +246,52 @@ async fn submission(
             retry_after_s: ctx.config.queue_full_retry_after_s,
         });
     }
-    let req = request_from_value(body.clone())
-        .map_err(|e| Error::Validation(name_root_field(e.errors)))?;
-    // A named bridge that is not a preset may be a registered one: fetch it before the
-    // (synchronous) validation, and snapshot its spec with the job.
-    let mut snapshot: Option<BridgeSpec> = None;
-    if let BridgeRef::Named(name) = &req.bridge
+    Ok(())
+}
+
+/// A named bridge that is not a preset may be a registered one: its stored spec (snapshotted
+/// with the job), fetched before the synchronous validation.
+pub(super) async fn bridge_snapshot(
+    ctx: &ApiContext,
+    bridge: &BridgeRef,
+) -> Result<Option<BridgeSpec>, Error> {
+    if let BridgeRef::Named(name) = bridge
         && crate::presets::bridge(name).is_none()
         && let Some(b) = ctx.store.get_bridge(name).await?
     {
-        snapshot = Some(
-            serde_json::from_str(&b.spec_json)
-                .map_err(|e| Error::Internal(format!("stored bridge {name} unreadable: {e}")))?,
-        );
+        return Ok(Some(serde_json::from_str(&b.spec_json).map_err(|e| {
+            Error::Internal(format!("stored bridge {name} unreadable: {e}"))
+        })?));
     }
+    Ok(None)
+}
+
+/// Validate a submission into the row to enqueue.
+async fn submission(
+    ctx: &ApiContext,
+    body: &Value,
+    owner: &Principal,
+) -> Result<NewAssessment, Error> {
+    queue_has_room(ctx).await?;
+    let req = request_from_value(body.clone())
+        .map_err(|e| Error::Validation(name_root_field(e.errors)))?;
+    let snapshot = bridge_snapshot(ctx, &req.bridge).await?;
     let lookup = |name: &str| crate::presets::bridge(name).or_else(|| snapshot.clone());
     // Work bounded before a job is queued (crate::limits).
     let p = crate::jobs::admit(&req, &lookup).map_err(|e| Error::Validation(e.errors))?;
-    let requested = p.requested();
     Ok(NewAssessment {
-        id: uuid::Uuid::new_v4().to_string(),
+        // The body as submitted (the idempotency hash and the view show it).
         request_json: body.to_string(),
-        bridge_spec_json: snapshot
-            .as_ref()
-            .map(|s| serde_json::to_string(s).expect("spec serialises")),
-        bridge_key: p.bridge_key.clone(),
-        vehicle_id: p.vehicle.id.clone(),
-        vehicle_label: p.vehicle.label.clone(),
-        vehicle_class: p.vehicle.class.clone(),
-        convoy_count: req.convoy.map_or(1, |c| c.count.max(1)) as i64,
-        spacing_m: requested.spacing_m,
-        speed_kmh: (requested.mode == crate::scenario::Mode::Dynamic)
-            .then_some(requested.speed_ms * 3.6),
-        eccentricity_m: requested.eccentricity_m,
-        current_ms: crate::permit::current_ms(&req),
-        verify_envelope: crate::permit::verifies_envelope(&req),
-        case_count: p.cases.len() as i64,
-        created_at: timestamp(Utc::now()),
         created_by: Some(owner.key_id.clone()),
+        ..crate::jobs::plan::new_assessment(
+            &p,
+            &req,
+            uuid::Uuid::new_v4().to_string(),
+            snapshot
+                .as_ref()
+                .map(|s| serde_json::to_string(s).expect("spec serialises")),
+            timestamp(Utc::now()),
+        )
     })
 }
 
@@ -283,34 +332,8 @@ async fn create(
     JsonBody(body): JsonBody,
 ) -> Result<Response, Error> {
     let key = idempotency_key(&headers)?;
-    // serde_json's maps are ordered by key, so this string is canonical.
-    let hash = short_hash(body.to_string().as_bytes(), 16);
-    if let Some(key) = &key {
-        match ctx
-            .store
-            .reserve_idempotency_key(&who.key_id, key, &hash, &timestamp(Utc::now()))
-            .await?
-        {
-            Reservation::Reserved => {}
-            Reservation::Replay { body, .. } => {
-                let id = serde_json::from_str::<Value>(&body)
-                    .ok()
-                    .and_then(|v| v.get("id").and_then(Value::as_str).map(str::to_string))
-                    .unwrap_or_default();
-                return Ok(accepted(&ctx, &id, body, true));
-            }
-            Reservation::Mismatch => {
-                return Err(Error::KeyReused(format!(
-                    "key {key:?} was used with a different body; use a new key for a new request"
-                )));
-            }
-            Reservation::InFlight => {
-                return Err(Error::conflict(
-                    "Idempotency-Key",
-                    format!("a request with key {key:?} is still being processed; retry later"),
-                ));
-            }
-        }
+    if let Some(replay) = reserve(&ctx, &who, key.as_deref(), &body, BASE).await? {
+        return Ok(replay);
     }
     let outcome = async {
         let new = submission(&ctx, &body, &who).await?;
@@ -329,7 +352,7 @@ async fn create(
         Ok((id, text)) => {
             ctx.jobs.wake();
             tracing::info!(assessment = %id, "assessment queued");
-            Ok(accepted(&ctx, &id, text, false))
+            Ok(accepted(&ctx, BASE, &id, text, false))
         }
         Err(e) => {
             if let Some(key) = &key {
@@ -396,6 +419,16 @@ async fn result(
     Ok(axum::Json(v).into_response())
 }
 
+/// Planners cancel their own jobs; approvers any.
+pub(super) fn may_cancel(who: &Principal, owner: Option<&str>, what: &str) -> Result<(), Error> {
+    if !who.may(Role::Approver) && owner != Some(who.key_id.as_str()) {
+        return Err(Error::Forbidden(format!(
+            "{what} was submitted by another key; a planner may cancel only its own jobs (an approver may cancel any)"
+        )));
+    }
+    Ok(())
+}
+
 async fn cancel(
     State(ctx): State<ApiContext>,
     Extension(who): Extension<Principal>,
@@ -404,11 +437,7 @@ async fn cancel(
     // Planners cancel their own jobs; approvers any. The owner never changes, so checking
     // before the cancel is not racy.
     let job = find(&ctx, &id).await?;
-    if !who.may(Role::Approver) && job.created_by.as_deref() != Some(who.key_id.as_str()) {
-        return Err(Error::Forbidden(format!(
-            "assessment {id} was submitted by another key; a planner may cancel only its own jobs (an approver may cancel any)"
-        )));
-    }
+    may_cancel(&who, job.created_by.as_deref(), &format!("assessment {id}"))?;
     match ctx
         .store
         .cancel(&id, &timestamp(Utc::now()), &who.key_id)

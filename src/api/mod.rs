@@ -15,6 +15,7 @@ pub mod hygiene;
 pub mod openapi;
 pub mod permits;
 pub mod server;
+pub mod studies;
 pub mod vehicle_classes;
 
 use std::future::Future;
@@ -90,6 +91,7 @@ impl Default for Routes {
 pub fn routes() -> Routes {
     Routes::new()
         .merge(assessments::routes())
+        .merge(studies::routes())
         .merge(bridges::routes())
         .merge(permits::routes())
         .merge(vehicle_classes::routes())

@@ -218,6 +218,7 @@ async fn check(State(ctx): State<ApiContext>, RawQuery(q): RawQuery) -> Result<R
         .f64_in("eccentricity_m", -50.0, 50.0, false)
         .unwrap_or(0.0);
     let count = p.int_in("vehicle_count", 1, 50).unwrap_or(1);
+    let condition = p.one_of("condition", &["normal", "caution", "risk"]);
     p.finish()?;
     let (Some(bridge), Some(vehicle), Some(speed)) = (bridge, vehicle, speed) else {
         unreachable!("finish() reports missing required parameters");
@@ -228,6 +229,7 @@ async fn check(State(ctx): State<ApiContext>, RawQuery(q): RawQuery) -> Result<R
         current_ms: current,
         vehicle_count: count as usize,
         spacing_m: spacing,
+        condition,
     };
     let now = timestamp(Utc::now());
     // Bounded: the store returns at most CHECK_CANDIDATES permits whose indexed coverage box

@@ -1,0 +1,299 @@
+//! `/v1/capacity-studies`: submit a study (202 + `Location`), poll it (progress: lines done of
+//! lines), fetch its result in the same body once succeeded, cancel it, list them; and
+//! `/v1/bridges/{id}/card`, the latest succeeded study's card for a bridge. Submission plans
+//! and prices every line's most demanding assessments first (`jobs::study::admit`), so a study
+//! that cannot run is an immediate 422.
+
+use axum::Extension;
+use axum::extract::{Path, RawQuery, State};
+use axum::http::{HeaderMap, StatusCode};
+use axum::response::{IntoResponse, Response};
+use axum::routing::{get, post};
+use chrono::Utc;
+use serde::Serialize;
+use serde_json::{Value, json};
+
+use super::assessments::{
+    accepted, bridge_snapshot, idempotency_key, may_cancel, name_root_field, queue_has_room,
+    reserve, with_retry_after,
+};
+use super::error::Error;
+use super::extract::{JsonBody, Params, decode_token, encode_token};
+use super::{ApiContext, Routes};
+use crate::auth::Principal;
+use crate::store::{
+    Cursor, IdempotentResponse, NewStudy, Status, StudyCancel, StudyFilter, StudyRecord, timestamp,
+};
+
+const BASE: &str = "/v1/capacity-studies";
+
+pub fn routes() -> Routes {
+    Routes::new()
+        .add("POST", BASE, post(create))
+        .add("GET", BASE, get(list))
+        .add("GET", "/v1/capacity-studies/{id}", get(show))
+        .add("POST", "/v1/capacity-studies/{id}/cancel", post(cancel))
+        .add("GET", "/v1/bridges/{id}/card", get(card))
+}
+
+#[derive(Serialize)]
+struct Links {
+    #[serde(rename = "self")]
+    this: String,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    cancel: Option<String>,
+    card: String,
+}
+
+/// A study as the API shows it.
+#[derive(Serialize)]
+struct View {
+    id: String,
+    status: String,
+    /// Lines done / lines (a line: one class × condition × current).
+    progress: f64,
+    lines_done: i64,
+    line_count: i64,
+    cancel_requested: bool,
+    created_at: String,
+    started_at: Option<String>,
+    finished_at: Option<String>,
+    updated_at: String,
+    bridge: String,
+    submitted_by: Option<String>,
+    request: Value,
+    error: Option<String>,
+    /// Crossings solved and reused so far.
+    cases_solved: i64,
+    cases_reused: i64,
+    /// The study's result (`study::StudyResult`) once succeeded.
+    result: Option<Value>,
+    links: Links,
+}
+
+fn view(r: &StudyRecord) -> View {
+    let base = format!("{BASE}/{}", r.id);
+    View {
+        id: r.id.clone(),
+        status: r.status.clone(),
+        progress: if r.line_count > 0 {
+            r.lines_done as f64 / r.line_count as f64
+        } else {
+            0.0
+        },
+        lines_done: r.lines_done,
+        line_count: r.line_count,
+        cancel_requested: r.cancel_requested,
+        created_at: r.created_at.clone(),
+        started_at: r.started_at.clone(),
+        finished_at: r.finished_at.clone(),
+        updated_at: r.updated_at.clone(),
+        bridge: r.bridge_key.clone(),
+        submitted_by: r.created_by.clone(),
+        request: serde_json::from_str(&r.request_json).unwrap_or(Value::Null),
+        error: r.error.clone(),
+        cases_solved: r.cases_solved,
+        cases_reused: r.cases_reused,
+        result: r
+            .result_json
+            .as_deref()
+            .and_then(|s| serde_json::from_str(s).ok()),
+        links: Links {
+            cancel: (!r.status().is_terminal()).then(|| format!("{base}/cancel")),
+            card: format!("/v1/bridges/{}/card", r.bridge_key),
+            this: base,
+        },
+    }
+}
+
+async fn submission(ctx: &ApiContext, body: &Value, owner: &Principal) -> Result<NewStudy, Error> {
+    queue_has_room(ctx).await?;
+    let req = crate::study::parse_study(&body.to_string())
+        .map_err(|e| Error::Validation(name_root_field(e.errors)))?;
+    let snapshot = bridge_snapshot(ctx, &req.bridge).await?;
+    let lookup = |name: &str| crate::presets::bridge(name).or_else(|| snapshot.clone());
+    let study =
+        crate::jobs::study::admit(&req, &lookup).map_err(|e| Error::Validation(e.errors))?;
+    // The bridge's key as permits name it, from the first line's assessment.
+    let first = &study.lines[0];
+    let p = crate::jobs::plan::plan(&study.request(first, first.speeds_kmh[0]), &lookup)
+        .map_err(|e| Error::Validation(e.errors))?;
+    Ok(NewStudy {
+        id: uuid::Uuid::new_v4().to_string(),
+        request_json: body.to_string(),
+        bridge_spec_json: snapshot
+            .as_ref()
+            .map(|s| serde_json::to_string(s).expect("spec serialises")),
+        bridge_key: p.bridge_key.clone(),
+        line_count: study.lines.len() as i64,
+        created_at: timestamp(Utc::now()),
+        created_by: Some(owner.key_id.clone()),
+    })
+}
+
+fn queued_record(s: &NewStudy) -> StudyRecord {
+    StudyRecord {
+        id: s.id.clone(),
+        status: "queued".into(),
+        request_json: s.request_json.clone(),
+        bridge_spec_json: s.bridge_spec_json.clone(),
+        bridge_key: s.bridge_key.clone(),
+        line_count: s.line_count,
+        lines_done: 0,
+        cancel_requested: false,
+        error: None,
+        result_json: None,
+        cases_solved: 0,
+        cases_reused: 0,
+        created_at: s.created_at.clone(),
+        started_at: None,
+        finished_at: None,
+        updated_at: s.created_at.clone(),
+        created_by: s.created_by.clone(),
+    }
+}
+
+async fn create(
+    State(ctx): State<ApiContext>,
+    Extension(who): Extension<Principal>,
+    headers: HeaderMap,
+    JsonBody(body): JsonBody,
+) -> Result<Response, Error> {
+    let key = idempotency_key(&headers)?;
+    if let Some(replay) = reserve(&ctx, &who, key.as_deref(), &body, BASE).await? {
+        return Ok(replay);
+    }
+    let outcome = async {
+        let new = submission(&ctx, &body, &who).await?;
+        let text = serde_json::to_string(&view(&queued_record(&new))).expect("view serialises");
+        let idem = key.as_ref().map(|k| IdempotentResponse {
+            principal: who.key_id.clone(),
+            key: k.clone(),
+            status: 202,
+            body: text.clone(),
+        });
+        ctx.store.create_study(&new, idem.as_ref()).await?;
+        Ok::<_, Error>((new.id, text))
+    }
+    .await;
+    match outcome {
+        Ok((id, text)) => {
+            ctx.jobs.wake();
+            tracing::info!(study = %id, "capacity study queued");
+            Ok(accepted(&ctx, BASE, &id, text, false))
+        }
+        Err(e) => {
+            if let Some(key) = &key {
+                ctx.store.release_idempotency_key(&who.key_id, key).await?;
+            }
+            Err(e)
+        }
+    }
+}
+
+async fn find(ctx: &ApiContext, id: &str) -> Result<StudyRecord, Error> {
+    ctx.store
+        .get_study(id)
+        .await?
+        .ok_or_else(|| Error::not_found("id", format!("no capacity study with id {id:?}")))
+}
+
+async fn show(State(ctx): State<ApiContext>, Path(id): Path<String>) -> Result<Response, Error> {
+    let r = find(&ctx, &id).await?;
+    let resp = axum::Json(view(&r)).into_response();
+    Ok(with_retry_after(resp, &ctx, r.status()))
+}
+
+async fn cancel(
+    State(ctx): State<ApiContext>,
+    Extension(who): Extension<Principal>,
+    Path(id): Path<String>,
+) -> Result<Response, Error> {
+    let s = find(&ctx, &id).await?;
+    may_cancel(
+        &who,
+        s.created_by.as_deref(),
+        &format!("capacity study {id}"),
+    )?;
+    match ctx
+        .store
+        .cancel_study(&id, &timestamp(Utc::now()), &who.key_id)
+        .await?
+    {
+        StudyCancel::NotFound => Err(Error::not_found(
+            "id",
+            format!("no capacity study with id {id:?}"),
+        )),
+        StudyCancel::Cancelled(r) => Ok((StatusCode::OK, axum::Json(view(&r))).into_response()),
+        StudyCancel::Finished(r) => Err(Error::conflict(
+            "id",
+            format!(
+                "capacity study {id} already {}; nothing to cancel",
+                r.status
+            ),
+        )),
+    }
+}
+
+async fn list(State(ctx): State<ApiContext>, RawQuery(q): RawQuery) -> Result<Response, Error> {
+    let mut p = Params::parse(q.as_deref())?;
+    let statuses: Vec<&str> = Status::ALL.iter().map(|s| s.as_str()).collect();
+    let status = p.one_of("status", &statuses);
+    let bridge = p.str("bridge");
+    let limit = p.page_size();
+    let token = p.str("page_token");
+    p.finish()?;
+    let filters = format!("study|{status:?}|{bridge:?}");
+    let after: Option<Cursor> = decode_token(token, &filters)?;
+    let rows = ctx
+        .store
+        .list_studies(&StudyFilter {
+            status,
+            bridge,
+            after,
+            limit: limit + 1,
+        })
+        .await?;
+    let more = rows.len() as i64 > limit;
+    let shown = &rows[..rows.len().min(limit as usize)];
+    let next = more.then(|| shown.last()).flatten().map(|r| {
+        encode_token(
+            &Cursor {
+                t: r.created_at.clone(),
+                id: r.id.clone(),
+            },
+            &filters,
+        )
+    });
+    let items: Vec<View> = shown.iter().map(view).collect();
+    Ok(axum::Json(json!({"items": items, "next_page_token": next})).into_response())
+}
+
+/// The latest succeeded study's card for bridge `id` (a preset name or registered bridge id,
+/// as studies and permits name it).
+async fn card(State(ctx): State<ApiContext>, Path(id): Path<String>) -> Result<Response, Error> {
+    let r = ctx
+        .store
+        .latest_study_for_bridge(&id)
+        .await?
+        .ok_or_else(|| {
+            Error::not_found(
+                "id",
+                format!("no succeeded capacity study for bridge {id:?}; submit one to POST {BASE}"),
+            )
+        })?;
+    let result: Value = r
+        .result_json
+        .as_deref()
+        .and_then(|s| serde_json::from_str(s).ok())
+        .ok_or_else(|| Error::Internal(format!("study {} has no readable result", r.id)))?;
+    Ok(axum::Json(json!({
+        "bridge": id,
+        "study_id": r.id,
+        "finished_at": r.finished_at,
+        "request": serde_json::from_str::<Value>(&r.request_json).unwrap_or(Value::Null),
+        "card": result.get("card"),
+        "classes": result.get("classes"),
+    }))
+    .into_response())
+}
