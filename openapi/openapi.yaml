@@ -1119,7 +1119,7 @@ components:
         condition: {type: string, enum: [normal, caution, risk]}
         current_ms: {type: number}
         max_speed_kmh: {type: [number, 'null'], description: 'null: not permitted (see reason).'}
-        utilisation: {type: number, description: Governing freeboard utilisation at max_speed_kmh (not permitted: at the speed that failed).}
+        utilisation: {type: number, description: 'Governing freeboard utilisation at max_speed_kmh (not permitted: at the speed that failed).'}
         daf_deflection: {type: [number, 'null']}
         governing_case: {type: string}
         reason: {type: string}

@@ -140,12 +140,22 @@ fn the_module_import_graph_is_acyclic() {
         "the solver imports nothing from the request layer or above: {:?}",
         g["fem"]
     );
+    // Capacity studies sit on the planner, below the service.
+    assert!(
+        ["jobs", "store", "api"]
+            .iter()
+            .all(|m| !g["study"].contains(*m)),
+        "study imports the planner and below only: {:?}",
+        g["study"]
+    );
     // Data flows one way: the planner sits above validation, below the service.
     for (from, to) in [
         ("plan", "resolve"),
         ("resolve", "request"),
         ("jobs", "plan"),
         ("api", "jobs"),
+        ("study", "plan"),
+        ("jobs", "study"),
     ] {
         assert!(
             g[from].contains(to),
