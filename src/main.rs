@@ -728,7 +728,8 @@ fn card(a: CardArgs) -> ExitCode {
         study.lines.len(),
         a.workers
     );
-    match pontoon::jobs::study::run_local(&study, &lookup, a.workers, &cache) {
+    let progress = |done: usize, total: usize| eprint!("\r{done}/{total} lines done");
+    match pontoon::jobs::study::run_local(&study, &lookup, a.workers, &cache, &progress) {
         Ok(r) if a.json => {
             println!(
                 "{}",

@@ -46,9 +46,9 @@ fn hinged_card_properties_and_agreement_with_one_assessment() {
     let currents = study_of(r#""conditions": ["risk"], "currents_ms": [0, 1.5]"#);
     assert_eq!((conditions.lines.len(), currents.lines.len()), (4, 4));
     let cache = Cache::memory();
-    let r = pontoon::jobs::study::run_local(&conditions, &lookup, 2, &cache).unwrap();
+    let r = pontoon::jobs::study::run_local(&conditions, &lookup, 2, &cache, &|_, _| {}).unwrap();
     print!("{}", study::table(&r));
-    let rc = pontoon::jobs::study::run_local(&currents, &lookup, 2, &cache).unwrap();
+    let rc = pontoon::jobs::study::run_local(&currents, &lookup, 2, &cache, &|_, _| {}).unwrap();
     print!("{}", study::table(&rc));
 
     for c in [Condition::Normal, Condition::Risk] {
@@ -82,7 +82,7 @@ fn hinged_card_properties_and_agreement_with_one_assessment() {
         .chain(&rc.classes)
         .filter(|x| x.max_speed_kmh.is_some())
     {
-        assert!(x.utilisation <= 0.8, "{x:?}");
+        assert!(x.utilisation.is_some_and(|u| u <= 0.8), "{x:?}");
     }
 
     // The study's answer is one assessment's: re-plan and re-solve MLC70T under risk at its
@@ -104,12 +104,13 @@ fn hinged_card_properties_and_agreement_with_one_assessment() {
     let solved = pontoon::plan::execute(&plan, &Default::default()).unwrap();
     let summary = pontoon::plan::summarise(&plan, &solved);
     assert_eq!(summary.verdict, pontoon::fem::Verdict::Go);
-    assert_eq!(summary.freeboard_utilisation, x.utilisation);
+    assert_eq!(Some(summary.freeboard_utilisation), x.utilisation);
     assert_eq!(summary.governing_case.label, x.governing_case);
 
     // Repeating a study reuses every crossing: nothing is solved again.
     let (solved_once, _) = cache.counts();
-    let again = pontoon::jobs::study::run_local(&conditions, &lookup, 2, &cache).unwrap();
+    let again =
+        pontoon::jobs::study::run_local(&conditions, &lookup, 2, &cache, &|_, _| {}).unwrap();
     assert_eq!(cache.counts().0, solved_once, "a repeat solves nothing");
     assert_eq!(again.classes, r.classes);
 }

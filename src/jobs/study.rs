@@ -367,12 +367,14 @@ impl Worker {
 
 /// Run a whole study in this process on `workers` threads (`pontoon card`, the card
 /// benchmark): the same lines, assessments and cache as the service, each thread with its own
-/// prepared bridge, lines taken in order by whichever thread is free. Blocking.
+/// prepared bridge, lines taken in order by whichever thread is free; `line_done(done,
+/// total)` after each line. Blocking.
 pub fn run_local(
     study: &Study,
     lookup: &(dyn Fn(&str) -> Option<BridgeSpec> + Sync),
     workers: usize,
     cache: &Cache,
+    line_done: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<study::StudyResult, SolveError> {
     let start = std::time::Instant::now();
     let next = std::sync::atomic::AtomicUsize::new(0);
@@ -397,7 +399,11 @@ pub fn run_local(
                         })
                     });
                     match r {
-                        Ok(r) => results.lock().expect("results").push(r),
+                        Ok(r) => {
+                            let mut all = results.lock().expect("results");
+                            all.push(r);
+                            line_done(all.len(), study.lines.len());
+                        }
                         Err(e) => {
                             *failed.lock().expect("failed") = Some(e);
                             return;

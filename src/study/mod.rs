@@ -351,21 +351,37 @@ pub struct Assessed {
 
 /// Plan, solve (through `solve`) and summarise one assessment — `pontoon assess` and the job
 /// service do exactly this with the solver itself as `solve`.
+/// `Ok(Err(reason))`: the planner refused the request before solving (a class too wide for
+/// the condition's roadway, say) — the class is not permitted, for that reason.
 pub fn assess(
     request: &ScenarioRequest,
     lookup: &dyn Fn(&str) -> Option<BridgeSpec>,
     ctl: &Control,
     solve: &mut SolveCase<'_>,
-) -> Result<Assessed, SolveError> {
-    let p = plan::plan_with(request, lookup)
-        .map_err(|e| SolveError::Numerical(format!("the study's assessment does not plan: {e}")))?;
+) -> Result<Result<Assessed, String>, SolveError> {
+    let p = match plan::plan_with(request, lookup) {
+        Ok(p) => p,
+        Err(e) => return Ok(Err(e.to_string())),
+    };
     let solved = plan::execute_with(&p, ctl, solve)?;
-    Ok(Assessed {
+    Ok(Ok(Assessed {
         request: request.clone(),
         summary: plan::summarise(&p, &solved),
         explicit: p.request.clone(),
         bridge_length_m: p.requested().bridge.length_m,
-    })
+    }))
+}
+
+fn refused(speed_kmh: f64, spacing_m: Option<f64>, reason: String) -> Step {
+    Step {
+        speed_kmh,
+        spacing_m,
+        go: false,
+        utilisation: None,
+        daf_deflection: None,
+        governing_case: String::new(),
+        reason: format!("refused before solving: {reason}"),
+    }
 }
 
 /// A GO assessment a study issues a permit for.
@@ -392,7 +408,7 @@ fn step_of(a: &Assessed, speed_kmh: f64, spacing_m: Option<f64>) -> Step {
         speed_kmh,
         spacing_m,
         go: s.verdict == Verdict::Go,
-        utilisation: s.freeboard_utilisation,
+        utilisation: Some(s.freeboard_utilisation).filter(|u| u.is_finite()),
         daf_deflection: s.daf_deflection,
         governing_case: s.governing_case.label.clone(),
         reason: s.verdict_reason.clone(),
@@ -422,15 +438,20 @@ fn permit_of(a: &Assessed, condition: Condition) -> Option<StudyPermit> {
 pub fn run_line(
     study: &Study,
     line: &Line,
-    assess: &mut dyn FnMut(&ScenarioRequest) -> Result<Assessed, SolveError>,
+    assess: &mut dyn FnMut(&ScenarioRequest) -> Result<Result<Assessed, String>, SolveError>,
 ) -> Result<LineResult, SolveError> {
     let mut steps = Vec::new();
     let mut top: Option<Assessed> = None;
     while let Some(v) = rule::next_speed(&line.speeds_kmh, &steps) {
-        let a = assess(&study.request(line, v))?;
-        steps.push(step_of(&a, v, None));
-        if a.summary.verdict == Verdict::Go {
-            top = Some(a);
+        match assess(&study.request(line, v))? {
+            Ok(a) => {
+                steps.push(step_of(&a, v, None));
+                if a.summary.verdict == Verdict::Go {
+                    top = Some(a);
+                }
+            }
+            // A refusal ends the line like a NO-GO: nothing above it is permitted.
+            Err(why) => steps.push(refused(v, None, why)),
         }
     }
     let mut permits = Vec::new();
@@ -441,9 +462,13 @@ pub fn run_line(
         if line.condition == Condition::Normal {
             let mut convoys = Vec::new();
             while let Some(s) = rule::next_spacing(&study.spacings_m, v, &steps) {
-                let c = assess(&convoy_request(&a.explicit, a.bridge_length_m, s))?;
-                steps.push(step_of(&c, v, Some(s)));
-                convoys.push(c);
+                match assess(&convoy_request(&a.explicit, a.bridge_length_m, s))? {
+                    Ok(c) => {
+                        steps.push(step_of(&c, v, Some(s)));
+                        convoys.push(c);
+                    }
+                    Err(why) => steps.push(refused(v, Some(s), why)),
+                }
             }
             permits.extend(convoys.iter().filter_map(|c| permit_of(c, line.condition)));
         }
@@ -465,8 +490,9 @@ pub struct ClassResult {
     pub current_ms: f64,
     /// `null`: not permitted (even the slowest speed fails; see `reason`).
     pub max_speed_kmh: Option<f64>,
-    /// Governing utilisation at `max_speed_kmh` (not permitted: at the speed that failed).
-    pub utilisation: f64,
+    /// Governing utilisation at `max_speed_kmh` (not permitted: at the speed that failed;
+    /// `null` when the class was refused before solving).
+    pub utilisation: Option<f64>,
     pub daf_deflection: Option<f64>,
     pub governing_case: String,
     pub reason: String,
@@ -539,6 +565,9 @@ pub fn class_result(study: &Study, line: &Line, r: &LineResult) -> ClassResult {
                 format!("{} condition's", line.condition.as_str())
             }
         ),
+        (None, Some(n)) if n.utilisation.is_none() && n.governing_case.is_empty() => {
+            format!("not permitted: {}", n.reason)
+        }
         (None, Some(n)) => format!(
             "not permitted: NO-GO at the slowest grid speed {} km/h: {}",
             n.speed_kmh, n.reason
@@ -584,12 +613,12 @@ pub fn class_result(study: &Study, line: &Line, r: &LineResult) -> ClassResult {
         condition: line.condition,
         current_ms: line.current_ms,
         max_speed_kmh,
-        utilisation: at.map_or(f64::NAN, |s| s.utilisation),
+        utilisation: at.and_then(|s| s.utilisation),
         daf_deflection: at.and_then(|s| s.daf_deflection),
         governing_case: at.map_or_else(String::new, |s| s.governing_case.clone()),
         reason,
         nogo_speed_kmh: nogo.map(|n| n.speed_kmh),
-        nogo_utilisation: nogo.map(|n| n.utilisation),
+        nogo_utilisation: nogo.and_then(|n| n.utilisation),
         min_spacing_m,
         vehicles_per_hour,
         assessments: r.steps.len(),
@@ -700,6 +729,11 @@ pub fn admit(
                 .work_units;
             Ok(p)
         };
+    // A line whose class the condition refuses (too wide for the roadway, say) is reported
+    // "not permitted" with the reason, not refused as a study, as long as some line plans:
+    // a study every line of which is refused has a bridge or analysis at fault.
+    let mut first_refusal: Option<ValidationErrors> = None;
+    let mut planned = 0usize;
     for line in &study.lines {
         let top = *line.speeds_kmh.last().expect("a grid has its cap");
         let what = format!(
@@ -712,7 +746,13 @@ pub fn admit(
                 String::new()
             }
         );
-        let p = check(&study.request(line, top), line.speeds_kmh.len(), &what)?;
+        let req = study.request(line, top);
+        if let Err(e) = plan::plan_with(&req, lookup) {
+            first_refusal.get_or_insert(prefix(e, &what));
+            continue;
+        }
+        planned += 1;
+        let p = check(&req, line.speeds_kmh.len(), &what)?;
         let l = *length.get_or_insert(p.requested().bridge.length_m);
         if line.condition == Condition::Normal
             && let Some(&s) = study.spacings_m.first()
@@ -723,6 +763,11 @@ pub fn admit(
                 &format!("{what}, convoy at {s} m"),
             )?;
         }
+    }
+    if planned == 0
+        && let Some(e) = first_refusal
+    {
+        return Err(e);
     }
     if work > limits::MAX_WORK_UNITS_PER_STUDY {
         return Err(ValidationErrors::single(
@@ -783,12 +828,12 @@ pub fn table(r: &StudyResult) -> String {
     ));
     for c in &r.classes {
         out.push_str(&format!(
-            "{:<8} {:<8} {:>7} {:>14} {:>6.3} {:>11} {:>8}\n",
+            "{:<8} {:<8} {:>7} {:>14} {:>6} {:>11} {:>8}\n",
             c.vehicle_class,
             c.condition.as_str(),
             c.current_ms,
             speed(c.max_speed_kmh),
-            c.utilisation,
+            c.utilisation.map_or("-".to_string(), |u| format!("{u:.3}")),
             c.min_spacing_m
                 .map_or("-".to_string(), |s| format!("{s} m")),
             c.vehicles_per_hour

@@ -16,8 +16,10 @@ pub struct Step {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub spacing_m: Option<f64>,
     pub go: bool,
-    /// The governing freeboard utilisation of the assessment (the planner's).
-    pub utilisation: f64,
+    /// The governing freeboard utilisation of the assessment (the planner's); `None` when the
+    /// assessment was refused before solving (the class may not cross under the condition) or
+    /// the value is not finite.
+    pub utilisation: Option<f64>,
     pub daf_deflection: Option<f64>,
     /// Label of the planner's governing case.
     pub governing_case: String,
@@ -131,7 +133,7 @@ mod tests {
             speed_kmh: v,
             spacing_m: None,
             go,
-            utilisation: if go { 0.5 } else { 1.2 },
+            utilisation: Some(if go { 0.5 } else { 1.2 }),
             daf_deflection: None,
             governing_case: "requested".into(),
             reason: String::new(),
