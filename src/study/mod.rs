@@ -384,6 +384,10 @@ fn refused(speed_kmh: f64, spacing_m: Option<f64>, reason: String) -> Step {
     }
 }
 
+/// One assessment as [`run_line`] calls it: normally [`assess`] with the caller's solve.
+pub type AssessFn<'a> =
+    dyn FnMut(&ScenarioRequest) -> Result<Result<Assessed, String>, SolveError> + 'a;
+
 /// A GO assessment a study issues a permit for.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct StudyPermit {
@@ -438,7 +442,7 @@ fn permit_of(a: &Assessed, condition: Condition) -> Option<StudyPermit> {
 pub fn run_line(
     study: &Study,
     line: &Line,
-    assess: &mut dyn FnMut(&ScenarioRequest) -> Result<Result<Assessed, String>, SolveError>,
+    assess: &mut AssessFn<'_>,
 ) -> Result<LineResult, SolveError> {
     let mut steps = Vec::new();
     let mut top: Option<Assessed> = None;
@@ -887,6 +891,32 @@ mod tests {
         assert_eq!(r.speed_kmh, Some(7.5));
         assert_eq!(r.condition, Some(Condition::Normal));
         assert!(r.current.is_none());
+    }
+
+    /// MLC 120 tracked is 4.27 m wide, wider than the SRB's 4.09 m roadway (catalogue and
+    /// conditions), so `normal` refuses it before anything is solved: the study is admitted
+    /// and reports it "not permitted" with the reason; a study of it alone is refused.
+    #[test]
+    fn a_class_refused_by_the_condition_is_not_permitted() {
+        let lookup = |n: &str| crate::presets::bridge(n);
+        let s = study(
+            r#", "vehicle_classes": ["MLC120T", "MLC30T"], "conditions": ["normal"], "max_speed_kmh": 5"#,
+        );
+        assert!(admit(&s, &lookup).is_ok());
+        let alone = study(r#", "vehicle_classes": ["MLC120T"], "conditions": ["normal"]"#);
+        assert!(admit(&alone, &lookup).is_err());
+        let line = &s.lines[0];
+        let r = run_line(&s, line, &mut |req| {
+            assess(req, &lookup, &Control::default(), &mut |_, _| {
+                panic!("a refused class is not solved")
+            })
+        })
+        .unwrap();
+        assert_eq!(r.steps.len(), 1, "the line stops at its refusal");
+        let c = class_result(&s, line, &r);
+        assert_eq!((c.max_speed_kmh, c.utilisation), (None, None));
+        assert!(c.reason.contains("wider than"), "{}", c.reason);
+        assert!(r.permits.is_empty());
     }
 
     #[test]
