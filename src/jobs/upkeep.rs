@@ -92,6 +92,23 @@ pub async fn expire_results(
     Ok(n)
 }
 
+/// The outcome cache keeps crossings for as long as results are kept (`retention`).
+pub async fn expire_outcomes(
+    store: &dyn Store,
+    now: DateTime<Utc>,
+    retention: Duration,
+) -> StoreResult<u64> {
+    let before = timestamp(now - chrono::Duration::from_std(retention).unwrap_or_default());
+    let n = store.purge_outcomes(&before).await?;
+    if n > 0 {
+        info!(
+            outcomes = n,
+            "forgot cached outcomes past the result retention"
+        );
+    }
+    Ok(n)
+}
+
 /// All steps, in order.
 pub async fn run_all(
     store: &dyn Store,
@@ -99,7 +116,7 @@ pub async fn run_all(
     idempotency_ttl: Duration,
     result_retention: Duration,
 ) {
-    let steps: [(&str, StoreResult<u64>); 6] = [
+    let steps: [(&str, StoreResult<u64>); 7] = [
         ("cancel_abandoned", cancel_abandoned(store, now).await),
         ("fail_exhausted", fail_exhausted(store, now).await),
         ("requeue_expired", requeue_expired(store, now).await),
@@ -114,6 +131,10 @@ pub async fn run_all(
         (
             "expire_results",
             expire_results(store, now, result_retention).await,
+        ),
+        (
+            "expire_outcomes",
+            expire_outcomes(store, now, result_retention).await,
         ),
     ];
     for (name, r) in steps {

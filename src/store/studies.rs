@@ -94,6 +94,9 @@ pub trait StudyStore: Send + Sync + 'static {
     async fn get_outcome(&self, key: &str) -> StoreResult<Option<String>>;
     /// Insert (a second insert of one key keeps the first: both are the same outcome).
     async fn put_outcome(&self, key: &str, outcome_json: &str, now: &str) -> StoreResult<()>;
+    /// Upkeep: forget outcomes stored before `before` (the cache is bounded by the result
+    /// retention; a forgotten crossing is solved again when next needed).
+    async fn purge_outcomes(&self, before: &str) -> StoreResult<u64>;
 
     // --- submission and reads ------------------------------------------------------------
     /// The study, its `line_count` queued lines, its audit row and idempotency record, in one

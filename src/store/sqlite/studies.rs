@@ -34,6 +34,14 @@ impl StudyStore for SqliteStore {
         Ok(())
     }
 
+    async fn purge_outcomes(&self, before: &str) -> StoreResult<u64> {
+        let r = sqlx::query("DELETE FROM outcome_cache WHERE created_at < ?")
+            .bind(before)
+            .execute(&self.writer)
+            .await?;
+        Ok(r.rows_affected())
+    }
+
     async fn create_study(
         &self,
         s: &NewStudy,
