@@ -21,6 +21,7 @@
 //! - [`scenario`]: re-exports of the former module, for tools and tests.
 //! - [`report`]: HTML pages (assessment report, printable permit, crossing card) with SVG plots.
 //! - [`validate`]: the validation report against thesis Chapter 4 (`pontoon validate`).
+//! - [`study`]: capacity studies — the crossing card on top of the planner (pure).
 //! - [`limits`]: every limit on the work one request can cause; [`cost`]: a job's cost estimate.
 //!
 //! Data flows one way: request JSON → [`request::ScenarioRequest`] → [`resolve`] →
@@ -46,4 +47,5 @@ pub mod resolve;
 pub mod scenario;
 pub mod signing;
 pub mod store;
+pub mod study;
 pub mod validate;

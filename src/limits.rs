@@ -48,6 +48,27 @@ pub const MAX_CONTACT_PASSES: usize = 8;
 /// Axle separations one crossing reports (`axle_separations`); beyond it the list is marked
 /// truncated, the verdict still counts every one.
 pub const MAX_AXLE_SEPARATIONS_REPORTED: usize = 200;
+/// Capacity studies (`study`): catalogue classes one study names.
+pub const MAX_STUDY_CLASSES: usize = 64;
+/// Current velocities one study names.
+pub const MAX_STUDY_CURRENTS: usize = 4;
+/// Highest current velocity of a study [m/s] (the assessments' own `current.velocity_ms` limit).
+pub const MAX_STUDY_CURRENT_MS: f64 = 5.0;
+/// Convoy spacings one study names.
+pub const MAX_STUDY_SPACINGS: usize = 12;
+/// Range of a convoy spacing [m].
+pub const MIN_STUDY_SPACING_M: f64 = 1.0;
+pub const MAX_STUDY_SPACING_M: f64 = 1000.0;
+/// Range of a study's speed step [km/h].
+pub const MIN_STUDY_SPEED_STEP_KMH: f64 = 0.5;
+pub const MAX_STUDY_SPEED_STEP_KMH: f64 = 10.0;
+/// Class × condition × current lines of one study (the whole catalogue × 3 conditions × 4
+/// currents is 384).
+pub const MAX_STUDY_LINES: usize = 400;
+/// Assessments one study can make (every line's grid speeds and its convoy spacings).
+pub const MAX_STUDY_ASSESSMENTS: usize = 20_000;
+/// Work units of one study (`study::admit`'s bound): about 40 times the per-job limit.
+pub const MAX_WORK_UNITS_PER_STUDY: f64 = 2.0e12;
 
 /// Default per-job wall-time limit (`PONTOON_JOB_TIMEOUT`).
 pub const DEFAULT_JOB_TIMEOUT_S: u64 = 3600;
