@@ -318,11 +318,32 @@ paths:
               schema: {$ref: '#/components/schemas/Study'}
         '404': {$ref: '#/components/responses/Problem'}
         '409': {$ref: '#/components/responses/Problem'}
+  /v1/capacity-studies/{id}/report:
+    get:
+      tags: [studies]
+      operationId: getCapacityStudyReport
+      summary: The crossing card of a succeeded study as one self-contained HTML page
+      description: |
+        Per condition and current the heaviest tracked and wheeled class permitted, then each
+        class's permitted speed, utilisation, DAF and convoy spacing, with inline SVG plots
+        (no scripts, nothing fetched). `GET /v1/bridges/{id}/card` with `Accept: text/html`
+        returns the same page for the bridge's latest study.
+      parameters: [{$ref: '#/components/parameters/id'}]
+      responses:
+        '401': {$ref: '#/components/responses/Unauthenticated'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '429': {$ref: '#/components/responses/RateLimited'}
+        '200':
+          description: The page.
+          content:
+            text/html:
+              schema: {type: string}
+        '404': {$ref: '#/components/responses/Problem'}
   /v1/bridges/{id}/card:
     get:
       tags: [studies]
       operationId: getBridgeCard
-      summary: The latest succeeded capacity study's card for a bridge
+      summary: The latest succeeded capacity study's card for a bridge (`Accept text/html` → its page)
       parameters: [{$ref: '#/components/parameters/id'}]
       responses:
         '401': {$ref: '#/components/responses/Unauthenticated'}
@@ -341,6 +362,8 @@ paths:
                   request: {$ref: '#/components/schemas/StudyRequest'}
                   card: {type: array, items: {$ref: '#/components/schemas/CardEntry'}}
                   classes: {type: array, items: {$ref: '#/components/schemas/StudyClass'}}
+            text/html:
+              schema: {type: string}
         '404': {$ref: '#/components/responses/Problem'}
   /v1/bridges:
     get:

@@ -386,3 +386,63 @@ fn a_lifted_hull_is_shaded_and_stated() {
         html.contains("data-verdict=\"NO-GO\"") == (summary.verdict == pontoon::fem::Verdict::NoGo)
     );
 }
+
+/// The crossing card of a real (small) capacity study, rendered in the browser: MLC 30T under
+/// `risk` on the hinged 84 m bridge (2.5 km/h and the 4.8 km/h cap). What the page shows is
+/// what the study's JSON says: the heaviest tracked class and its permitted speed, and the
+/// same page again from `GET /v1/bridges/{id}/card` with a browser's Accept header.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_crossing_card_page_renders_in_a_headless_browser() {
+    let Some(bin) = chromium() else { return };
+    let s = start(2).await;
+    let body = serde_json::json!({"bridge": "ribbon-84-hinged-steel",
+        "vehicle_classes": ["MLC30T"], "conditions": ["risk"]});
+    let (st, v, _) = s.post("/v1/capacity-studies", &body).await;
+    assert_eq!(st, 202, "{v}");
+    let id = v["id"].as_str().unwrap().to_string();
+    let t0 = std::time::Instant::now();
+    let done = loop {
+        let (_, v, _) = s.get(&format!("/v1/capacity-studies/{id}")).await;
+        if ["succeeded", "failed", "cancelled"].contains(&v["status"].as_str().unwrap()) {
+            break v;
+        }
+        assert!(t0.elapsed() < Duration::from_secs(300), "{v}");
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    };
+    assert_eq!(done["status"], "succeeded", "{done}");
+    let href = done["links"]["report"].as_str().expect("links.report");
+    assert_eq!(href, format!("/v1/capacity-studies/{id}/report"));
+    let fetch = |path: String, accept: &'static str| {
+        let r = s.client.get(s.url(&path)).header("accept", accept).send();
+        async move { r.await.unwrap().text().await.unwrap() }
+    };
+    let page = fetch(href.to_string(), "text/html").await;
+    let negotiated = fetch(
+        "/v1/bridges/ribbon-84-hinged-steel/card".into(),
+        "text/html,application/xhtml+xml,*/*;q=0.8",
+    )
+    .await;
+    assert_eq!(
+        page, negotiated,
+        "the bridge's card is its latest study's page"
+    );
+
+    let file = artefacts().join("card.html");
+    std::fs::write(&file, &page).unwrap();
+    let dom = render(&bin, &file, "card");
+    assert!(parse_svgs(&dom) >= 1, "the card's plot");
+    let card = &done["result"]["card"][0];
+    let expected = match card["heaviest_tracked"].as_object() {
+        Some(t) => format!(
+            "{} at up to {:.1} km/h",
+            t["vehicle_class"].as_str().unwrap(),
+            t["max_speed_kmh"].as_f64().unwrap()
+        ),
+        None => "none permitted".into(),
+    };
+    assert!(dom.contains(&expected), "{expected}");
+    let class = &done["result"]["classes"][0];
+    if let Some(u) = class["utilisation"].as_f64() {
+        assert!(dom.contains(&format!("{u:.4}")), "utilisation {u:.4}");
+    }
+}

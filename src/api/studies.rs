@@ -33,6 +33,7 @@ pub fn routes() -> Routes {
         .add("GET", BASE, get(list))
         .add("GET", "/v1/capacity-studies/{id}", get(show))
         .add("POST", "/v1/capacity-studies/{id}/cancel", post(cancel))
+        .add("GET", "/v1/capacity-studies/{id}/report", get(report))
         .add("GET", "/v1/bridges/{id}/card", get(card))
 }
 
@@ -43,6 +44,9 @@ struct Links {
     #[serde(skip_serializing_if = "Option::is_none")]
     cancel: Option<String>,
     card: String,
+    /// The card as a page (once succeeded).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    report: Option<String>,
 }
 
 /// A study as the API shows it.
@@ -101,6 +105,7 @@ fn view(r: &StudyRecord) -> View {
         links: Links {
             cancel: (!r.status().is_terminal()).then(|| format!("{base}/cancel")),
             card: format!("/v1/bridges/{}/card", r.bridge_key),
+            report: (r.status() == Status::Succeeded).then(|| format!("{base}/report")),
             this: base,
         },
     }
@@ -271,7 +276,11 @@ async fn list(State(ctx): State<ApiContext>, RawQuery(q): RawQuery) -> Result<Re
 
 /// The latest succeeded study's card for bridge `id` (a preset name or registered bridge id,
 /// as studies and permits name it).
-async fn card(State(ctx): State<ApiContext>, Path(id): Path<String>) -> Result<Response, Error> {
+async fn card(
+    State(ctx): State<ApiContext>,
+    Path(id): Path<String>,
+    headers: HeaderMap,
+) -> Result<Response, Error> {
     let r = ctx
         .store
         .latest_study_for_bridge(&id)
@@ -282,6 +291,9 @@ async fn card(State(ctx): State<ApiContext>, Path(id): Path<String>) -> Result<R
                 format!("no succeeded capacity study for bridge {id:?}; submit one to POST {BASE}"),
             )
         })?;
+    if super::html::wants_html(&headers) {
+        return card_page(&r);
+    }
     let result: Value = r
         .result_json
         .as_deref()
@@ -296,4 +308,32 @@ async fn card(State(ctx): State<ApiContext>, Path(id): Path<String>) -> Result<R
         "classes": result.get("classes"),
     }))
     .into_response())
+}
+
+/// The crossing card of a succeeded study as one self-contained page.
+async fn report(State(ctx): State<ApiContext>, Path(id): Path<String>) -> Result<Response, Error> {
+    let r = find(&ctx, &id).await?;
+    if r.status() != Status::Succeeded {
+        return Err(Error::not_found(
+            "id",
+            format!(
+                "study {id} has not succeeded (status {}); its card page exists once it has",
+                r.status
+            ),
+        ));
+    }
+    card_page(&r)
+}
+
+fn card_page(r: &StudyRecord) -> Result<Response, Error> {
+    let result: crate::study::StudyResult = r
+        .result_json
+        .as_deref()
+        .and_then(|s| serde_json::from_str(s).ok())
+        .ok_or_else(|| Error::Internal(format!("study {} has no readable result", r.id)))?;
+    Ok(super::html::page(crate::report::card::render(
+        &r.id,
+        &r.bridge_key,
+        &result,
+    )))
 }

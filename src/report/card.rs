@@ -3,82 +3,19 @@
 //! permitted speed, governing utilisation, DAF and convoy spacing, and the permitted speed of
 //! each class against its weight order as a plot.
 //!
-//! Read from the study result's JSON contract (issue 11: `classes[…]`, `card[…]`), with its
-//! own types so the page does not depend on how the study is computed; fields the contract
-//! leaves out read as absent.
+//! Rendered from the study's own result type (the issue-11 contract: `classes[…]`, `card[…]`),
+//! the one definition of those names.
 
 use std::fmt::Write;
-
-use serde::Deserialize;
 
 use super::html::{esc, figure, num, page, table};
 use super::plot::{Chart, Series, line_chart};
 
-/// One class × condition × current of a study.
-#[derive(Debug, Clone, Deserialize)]
-pub struct ClassResult {
-    pub vehicle_class: String,
-    pub condition: String,
-    #[serde(default)]
-    pub current_ms: f64,
-    /// `None`: not permitted at any speed.
-    #[serde(default)]
-    pub max_speed_kmh: Option<f64>,
-    #[serde(default)]
-    pub utilisation: Option<f64>,
-    #[serde(default)]
-    pub daf_deflection: Option<f64>,
-    #[serde(default)]
-    pub governing_case: Option<String>,
-    #[serde(default)]
-    pub reason: Option<String>,
-    #[serde(default)]
-    pub min_spacing_m: Option<f64>,
-    #[serde(default)]
-    pub vehicles_per_hour: Option<f64>,
-}
+pub use crate::study::{CardClass, CardEntry, ClassResult, StudyResult};
 
-#[derive(Debug, Clone, Deserialize)]
-pub struct Heaviest {
-    pub vehicle_class: String,
-    #[serde(default)]
-    pub max_speed_kmh: Option<f64>,
-}
-
-/// One line of the card.
-#[derive(Debug, Clone, Deserialize)]
-pub struct CardLine {
-    pub condition: String,
-    #[serde(default)]
-    pub current_ms: f64,
-    #[serde(default)]
-    pub heaviest_tracked: Option<Heaviest>,
-    #[serde(default)]
-    pub heaviest_wheeled: Option<Heaviest>,
-}
-
-/// A finished study's `result`.
-#[derive(Debug, Clone, Deserialize)]
-pub struct StudyResult {
-    #[serde(default)]
-    pub classes: Vec<ClassResult>,
-    #[serde(default)]
-    pub card: Vec<CardLine>,
-    #[serde(default)]
-    pub cases_solved: Option<u64>,
-    #[serde(default)]
-    pub cases_reused: Option<u64>,
-    #[serde(default)]
-    pub wall_s: Option<f64>,
-}
-
-fn heaviest(h: &Option<Heaviest>) -> String {
+fn heaviest(h: &Option<CardClass>) -> String {
     match h {
-        Some(h) => format!(
-            "{} at up to {} km/h",
-            h.vehicle_class,
-            num(h.max_speed_kmh, 1)
-        ),
+        Some(h) => format!("{} at up to {:.1} km/h", h.vehicle_class, h.max_speed_kmh),
         None => "none permitted".into(),
     }
 }
@@ -100,7 +37,7 @@ pub fn render(id: &str, bridge: &str, r: &StudyResult) -> String {
             (
                 false,
                 vec![
-                    c.condition.clone(),
+                    c.condition.as_str().to_string(),
                     format!("{:.2}", c.current_ms),
                     heaviest(&c.heaviest_tracked),
                     heaviest(&c.heaviest_wheeled),
@@ -118,9 +55,9 @@ pub fn render(id: &str, bridge: &str, r: &StudyResult) -> String {
         &rows,
     ));
     // Conditions and currents in the order the card lists them.
-    let mut groups: Vec<(String, f64)> = Vec::new();
+    let mut groups: Vec<(crate::conditions::Condition, f64)> = Vec::new();
     for c in &r.classes {
-        let key = (c.condition.clone(), c.current_ms);
+        let key = (c.condition, c.current_ms);
         if !groups.contains(&key) {
             groups.push(key);
         }
@@ -134,7 +71,7 @@ pub fn render(id: &str, bridge: &str, r: &StudyResult) -> String {
         let _ = write!(
             body,
             "<h2>{} crossing, current {current:.2} m/s</h2>",
-            esc(cond)
+            esc(cond.as_str())
         );
         let rows: Vec<(bool, Vec<String>)> = these
             .iter()
@@ -149,8 +86,8 @@ pub fn render(id: &str, bridge: &str, r: &StudyResult) -> String {
                         num(c.daf_deflection, 3),
                         num(c.min_spacing_m, 1),
                         num(c.vehicles_per_hour, 0),
-                        c.governing_case.clone().unwrap_or_default(),
-                        c.reason.clone().unwrap_or_default(),
+                        c.governing_case.clone(),
+                        c.reason.clone(),
                     ],
                 )
             })
@@ -172,7 +109,10 @@ pub fn render(id: &str, bridge: &str, r: &StudyResult) -> String {
         // plot what exists, permitted speed and utilisation against the class order.
         let idx: Vec<f64> = (1..=these.len()).map(|i| i as f64).collect();
         let chart = Chart {
-            title: format!("{cond}, {current:.2} m/s: permitted speed by class"),
+            title: format!(
+                "{}, {current:.2} m/s: permitted speed by class",
+                cond.as_str()
+            ),
             x_label: "class, in the study's order".into(),
             y_label: "km/h · utilisation × 100".into(),
             series: vec![
@@ -209,9 +149,9 @@ pub fn render(id: &str, bridge: &str, r: &StudyResult) -> String {
     let _ = write!(
         body,
         "<p class=\"muted\">{} crossings solved, {} reused, {} s.</p>",
-        r.cases_solved.map_or("–".into(), |v| v.to_string()),
-        r.cases_reused.map_or("–".into(), |v| v.to_string()),
-        num(r.wall_s, 1)
+        r.cases_solved,
+        r.cases_reused,
+        num(Some(r.wall_s), 1)
     );
     page(&format!("Crossing card {bridge}"), "card", "", &body)
 }
@@ -225,17 +165,19 @@ mod tests {
         // The contract's field names, as issue 11 fixes them.
         let v = serde_json::json!({
             "classes": [
-                {"vehicle_class": "MLC40T", "condition": "normal", "current_ms": 0.0,
-                 "max_speed_kmh": 20.0, "utilisation": 0.61, "daf_deflection": 1.12,
+                {"vehicle_class": "MLC40T", "kind": "tracked", "mlc": 40,
+                 "condition": "normal", "current_ms": 0.0, "max_speed_kmh": 20.0,
+                 "nogo_speed_kmh": 22.5, "nogo_utilisation": 0.81, "assessments": 9, "utilisation": 0.61, "daf_deflection": 1.12,
                  "governing_case": "speed 20 km/h", "reason": "GO", "min_spacing_m": 30.5,
                  "vehicles_per_hour": 120.0},
-                {"vehicle_class": "MLC70T", "condition": "normal", "current_ms": 0.0,
-                 "max_speed_kmh": null, "utilisation": 0.93, "daf_deflection": null,
+                {"vehicle_class": "MLC70T", "kind": "tracked", "mlc": 70,
+                 "condition": "normal", "current_ms": 0.0, "max_speed_kmh": null,
+                 "nogo_speed_kmh": 2.5, "nogo_utilisation": 0.93, "assessments": 1, "utilisation": 0.93, "daf_deflection": null,
                  "governing_case": "speed 5 km/h", "reason": "freeboard", "min_spacing_m": null,
                  "vehicles_per_hour": null}
             ],
             "card": [{"condition": "normal", "current_ms": 0.0,
-                      "heaviest_tracked": {"vehicle_class": "MLC40T", "max_speed_kmh": 20.0},
+                      "heaviest_tracked": {"vehicle_class": "MLC40T", "mlc": 40, "max_speed_kmh": 20.0},
                       "heaviest_wheeled": null}],
             "cases_solved": 40, "cases_reused": 2, "wall_s": 3.5
         });
