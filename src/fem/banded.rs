@@ -436,15 +436,15 @@ impl BandedCholesky {
         for k in 0..b {
             pend[k] = if k < n { x[k] } else { 0.0 };
         }
-        for i in 0..n {
-            let col: &[f64; W] = self.fwd[i * W..(i + 1) * W].try_into().expect("column");
-            let c = pend[0];
-            x[i] = c * self.dinv[i];
-            for k in 1..b {
-                pend[k - 1] = pend[k] - col[k] * c;
-            }
-            let next = if i + b < n { x[i + b] } else { 0.0 };
-            pend[b - 1] = next - col[b] * c;
+        // The rows whose window reaches past the end read zeros; they run in a second loop so
+        // the main one has no branch.
+        let head = n.saturating_sub(b);
+        for i in 0..head {
+            let next = x[i + b];
+            self.fwd_row(i, next, &mut pend, x);
+        }
+        for i in head..n {
+            self.fwd_row(i, 0.0, &mut pend, x);
         }
         // Backward: Lᵀ x = y. pend[k − 1] is the running value of L[i−k][i−k]·x[i−k]'s
         // right-hand side (k = 1..=b) and `cur` that of row i.
@@ -452,18 +452,52 @@ impl BandedCholesky {
             pend[k - 1] = if n > k { x[n - 1 - k] } else { 0.0 };
         }
         let mut cur = x[n - 1];
-        for i in (0..n).rev() {
-            let row: &[f64; W] = self.bwd[i * W..(i + 1) * W].try_into().expect("band row");
-            x[i] = cur * self.dinv[i];
-            for k in 1..W {
-                pend[k - 1] -= row[k] * cur;
-            }
-            cur = pend[0];
-            for k in 0..b - 1 {
-                pend[k] = pend[k + 1];
-            }
-            pend[b - 1] = if i > b { x[i - 1 - b] } else { 0.0 };
+        let tail = n.min(b + 1);
+        for i in (tail..n).rev() {
+            let next = x[i - 1 - b];
+            cur = self.bwd_row(i, cur, next, &mut pend, x);
         }
+        for i in (0..tail).rev() {
+            cur = self.bwd_row(i, cur, 0.0, &mut pend, x);
+        }
+    }
+
+    /// Row i of the forward pass of [`Self::solve_w`]; `next` is row i+b's right-hand side.
+    #[inline(always)]
+    fn fwd_row<const W: usize>(&self, i: usize, next: f64, pend: &mut [f64; W], x: &mut [f64]) {
+        let b = W - 1;
+        let col: &[f64; W] = self.fwd[i * W..(i + 1) * W].try_into().expect("column");
+        let c = pend[0];
+        x[i] = c * self.dinv[i];
+        for k in 1..b {
+            pend[k - 1] = pend[k] - col[k] * c;
+        }
+        pend[b - 1] = next - col[b] * c;
+    }
+
+    /// Row i of the backward pass of [`Self::solve_w`]; `next` is row i−1−b's right-hand
+    /// side. Returns the running value of row i−1.
+    #[inline(always)]
+    fn bwd_row<const W: usize>(
+        &self,
+        i: usize,
+        cur: f64,
+        next: f64,
+        pend: &mut [f64; W],
+        x: &mut [f64],
+    ) -> f64 {
+        let b = W - 1;
+        let row: &[f64; W] = self.bwd[i * W..(i + 1) * W].try_into().expect("band row");
+        x[i] = cur * self.dinv[i];
+        for k in 1..W {
+            pend[k - 1] -= row[k] * cur;
+        }
+        let cur = pend[0];
+        for k in 0..b - 1 {
+            pend[k] = pend[k + 1];
+        }
+        pend[b - 1] = next;
+        cur
     }
 }
 
