@@ -394,9 +394,22 @@ impl BandedCholesky {
     pub fn solve_in_place(&self, x: &mut [f64]) {
         assert_eq!(x.len(), self.n);
         match self.bw {
-            1 => self.solve_w::<2>(x),
-            3 => self.solve_w::<4>(x),
-            5 => self.solve_w::<6>(x),
+            1 => self.solve_w::<2>(0, x),
+            3 => self.solve_w::<4>(0, x),
+            5 => self.solve_w::<6>(0, x),
+            _ => self.solve_generic(x),
+        }
+    }
+
+    /// Solve A x = b in place for a b whose entries before `first` are zero: the forward pass
+    /// starts at row `first` (the rows before it would only produce those zeros again).
+    pub fn solve_from(&self, first: usize, x: &mut [f64]) {
+        assert_eq!(x.len(), self.n);
+        debug_assert!(x[..first.min(self.n)].iter().all(|&v| v == 0.0));
+        match self.bw {
+            1 => self.solve_w::<2>(first, x),
+            3 => self.solve_w::<4>(first, x),
+            5 => self.solve_w::<6>(first, x),
             _ => self.solve_generic(x),
         }
     }
@@ -424,26 +437,28 @@ impl BandedCholesky {
     /// pending right-hand sides of the next W−1 rows carried in registers: each row costs one
     /// multiply–subtract on the critical path (the factor's columns are pre-divided by their
     /// pivot, `fwd`/`bwd`), instead of a W−1-term dot product followed by the division.
-    fn solve_w<const W: usize>(&self, x: &mut [f64]) {
+    #[inline(always)]
+    fn solve_w<const W: usize>(&self, first: usize, x: &mut [f64]) {
         let b = W - 1;
         let n = self.n;
         if n == 0 {
             return;
         }
+        let first = first.min(n - 1);
         // Forward: L y = r. pend[k] is row i+k's right-hand side less the terms of the rows
         // solved so far; y[i] = pend[0] / L[i][i].
         let mut pend = [0.0; W];
         for k in 0..b {
-            pend[k] = if k < n { x[k] } else { 0.0 };
+            pend[k] = if first + k < n { x[first + k] } else { 0.0 };
         }
         // The rows whose window reaches past the end read zeros; they run in a second loop so
         // the main one has no branch.
         let head = n.saturating_sub(b);
-        for i in 0..head {
+        for i in first..head {
             let next = x[i + b];
             self.fwd_row(i, next, &mut pend, x);
         }
-        for i in head..n {
+        for i in head.max(first)..n {
             self.fwd_row(i, 0.0, &mut pend, x);
         }
         // Backward: Lᵀ x = y. pend[k − 1] is the running value of L[i−k][i−k]·x[i−k]'s
@@ -551,7 +566,7 @@ impl DenseInverse {
         let mut rows = vec![0.0; n * n];
         for (k, col) in rows.chunks_exact_mut(n).enumerate() {
             col[k] = 1.0;
-            f.solve_in_place(col);
+            f.solve_from(k, col);
         }
         Some(Self { n, rows })
     }
@@ -699,6 +714,16 @@ mod tests {
             for i in 0..n {
                 assert!((x[i] - y[i]).abs() < 1e-14, "n {n} b {b} row {i}");
                 assert!((r[i] - rhs[i]).abs() < 1e-12, "n {n} b {b} residual {i}");
+            }
+            // Starting the forward pass at the first non-zero entry changes nothing, bitwise.
+            for first in 0..n {
+                let sparse: Vec<f64> = (0..n)
+                    .map(|i| if i < first { 0.0 } else { rhs[i] })
+                    .collect();
+                let (mut x, mut y) = (sparse.clone(), sparse);
+                f.solve_in_place(&mut x);
+                f.solve_from(first, &mut y);
+                assert_eq!(x, y, "n {n} b {b} first {first}");
             }
         }
     }
