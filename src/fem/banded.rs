@@ -454,12 +454,15 @@ impl BandedCholesky {
         // The rows whose window reaches past the end read zeros; they run in a second loop so
         // the main one has no branch.
         let head = n.saturating_sub(b);
-        for i in first..head {
-            let next = x[i + b];
-            self.fwd_row(i, next, &mut pend, x);
+        if first < head {
+            let cols = self.fwd[first * W..head * W].chunks_exact(W);
+            for ((i, col), &d) in (first..head).zip(cols).zip(&self.dinv[first..head]) {
+                x[i] = fwd_row(col.try_into().expect("column"), d, x[i + b], &mut pend);
+            }
         }
         for i in head.max(first)..n {
-            self.fwd_row(i, 0.0, &mut pend, x);
+            let col = self.fwd[i * W..(i + 1) * W].try_into().expect("column");
+            x[i] = fwd_row(col, self.dinv[i], 0.0, &mut pend);
         }
         // Backward: Lᵀ x = y. pend[k − 1] is the running value of L[i−k][i−k]·x[i−k]'s
         // right-hand side (k = 1..=b) and `cur` that of row i.
@@ -468,52 +471,53 @@ impl BandedCholesky {
         }
         let mut cur = x[n - 1];
         let tail = n.min(b + 1);
-        for i in (tail..n).rev() {
-            let next = x[i - 1 - b];
-            cur = self.bwd_row(i, cur, next, &mut pend, x);
+        if tail < n {
+            let rows = self.bwd[tail * W..n * W].chunks_exact(W);
+            for ((i, row), &d) in (tail..n).zip(rows).zip(&self.dinv[tail..n]).rev() {
+                let next = x[i - 1 - b];
+                (x[i], cur) = bwd_row(row.try_into().expect("band row"), d, cur, next, &mut pend);
+            }
         }
         for i in (0..tail).rev() {
-            cur = self.bwd_row(i, cur, 0.0, &mut pend, x);
+            let row = self.bwd[i * W..(i + 1) * W].try_into().expect("band row");
+            (x[i], cur) = bwd_row(row, self.dinv[i], cur, 0.0, &mut pend);
         }
     }
+}
 
-    /// Row i of the forward pass of [`Self::solve_w`]; `next` is row i+b's right-hand side.
-    #[inline(always)]
-    fn fwd_row<const W: usize>(&self, i: usize, next: f64, pend: &mut [f64; W], x: &mut [f64]) {
-        let b = W - 1;
-        let col: &[f64; W] = self.fwd[i * W..(i + 1) * W].try_into().expect("column");
-        let c = pend[0];
-        x[i] = c * self.dinv[i];
-        for k in 1..b {
-            pend[k - 1] = pend[k] - col[k] * c;
-        }
-        pend[b - 1] = next - col[b] * c;
+/// One row of the forward pass of `BandedCholesky::solve_w`: `col` is its pivot-scaled column,
+/// `d` 1 / L[i][i], `next` row i+b's right-hand side. Returns y[i].
+#[inline(always)]
+fn fwd_row<const W: usize>(col: &[f64; W], d: f64, next: f64, pend: &mut [f64; W]) -> f64 {
+    let b = W - 1;
+    let c = pend[0];
+    for k in 1..b {
+        pend[k - 1] = pend[k] - col[k] * c;
     }
+    pend[b - 1] = next - col[b] * c;
+    c * d
+}
 
-    /// Row i of the backward pass of [`Self::solve_w`]; `next` is row i−1−b's right-hand
-    /// side. Returns the running value of row i−1.
-    #[inline(always)]
-    fn bwd_row<const W: usize>(
-        &self,
-        i: usize,
-        cur: f64,
-        next: f64,
-        pend: &mut [f64; W],
-        x: &mut [f64],
-    ) -> f64 {
-        let b = W - 1;
-        let row: &[f64; W] = self.bwd[i * W..(i + 1) * W].try_into().expect("band row");
-        x[i] = cur * self.dinv[i];
-        for k in 1..W {
-            pend[k - 1] -= row[k] * cur;
-        }
-        let cur = pend[0];
-        for k in 0..b - 1 {
-            pend[k] = pend[k + 1];
-        }
-        pend[b - 1] = next;
-        cur
+/// One row of the backward pass: `row` its pivot-scaled band row, `cur` its running
+/// right-hand side, `next` row i−1−b's. Returns x[i] and the running value of row i−1.
+#[inline(always)]
+fn bwd_row<const W: usize>(
+    row: &[f64; W],
+    d: f64,
+    cur: f64,
+    next: f64,
+    pend: &mut [f64; W],
+) -> (f64, f64) {
+    let b = W - 1;
+    for k in 1..W {
+        pend[k - 1] -= row[k] * cur;
     }
+    let up = pend[0];
+    for k in 0..b - 1 {
+        pend[k] = pend[k + 1];
+    }
+    pend[b - 1] = next;
+    (cur * d, up)
 }
 
 /// A sparse vector of at most 12 entries (one element's DOFs): shape rows and point loads.
