@@ -394,9 +394,22 @@ impl BandedCholesky {
     pub fn solve_in_place(&self, x: &mut [f64]) {
         assert_eq!(x.len(), self.n);
         match self.bw {
-            1 => self.solve_w::<2>(x),
-            3 => self.solve_w::<4>(x),
-            5 => self.solve_w::<6>(x),
+            1 => self.solve_w::<2>(0, x),
+            3 => self.solve_w::<4>(0, x),
+            5 => self.solve_w::<6>(0, x),
+            _ => self.solve_generic(x),
+        }
+    }
+
+    /// Solve A x = b in place for a b whose entries before `first` are zero: the forward pass
+    /// starts at row `first` (the rows before it would only produce those zeros again).
+    pub fn solve_from(&self, first: usize, x: &mut [f64]) {
+        assert_eq!(x.len(), self.n);
+        debug_assert!(x[..first.min(self.n)].iter().all(|&v| v == 0.0));
+        match self.bw {
+            1 => self.solve_w::<2>(first, x),
+            3 => self.solve_w::<4>(first, x),
+            5 => self.solve_w::<6>(first, x),
             _ => self.solve_generic(x),
         }
     }
@@ -424,27 +437,32 @@ impl BandedCholesky {
     /// pending right-hand sides of the next W−1 rows carried in registers: each row costs one
     /// multiply–subtract on the critical path (the factor's columns are pre-divided by their
     /// pivot, `fwd`/`bwd`), instead of a W−1-term dot product followed by the division.
-    fn solve_w<const W: usize>(&self, x: &mut [f64]) {
+    #[inline(always)]
+    fn solve_w<const W: usize>(&self, first: usize, x: &mut [f64]) {
         let b = W - 1;
         let n = self.n;
         if n == 0 {
             return;
         }
+        let first = first.min(n - 1);
         // Forward: L y = r. pend[k] is row i+k's right-hand side less the terms of the rows
         // solved so far; y[i] = pend[0] / L[i][i].
         let mut pend = [0.0; W];
         for k in 0..b {
-            pend[k] = if k < n { x[k] } else { 0.0 };
+            pend[k] = if first + k < n { x[first + k] } else { 0.0 };
         }
-        for i in 0..n {
-            let col: &[f64; W] = self.fwd[i * W..(i + 1) * W].try_into().expect("column");
-            let c = pend[0];
-            x[i] = c * self.dinv[i];
-            for k in 1..b {
-                pend[k - 1] = pend[k] - col[k] * c;
+        // The rows whose window reaches past the end read zeros; they run in a second loop so
+        // the main one has no branch.
+        let head = n.saturating_sub(b);
+        if first < head {
+            let cols = self.fwd[first * W..head * W].chunks_exact(W);
+            for ((i, col), &d) in (first..head).zip(cols).zip(&self.dinv[first..head]) {
+                x[i] = fwd_row(col.try_into().expect("column"), d, x[i + b], &mut pend);
             }
-            let next = if i + b < n { x[i + b] } else { 0.0 };
-            pend[b - 1] = next - col[b] * c;
+        }
+        for i in head.max(first)..n {
+            let col = self.fwd[i * W..(i + 1) * W].try_into().expect("column");
+            x[i] = fwd_row(col, self.dinv[i], 0.0, &mut pend);
         }
         // Backward: Lᵀ x = y. pend[k − 1] is the running value of L[i−k][i−k]·x[i−k]'s
         // right-hand side (k = 1..=b) and `cur` that of row i.
@@ -452,19 +470,54 @@ impl BandedCholesky {
             pend[k - 1] = if n > k { x[n - 1 - k] } else { 0.0 };
         }
         let mut cur = x[n - 1];
-        for i in (0..n).rev() {
-            let row: &[f64; W] = self.bwd[i * W..(i + 1) * W].try_into().expect("band row");
-            x[i] = cur * self.dinv[i];
-            for k in 1..W {
-                pend[k - 1] -= row[k] * cur;
+        let tail = n.min(b + 1);
+        if tail < n {
+            let rows = self.bwd[tail * W..n * W].chunks_exact(W);
+            for ((i, row), &d) in (tail..n).zip(rows).zip(&self.dinv[tail..n]).rev() {
+                let next = x[i - 1 - b];
+                (x[i], cur) = bwd_row(row.try_into().expect("band row"), d, cur, next, &mut pend);
             }
-            cur = pend[0];
-            for k in 0..b - 1 {
-                pend[k] = pend[k + 1];
-            }
-            pend[b - 1] = if i > b { x[i - 1 - b] } else { 0.0 };
+        }
+        for i in (0..tail).rev() {
+            let row = self.bwd[i * W..(i + 1) * W].try_into().expect("band row");
+            (x[i], cur) = bwd_row(row, self.dinv[i], cur, 0.0, &mut pend);
         }
     }
+}
+
+/// One row of the forward pass of `BandedCholesky::solve_w`: `col` is its pivot-scaled column,
+/// `d` 1 / L[i][i], `next` row i+b's right-hand side. Returns y[i].
+#[inline(always)]
+fn fwd_row<const W: usize>(col: &[f64; W], d: f64, next: f64, pend: &mut [f64; W]) -> f64 {
+    let b = W - 1;
+    let c = pend[0];
+    for k in 1..b {
+        pend[k - 1] = pend[k] - col[k] * c;
+    }
+    pend[b - 1] = next - col[b] * c;
+    c * d
+}
+
+/// One row of the backward pass: `row` its pivot-scaled band row, `cur` its running
+/// right-hand side, `next` row i−1−b's. Returns x[i] and the running value of row i−1.
+#[inline(always)]
+fn bwd_row<const W: usize>(
+    row: &[f64; W],
+    d: f64,
+    cur: f64,
+    next: f64,
+    pend: &mut [f64; W],
+) -> (f64, f64) {
+    let b = W - 1;
+    for k in 1..W {
+        pend[k - 1] -= row[k] * cur;
+    }
+    let up = pend[0];
+    for k in 0..b - 1 {
+        pend[k] = pend[k + 1];
+    }
+    pend[b - 1] = next;
+    (cur * d, up)
 }
 
 /// A sparse vector of at most 12 entries (one element's DOFs): shape rows and point loads.
@@ -517,7 +570,7 @@ impl DenseInverse {
         let mut rows = vec![0.0; n * n];
         for (k, col) in rows.chunks_exact_mut(n).enumerate() {
             col[k] = 1.0;
-            f.solve_in_place(col);
+            f.solve_from(k, col);
         }
         Some(Self { n, rows })
     }
@@ -665,6 +718,16 @@ mod tests {
             for i in 0..n {
                 assert!((x[i] - y[i]).abs() < 1e-14, "n {n} b {b} row {i}");
                 assert!((r[i] - rhs[i]).abs() < 1e-12, "n {n} b {b} residual {i}");
+            }
+            // Starting the forward pass at the first non-zero entry changes nothing, bitwise.
+            for first in 0..n {
+                let sparse: Vec<f64> = (0..n)
+                    .map(|i| if i < first { 0.0 } else { rhs[i] })
+                    .collect();
+                let (mut x, mut y) = (sparse.clone(), sparse);
+                f.solve_in_place(&mut x);
+                f.solve_from(first, &mut y);
+                assert_eq!(x, y, "n {n} b {b} first {first}");
             }
         }
     }
