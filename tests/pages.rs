@@ -334,7 +334,9 @@ fn the_console_check_catches_a_planted_script_and_fetch() {
     let page = pontoon::report::card::render(
         "planted",
         "none",
-        &serde_json::from_value(serde_json::json!({"classes": [], "card": []})).unwrap(),
+        &serde_json::from_value(serde_json::json!({"classes": [], "card": [],
+            "cases_solved": 0, "cases_reused": 0, "wall_s": 0.0}))
+        .unwrap(),
     )
     .replace(
         "</body>",
