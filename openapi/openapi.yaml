@@ -898,6 +898,9 @@ components:
             added_mass_coefficient: {type: number, minimum: 0, maximum: 10}
             added_inertia_coefficient: {type: number, minimum: 0, maximum: 10}
             damping_ratio: {type: number, minimum: 0, maximum: 0.5}
+            buoyancy: {type: string, enum: [lift-off, linear], default: lift-off, description: '"linear" (the thesis water) never yields a permit.'}
+            added_mass_when_dry: {type: string, enum: [removed, kept], description: 'Unset: both are solved and the worse governs; pinned, no permit.'}
+            wheel_contact: {type: string, enum: [unilateral, bilateral], default: unilateral, description: '"bilateral" (the thesis tyre that never leaves the deck) is for comparison and never yields a permit.'}
         limits: {type: object, properties: {freeboard_fraction: {type: number, exclusiveMinimum: 0, maximum: 1}}}
         current:
           type: object

@@ -84,6 +84,11 @@ pub fn permit_obstacle(req: &ScenarioRequest) -> Option<String> {
             "the request chose the thesis' linear water (analysis.buoyancy \"linear\"), which holds a risen hull down; permits come only from the lift-off water".into(),
         );
     }
+    if a.wheel_contact == Some(crate::fem::model::WheelContact::Bilateral) {
+        return Some(
+            "the request chose the two-sided tyre (analysis.wheel_contact \"bilateral\"), which holds an axle on the deck; permits come only from the one-sided contact".into(),
+        );
+    }
     if a.added_mass_when_dry.is_some() {
         return Some(
             "the request pinned analysis.added_mass_when_dry; a permit needs both choices solved and GO, so only requests that leave it unset get one".into(),
@@ -311,6 +316,7 @@ mod tests {
             r#", "speed_kmh": 8, "analysis": {"time_step_s": 0.05}"#,
             r#", "speed_kmh": 8, "analysis": {"element_length_m": 7}"#,
             r#", "speed_kmh": 8, "analysis": {"buoyancy": "linear"}"#,
+            r#", "speed_kmh": 8, "analysis": {"wheel_contact": "bilateral"}"#,
             r#", "speed_kmh": 8, "analysis": {"added_mass_when_dry": "removed"}"#,
             r#", "speed_kmh": 8, "analysis": {"added_mass_when_dry": "kept"}"#,
             r#", "speed_kmh": 8, "analysis": {"tail_s": 0}"#,
@@ -325,6 +331,7 @@ mod tests {
             r#", "speed_kmh": 8, "analysis": {"time_step_s": 0.002, "element_length_m": 0.25, "tail_s": 5}"#,
             r#", "speed_kmh": 8, "current": {"velocity_ms": 2}"#,
             r#", "speed_kmh": 8, "analysis": {"buoyancy": "lift-off"}"#,
+            r#", "speed_kmh": 8, "analysis": {"wheel_contact": "unilateral"}"#,
         ] {
             assert!(permit_obstacle(&req(extra)).is_none(), "{extra}");
         }

@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::catalogue::ClassRef;
 use crate::conditions::Condition;
-use crate::fem::model::{BuoyancyModel, DryAddedMass, Mode, Profile};
+use crate::fem::model::{BuoyancyModel, DryAddedMass, Mode, Profile, WheelContact};
 
 pub use crate::conditions::DEFAULT_SPACING_M;
 /// Largest accepted speed [km/h].
@@ -319,6 +319,10 @@ pub struct AnalysisSpec {
     /// unset, the verdict takes the worse of both (docs/scenario.md).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub added_mass_when_dry: Option<DryAddedMass>,
+    /// `"unilateral"` (default: an axle may leave the deck) or `"bilateral"` (the thesis' tyre
+    /// that never leaves it; for comparison, never a permit).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wheel_contact: Option<WheelContact>,
 }
 
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]

@@ -245,6 +245,25 @@ fn mlc70w_on_the_hinged_bridge_flies_and_is_go() {
         assert!(s.landing_speed_ms.is_some_and(|v| v <= 0.08), "{s:?}");
         assert!((0.0..=84.0).contains(&s.position_m), "{s:?}");
     }
+    // Both tyre models side by side: the thesis' two-sided tyre, which holds the third axle on
+    // the deck and so pulls it (issue 10: minimum contact force −13.7 kN), against the one-sided
+    // contact. The independent model of issue 10 finds that letting the axle fly moves the
+    // deflection by at most 0.3 %; the two-sided run is outside its own validity, never a GO.
+    let b = run(json!({"bridge": "ribbon-84-hinged-steel",
+        "vehicles": [{"vehicle_class": "MLC70W"}], "speed_kmh": 10,
+        "analysis": {"wheel_contact": "bilateral"}}));
+    println!(
+        "bilateral: utilisation {:.4}, deflection {:.4} m, min contact {:?} kN: {}",
+        b.freeboard_utilisation, b.max_deflection_m, b.min_contact_force_kn, b.verdict_reason
+    );
+    assert!(b.axle_separations.is_empty());
+    // The tyre pulls (issue 10 quotes −13.7 kN for the governing case of the caution
+    // assessment, whose speed it does not give; here at 10 km/h it reaches about −71 kN).
+    let pull = b.min_contact_force_kn.unwrap();
+    assert!(pull < -10.0, "{pull} kN");
+    assert_eq!(b.verdict, Verdict::NoGo, "{}", b.verdict_reason);
+    assert!(b.verdict_reason.contains("would lose contact"));
+    assert!(common::rel(o.max_deflection_m, b.max_deflection_m) <= 0.003);
     // Time-step convergence (the issue's criterion for part 1, 0.5 %, applied here too).
     assert!(common::rel(h.max_deflection_m, o.max_deflection_m) < 0.005);
     assert!(common::rel(h.freeboard_utilisation, o.freeboard_utilisation) < 0.005);

@@ -8,7 +8,7 @@ use super::buoyancy::{Excursion, LiftOff};
 use super::mesh::BridgeModel;
 use super::modal::{self, Mode};
 use super::model::{
-    Analysis, Boat, Bridge, BuoyancyModel, DryAddedMass, Mode as RunMode, Scenario,
+    Analysis, Boat, Bridge, BuoyancyModel, DryAddedMass, Mode as RunMode, Scenario, WheelContact,
 };
 use super::newmark::CoupledStepper;
 use super::recorder::{ElementLoad, Recorder};
@@ -326,6 +326,7 @@ pub(super) fn assess_with(
                 column.clone(),
             )
             .map_err(stepper_error)?;
+            stepper.bilateral = s.analysis.wheel_contact == WheelContact::Bilateral;
             // The lateral block, stepped only when a current loads it.
             let mut lat_stepper = match &water {
                 Some(_) => Some(
@@ -489,7 +490,11 @@ pub(super) fn assess_with(
     }
 
     // Outside the model's validity no GO is given (`wheels`, `contact::water_states`).
-    let mut invalid = super::wheels::unsettled(unsettled_steps);
+    let mut invalid = super::wheels::unsettled(unsettled_steps).or_else(|| {
+        (s.analysis.wheel_contact == WheelContact::Bilateral)
+            .then(|| super::wheels::pulled(min_contact))
+            .flatten()
+    });
     if let Some(msg) = &invalid {
         warnings.push(msg.clone());
     }

@@ -119,6 +119,20 @@ pub struct Analysis {
     pub buoyancy: BuoyancyModel,
     /// `None`: not pinned — where some hull lifts out the solver solves both and keeps the worse.
     pub added_mass_when_dry: Option<DryAddedMass>,
+    pub wheel_contact: WheelContact,
+}
+
+/// How a tyre meets the deck.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum WheelContact {
+    /// One-sided: an axle whose contact force would turn negative leaves the deck, flies on its
+    /// suspension and lands again (fem/wheels.rs limits the flights).
+    #[default]
+    Unilateral,
+    /// The thesis' assumption: the tyre never leaves the deck, pulling on it where it would;
+    /// a crossing in which it pulls is outside this model's validity. For comparison only.
+    Bilateral,
 }
 
 /// The water's restoring force on the hull.

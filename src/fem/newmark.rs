@@ -88,6 +88,8 @@ pub enum StepperError {
 /// The coupled structure–vehicle stepper.
 pub struct CoupledStepper {
     pub c: Constants,
+    /// Two-sided tyre contact (`WheelContact::Bilateral`, for comparison): no axle separates.
+    pub bilateral: bool,
     m: FullBand,
     k: FullBand,
     /// The same M and K in symmetric storage, for a change of mass ([`Self::change_mass`]).
@@ -200,6 +202,7 @@ impl CoupledStepper {
         let contact_force = column.axles.iter().map(|a| a.p_static).collect();
         Ok(Self {
             c,
+            bilateral: false,
             m: FullBand::new(m),
             k: FullBand::new(k),
             m_sym: m.clone(),
@@ -623,7 +626,7 @@ impl CoupledStepper {
                 wh.force =
                     ax.p_static + ax.mu * sa1 - ax.k * (gy1 - s1) - ax.c * (gyv1 - sv1) + landing;
                 // A massless point load cannot fly: only an unsprung mass separates.
-                if wh.force < 0.0 && ax.mu > 0.0 && !wh.locked {
+                if wh.force < 0.0 && ax.mu > 0.0 && !wh.locked && !self.bilateral {
                     changes = true;
                     if apply {
                         wh.separated = true;

@@ -154,6 +154,18 @@ impl Separations {
     }
 }
 
+/// Outside the model's validity under the two-sided tyre (`WheelContact::Bilateral`): an axle
+/// pulled on the deck. `min_contact_n`: the least contact force of the crossing.
+pub fn pulled(min_contact_n: Option<f64>) -> Option<String> {
+    match min_contact_n {
+        Some(f) if f < 0.0 => Some(format!(
+            "an axle would lose contact with the deck (minimum contact force {:.1} kN); the two-sided tyre (analysis.wheel_contact \"bilateral\") holds it down",
+            f / 1000.0
+        )),
+        _ => None,
+    }
+}
+
 /// Outside the model's validity: steps in which the wheel–deck active set did not settle.
 pub fn unsettled(steps: usize) -> Option<String> {
     (steps > 0).then(|| {
