@@ -43,6 +43,30 @@ pub(super) fn numerical(e: impl std::fmt::Display) -> SolveError {
     SolveError::Numerical(e.to_string())
 }
 
+/// `Ok` if every value of a response is finite, else the crossing fails as a numerical error
+/// (never a GO). The envelope min/max helpers (recorder) pass over NaN without a trace, so
+/// every displacement vector that is recorded is checked here: the dynamic states every 64
+/// steps and at the end (a NaN persists in the Newmark recursion), each static solve as made.
+fn finite(x: &[f64], what: &str) -> Result<(), SolveError> {
+    // v·0 is ±0 for a finite v and NaN for NaN or ±∞, and a NaN survives every sum: the sums
+    // stay exactly ±0 only if all are finite. Four running sums let the loop run in packed
+    // lanes (it runs at every static solve).
+    let chunks = x.chunks_exact(4);
+    let mut sum: f64 = chunks.remainder().iter().map(|v| v * 0.0).sum();
+    let mut acc = [0.0f64; 4];
+    for c in chunks {
+        for k in 0..4 {
+            acc[k] += c[k] * 0.0;
+        }
+    }
+    sum += acc.iter().sum::<f64>();
+    if sum == 0.0 {
+        Ok(())
+    } else {
+        Err(SolveError::Numerical(format!("non-finite {what}")))
+    }
+}
+
 fn stepper_error(e: super::newmark::StepperError) -> SolveError {
     match e {
         super::newmark::StepperError::TooLarge(m) => SolveError::Limit(m),
@@ -263,6 +287,8 @@ pub(super) fn assess_with(
                 .expect("validation: a current-only study has a current");
             u_static.fill(0.0);
             w.static_response(p, &mut u_static);
+            finite(&u_static, "static displacement")?;
+            finite(&w.u_lat, "static lateral displacement")?;
             static_rec.record_with_torque(model, &u_static, &[], Some(&w.statics.t_torsion), 0.0);
             w.rec.record(model, &w.u_lat, &w.statics.q_lateral);
             time_step = None;
@@ -276,11 +302,13 @@ pub(super) fn assess_with(
                 let torque = match water.as_mut() {
                     Some(w) => {
                         w.static_response(p, &mut u_static);
+                        finite(&w.u_lat, "static lateral displacement")?;
                         w.rec.record(model, &w.u_lat, &w.statics.q_lateral);
                         Some(w.statics.t_torsion.as_slice())
                     }
                     None => None,
                 };
+                finite(&u_static, "static displacement")?;
                 let mut one = Recorder::new(model);
                 one.record_with_torque(model, &u_static, &loads.static_loads, torque, 0.0);
                 static_rec.record_with_torque(
@@ -421,6 +449,7 @@ pub(super) fn assess_with(
                         }
                         None => None,
                     };
+                    finite(&u_static, "static displacement")?;
                     static_rec.record_with_torque(model, &u_static, &loads.static_loads, torque, t);
                 }
                 // Dynamic loads: actual contact forces.
@@ -459,7 +488,10 @@ pub(super) fn assess_with(
                 }
                 if i % 64 == 0
                     && !(stepper.d.iter().all(|x| x.is_finite())
-                        && stepper.contact_force.iter().all(|x| x.is_finite()))
+                        && stepper.contact_force.iter().all(|x| x.is_finite())
+                        && lat_stepper
+                            .as_ref()
+                            .is_none_or(|ls| ls.d.iter().all(|x| x.is_finite())))
                 {
                     return Err(SolveError::Numerical(format!(
                         "non-finite displacement at t = {t:.3} s"
@@ -470,6 +502,7 @@ pub(super) fn assess_with(
                 .d
                 .iter()
                 .chain(&stepper.contact_force)
+                .chain(lat_stepper.as_ref().map_or(&[][..], |ls| &ls.d[..]))
                 .all(|x| x.is_finite())
             {
                 return Err(SolveError::Numerical(
@@ -584,5 +617,39 @@ fn dynamic_speed(s: &Scenario) -> f64 {
         s.speed_ms
     } else {
         0.0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The envelope helpers pass over NaN (a NaN static displacement would leave the edge
+    /// envelope at an earlier, finite value), so `finite` must refuse NaN and both infinities
+    /// and pass every finite vector; the refusal is a numerical error, which gives no verdict.
+    #[test]
+    fn non_finite_responses_are_refused() {
+        assert!(finite(&[0.0, -1.5e3, 2.0e-300], "x").is_ok());
+        assert!(finite(&[], "x").is_ok());
+        assert!(
+            finite(
+                &[f64::MAX, -f64::MAX, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0],
+                "x"
+            )
+            .is_ok()
+        );
+        // Every position, in the packed part and in the remainder (9 values: 8 + 1).
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            for at in 0..9 {
+                let mut x = vec![0.25; 9];
+                x[at] = bad;
+                match finite(&x, "static displacement") {
+                    Err(SolveError::Numerical(m)) => {
+                        assert_eq!(m, "non-finite static displacement")
+                    }
+                    other => panic!("{bad} at {at}: {other:?}"),
+                }
+            }
+        }
     }
 }

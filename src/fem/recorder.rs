@@ -38,6 +38,8 @@ impl Default for Peak {
 }
 
 /// `if v > m { m = v }` without a branch (NaN in `v` is ignored, as the comparison would).
+/// So a NaN never reaches an envelope: the crossing (fem/analysis.rs, `finite` and the
+/// dynamic state checks) refuses every non-finite displacement before a verdict is given.
 #[inline(always)]
 fn max(m: f64, v: f64) -> f64 {
     if v > m { v } else { m }
