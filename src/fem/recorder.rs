@@ -199,8 +199,12 @@ struct ElementRecovery {
 #[derive(Debug, Clone)]
 struct Recovery {
     elements: Vec<ElementRecovery>,
-    /// `u` copied with one trailing zero (scratch).
+    /// `u` copied with trailing zeros (scratch), padded to a power-of-two length so that a
+    /// gather index masked with `len − 1` (a no-op: every index is at most `u.len()`) needs
+    /// no bounds check.
     padded: Vec<f64>,
+    /// The length of `u`.
+    n: usize,
 }
 
 impl Recovery {
@@ -241,7 +245,8 @@ impl Recovery {
             .collect();
         Self {
             elements,
-            padded: vec![0.0; n + 1],
+            padded: vec![0.0; (n + 1).next_power_of_two()],
+            n,
         }
     }
 
@@ -254,9 +259,9 @@ impl Recovery {
         loads: &[ElementLoad],
         torque: Option<&[f64]>,
     ) {
-        let n = self.padded.len() - 1;
-        self.padded[..n].copy_from_slice(u);
+        self.padded[..self.n].copy_from_slice(u);
         let x = &self.padded[..];
+        let mask = x.len() - 1;
         let ne = self.elements.len();
         let nn = ne + 1;
         let (moment, shear_left, shear_right, torsion_left, torsion_right) = (
@@ -269,7 +274,8 @@ impl Recovery {
         let mut carry = 0.0;
         for (e, r) in self.elements.iter().enumerate() {
             let i = &r.idx;
-            let d = [x[i[0]], x[i[1]], x[i[2]], x[i[3]], x[i[4]], x[i[5]]];
+            let g = |k: usize| x[i[k] & mask];
+            let d = [g(0), g(1), g(2), g(3), g(4), g(5)];
             let hp = |row: &[f64; 4]| row[0] * d[0] + row[1] * d[1] + row[2] * d[3] + row[3] * d[4];
             let m1 = hp(&r.hp[0]);
             let m2 = hp(&r.hp[1]);
@@ -384,6 +390,7 @@ impl Recorder {
         );
         let node_idx = &self.node_pad[..nn];
         let x = &self.recovery.padded[..];
+        let mask = x.len() - 1;
         let defl_min = &mut self.defl_min[..nn];
         let defl_min_time = &mut self.defl_min_time[..nn];
         let defl_max = &mut self.defl_max[..nn];
@@ -399,8 +406,8 @@ impl Recorder {
         let t_max = &mut self.t_max[..nn];
         for i in 0..nn {
             let idx = node_idx[i];
-            let w = x[idx[0]];
-            let roll = x[idx[1]].abs() * hw;
+            let w = x[idx[0] & mask];
+            let roll = x[idx[1] & mask].abs() * hw;
             if w < defl_min[i] {
                 defl_min[i] = w;
                 defl_min_time[i] = t;
