@@ -1193,7 +1193,7 @@ components:
         target:
           type: object
           properties:
-            kind: {type: string, enum: [assessment, permit, bridge, key]}
+            kind: {type: string, enum: [assessment, study, permit, bridge, key]}
             id: {type: string}
         detail: {type: [string, 'null']}
     StudyRequest:
