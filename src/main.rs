@@ -681,16 +681,7 @@ fn assess(path: &str, summary: bool, report: Option<&std::path::Path>) -> ExitCo
     let plan = match pontoon::request::parse_request(&text).and_then(|r| pontoon::plan::plan(&r)) {
         Ok(p) => p,
         Err(errs) => {
-            eprintln!("error: invalid scenario {path}:");
-            for e in &errs.errors {
-                let f = if e.field.is_empty() {
-                    "(body)"
-                } else {
-                    &e.field
-                };
-                eprintln!("  {f}: {}", e.message);
-            }
-            return ExitCode::from(2);
+            return invalid(&format!("scenario {path}"), &errs);
         }
     };
     // The same planner as the service: the bounding cases, refinement, the governing case.
@@ -764,16 +755,7 @@ fn card(a: CardArgs) -> ExitCode {
     {
         Ok(s) => s,
         Err(errs) => {
-            eprintln!("error: invalid study:");
-            for e in &errs.errors {
-                let f = if e.field.is_empty() {
-                    "(body)"
-                } else {
-                    &e.field
-                };
-                eprintln!("  {f}: {}", e.message);
-            }
-            return ExitCode::from(2);
+            return invalid("study", &errs);
         }
     };
     // A multi-thread runtime: the solving threads' cache lookups block on it from outside.
@@ -823,4 +805,18 @@ fn card(a: CardArgs) -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+/// Exit 2 after naming every bad field of an invalid `what` on standard error.
+fn invalid(what: &str, errs: &pontoon::request::ValidationErrors) -> ExitCode {
+    eprintln!("error: invalid {what}:");
+    for e in &errs.errors {
+        let f = if e.field.is_empty() {
+            "(body)"
+        } else {
+            &e.field
+        };
+        eprintln!("  {f}: {}", e.message);
+    }
+    ExitCode::from(2)
 }
