@@ -168,6 +168,29 @@ async fn upkeep_loop(store: Arc<dyn Store>, config: Config, mut shutdown: watch:
     }
 }
 
+/// What a heartbeat's lease renewal means for the solve: a cancel request or a lost lease
+/// stops it (`lost` also set: the worker then writes nothing); a store error is retried at the
+/// next beat. Returns whether the lease is lost (the heartbeat ends).
+fn heed(renewed: crate::store::StoreResult<Lease>, cancel: &AtomicBool, lost: &AtomicBool) -> bool {
+    match renewed {
+        Ok(Lease::Held { cancel_requested }) => {
+            if cancel_requested {
+                cancel.store(true, Ordering::SeqCst);
+            }
+            false
+        }
+        Ok(Lease::Lost) => {
+            lost.store(true, Ordering::SeqCst);
+            cancel.store(true, Ordering::SeqCst);
+            true
+        }
+        Err(e) => {
+            warn!(error = %e, "heartbeat failed; retrying");
+            false
+        }
+    }
+}
+
 fn lease_until(config: &Config) -> String {
     timestamp(Utc::now() + chrono::Duration::from_std(config.lease).unwrap_or_default())
 }
@@ -470,21 +493,11 @@ async fn heartbeat(
         }
         let p = f64::from_bits(progress.load(Ordering::Relaxed));
         let now = timestamp(Utc::now());
-        match store
+        let renewed = store
             .renew_lease(&id, &owner, &now, &lease_until(&config), p)
-            .await
-        {
-            Ok(Lease::Held { cancel_requested }) => {
-                if cancel_requested {
-                    cancel.store(true, Ordering::SeqCst);
-                }
-            }
-            Ok(Lease::Lost) => {
-                lost.store(true, Ordering::SeqCst);
-                cancel.store(true, Ordering::SeqCst);
-                return;
-            }
-            Err(e) => warn!(error = %e, "heartbeat failed; retrying"),
+            .await;
+        if heed(renewed, &cancel, &lost) {
+            return;
         }
     }
 }

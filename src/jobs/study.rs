@@ -13,11 +13,11 @@ use chrono::{DateTime, Utc};
 use tracing::{Instrument, error, info, info_span, warn};
 
 use super::cache::Cache;
-use super::{Worker, lease_until};
+use super::{Worker, heed, lease_until};
 use crate::fem::model::Scenario;
 use crate::fem::{self, Control, PreparedBridge, SolveError};
 use crate::request::{BridgeSpec, ValidationErrors};
-use crate::store::{ClaimedLine, Lease, LineFinished, NewAssessment, StudyPermitRow, timestamp};
+use crate::store::{ClaimedLine, LineFinished, NewAssessment, StudyPermitRow, timestamp};
 use crate::study::{self, LineResult, Study, StudyRequest};
 
 /// A worker's prepared bridge, keyed by the bridge and analysis it was prepared for.
@@ -147,21 +147,11 @@ impl Worker {
                             }
                         }
                         let t = timestamp(Utc::now());
-                        match store
+                        let renewed = store
                             .renew_line(&id, idx, &owner, &t, &lease_until(&config))
-                            .await
-                        {
-                            Ok(Lease::Held { cancel_requested }) => {
-                                if cancel_requested {
-                                    cancel.store(true, Ordering::SeqCst);
-                                }
-                            }
-                            Ok(Lease::Lost) => {
-                                lost.store(true, Ordering::SeqCst);
-                                cancel.store(true, Ordering::SeqCst);
-                                return;
-                            }
-                            Err(e) => warn!(error = %e, "line heartbeat failed; retrying"),
+                            .await;
+                        if heed(renewed, &cancel, &lost) {
+                            return;
                         }
                     }
                 }
