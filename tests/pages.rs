@@ -432,7 +432,9 @@ async fn the_crossing_card_page_renders_in_a_headless_browser() {
     let file = artefacts().join("card.html");
     std::fs::write(&file, &page).unwrap();
     let dom = render(&bin, &file, "card");
-    assert!(parse_svgs(&dom) >= 1, "the card's plot");
+    // The class's utilisation and DAF against speed: two charts.
+    assert!(parse_svgs(&dom) >= 2, "the card's plots");
+    assert!(dom.contains("utilisation against speed"));
     let card = &done["result"]["card"][0];
     let expected = match card["heaviest_tracked"].as_object() {
         Some(t) => format!(
@@ -446,5 +448,22 @@ async fn the_crossing_card_page_renders_in_a_headless_browser() {
     let class = &done["result"]["classes"][0];
     if let Some(u) = class["utilisation"].as_f64() {
         assert!(dom.contains(&format!("{u:.4}")), "utilisation {u:.4}");
+    }
+    // The curve the plots draw covers both risk speeds (2.5 km/h and the 4.8 km/h cap), and
+    // when the class is permitted at the cap its worst point is the governing utilisation
+    // (the planner's rule: every case GO, the highest utilisation governs).
+    let speeds = class["speeds"].as_array().expect("speeds");
+    let at = |v: f64| {
+        speeds
+            .iter()
+            .any(|p| (p["speed_kmh"].as_f64().unwrap() - v).abs() < 1e-9)
+    };
+    assert!(at(2.5) && at(4.8), "{speeds:?}");
+    if class["max_speed_kmh"].as_f64() == Some(4.8) {
+        let worst = speeds
+            .iter()
+            .map(|p| p["utilisation"].as_f64().unwrap())
+            .fold(f64::MIN, f64::max);
+        assert_eq!(Some(worst), class["utilisation"].as_f64(), "{speeds:?}");
     }
 }

@@ -1,7 +1,8 @@
 //! The crossing card of a capacity study as a page: per condition and current the heaviest
 //! tracked and wheeled class permitted (the posted-sign convention), then every class's
-//! permitted speed, governing utilisation, DAF and convoy spacing, and the permitted speed of
-//! each class against its weight order as a plot.
+//! permitted speed, governing utilisation, DAF and convoy spacing, and each class's
+//! utilisation and deflection DAF against speed as plots (`ClassResult::speeds`: every speed
+//! the line's last assessment solved, grid and refined).
 //!
 //! Rendered from the study's own result type (the issue-11 contract: `classes[…]`, `card[…]`),
 //! the one definition of those names.
@@ -11,13 +12,97 @@ use std::fmt::Write;
 use super::html::{esc, figure, num, page, table};
 use super::plot::{Chart, Series, line_chart};
 
-pub use crate::study::{CardClass, CardEntry, ClassResult, StudyResult};
+use crate::catalogue::Kind;
+pub use crate::study::{CardClass, CardEntry, ClassResult, SpeedPoint, StudyResult};
 
 fn heaviest(h: &Option<CardClass>) -> String {
     match h {
         Some(h) => format!("{} at up to {:.1} km/h", h.vehicle_class, h.max_speed_kmh),
         None => "none permitted".into(),
     }
+}
+
+/// Classes per chart: one colour each ([`super::plot::PALETTE`]).
+const CLASSES_PER_CHART: usize = super::plot::PALETTE.len();
+
+/// Utilisation and DAF against speed for the classes of one condition and current, tracked and
+/// wheeled apart, at most [`CLASSES_PER_CHART`] classes per chart.
+fn curves(condition: &str, current: f64, classes: &[&ClassResult]) -> String {
+    let mut out = String::new();
+    for kind in [Kind::Tracked, Kind::Wheeled] {
+        let these: Vec<&ClassResult> = classes
+            .iter()
+            .copied()
+            .filter(|c| c.kind == kind && !c.speeds.is_empty())
+            .collect();
+        let kind = match kind {
+            Kind::Tracked => "tracked",
+            Kind::Wheeled => "wheeled",
+        };
+        for chunk in these.chunks(CLASSES_PER_CHART) {
+            let xs: Vec<Vec<f64>> = chunk
+                .iter()
+                .map(|c| c.speeds.iter().map(|p| p.speed_kmh).collect())
+                .collect();
+            let names: Vec<&str> = chunk.iter().map(|c| c.vehicle_class.as_str()).collect();
+            let series = |pick: &dyn Fn(&SpeedPoint) -> Option<f64>| -> Vec<Series<'_>> {
+                chunk
+                    .iter()
+                    .zip(&xs)
+                    .map(|(c, x)| {
+                        Series::new(
+                            c.vehicle_class.clone(),
+                            x,
+                            c.speeds
+                                .iter()
+                                .map(|p| pick(p).unwrap_or(f64::NAN))
+                                .collect(),
+                        )
+                    })
+                    .collect()
+            };
+            let limit: Vec<(f64, String)> = chunk
+                .iter()
+                .find_map(|c| c.freeboard_limit)
+                .map(|l| (l, format!("freeboard limit {l:.2}")))
+                .into_iter()
+                .collect();
+            let title = format!(
+                "{condition}, {current:.2} m/s, {kind}: {}",
+                names.join(", ")
+            );
+            let u = Chart {
+                title: format!("utilisation against speed ({title})"),
+                x_label: "speed [km/h]".into(),
+                y_label: "freeboard utilisation".into(),
+                series: series(&|p| p.utilisation),
+                hlines: limit,
+                ..Default::default()
+            };
+            out.push_str(&figure(
+                line_chart(&u),
+                &format!(
+                    "Governing freeboard utilisation at each speed solved (grid and refined peaks), worst of the cases at that speed: {}.",
+                    names.join(", ")
+                ),
+            ));
+            let d = Chart {
+                title: format!("deflection DAF against speed ({title})"),
+                x_label: "speed [km/h]".into(),
+                y_label: "DAF (deflection)".into(),
+                series: series(&|p| p.daf_deflection),
+                ..Default::default()
+            };
+            out.push_str(&figure(
+                line_chart(&d),
+                &format!(
+                    "Dynamic amplification of the deflection at each speed solved: {}.",
+                    names.join(", ")
+                ),
+            ));
+        }
+    }
+    out
 }
 
 /// The card page of study `id` on `bridge`.
@@ -105,46 +190,7 @@ pub fn render(id: &str, bridge: &str, r: &StudyResult) -> String {
             ],
             &rows,
         ));
-        // The contract has one point per class (its permitted speed), not a curve per speed:
-        // plot what exists, permitted speed and utilisation against the class order.
-        let idx: Vec<f64> = (1..=these.len()).map(|i| i as f64).collect();
-        let chart = Chart {
-            title: format!(
-                "{}, {current:.2} m/s: permitted speed by class",
-                cond.as_str()
-            ),
-            x_label: "class, in the study's order".into(),
-            y_label: "km/h · utilisation × 100".into(),
-            series: vec![
-                Series::new(
-                    "max speed km/h",
-                    &idx,
-                    these
-                        .iter()
-                        .map(|c| c.max_speed_kmh.unwrap_or(f64::NAN))
-                        .collect(),
-                ),
-                Series::new(
-                    "utilisation × 100",
-                    &idx,
-                    these
-                        .iter()
-                        .map(|c| c.utilisation.map_or(f64::NAN, |u| 100.0 * u))
-                        .collect(),
-                )
-                .dashed(),
-            ],
-            ..Default::default()
-        };
-        let names: Vec<String> = these
-            .iter()
-            .enumerate()
-            .map(|(i, c)| format!("{} {}", i + 1, c.vehicle_class))
-            .collect();
-        body.push_str(&figure(
-            line_chart(&chart),
-            &format!("Classes: {}", names.join(", ")),
-        ));
+        body.push_str(&curves(cond.as_str(), *current, &these));
     }
     let _ = write!(
         body,
@@ -169,7 +215,11 @@ mod tests {
                  "condition": "normal", "current_ms": 0.0, "max_speed_kmh": 20.0,
                  "nogo_speed_kmh": 22.5, "nogo_utilisation": 0.81, "assessments": 9, "utilisation": 0.61, "daf_deflection": 1.12,
                  "governing_case": "speed 20 km/h", "reason": "GO", "min_spacing_m": 30.5,
-                 "vehicles_per_hour": 120.0},
+                 "vehicles_per_hour": 120.0, "freeboard_limit": 0.8,
+                 "speeds": [
+                    {"speed_kmh": 2.5, "go": true, "utilisation": 0.55, "daf_deflection": 1.01, "refined": false},
+                    {"speed_kmh": 8.4, "go": true, "utilisation": 0.66, "daf_deflection": 1.2, "refined": true},
+                    {"speed_kmh": 20.0, "go": true, "utilisation": 0.61, "daf_deflection": 1.12, "refined": false}]},
                 {"vehicle_class": "MLC70T", "kind": "tracked", "mlc": 70,
                  "condition": "normal", "current_ms": 0.0, "max_speed_kmh": null,
                  "nogo_speed_kmh": 2.5, "nogo_utilisation": 0.93, "assessments": 1, "utilisation": 0.93, "daf_deflection": null,
@@ -187,5 +237,10 @@ mod tests {
         assert!(html.contains("none permitted"));
         assert!(html.contains("not permitted"));
         assert!(html.contains("<svg"));
+        // The class with a curve gets its two charts (with the limit line); the one without none.
+        assert_eq!(html.matches("utilisation against speed (").count(), 1);
+        assert_eq!(html.matches("deflection DAF against speed (").count(), 1);
+        assert!(html.contains("freeboard limit 0.80"));
+        assert!(!html.contains("tracked: MLC40T, MLC70T"));
     }
 }

@@ -398,12 +398,77 @@ pub struct StudyPermit {
     pub summary: Summary,
 }
 
-/// What one line's run leaves: every assessment made, in order, and the permits.
+/// What one line's run leaves: every assessment made, in order, the permits, and the response
+/// against speed of its last assessment of the vehicle alone.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct LineResult {
     pub line: usize,
     pub steps: Vec<Step>,
     pub permits: Vec<StudyPermit>,
+    /// [`curve`] of the line's last assessment of the vehicle alone (it solved every speed below
+    /// its own), empty when every assessment was refused before solving.
+    #[serde(default)]
+    pub curve: Vec<SpeedPoint>,
+    /// That assessment's freeboard limit (a fraction of the depth).
+    #[serde(default)]
+    pub freeboard_limit: Option<f64>,
+}
+
+/// One speed of a class's response (the card's plots): the worst, over the cases the planner
+/// solved at that speed (both lateral positions, with and without the current), of the
+/// utilisation and the deflection DAF.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SpeedPoint {
+    pub speed_kmh: f64,
+    /// Every case solved at this speed is GO.
+    pub go: bool,
+    /// `None`: some case's utilisation is not finite (that case is NO-GO).
+    pub utilisation: Option<f64>,
+    pub daf_deflection: Option<f64>,
+    /// A speed the planner's refinement solved between grid speeds.
+    pub refined: bool,
+}
+
+/// The response of an assessment against speed: one point per speed it solved (its bounding
+/// cases and its refinement solves), ascending; a speed's point is the worst of its cases.
+pub fn curve(s: &Summary) -> Vec<SpeedPoint> {
+    let mut out: Vec<SpeedPoint> = Vec::new();
+    let cases = s
+        .cases
+        .iter()
+        .map(|c| (c, false))
+        .chain(s.refined_cases.iter().map(|c| (c, true)));
+    for (c, refined) in cases {
+        let Some(v) = c.speed_kmh else { continue };
+        let u = c.freeboard_utilisation;
+        let p = match out
+            .iter_mut()
+            .find(|p| (p.speed_kmh - v).abs() <= TOLERANCE)
+        {
+            Some(p) => p,
+            None => {
+                out.push(SpeedPoint {
+                    speed_kmh: v,
+                    go: true,
+                    utilisation: Some(f64::NEG_INFINITY),
+                    daf_deflection: None,
+                    refined,
+                });
+                out.last_mut().expect("just pushed")
+            }
+        };
+        p.go &= c.verdict == Verdict::Go;
+        p.refined &= refined;
+        p.utilisation = match p.utilisation {
+            Some(w) if u.is_finite() => Some(w.max(u)),
+            _ => None,
+        };
+        if let Some(d) = c.daf_deflection.filter(|d| d.is_finite()) {
+            p.daf_deflection = Some(p.daf_deflection.map_or(d, |e: f64| e.max(d)));
+        }
+    }
+    out.sort_by(|a, b| a.speed_kmh.total_cmp(&b.speed_kmh));
+    out
 }
 
 fn step_of(a: &Assessed, speed_kmh: f64, spacing_m: Option<f64>) -> Step {
@@ -446,10 +511,13 @@ pub fn run_line(
 ) -> Result<LineResult, SolveError> {
     let mut steps = Vec::new();
     let mut top: Option<Assessed> = None;
+    let (mut curve_of_last, mut freeboard_limit) = (Vec::new(), None);
     while let Some(v) = rule::next_speed(&line.speeds_kmh, &steps) {
         match assess(&study.request(line, v))? {
             Ok(a) => {
                 steps.push(step_of(&a, v, None));
+                curve_of_last = curve(&a.summary);
+                freeboard_limit = Some(a.summary.freeboard_limit);
                 if a.summary.verdict == Verdict::Go {
                     top = Some(a);
                 }
@@ -481,6 +549,8 @@ pub fn run_line(
         line: line.index,
         steps,
         permits,
+        curve: curve_of_last,
+        freeboard_limit,
     })
 }
 
@@ -510,6 +580,13 @@ pub struct ClassResult {
     pub vehicles_per_hour: Option<f64>,
     /// Assessments made on this line.
     pub assessments: usize,
+    /// Utilisation and DAF against speed, from the line's last assessment of the vehicle
+    /// alone ([`curve`]): every grid speed up to the highest assessed and the refined peaks.
+    #[serde(default)]
+    pub speeds: Vec<SpeedPoint>,
+    /// The freeboard limit the utilisation is judged against (a fraction of the depth).
+    #[serde(default)]
+    pub freeboard_limit: Option<f64>,
 }
 
 /// The heaviest permitted class of one kind on the card.
@@ -626,6 +703,8 @@ pub fn class_result(study: &Study, line: &Line, r: &LineResult) -> ClassResult {
         min_spacing_m,
         vehicles_per_hour,
         assessments: r.steps.len(),
+        speeds: r.curve.clone(),
+        freeboard_limit: r.freeboard_limit,
     }
 }
 
