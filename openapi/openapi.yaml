@@ -1227,6 +1227,18 @@ components:
         min_spacing_m: {type: [number, 'null']}
         vehicles_per_hour: {type: [number, 'null']}
         assessments: {type: integer}
+        freeboard_limit: {type: [number, 'null'], description: 'The limit utilisation is judged against (a fraction of the depth).'}
+        speeds:
+          type: array
+          description: "Utilisation and deflection DAF against speed from the line's last assessment of the vehicle alone: every speed it solved (grid and refined), the worst of its cases at each."
+          items:
+            type: object
+            properties:
+              speed_kmh: {type: number}
+              go: {type: boolean}
+              utilisation: {type: [number, 'null']}
+              daf_deflection: {type: [number, 'null']}
+              refined: {type: boolean, description: A speed the refinement solved between grid speeds.}
     CardEntry:
       type: object
       properties:
@@ -1257,8 +1269,8 @@ components:
         submitted_by: {type: [string, 'null']}
         request: {$ref: '#/components/schemas/StudyRequest'}
         error: {type: [string, 'null']}
-        cases_solved: {type: integer}
-        cases_reused: {type: integer}
+        cases_solved: {type: integer, description: "Crossings solved so far: finished lines, plus each running line's count at its last heartbeat."}
+        cases_reused: {type: integer, description: Crossings taken from the outcome cache so far (counted the same way).}
         result:
           oneOf:
             - {type: 'null'}

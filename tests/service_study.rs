@@ -89,6 +89,24 @@ async fn studies_agree_with_assessments_and_issue_permits() {
     assert_eq!(st, 202, "{v}");
     let b = v["id"].as_str().unwrap().to_string();
 
+    // The counts move while the study's one line runs (its heartbeat reports them every 0.5 s
+    // here): the line makes tens of crossings of a many-axled vehicle, seconds of work.
+    let t0 = Instant::now();
+    loop {
+        let (_, v, _) = server.get(&format!("/v1/capacity-studies/{a}")).await;
+        let live = v["cases_solved"].as_i64().unwrap() + v["cases_reused"].as_i64().unwrap();
+        if v["lines_done"] == 0 && live > 0 {
+            assert_eq!(v["status"], "running", "{v}");
+            break;
+        }
+        assert_eq!(
+            v["lines_done"], 0,
+            "the line finished before its counts were seen: {v}"
+        );
+        assert!(t0.elapsed() < Duration::from_secs(120), "{v}");
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+
     let mut classes = Vec::new();
     for id in [&a, &b] {
         let done = wait_study(&server, id, Duration::from_secs(300)).await;

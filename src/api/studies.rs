@@ -67,7 +67,8 @@ struct View {
     submitted_by: Option<String>,
     request: Value,
     error: Option<String>,
-    /// Crossings solved and reused so far.
+    /// Crossings solved and reused so far (finished lines, and running lines at their last
+    /// heartbeat).
     cases_solved: i64,
     cases_reused: i64,
     /// The study's result (`study::StudyResult`) once succeeded.

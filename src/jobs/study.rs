@@ -127,9 +127,14 @@ impl Worker {
         let cancel = Arc::new(AtomicBool::new(false));
         let lost = Arc::new(AtomicBool::new(false));
         let released = Arc::new(AtomicBool::new(false));
+        let cache = Arc::new(Cache::store(
+            self.store.clone(),
+            tokio::runtime::Handle::current(),
+        ));
         let heartbeat = {
             let (store, config, owner) =
                 (self.store.clone(), self.config.clone(), self.owner.clone());
+            let cache = cache.clone();
             let (id, idx) = (claimed.study_id.clone(), claimed.line_index);
             let (cancel, lost, released) = (cancel.clone(), lost.clone(), released.clone());
             let mut shutdown = self.shutdown.clone();
@@ -147,8 +152,16 @@ impl Worker {
                             }
                         }
                         let t = timestamp(Utc::now());
+                        let (solved, reused) = cache.counts();
                         let renewed = store
-                            .renew_line(&id, idx, &owner, &t, &lease_until(&config))
+                            .renew_line(
+                                &id,
+                                idx,
+                                &owner,
+                                &t,
+                                &lease_until(&config),
+                                (solved as i64, reused as i64),
+                            )
                             .await;
                         if heed(renewed, &cancel, &lost) {
                             return;
@@ -159,8 +172,6 @@ impl Worker {
             )
         };
 
-        let store = self.store.clone();
-        let rt = tokio::runtime::Handle::current();
         let prepared = self.prepared.clone();
         let stats = self.handle.stats.clone();
         let hook = self.config.solve_hook.clone();
@@ -175,7 +186,6 @@ impl Worker {
                 if let Some(h) = &hook.0 {
                     h(&hook_id);
                 }
-                let cache = Cache::store(store, rt);
                 let lookup = lookup(snapshot);
                 let ctl = Control {
                     progress: None,

@@ -299,27 +299,12 @@ impl Store for SqliteStore {
             )),
         )
         .await?;
-        if let Some(i) = idempotent {
-            let done = sqlx::query(
-                "UPDATE idempotency_keys SET state = 'done', assessment_id = ?, \
-                 response_status = ?, response_body = ? \
-                 WHERE principal = ? AND key = ? AND state = 'in_flight'",
-            )
-            .bind(&a.id)
-            .bind(i64::from(i.status))
-            .bind(&i.body)
-            .bind(&i.principal)
-            .bind(&i.key)
-            .execute(&mut *tx)
-            .await?;
-            if done.rows_affected() != 1 {
-                // The reservation vanished (purged as stale): do not enqueue unrecorded work.
-                tx.rollback().await?;
-                return Err(StoreError::Conflict(format!(
-                    "idempotency key {:?} is no longer reserved",
-                    i.key
-                )));
-            }
+        if let Some(i) = idempotent
+            && !settle_idempotency(&mut tx, &a.id, i).await?
+        {
+            // The reservation vanished (purged as stale): do not enqueue unrecorded work.
+            tx.rollback().await?;
+            return Err(no_longer_reserved(i));
         }
         tx.commit().await?;
         Ok(())
@@ -959,6 +944,33 @@ async fn insert_permit(
     .execute(&mut *tx)
     .await?;
     Ok(())
+}
+
+/// Record the response of a submission under its idempotency key, inside the caller's
+/// transaction; `false` when the key's reservation vanished (purged as stale), so the caller
+/// rolls back rather than enqueue unrecorded work ([`no_longer_reserved`]).
+async fn settle_idempotency(
+    tx: &mut sqlx::SqliteConnection,
+    id: &str,
+    i: &IdempotentResponse,
+) -> StoreResult<bool> {
+    let done = sqlx::query(
+        "UPDATE idempotency_keys SET state = 'done', assessment_id = ?, \
+         response_status = ?, response_body = ? \
+         WHERE principal = ? AND key = ? AND state = 'in_flight'",
+    )
+    .bind(id)
+    .bind(i64::from(i.status))
+    .bind(&i.body)
+    .bind(&i.principal)
+    .bind(&i.key)
+    .execute(&mut *tx)
+    .await?;
+    Ok(done.rows_affected() == 1)
+}
+
+fn no_longer_reserved(i: &IdempotentResponse) -> StoreError {
+    StoreError::Conflict(format!("idempotency key {:?} is no longer reserved", i.key))
 }
 
 /// One audit row, inside the caller's transaction.

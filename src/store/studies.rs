@@ -123,6 +123,8 @@ pub trait StudyStore: Send + Sync + 'static {
         lease_until: &str,
     ) -> StoreResult<Option<ClaimedLine>>;
     /// Extend a line's lease; `cancel_requested` when its study is no longer running.
+    /// Extend a running line's lease and record the crossings it has finished so far
+    /// `(solved, reused)`, so the study's counts move while its lines run.
     async fn renew_line(
         &self,
         study_id: &str,
@@ -130,6 +132,7 @@ pub trait StudyStore: Send + Sync + 'static {
         owner: &str,
         now: &str,
         lease_until: &str,
+        cases: (i64, i64),
     ) -> StoreResult<Lease>;
     #[allow(clippy::too_many_arguments)]
     async fn finish_line(

@@ -2,9 +2,15 @@
 
 use super::*;
 
+/// The study's columns; its crossing counts are live: the finished lines' totals plus what each
+/// running line's heartbeat last reported ([`StudyStore::renew_line`]).
 const STUDY_COLUMNS: &str = "id, status, request_json, bridge_spec_json, bridge_key, line_count, \
-    lines_done, cancel_requested, error, result_json, cases_solved, cases_reused, created_at, \
-    started_at, finished_at, updated_at, created_by";
+    lines_done, cancel_requested, error, result_json, \
+    cases_solved + (SELECT COALESCE(SUM(l.cases_solved), 0) FROM study_lines l \
+        WHERE l.study_id = studies.id AND l.status = 'running') AS cases_solved, \
+    cases_reused + (SELECT COALESCE(SUM(l.cases_reused), 0) FROM study_lines l \
+        WHERE l.study_id = studies.id AND l.status = 'running') AS cases_reused, \
+    created_at, started_at, finished_at, updated_at, created_by";
 
 fn study_select(tail: &'static str) -> sqlx::AssertSqlSafe<String> {
     sqlx::AssertSqlSafe(format!("SELECT {STUDY_COLUMNS} FROM studies {tail}"))
@@ -84,26 +90,11 @@ impl StudyStore for SqliteStore {
             )),
         )
         .await?;
-        if let Some(i) = idempotent {
-            let done = sqlx::query(
-                "UPDATE idempotency_keys SET state = 'done', assessment_id = ?, \
-                 response_status = ?, response_body = ? \
-                 WHERE principal = ? AND key = ? AND state = 'in_flight'",
-            )
-            .bind(&s.id)
-            .bind(i64::from(i.status))
-            .bind(&i.body)
-            .bind(&i.principal)
-            .bind(&i.key)
-            .execute(&mut *tx)
-            .await?;
-            if done.rows_affected() != 1 {
-                tx.rollback().await?;
-                return Err(StoreError::Conflict(format!(
-                    "idempotency key {:?} is no longer reserved",
-                    i.key
-                )));
-            }
+        if let Some(i) = idempotent
+            && !settle_idempotency(&mut tx, &s.id, i).await?
+        {
+            tx.rollback().await?;
+            return Err(no_longer_reserved(i));
         }
         tx.commit().await?;
         Ok(())
@@ -194,7 +185,7 @@ impl StudyStore for SqliteStore {
         };
         let attempts: i64 = sqlx::query_scalar(
             "UPDATE study_lines SET status = 'running', lease_owner = ?1, lease_expires_at = ?2, \
-             attempts = attempts + 1 WHERE study_id = ?3 AND line_index = ?4 RETURNING attempts",
+             attempts = attempts + 1, cases_solved = 0, cases_reused = 0 WHERE study_id = ?3 AND line_index = ?4 RETURNING attempts",
         )
         .bind(owner)
         .bind(lease_until)
@@ -227,9 +218,10 @@ impl StudyStore for SqliteStore {
         owner: &str,
         now: &str,
         lease_until: &str,
+        (solved, reused): (i64, i64),
     ) -> StoreResult<Lease> {
         let row: Option<(String,)> = sqlx::query_as(
-            "UPDATE study_lines SET lease_expires_at = ?1 \
+            "UPDATE study_lines SET lease_expires_at = ?1, cases_solved = ?5, cases_reused = ?6 \
              WHERE study_id = ?2 AND line_index = ?3 AND lease_owner = ?4 AND status = 'running' \
              RETURNING (SELECT status FROM studies WHERE id = ?2)",
         )
@@ -237,6 +229,8 @@ impl StudyStore for SqliteStore {
         .bind(study_id)
         .bind(line)
         .bind(owner)
+        .bind(solved)
+        .bind(reused)
         .fetch_optional(&self.writer)
         .await?;
         let _ = now;
