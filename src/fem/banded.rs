@@ -303,7 +303,7 @@ const BLOCK: usize = 8;
 /// Runtime choice of instruction set for the kernels whose loops vectorise across independent
 /// lanes (no reassociation, so results are bitwise the same on every path): AVX2 where the CPU
 /// has it, the baseline otherwise.
-mod simd {
+pub(super) mod simd {
     #[inline(always)]
     pub fn dispatch<F: FnMut()>(mut f: F) {
         #[cfg(target_arch = "x86_64")]

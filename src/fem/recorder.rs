@@ -6,6 +6,7 @@
 //! the mean of the two adjacent element ends; shear and torsion envelopes take both sides, so
 //! the jump under a load is kept.
 
+use super::banded::simd;
 use super::element::{Vec12, dof};
 use super::mesh::{Block, BridgeModel, VT_LOCAL};
 use super::result::Envelope;
@@ -171,9 +172,6 @@ pub struct Recorder {
     pub t_max: Vec<f64>,
     /// Block indices of each node's heave and roll DOFs (`usize::MAX`: constrained).
     node_idx: Vec<[usize; 2]>,
-    /// The same into the recovery's padded copy of `u` (constrained: its trailing zero), so
-    /// the per-step envelope update reads without a branch.
-    node_pad: Vec<[usize; 2]>,
     pub forces: NodeForces,
     /// Force-recovery rows, precomputed from the elements (see [`Recovery`]).
     recovery: Recovery,
@@ -195,7 +193,10 @@ struct ElementRecovery {
     length: f64,
 }
 
-/// Everything the per-step recovery needs, laid out for one pass over the elements.
+/// Everything the per-step recovery needs, laid out for passes over contiguous arrays that
+/// vectorise across elements and nodes (each value is still formed by the same operations in
+/// the same order as the element-by-element one-pass recovery, so the results are bitwise
+/// those of [`Recovery::compute_scalar`]).
 #[derive(Debug, Clone)]
 struct Recovery {
     elements: Vec<ElementRecovery>,
@@ -205,13 +206,30 @@ struct Recovery {
     padded: Vec<f64>,
     /// The length of `u`.
     n: usize,
+    /// Per node: the indices into `padded` of its heave, pitch and roll (constrained: the
+    /// trailing zero).
+    node_pad: Vec<[usize; 3]>,
+    /// Per node (scratch): heave, pitch and roll gathered from `padded`.
+    heave: Vec<f64>,
+    pitch: Vec<f64>,
+    roll: Vec<f64>,
+    /// The recovery rows by coefficient: `rows[c][e]` is coefficient c of element e (c = 4q + k:
+    /// [`ElementRecovery::hp`]`[q][k]` for q < 4, over heave 1, pitch 1, heave 2, pitch 2; then
+    /// the two roll rows' two coefficients). Elements whose DOFs are not their nodes' (a
+    /// released rotation at a hinge) are computed element by element afterwards (`irregular`).
+    rows: [Vec<f64>; 20],
+    irregular: Vec<usize>,
+    /// Scratch, per element: the six node values it gives (moment at
+    /// node 1 and node 2, shear right of node 1 and left of node 2, torque right of node 1
+    /// and left of node 2), already weighted.
+    out: [Vec<f64>; 6],
 }
 
 impl Recovery {
     fn new(model: &BridgeModel) -> Self {
         let n = model.vt.n();
         let nn = model.nodes_x.len();
-        let elements = model
+        let elements: Vec<ElementRecovery> = model
             .elements
             .iter()
             .enumerate()
@@ -243,15 +261,54 @@ impl Recovery {
                 }
             })
             .collect();
+        let node_pad: Vec<[usize; 3]> = model
+            .node_dofs
+            .iter()
+            .map(|d| [dof::UY, dof::RZ, dof::RX].map(|k| d[k].unwrap_or(n)))
+            .collect();
+        let irregular = elements
+            .iter()
+            .enumerate()
+            .filter(|(e, r)| {
+                let (a, b) = (node_pad[*e], node_pad[e + 1]);
+                r.idx != [a[0], a[1], a[2], b[0], b[1], b[2]]
+            })
+            .map(|(e, _)| e)
+            .collect();
+        let ne = elements.len();
+        let mut rows: [Vec<f64>; 20] = std::array::from_fn(|_| vec![0.0; ne]);
+        for (e, r) in elements.iter().enumerate() {
+            for q in 0..4 {
+                for k in 0..4 {
+                    rows[4 * q + k][e] = r.hp[q][k];
+                }
+            }
+            for q in 0..2 {
+                for k in 0..2 {
+                    rows[16 + 2 * q + k][e] = r.roll[q][k];
+                }
+            }
+        }
         Self {
             elements,
             padded: vec![0.0; (n + 1).next_power_of_two()],
             n,
+            node_pad,
+            heave: vec![0.0; nn],
+            pitch: vec![0.0; nn],
+            roll: vec![0.0; nn],
+            rows,
+            irregular,
+            out: std::array::from_fn(|_| vec![0.0; ne]),
         }
     }
 
-    /// Node forces from `u` (the same quantities as [`NodeForces::compute_with_torque`], in
-    /// one pass over the elements and without zeroing anything: every entry is written).
+    /// Node forces from `u` (the same quantities as [`NodeForces::compute_with_torque`]),
+    /// without zeroing anything: every entry is written. Bitwise the same as
+    /// [`compute_scalar`](Self::compute_scalar): the node values are gathered once, the
+    /// element rows are applied across elements (the same four products summed in the same
+    /// order for each), the elements with a released DOF are redone one by one, and the
+    /// torque, the moment means and the loads are added in the scalar pass's order.
     fn compute(
         &mut self,
         f: &mut NodeForces,
@@ -260,46 +317,91 @@ impl Recovery {
         torque: Option<&[f64]>,
     ) {
         self.padded[..self.n].copy_from_slice(u);
-        let x = &self.padded[..];
-        let mask = x.len() - 1;
         let ne = self.elements.len();
         let nn = ne + 1;
-        let (moment, shear_left, shear_right, torsion_left, torsion_right) = (
-            &mut f.moment[..nn],
-            &mut f.shear_left[..nn],
-            &mut f.shear_right[..nn],
-            &mut f.torsion_left[..nn],
-            &mut f.torsion_right[..nn],
-        );
-        let mut carry = 0.0;
-        for (e, r) in self.elements.iter().enumerate() {
-            let i = &r.idx;
-            let g = |k: usize| x[i[k] & mask];
-            let d = [g(0), g(1), g(2), g(3), g(4), g(5)];
-            let hp = |row: &[f64; 4]| row[0] * d[0] + row[1] * d[1] + row[2] * d[3] + row[3] * d[4];
-            let m1 = hp(&r.hp[0]);
-            let m2 = hp(&r.hp[1]);
-            moment[e] = carry + m1;
-            carry = m2;
-            shear_right[e] = hp(&r.hp[2]);
-            shear_left[e + 1] = hp(&r.hp[3]);
-            let (mut t1, mut t2) = (
-                r.roll[0][0] * d[2] + r.roll[0][1] * d[5],
-                r.roll[1][0] * d[2] + r.roll[1][1] * d[5],
+        {
+            let x = &self.padded[..];
+            let mask = x.len() - 1;
+            let (h, p, r) = (
+                &mut self.heave[..nn],
+                &mut self.pitch[..nn],
+                &mut self.roll[..nn],
             );
-            if let Some(t) = torque {
+            for (i, idx) in self.node_pad[..nn].iter().enumerate() {
+                h[i] = x[idx[0] & mask];
+                p[i] = x[idx[1] & mask];
+                r[i] = x[idx[2] & mask];
+            }
+        }
+        {
+            let (h1, h2) = (&self.heave[..ne], &self.heave[1..nn]);
+            let (p1, p2) = (&self.pitch[..ne], &self.pitch[1..nn]);
+            let (r1, r2) = (&self.roll[..ne], &self.roll[1..nn]);
+            let c = &self.rows;
+            let [o0, o1, o2, o3, o4, o5] = &mut self.out;
+            simd::dispatch(
+                #[inline(always)]
+                || {
+                    let x = [h1, p1, h2, p2];
+                    row4(o0, [&c[0], &c[1], &c[2], &c[3]], x);
+                    row4(o1, [&c[4], &c[5], &c[6], &c[7]], x);
+                    row4(o2, [&c[8], &c[9], &c[10], &c[11]], x);
+                    row4(o3, [&c[12], &c[13], &c[14], &c[15]], x);
+                    row2(o4, [&c[16], &c[17]], [r1, r2]);
+                    row2(o5, [&c[18], &c[19]], [r1, r2]);
+                },
+            );
+        }
+        let [m1, m2, sr, sl, tr, tl] = &mut self.out;
+        if !self.irregular.is_empty() {
+            let x = &self.padded[..];
+            let mask = x.len() - 1;
+            for &e in &self.irregular {
+                let r = &self.elements[e];
+                let g = |k: usize| x[r.idx[k] & mask];
+                let d = [g(0), g(1), g(2), g(3), g(4), g(5)];
+                let hp =
+                    |row: &[f64; 4]| row[0] * d[0] + row[1] * d[1] + row[2] * d[3] + row[3] * d[4];
+                m1[e] = hp(&r.hp[0]);
+                m2[e] = hp(&r.hp[1]);
+                sr[e] = hp(&r.hp[2]);
+                sl[e] = hp(&r.hp[3]);
+                tr[e] = r.roll[0][0] * d[2] + r.roll[0][1] * d[5];
+                tl[e] = r.roll[1][0] * d[2] + r.roll[1][1] * d[5];
+            }
+        }
+        if let Some(t) = torque {
+            for (e, r) in self.elements.iter().enumerate() {
                 // f_eq = t·L/2 on both roll DOFs: f = k d − f_eq.
                 let q = t[e] * r.length / 2.0;
-                t1 -= r.w[4] * q;
-                t2 -= r.w[5] * q;
+                tr[e] -= r.w[4] * q;
+                tl[e] -= r.w[5] * q;
             }
-            torsion_right[e] = t1;
-            torsion_left[e + 1] = t2;
         }
-        f.moment[nn - 1] = carry;
+        // Node values: the element ends, and the moments as the weighted ends of the two
+        // adjacent elements (the first node's left neighbour contributes an exact 0.0, as the
+        // scalar pass's initial carry).
+        f.shear_right[..ne].copy_from_slice(&sr[..ne]);
+        f.shear_left[1..nn].copy_from_slice(&sl[..ne]);
+        f.torsion_right[..ne].copy_from_slice(&tr[..ne]);
+        f.torsion_left[1..nn].copy_from_slice(&tl[..ne]);
+        let moment = &mut f.moment[..nn];
+        moment[0] = 0.0 + m1[0];
+        for (mo, (a, b)) in moment[1..ne]
+            .iter_mut()
+            .zip(m2[..ne - 1].iter().zip(&m1[1..ne]))
+        {
+            *mo = a + b;
+        }
+        moment[nn - 1] = m2[ne - 1];
+        Self::add_loads(&self.elements, f, loads);
+    }
+
+    /// The element loads' fixed-end forces, f = k d − f_eq with f_eq = −F·N (a downward force).
+    fn add_loads(elements: &[ElementRecovery], f: &mut NodeForces, loads: &[ElementLoad]) {
+        let nn = elements.len() + 1;
         for l in loads {
-            // f_eq = −F·N (a downward force); f = k d − f_eq.
-            let (e, r) = (l.element, &self.elements[l.element]);
+            let (e, r) = (l.element, &elements[l.element]);
             let g = |a: usize| l.force_down_n * l.shape[VT_LOCAL[a]];
             f.moment[e] += r.w[0] * g(1);
             f.moment[e + 1] += r.w[1] * g(4);
@@ -312,6 +414,49 @@ impl Recovery {
         f.torsion_left[0] = f.torsion_right[0];
         f.shear_right[nn - 1] = f.shear_left[nn - 1];
         f.torsion_right[nn - 1] = f.torsion_left[nn - 1];
+    }
+
+    /// The one-pass element-by-element recovery that [`compute`](Self::compute) replaced
+    /// (precomputed rows, padded gather), kept as its bitwise reference.
+    #[cfg(test)]
+    fn compute_scalar(
+        &mut self,
+        f: &mut NodeForces,
+        u: &[f64],
+        loads: &[ElementLoad],
+        torque: Option<&[f64]>,
+    ) {
+        self.padded[..self.n].copy_from_slice(u);
+        let x = &self.padded[..];
+        let mask = x.len() - 1;
+        let ne = self.elements.len();
+        let nn = ne + 1;
+        let mut carry = 0.0;
+        for (e, r) in self.elements.iter().enumerate() {
+            let i = &r.idx;
+            let g = |k: usize| x[i[k] & mask];
+            let d = [g(0), g(1), g(2), g(3), g(4), g(5)];
+            let hp = |row: &[f64; 4]| row[0] * d[0] + row[1] * d[1] + row[2] * d[3] + row[3] * d[4];
+            let m1 = hp(&r.hp[0]);
+            let m2 = hp(&r.hp[1]);
+            f.moment[e] = carry + m1;
+            carry = m2;
+            f.shear_right[e] = hp(&r.hp[2]);
+            f.shear_left[e + 1] = hp(&r.hp[3]);
+            let (mut t1, mut t2) = (
+                r.roll[0][0] * d[2] + r.roll[0][1] * d[5],
+                r.roll[1][0] * d[2] + r.roll[1][1] * d[5],
+            );
+            if let Some(t) = torque {
+                let q = t[e] * r.length / 2.0;
+                t1 -= r.w[4] * q;
+                t2 -= r.w[5] * q;
+            }
+            f.torsion_right[e] = t1;
+            f.torsion_left[e + 1] = t2;
+        }
+        f.moment[nn - 1] = carry;
+        Self::add_loads(&self.elements, f, loads);
     }
 }
 
@@ -345,10 +490,6 @@ impl Recorder {
             v_max: hi.clone(),
             t_min: lo,
             t_max: hi,
-            node_pad: node_idx
-                .iter()
-                .map(|d: &[usize; 2]| d.map(|i| if i == usize::MAX { model.vt.n() } else { i }))
-                .collect(),
             node_idx,
             forces: NodeForces::new(n),
             recovery: Recovery::new(model),
@@ -375,7 +516,10 @@ impl Recorder {
     }
 
     /// Fold this step's node values (in `self.forces`) and displacements into the envelopes.
-    /// `u` is read from the recovery's padded copy, filled by the recovery just before.
+    /// The node heave and roll are the recovery's, gathered from `u` just before. Branch-free
+    /// (selects), so the loop runs across nodes in vector lanes; each envelope and time takes
+    /// exactly the value the branching reference update gives (strict comparisons, NaN never
+    /// selected).
     fn update_envelopes(&mut self, t: f64) {
         let nn = self.node_idx.len();
         let hw = self.half_width;
@@ -388,55 +532,77 @@ impl Recorder {
             &f.torsion_left[..nn],
             &f.torsion_right[..nn],
         );
-        let node_idx = &self.node_pad[..nn];
-        let x = &self.recovery.padded[..];
-        let mask = x.len() - 1;
-        let defl_min = &mut self.defl_min[..nn];
-        let defl_min_time = &mut self.defl_min_time[..nn];
+        let heave = &self.recovery.heave[..nn];
+        let roll = &self.recovery.roll[..nn];
+        let (defl_min, defl_min_time) = (&mut self.defl_min[..nn], &mut self.defl_min_time[..nn]);
         let defl_max = &mut self.defl_max[..nn];
-        let edge_max = &mut self.edge_max[..nn];
-        let edge_time = &mut self.edge_time[..nn];
+        let (edge_max, edge_time) = (&mut self.edge_max[..nn], &mut self.edge_time[..nn]);
         let up_max = &mut self.up_max[..nn];
-        let m_min = &mut self.m_min[..nn];
-        let m_max = &mut self.m_max[..nn];
+        let (m_min, m_max) = (&mut self.m_min[..nn], &mut self.m_max[..nn]);
         let m_abs_time = &mut self.m_abs_time[..nn];
-        let v_min = &mut self.v_min[..nn];
-        let v_max = &mut self.v_max[..nn];
-        let t_min = &mut self.t_min[..nn];
-        let t_max = &mut self.t_max[..nn];
-        for i in 0..nn {
-            let idx = node_idx[i];
-            let w = x[idx[0] & mask];
-            let roll = x[idx[1] & mask].abs() * hw;
-            if w < defl_min[i] {
-                defl_min[i] = w;
-                defl_min_time[i] = t;
-            }
-            defl_max[i] = max(defl_max[i], w);
-            let edge = roll - w;
-            if edge > edge_max[i] {
-                edge_max[i] = edge;
-                edge_time[i] = t;
-            }
-            up_max[i] = max(up_max[i], w + roll);
-            let m = moment[i];
-            if m < m_min[i] {
-                m_min[i] = m;
-                if -m >= m_max[i] {
-                    m_abs_time[i] = t;
+        let (v_min, v_max) = (&mut self.v_min[..nn], &mut self.v_max[..nn]);
+        let (t_min, t_max) = (&mut self.t_min[..nn], &mut self.t_max[..nn]);
+        // Several short loops, each simple enough to run in vector lanes; branch-free
+        // (selects), each envelope and time taking exactly the value the branching reference
+        // update gives (strict comparisons, a NaN never selected).
+        simd::dispatch(
+            #[inline(always)]
+            || {
+                for ((lo, at), &w) in defl_min.iter_mut().zip(defl_min_time.iter_mut()).zip(heave) {
+                    let lower = w < *lo;
+                    *lo = if lower { w } else { *lo };
+                    *at = if lower { t } else { *at };
                 }
-            }
-            if m > m_max[i] {
-                m_max[i] = m;
-                if m >= -m_min[i] {
-                    m_abs_time[i] = t;
+                for (hi, &w) in defl_max.iter_mut().zip(heave) {
+                    *hi = max(*hi, w);
                 }
-            }
-            v_min[i] = min(min(v_min[i], vl[i]), vr[i]);
-            v_max[i] = max(max(v_max[i], vl[i]), vr[i]);
-            t_min[i] = min(min(t_min[i], ql[i]), qr[i]);
-            t_max[i] = max(max(t_max[i], ql[i]), qr[i]);
-        }
+                for (((em, et), up), (&w, &r)) in edge_max
+                    .iter_mut()
+                    .zip(edge_time.iter_mut())
+                    .zip(up_max.iter_mut())
+                    .zip(heave.iter().zip(roll))
+                {
+                    let r = r.abs() * hw;
+                    let edge = r - w;
+                    let higher = edge > *em;
+                    *em = if higher { edge } else { *em };
+                    *et = if higher { t } else { *et };
+                    *up = max(*up, w + r);
+                }
+                // As the reference: a new minimum stamps the time if it is the larger
+                // magnitude, then a new maximum does against the (updated) minimum.
+                for (((lo, hi), at), &m) in m_min
+                    .iter_mut()
+                    .zip(m_max.iter_mut())
+                    .zip(m_abs_time.iter_mut())
+                    .zip(moment)
+                {
+                    let below = m < *lo;
+                    let l = if below { m } else { *lo };
+                    let a = if below & (-m >= *hi) { t } else { *at };
+                    let above = m > *hi;
+                    *hi = if above { m } else { *hi };
+                    *at = if above & (m >= -l) { t } else { a };
+                    *lo = l;
+                }
+                for ((lo, hi), (&a, &b)) in v_min
+                    .iter_mut()
+                    .zip(v_max.iter_mut())
+                    .zip(vl.iter().zip(vr))
+                {
+                    *lo = min(min(*lo, a), b);
+                    *hi = max(max(*hi, a), b);
+                }
+                for ((lo, hi), (&a, &b)) in t_min
+                    .iter_mut()
+                    .zip(t_max.iter_mut())
+                    .zip(ql.iter().zip(qr))
+                {
+                    *lo = min(min(*lo, a), b);
+                    *hi = max(max(*hi, a), b);
+                }
+            },
+        );
     }
 
     /// The reference recording: [`NodeForces::compute_with_torque`] element by element, then
@@ -564,6 +730,28 @@ impl Recorder {
             torsion_min_knm: k(&self.t_min),
             torsion_max_knm: k(&self.t_max),
         }
+    }
+}
+
+/// y = c0·x0 + c1·x1 + c2·x2 + c3·x3 entry by entry (summed left to right).
+#[inline(always)]
+fn row4(y: &mut [f64], c: [&[f64]; 4], x: [&[f64]; 4]) {
+    let n = y.len();
+    let (c0, c1, c2, c3) = (&c[0][..n], &c[1][..n], &c[2][..n], &c[3][..n]);
+    let (x0, x1, x2, x3) = (&x[0][..n], &x[1][..n], &x[2][..n], &x[3][..n]);
+    for i in 0..n {
+        y[i] = c0[i] * x0[i] + c1[i] * x1[i] + c2[i] * x2[i] + c3[i] * x3[i];
+    }
+}
+
+/// y = c0·x0 + c1·x1 entry by entry.
+#[inline(always)]
+fn row2(y: &mut [f64], c: [&[f64]; 2], x: [&[f64]; 2]) {
+    let n = y.len();
+    let (c0, c1) = (&c[0][..n], &c[1][..n]);
+    let (x0, x1) = (&x[0][..n], &x[1][..n]);
+    for i in 0..n {
+        y[i] = c0[i] * x0[i] + c1[i] * x1[i];
     }
 }
 
@@ -796,6 +984,94 @@ mod tests {
                     (x - y).abs() <= 1e-9 * scale,
                     "{name} at node {i}: {x} vs reference {y}"
                 );
+            }
+        }
+    }
+    /// The vectorised recovery and branch-free envelopes against the scalar one-pass recovery
+    /// (`compute_scalar`) and the branching envelope update, on the hinged bridge (released
+    /// rotations: the irregular elements) and the rigid R1 bridge, with and without torque:
+    /// every force, envelope and time bitwise the same.
+    #[test]
+    fn vectorised_recovery_is_bitwise_the_scalar_one() {
+        for (bridge, le) in [
+            ("ribbon-84-hinged-steel", 1.0),
+            ("ribbon-84-rigid-steel", 0.5),
+        ] {
+            let req = format!(
+                r#"{{"bridge": "{bridge}",
+                "vehicles": [{{"mass_t": 50, "axle_count": 2, "axle_spacing_m": 6}}],
+                "speed_kmh": 15, "eccentricity_m": 0.4, "analysis": {{"element_length_m": {le}}}}}"#
+            );
+            let s = crate::scenario::parse_request(&req)
+                .unwrap()
+                .validate()
+                .unwrap();
+            let p = crate::fem::prepare(&s.bridge, &s.analysis).unwrap();
+            let model = &p.model;
+            let (mut fast, mut slow) = (Recorder::new(model), Recorder::new(model));
+            assert_eq!(
+                fast.recovery.irregular.is_empty(),
+                bridge.contains("rigid"),
+                "{bridge}: the hinge elements are the irregular ones"
+            );
+            let n = model.vt.n();
+            let ne = model.elements.len();
+            let modes = &p.vt_modes;
+            for k in 0..=300 {
+                let t = k as f64 * 0.013;
+                let x = model.length() * k as f64 / 300.0;
+                let mut loads = Vec::new();
+                let mut u = vec![0.0; n];
+                for (dx, f) in [(0.0, 2.4e5), (-6.0, 2.5e5)] {
+                    if let Some(l) = element_load(model, x + dx, 0.4, f) {
+                        block_row(model, l.element, &l.shape).axpy(-f, &mut u);
+                        loads.push(l);
+                    }
+                }
+                p.k_factor.solve_in_place(&mut u);
+                for (j, (m, _)) in modes.iter().enumerate().take(4) {
+                    let a = 0.01 * ((3.1 + j as f64) * t).sin();
+                    for (ui, v) in u.iter_mut().zip(&m.shape) {
+                        *ui += a * v;
+                    }
+                }
+                let torque: Vec<f64> = (0..ne)
+                    .map(|e| 800.0 * (0.3 * e as f64 + 2.0 * t).cos())
+                    .collect();
+                let tq = (k % 3 == 0).then_some(torque.as_slice());
+                fast.record_with_torque(model, &u, &loads, tq, t);
+                slow.recovery
+                    .compute_scalar(&mut slow.forces, &u, &loads, tq);
+                let f = (&fast.forces, &slow.forces);
+                for (a, b) in [
+                    (&f.0.moment, &f.1.moment),
+                    (&f.0.shear_left, &f.1.shear_left),
+                    (&f.0.shear_right, &f.1.shear_right),
+                    (&f.0.torsion_left, &f.1.torsion_left),
+                    (&f.0.torsion_right, &f.1.torsion_right),
+                ] {
+                    let bits = |v: &Vec<f64>| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                    assert_eq!(bits(a), bits(b), "{bridge}: node forces at step {k}");
+                }
+                slow.update_envelopes_reference(&u, t);
+            }
+            for (a, b) in [
+                (&fast.defl_min, &slow.defl_min),
+                (&fast.defl_max, &slow.defl_max),
+                (&fast.edge_max, &slow.edge_max),
+                (&fast.up_max, &slow.up_max),
+                (&fast.m_min, &slow.m_min),
+                (&fast.m_max, &slow.m_max),
+                (&fast.v_min, &slow.v_min),
+                (&fast.v_max, &slow.v_max),
+                (&fast.t_min, &slow.t_min),
+                (&fast.t_max, &slow.t_max),
+                (&fast.defl_min_time, &slow.defl_min_time),
+                (&fast.edge_time, &slow.edge_time),
+                (&fast.m_abs_time, &slow.m_abs_time),
+            ] {
+                let bits = |v: &Vec<f64>| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(a), bits(b), "{bridge}: envelopes");
             }
         }
     }
