@@ -89,9 +89,14 @@ pub struct LiftOff {
     pub submersion: Option<Excursion>,
     /// `false` for the thesis' linear water (`buoyancy: "linear"`) or a bridge without water.
     enabled: bool,
-    /// Per element: the VT indices of its two nodes' heave (`usize::MAX` where constrained), so
-    /// the per-step test reads four numbers instead of gathering two six-vectors.
-    heave_idx: Vec<[usize; 2]>,
+    /// Per element: the VT indices of its two nodes' heave (a constrained one: the index of
+    /// the padded copies' trailing zero), so the per-step test reads four numbers instead of
+    /// gathering two six-vectors.
+    heave_pad: Vec<[usize; 2]>,
+    /// Scratch: u and sw with a trailing zero; each element's mean total heave.
+    pad_u: Vec<f64>,
+    pad_sw: Vec<f64>,
+    up: Vec<f64>,
 }
 
 impl LiftOff {
@@ -108,11 +113,14 @@ impl LiftOff {
             enabled: buoyancy == BuoyancyModel::LiftOff
                 && model.bridge.water_density_kg_m3.is_some(),
             // VT_LOCAL[0] and [3]: heave of node 1 and node 2.
-            heave_idx: model
+            heave_pad: model
                 .elements
                 .iter()
-                .map(|el| [el.vt_idx[0], el.vt_idx[3]])
+                .map(|el| [el.vt_idx[0], el.vt_idx[3]].map(|i| i.min(model.vt.n())))
                 .collect(),
+            pad_u: vec![0.0; model.vt.n() + 1],
+            pad_sw: vec![0.0; model.vt.n() + 1],
+            up: vec![0.0; model.elements.len()],
         }
     }
 
@@ -127,21 +135,38 @@ impl LiftOff {
         if !self.enabled {
             return false;
         }
-        self.any_lifted = false;
-        let mut any_sub = false;
-        let at = |v: &[f64], i: usize| if i == usize::MAX { 0.0 } else { v[i] };
-        for (e, &[i1, i2]) in self.heave_idx.iter().enumerate() {
-            let up = 0.5 * (at(sw, i1) + at(u, i1) + at(sw, i2) + at(u, i2));
-            let lifted = up > 0.0;
-            let sub = up < -self.depth;
-            self.lifted[e] = lifted;
-            self.submerged[e] = sub;
-            if lifted {
-                self.any_lifted = true;
-                Excursion::see(&mut self.lift, up, e, self.time_s);
-            } else if sub {
-                any_sub = true;
-                Excursion::see(&mut self.submersion, -up - self.depth, e, self.time_s);
+        // u and sw copied with a trailing zero that the constrained heaves read: the scan
+        // below has no branch per element, and the rare elements in a state are visited in a
+        // second pass (in element order, as before, so the excursions are the same).
+        let n = u.len();
+        self.pad_u[..n].copy_from_slice(u);
+        self.pad_sw[..n].copy_from_slice(sw);
+        let (pu, ps) = (&self.pad_u[..=n], &self.pad_sw[..=n]);
+        let depth = self.depth;
+        let (mut any_lift, mut any_sub) = (false, false);
+        for (((up, l), s), &[i1, i2]) in self
+            .up
+            .iter_mut()
+            .zip(self.lifted.iter_mut())
+            .zip(self.submerged.iter_mut())
+            .zip(&self.heave_pad)
+        {
+            let v = 0.5 * (ps[i1] + pu[i1] + ps[i2] + pu[i2]);
+            *up = v;
+            *l = v > 0.0;
+            *s = v < -depth;
+            any_lift |= *l;
+            any_sub |= *s & !*l;
+        }
+        self.any_lifted = any_lift;
+        if any_lift || any_sub {
+            for e in 0..self.up.len() {
+                let up = self.up[e];
+                if self.lifted[e] {
+                    Excursion::see(&mut self.lift, up, e, self.time_s);
+                } else if self.submerged[e] {
+                    Excursion::see(&mut self.submersion, -up - self.depth, e, self.time_s);
+                }
             }
         }
         self.any = self.any_lifted || any_sub;
