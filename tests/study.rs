@@ -107,10 +107,20 @@ fn hinged_card_properties_and_agreement_with_one_assessment() {
     assert_eq!(Some(summary.freeboard_utilisation), x.utilisation);
     assert_eq!(summary.governing_case.label, x.governing_case);
 
-    // Repeating a study reuses every crossing: nothing is solved again.
-    let (solved_once, _) = cache.counts();
+    // Repeating a study reuses every crossing: nothing is solved again. Every assessment is
+    // answered by the summary memo (the same plan under the same solver build), and its
+    // crossings count as reused: as many as the first run solved and reused together.
+    let (solved_once, reused_before) = cache.counts();
+    let memo_before = cache.memo_hits.load(std::sync::atomic::Ordering::Relaxed);
     let again =
         pontoon::jobs::study::run_local(&conditions, &lookup, 2, &cache, &|_, _| {}).unwrap();
     assert_eq!(cache.counts().0, solved_once, "a repeat solves nothing");
     assert_eq!(again.classes, r.classes);
+    let assessments: usize = r.classes.iter().map(|c| c.assessments).sum();
+    let memo = cache.memo_hits.load(std::sync::atomic::Ordering::Relaxed) - memo_before;
+    assert_eq!(memo as usize, assessments, "every assessment from the memo");
+    assert_eq!(
+        cache.counts().1 - reused_before,
+        r.cases_solved + r.cases_reused
+    );
 }

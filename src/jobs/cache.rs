@@ -8,6 +8,16 @@
 //! The solver build's id is the crate version with the executable's length and modification
 //! time: any rebuild of the binary starts a fresh cache, so an outcome is never reused by a
 //! solver that might compute it differently (docs/service.md, *Outcome cache*).
+//!
+//! Beside the outcomes, the cache memoises a study's assessments ([`crate::study::SummaryMemo`]):
+//! the key is the SHA-256 of the solver build's id and the whole plan — the request as
+//! submitted and made explicit, the condition's echo, and every planned case with its fully
+//! resolved scenario in plan order — and the value the planner's `Summary`. The planner is
+//! deterministic on a plan (the same cases, the same outcomes, the same refinement, the same
+//! governing case), so a memoised summary is exactly the one executing the plan would give;
+//! a repeated study then reads one compact summary per assessment instead of every crossing's
+//! full outcome. A memoised assessment's crossings count as reused (`reused`), so
+//! `solved + reused` is the same whichever way an assessment was answered.
 
 use std::collections::HashMap;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -17,6 +27,8 @@ use sha2::{Digest, Sha256};
 
 use crate::fem::model::Scenario;
 use crate::fem::{self, Control, Outcome, PreparedBridge, SolveError};
+use crate::plan::{Plan, Summary};
+use crate::request::ScenarioRequest;
 use crate::store::{Store, timestamp};
 
 /// The id of this solver build (see the module docs).
@@ -48,25 +60,58 @@ pub fn key(s: &Scenario) -> String {
     h.finalize().iter().map(|b| format!("{b:02x}")).collect()
 }
 
+/// The memo key of a study assessment: `request` as submitted and its plan `p` (each part
+/// length-prefixed, so no two plans share a byte stream).
+pub fn plan_key(request: &ScenarioRequest, p: &Plan) -> String {
+    fn part(h: &mut Sha256, v: &impl serde::Serialize) {
+        let b = serde_json::to_vec(v).expect("plan serialises");
+        h.update((b.len() as u64).to_le_bytes());
+        h.update(b);
+    }
+    let mut h = Sha256::new();
+    part(&mut h, &"summary-memo-1");
+    part(&mut h, &solver_build());
+    part(&mut h, request);
+    part(&mut h, &p.request);
+    part(&mut h, &p.condition);
+    part(&mut h, &p.applied);
+    for (case, scenario) in &p.cases {
+        part(&mut h, case);
+        part(&mut h, &case.request);
+        part(&mut h, scenario);
+    }
+    h.finalize().iter().map(|b| format!("{b:02x}")).collect()
+}
+
 enum Backend {
-    Memory(Mutex<HashMap<String, String>>),
+    /// Outcomes, then memoised summaries.
+    Memory(
+        Mutex<HashMap<String, String>>,
+        Mutex<HashMap<String, String>>,
+    ),
     Store(Arc<dyn Store>, tokio::runtime::Handle),
 }
 
 /// The cache with its counters.
 pub struct Cache {
     backend: Backend,
+    /// Crossings solved.
     pub solved: AtomicU64,
+    /// Crossings not solved: outcomes read from the cache, and the crossings of assessments
+    /// answered by the summary memo.
     pub reused: AtomicU64,
+    /// Assessments answered by the summary memo.
+    pub memo_hits: AtomicU64,
 }
 
 impl Cache {
     /// Kept in this process only.
     pub fn memory() -> Cache {
         Cache {
-            backend: Backend::Memory(Mutex::new(HashMap::new())),
+            backend: Backend::Memory(Mutex::new(HashMap::new()), Mutex::new(HashMap::new())),
             solved: AtomicU64::new(0),
             reused: AtomicU64::new(0),
+            memo_hits: AtomicU64::new(0),
         }
     }
 
@@ -76,12 +121,13 @@ impl Cache {
             backend: Backend::Store(store, rt),
             solved: AtomicU64::new(0),
             reused: AtomicU64::new(0),
+            memo_hits: AtomicU64::new(0),
         }
     }
 
     fn get(&self, k: &str) -> Option<Outcome> {
         let text = match &self.backend {
-            Backend::Memory(m) => m.lock().expect("cache").get(k).cloned(),
+            Backend::Memory(m, _) => m.lock().expect("cache").get(k).cloned(),
             Backend::Store(s, rt) => rt.block_on(s.get_outcome(k)).unwrap_or_else(|e| {
                 tracing::warn!(error = %e, "outcome cache lookup failed; solving");
                 None
@@ -94,7 +140,7 @@ impl Cache {
     fn put(&self, k: String, o: &Outcome) {
         let text = serde_json::to_string(o).expect("outcome serialises");
         match &self.backend {
-            Backend::Memory(m) => {
+            Backend::Memory(m, _) => {
                 m.lock().expect("cache").insert(k, text);
             }
             Backend::Store(s, rt) => {
@@ -131,5 +177,40 @@ impl Cache {
             self.solved.load(Ordering::Relaxed),
             self.reused.load(Ordering::Relaxed),
         )
+    }
+}
+
+impl crate::study::SummaryMemo for Cache {
+    fn get(&self, request: &ScenarioRequest, plan: &Plan) -> Option<Summary> {
+        let k = plan_key(request, plan);
+        let text = match &self.backend {
+            Backend::Memory(_, m) => m.lock().expect("memo").get(&k).cloned(),
+            Backend::Store(s, rt) => rt.block_on(s.get_summary_memo(&k)).unwrap_or_else(|e| {
+                tracing::warn!(error = %e, "summary memo lookup failed; executing the plan");
+                None
+            }),
+        }?;
+        // An unreadable entry is a miss: the plan is executed.
+        let summary: Summary = serde_json::from_str(&text).ok()?;
+        let crossings = summary.cases.len() + summary.refined_cases.len();
+        self.reused.fetch_add(crossings as u64, Ordering::Relaxed);
+        self.memo_hits.fetch_add(1, Ordering::Relaxed);
+        Some(summary)
+    }
+
+    fn put(&self, request: &ScenarioRequest, plan: &Plan, summary: &Summary) {
+        let k = plan_key(request, plan);
+        let text = serde_json::to_string(summary).expect("summary serialises");
+        match &self.backend {
+            Backend::Memory(_, m) => {
+                m.lock().expect("memo").insert(k, text);
+            }
+            Backend::Store(s, rt) => {
+                let now = timestamp(chrono::Utc::now());
+                if let Err(e) = rt.block_on(s.put_summary_memo(&k, &text, &now)) {
+                    tracing::warn!(error = %e, "storing a summary in the memo failed");
+                }
+            }
+        }
     }
 }

@@ -182,7 +182,7 @@ impl Worker {
                     cancel: Some(&c2),
                 };
                 let r = study::run_line(&study, &line, &mut |req| {
-                    study::assess(req, &lookup, &ctl, &mut |s, c| {
+                    study::assess(req, &lookup, &ctl, &cache, &mut |s, c| {
                         cache.solve(&*prepared.get(s)?, s, c)
                     })
                 });
@@ -357,7 +357,7 @@ impl Worker {
 
 /// Run a whole study in this process on `workers` threads (`pontoon card`, the card
 /// benchmark): the same lines, assessments and cache as the service, each thread with its own
-/// prepared bridge, lines taken in order by whichever thread is free; `line_done(done,
+/// prepared bridge, lines taken longest first by whichever thread is free; `line_done(done,
 /// total)` after each line. Blocking.
 pub fn run_local(
     study: &Study,
@@ -367,6 +367,11 @@ pub fn run_local(
     line_done: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<study::StudyResult, SolveError> {
     let start = std::time::Instant::now();
+    // Longest lines first (the most grid speeds: normal, then caution, then risk; the study's
+    // order within), so the short lines fill in at the end instead of one long line running
+    // alone while the other threads idle. The result lists lines in the study's order anyway.
+    let mut order: Vec<&study::Line> = study.lines.iter().collect();
+    order.sort_by_key(|l| std::cmp::Reverse(l.speeds_kmh.len()));
     let next = std::sync::atomic::AtomicUsize::new(0);
     let results: Mutex<Vec<LineResult>> = Mutex::new(Vec::with_capacity(study.lines.len()));
     let failed: Mutex<Option<SolveError>> = Mutex::new(None);
@@ -377,14 +382,14 @@ pub fn run_local(
                 let ctl = Control::default();
                 loop {
                     let i = next.fetch_add(1, Ordering::SeqCst);
-                    let Some(line) = study.lines.get(i) else {
+                    let Some(&line) = order.get(i) else {
                         return;
                     };
                     if failed.lock().expect("failed").is_some() {
                         return;
                     }
                     let r = study::run_line(study, line, &mut |req| {
-                        study::assess(req, lookup, &ctl, &mut |s, c| {
+                        study::assess(req, lookup, &ctl, cache, &mut |s, c| {
                             cache.solve(&*prepared.get(s)?, s, c)
                         })
                     });

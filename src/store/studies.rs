@@ -94,8 +94,13 @@ pub trait StudyStore: Send + Sync + 'static {
     async fn get_outcome(&self, key: &str) -> StoreResult<Option<String>>;
     /// Insert (a second insert of one key keeps the first: both are the same outcome).
     async fn put_outcome(&self, key: &str, outcome_json: &str, now: &str) -> StoreResult<()>;
-    /// Upkeep: forget outcomes stored before `before` (the cache is bounded by the result
-    /// retention; a forgotten crossing is solved again when next needed).
+    /// The planner summary memoised for a study assessment's plan key (`jobs::cache`).
+    async fn get_summary_memo(&self, key: &str) -> StoreResult<Option<String>>;
+    /// Insert (a second insert of one key keeps the first: both are the same summary).
+    async fn put_summary_memo(&self, key: &str, summary_json: &str, now: &str) -> StoreResult<()>;
+    /// Upkeep: forget outcomes and memoised summaries stored before `before` (the cache is
+    /// bounded by the result retention; a forgotten crossing is solved again when next
+    /// needed). Returns the outcomes and summaries forgotten.
     async fn purge_outcomes(&self, before: &str) -> StoreResult<u64>;
 
     // --- submission and reads ------------------------------------------------------------

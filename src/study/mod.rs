@@ -349,24 +349,58 @@ pub struct Assessed {
     pub bridge_length_m: f64,
 }
 
+/// Summaries of assessments already made, by their plan. The planner is deterministic on a
+/// plan — the same cases solve to the same outcomes (the outcome cache relies on it too), the
+/// refinement picks the same speeds, the same case governs — so a summary memoised for the
+/// same request, plan and solver build is exactly the one executing the plan would give. The
+/// service and `pontoon card` put the outcome cache behind it (`jobs::cache`), keyed by a
+/// content hash of the request, every planned case's resolved scenario and the solver build.
+pub trait SummaryMemo {
+    fn get(&self, request: &ScenarioRequest, plan: &plan::Plan) -> Option<Summary>;
+    fn put(&self, request: &ScenarioRequest, plan: &plan::Plan, summary: &Summary);
+}
+
+/// No memo: every assessment is executed.
+pub struct NoMemo;
+
+impl SummaryMemo for NoMemo {
+    fn get(&self, _: &ScenarioRequest, _: &plan::Plan) -> Option<Summary> {
+        None
+    }
+    fn put(&self, _: &ScenarioRequest, _: &plan::Plan, _: &Summary) {}
+}
+
 /// Plan, solve (through `solve`) and summarise one assessment — `pontoon assess` and the job
-/// service do exactly this with the solver itself as `solve`.
+/// service do exactly this with the solver itself as `solve`; `memo` answers a plan it has
+/// seen before without executing it ([`SummaryMemo`]).
 /// `Ok(Err(reason))`: the planner refused the request before solving (a class too wide for
 /// the condition's roadway, say) — the class is not permitted, for that reason.
 pub fn assess(
     request: &ScenarioRequest,
     lookup: &dyn Fn(&str) -> Option<BridgeSpec>,
     ctl: &Control,
+    memo: &dyn SummaryMemo,
     solve: &mut SolveCase<'_>,
 ) -> Result<Result<Assessed, String>, SolveError> {
     let p = match plan::plan_with(request, lookup) {
         Ok(p) => p,
         Err(e) => return Ok(Err(e.to_string())),
     };
-    let solved = plan::execute_with(&p, ctl, solve)?;
+    let summary = match memo.get(request, &p) {
+        Some(s) => {
+            ctl.report(1.0);
+            s
+        }
+        None => {
+            let solved = plan::execute_with(&p, ctl, solve)?;
+            let s = plan::summarise(&p, &solved);
+            memo.put(request, &p, &s);
+            s
+        }
+    };
     Ok(Ok(Assessed {
         request: request.clone(),
-        summary: plan::summarise(&p, &solved),
+        summary,
         explicit: p.request.clone(),
         bridge_length_m: p.requested().bridge.length_m,
     }))
@@ -907,7 +941,7 @@ mod tests {
         assert!(admit(&alone, &lookup).is_err());
         let line = &s.lines[0];
         let r = run_line(&s, line, &mut |req| {
-            assess(req, &lookup, &Control::default(), &mut |_, _| {
+            assess(req, &lookup, &Control::default(), &NoMemo, &mut |_, _| {
                 panic!("a refused class is not solved")
             })
         })

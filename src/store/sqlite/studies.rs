@@ -34,12 +34,41 @@ impl StudyStore for SqliteStore {
         Ok(())
     }
 
+    async fn get_summary_memo(&self, key: &str) -> StoreResult<Option<String>> {
+        Ok(
+            sqlx::query_scalar("SELECT summary_json FROM summary_memo WHERE key = ?")
+                .bind(key)
+                .fetch_optional(&self.readers)
+                .await?,
+        )
+    }
+
+    async fn put_summary_memo(&self, key: &str, summary_json: &str, now: &str) -> StoreResult<()> {
+        sqlx::query(
+            "INSERT INTO summary_memo (key, summary_json, created_at) VALUES (?, ?, ?) \
+             ON CONFLICT (key) DO NOTHING",
+        )
+        .bind(key)
+        .bind(summary_json)
+        .bind(now)
+        .execute(&self.writer)
+        .await?;
+        Ok(())
+    }
+
     async fn purge_outcomes(&self, before: &str) -> StoreResult<u64> {
-        let r = sqlx::query("DELETE FROM outcome_cache WHERE created_at < ?")
-            .bind(before)
-            .execute(&self.writer)
-            .await?;
-        Ok(r.rows_affected())
+        let mut n = 0;
+        for q in [
+            "DELETE FROM outcome_cache WHERE created_at < ?",
+            "DELETE FROM summary_memo WHERE created_at < ?",
+        ] {
+            n += sqlx::query(q)
+                .bind(before)
+                .execute(&self.writer)
+                .await?
+                .rows_affected();
+        }
+        Ok(n)
     }
 
     async fn create_study(
