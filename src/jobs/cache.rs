@@ -51,12 +51,24 @@ pub fn solver_build() -> &'static str {
     })
 }
 
-/// The cache key of one crossing.
+/// The cache key of one crossing. A lone vehicle's clear gap is left out: the solver reads
+/// `spacing_m` only to place a vehicle behind the one before it (`fem::vehicle::Column::new`)
+/// and otherwise only echoes it in the outcome, which [`Cache::solve`] sets from the scenario
+/// on a hit — so a single vehicle's crossing under caution (45.7 m gap) and under risk (no
+/// gap rule) is one crossing (`tests` below solve both and compare).
 pub fn key(s: &Scenario) -> String {
     let mut h = Sha256::new();
     h.update(solver_build().as_bytes());
     h.update(b"\n");
-    h.update(serde_json::to_vec(s).expect("scenario serialises"));
+    let json = if s.vehicles.len() == 1 {
+        serde_json::to_vec(&Scenario {
+            spacing_m: 0.0,
+            ..s.clone()
+        })
+    } else {
+        serde_json::to_vec(s)
+    };
+    h.update(json.expect("scenario serialises"));
     h.finalize().iter().map(|b| format!("{b:02x}")).collect()
 }
 
@@ -160,7 +172,9 @@ impl Cache {
         ctl: &Control,
     ) -> Result<Outcome, SolveError> {
         let k = key(s);
-        if let Some(o) = self.get(&k) {
+        if let Some(mut o) = self.get(&k) {
+            // The one field a key may leave out (a lone vehicle's gap) is an echo.
+            o.spacing_m = s.spacing_m;
             self.reused.fetch_add(1, Ordering::Relaxed);
             ctl.report(1.0);
             return Ok(o);
@@ -212,5 +226,55 @@ impl crate::study::SummaryMemo for Cache {
                 }
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scenario(body: &str) -> Scenario {
+        crate::request::parse_request(body)
+            .unwrap()
+            .validate_with(&|n| crate::presets::bridge(n))
+            .unwrap()
+    }
+
+    /// A lone vehicle's gap is not part of its crossing: MLC 30 tracked alone on the hinged
+    /// bridge solved with a 45.7 m and a 30.5 m gap gives the same outcome in every field but
+    /// the echoed gap (so the cache may serve one for the other), while a two-vehicle column's
+    /// gap is part of the key.
+    #[test]
+    fn a_lone_vehicles_gap_is_only_an_echo() {
+        let body = |gap: f64, count: usize| {
+            format!(
+                r#"{{"bridge": "ribbon-84-hinged-steel", "vehicles": [{{"vehicle_class": "MLC30T"}}],
+                    "speed_kmh": 20, "convoy": {{"count": {count}, "spacing_m": {gap}}},
+                    "analysis": {{"element_length_m": 1.0, "time_step_s": 0.01}}}}"#
+            )
+        };
+        let (a, b) = (scenario(&body(45.7, 1)), scenario(&body(30.5, 1)));
+        assert_eq!((a.vehicles.len(), a.spacing_m), (1, 45.7));
+        assert_eq!(key(&a), key(&b));
+        let p = fem::prepare(&a.bridge, &a.analysis).unwrap();
+        let oa = fem::assess_prepared(&p, &a, &Control::default()).unwrap();
+        let mut ob = fem::assess_prepared(&p, &b, &Control::default()).unwrap();
+        assert_eq!(ob.spacing_m, 30.5);
+        ob.spacing_m = oa.spacing_m;
+        assert_eq!(
+            serde_json::to_value(&oa).unwrap(),
+            serde_json::to_value(&ob).unwrap()
+        );
+        // Through the cache: the second is reused, with its own gap echoed.
+        let cache = Cache::memory();
+        let first = cache.solve(&p, &a, &Control::default()).unwrap();
+        let second = cache.solve(&p, &b, &Control::default()).unwrap();
+        assert_eq!(cache.counts(), (1, 1));
+        assert_eq!((first.spacing_m, second.spacing_m), (45.7, 30.5));
+        // Two vehicles: the gap places the second one, so it is part of the key.
+        assert_ne!(
+            key(&scenario(&body(45.7, 2))),
+            key(&scenario(&body(30.5, 2)))
+        );
     }
 }
