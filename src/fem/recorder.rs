@@ -910,6 +910,22 @@ impl LateralRecorder {
 mod tests {
     use super::*;
 
+    /// The loads of an axle pair (240 and 250 kN, 6 m apart, 0.4 m off the centre line) whose
+    /// front axle is at `x`, and the static displacement they cause.
+    fn axle_pair_state(p: &crate::fem::PreparedBridge, x: f64) -> (Vec<ElementLoad>, Vec<f64>) {
+        let model = &p.model;
+        let mut loads = Vec::new();
+        let mut u = vec![0.0; model.vt.n()];
+        for (dx, f) in [(0.0, 2.4e5), (-6.0, 2.5e5)] {
+            if let Some(l) = element_load(model, x + dx, 0.4, f) {
+                block_row(model, l.element, &l.shape).axpy(-f, &mut u);
+                loads.push(l);
+            }
+        }
+        p.k_factor.solve_in_place(&mut u);
+        (loads, u)
+    }
+
     /// The one-pass recovery (precomputed rows, padded gather, loads and torque added
     /// afterwards) against the element-by-element reference recovery [`NodeForces`], on the
     /// hinged 84 m bridge (released rotations read the padded zero) under a travelling axle
@@ -934,22 +950,13 @@ mod tests {
             "the case must have released or constrained DOFs"
         );
         let (mut fast, mut exact) = (Recorder::new(model), Recorder::new(model));
-        let n = model.vt.n();
         let mode = &p.vt_modes[0].0.shape;
         let ne = model.elements.len();
         let steps = 400;
         for k in 0..=steps {
             let t = k as f64 * 0.01;
             let x = model.length() * k as f64 / steps as f64;
-            let mut loads = Vec::new();
-            let mut u = vec![0.0; n];
-            for (dx, f) in [(0.0, 2.4e5), (-6.0, 2.5e5)] {
-                if let Some(l) = element_load(model, x + dx, 0.4, f) {
-                    block_row(model, l.element, &l.shape).axpy(-f, &mut u);
-                    loads.push(l);
-                }
-            }
-            p.k_factor.solve_in_place(&mut u);
+            let (loads, mut u) = axle_pair_state(&p, x);
             let a = 0.02 * (7.3 * t).sin();
             for (ui, m) in u.iter_mut().zip(mode) {
                 *ui += a * m;
@@ -1014,21 +1021,12 @@ mod tests {
                 bridge.contains("rigid"),
                 "{bridge}: the hinge elements are the irregular ones"
             );
-            let n = model.vt.n();
             let ne = model.elements.len();
             let modes = &p.vt_modes;
             for k in 0..=300 {
                 let t = k as f64 * 0.013;
                 let x = model.length() * k as f64 / 300.0;
-                let mut loads = Vec::new();
-                let mut u = vec![0.0; n];
-                for (dx, f) in [(0.0, 2.4e5), (-6.0, 2.5e5)] {
-                    if let Some(l) = element_load(model, x + dx, 0.4, f) {
-                        block_row(model, l.element, &l.shape).axpy(-f, &mut u);
-                        loads.push(l);
-                    }
-                }
-                p.k_factor.solve_in_place(&mut u);
+                let (loads, mut u) = axle_pair_state(&p, x);
                 for (j, (m, _)) in modes.iter().enumerate().take(4) {
                     let a = 0.01 * ((3.1 + j as f64) * t).sin();
                     for (ui, v) in u.iter_mut().zip(&m.shape) {

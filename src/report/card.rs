@@ -25,6 +25,15 @@ fn heaviest(h: &Option<CardClass>) -> String {
 /// Classes per chart: one colour each ([`super::plot::PALETTE`]).
 const CLASSES_PER_CHART: usize = super::plot::PALETTE.len();
 
+/// One chart of the card: a quantity of each class's [`SpeedPoint`]s against speed.
+struct Plot<'p> {
+    what: &'static str,
+    y_label: &'static str,
+    pick: &'p dyn Fn(&SpeedPoint) -> Option<f64>,
+    hlines: Vec<(f64, String)>,
+    caption: &'static str,
+}
+
 /// Utilisation and DAF against speed for the classes of one condition and current, tracked and
 /// wheeled apart, at most [`CLASSES_PER_CHART`] classes per chart.
 fn curves(condition: &str, current: f64, classes: &[&ClassResult]) -> String {
@@ -71,35 +80,43 @@ fn curves(condition: &str, current: f64, classes: &[&ClassResult]) -> String {
                 "{condition}, {current:.2} m/s, {kind}: {}",
                 names.join(", ")
             );
-            let u = Chart {
-                title: format!("utilisation against speed ({title})"),
-                x_label: "speed [km/h]".into(),
-                y_label: "freeboard utilisation".into(),
-                series: series(&|p| p.utilisation),
-                hlines: limit,
-                ..Default::default()
-            };
-            out.push_str(&figure(
-                line_chart(&u),
-                &format!(
-                    "Governing freeboard utilisation at each speed solved (grid and refined peaks), worst of the cases at that speed: {}.",
-                    names.join(", ")
-                ),
-            ));
-            let d = Chart {
-                title: format!("deflection DAF against speed ({title})"),
-                x_label: "speed [km/h]".into(),
-                y_label: "DAF (deflection)".into(),
-                series: series(&|p| p.daf_deflection),
-                ..Default::default()
-            };
-            out.push_str(&figure(
-                line_chart(&d),
-                &format!(
-                    "Dynamic amplification of the deflection at each speed solved: {}.",
-                    names.join(", ")
-                ),
-            ));
+            let plots = [
+                Plot {
+                    what: "utilisation",
+                    y_label: "freeboard utilisation",
+                    pick: &|p| p.utilisation,
+                    hlines: limit,
+                    caption: "Governing freeboard utilisation at each speed solved (grid and refined peaks), worst of the cases at that speed",
+                },
+                Plot {
+                    what: "deflection DAF",
+                    y_label: "DAF (deflection)",
+                    pick: &|p| p.daf_deflection,
+                    hlines: Vec::new(),
+                    caption: "Dynamic amplification of the deflection at each speed solved",
+                },
+            ];
+            for Plot {
+                what,
+                y_label,
+                pick,
+                hlines,
+                caption,
+            } in plots
+            {
+                let chart = Chart {
+                    title: format!("{what} against speed ({title})"),
+                    x_label: "speed [km/h]".into(),
+                    y_label: y_label.into(),
+                    series: series(pick),
+                    hlines,
+                    ..Default::default()
+                };
+                out.push_str(&figure(
+                    line_chart(&chart),
+                    &format!("{caption}: {}.", names.join(", ")),
+                ));
+            }
         }
     }
     out
