@@ -104,6 +104,37 @@ enum Backend {
     Store(Arc<dyn Store>, tokio::runtime::Handle),
 }
 
+/// The two keyed tables of a backend: crossing outcomes and memoised assessment summaries.
+#[derive(Clone, Copy)]
+enum Table {
+    Outcomes,
+    Summaries,
+}
+
+impl Table {
+    fn pick<'m, T>(self, outcomes: &'m T, summaries: &'m T) -> &'m T {
+        match self {
+            Table::Outcomes => outcomes,
+            Table::Summaries => summaries,
+        }
+    }
+
+    fn name(self) -> &'static str {
+        match self {
+            Table::Outcomes => "outcome cache",
+            Table::Summaries => "summary memo",
+        }
+    }
+
+    /// What happens on a failed lookup.
+    fn fallback(self) -> &'static str {
+        match self {
+            Table::Outcomes => "solving",
+            Table::Summaries => "executing the plan",
+        }
+    }
+}
+
 /// The cache with its counters.
 pub struct Cache {
     backend: Backend,
@@ -137,31 +168,62 @@ impl Cache {
         }
     }
 
+    /// The text stored under `k` in `table` (a failed lookup is logged and is a miss).
+    fn read(&self, table: Table, k: &str) -> Option<String> {
+        match &self.backend {
+            Backend::Memory(outcomes, summaries) => table
+                .pick(outcomes, summaries)
+                .lock()
+                .expect("cache")
+                .get(k)
+                .cloned(),
+            Backend::Store(s, rt) => rt
+                .block_on(async {
+                    match table {
+                        Table::Outcomes => s.get_outcome(k).await,
+                        Table::Summaries => s.get_summary_memo(k).await,
+                    }
+                })
+                .unwrap_or_else(|e| {
+                    tracing::warn!(error = %e, "{} lookup failed; {}", table.name(), table.fallback());
+                    None
+                }),
+        }
+    }
+
+    /// Store `text` under `k` in `table` (a failed write is logged: the entry is only lost).
+    fn write(&self, table: Table, k: String, text: String) {
+        match &self.backend {
+            Backend::Memory(outcomes, summaries) => {
+                table
+                    .pick(outcomes, summaries)
+                    .lock()
+                    .expect("cache")
+                    .insert(k, text);
+            }
+            Backend::Store(s, rt) => {
+                let now = timestamp(chrono::Utc::now());
+                let r = rt.block_on(async {
+                    match table {
+                        Table::Outcomes => s.put_outcome(&k, &text, &now).await,
+                        Table::Summaries => s.put_summary_memo(&k, &text, &now).await,
+                    }
+                });
+                if let Err(e) = r {
+                    tracing::warn!(error = %e, "storing in the {} failed", table.name());
+                }
+            }
+        }
+    }
+
     fn get(&self, k: &str) -> Option<Outcome> {
-        let text = match &self.backend {
-            Backend::Memory(m, _) => m.lock().expect("cache").get(k).cloned(),
-            Backend::Store(s, rt) => rt.block_on(s.get_outcome(k)).unwrap_or_else(|e| {
-                tracing::warn!(error = %e, "outcome cache lookup failed; solving");
-                None
-            }),
-        }?;
         // An unreadable entry (e.g. a non-finite number) is a miss: the crossing is solved.
-        serde_json::from_str(&text).ok()
+        serde_json::from_str(&self.read(Table::Outcomes, k)?).ok()
     }
 
     fn put(&self, k: String, o: &Outcome) {
         let text = serde_json::to_string(o).expect("outcome serialises");
-        match &self.backend {
-            Backend::Memory(m, _) => {
-                m.lock().expect("cache").insert(k, text);
-            }
-            Backend::Store(s, rt) => {
-                let now = timestamp(chrono::Utc::now());
-                if let Err(e) = rt.block_on(s.put_outcome(&k, &text, &now)) {
-                    tracing::warn!(error = %e, "storing an outcome in the cache failed");
-                }
-            }
-        }
+        self.write(Table::Outcomes, k, text);
     }
 
     /// The outcome of `s` on `prepared`: from the cache, or solved and stored. Blocking.
@@ -196,14 +258,7 @@ impl Cache {
 
 impl crate::study::SummaryMemo for Cache {
     fn get(&self, request: &ScenarioRequest, plan: &Plan) -> Option<Summary> {
-        let k = plan_key(request, plan);
-        let text = match &self.backend {
-            Backend::Memory(_, m) => m.lock().expect("memo").get(&k).cloned(),
-            Backend::Store(s, rt) => rt.block_on(s.get_summary_memo(&k)).unwrap_or_else(|e| {
-                tracing::warn!(error = %e, "summary memo lookup failed; executing the plan");
-                None
-            }),
-        }?;
+        let text = self.read(Table::Summaries, &plan_key(request, plan))?;
         // An unreadable entry is a miss: the plan is executed.
         let summary: Summary = serde_json::from_str(&text).ok()?;
         let crossings = summary.cases.len() + summary.refined_cases.len();
@@ -213,19 +268,8 @@ impl crate::study::SummaryMemo for Cache {
     }
 
     fn put(&self, request: &ScenarioRequest, plan: &Plan, summary: &Summary) {
-        let k = plan_key(request, plan);
         let text = serde_json::to_string(summary).expect("summary serialises");
-        match &self.backend {
-            Backend::Memory(_, m) => {
-                m.lock().expect("memo").insert(k, text);
-            }
-            Backend::Store(s, rt) => {
-                let now = timestamp(chrono::Utc::now());
-                if let Err(e) = rt.block_on(s.put_summary_memo(&k, &text, &now)) {
-                    tracing::warn!(error = %e, "storing a summary in the memo failed");
-                }
-            }
-        }
+        self.write(Table::Summaries, plan_key(request, plan), text);
     }
 }
 
