@@ -992,6 +992,11 @@ components:
         daf_deflection: {type: [number, 'null']}
         daf_moment: {type: [number, 'null']}
         max_moment_knm: {type: number}
+        mirror_of:
+          type: integer
+          description: Present when this case was not solved on its own: its outcome is the
+            mirror image of the case with this `index` (the same crossing at the opposite
+            eccentricity in still water, which the solver reproduces exactly).
     Summary:
       type: object
       description: The governing (worst) case's numbers, the governing case, every case solved

@@ -301,6 +301,7 @@ fn a_normal_crossing_is_assessed_at_both_roadway_edges_and_reports_the_worse() {
             case: c.clone(),
             spacing_m: s.spacing_m,
             outcome: pontoon::fem::assess(s, &Default::default()).unwrap(),
+            mirror_of: None,
         })
         .collect();
     assert_eq!(cases.len(), 2);

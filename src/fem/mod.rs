@@ -14,6 +14,7 @@
 //! - [`buoyancy`]: lift-off — no buoyancy where the hull rises out of the water.
 //! - [`wetted`]: added mass only where the hull is in the water.
 //! - [`contact`]: the dry-hull added mass as a model uncertainty — both choices, the worse governs.
+//! - [`mirror`]: a still-water crossing at −e is the mirror image of the one at +e.
 //! - [`vehicle`]: vehicle DOFs, axle placement and the coupling terms.
 //! - [`newmark`]: the coupled Newmark stepper (knows nothing of pontoons).
 //! - [`recorder`]: envelopes, histories, internal forces.
@@ -34,6 +35,7 @@ pub mod contact;
 pub mod current;
 pub mod element;
 pub mod mesh;
+pub mod mirror;
 pub mod modal;
 pub mod model;
 pub mod newmark;

@@ -16,8 +16,9 @@
 //! deterministic on a plan (the same cases, the same outcomes, the same refinement, the same
 //! governing case), so a memoised summary is exactly the one executing the plan would give;
 //! a repeated study then reads one compact summary per assessment instead of every crossing's
-//! full outcome. A memoised assessment's crossings count as reused (`reused`), so
-//! `solved + reused` is the same whichever way an assessment was answered.
+//! full outcome. A memoised assessment's crossings count as reused (`reused`), and so do an
+//! executed one's mirror images (`plan::execute_with`), so `solved + reused` is the same
+//! whichever way an assessment was answered.
 
 use std::collections::HashMap;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -268,6 +269,12 @@ impl crate::study::SummaryMemo for Cache {
     }
 
     fn put(&self, request: &ScenarioRequest, plan: &Plan, summary: &Summary) {
+        // The executed assessment's mirror images (`plan::execute_with`) were never solved:
+        // they count as reused, like a memoised assessment's crossings.
+        let mirrored = (summary.cases.iter().chain(&summary.refined_cases))
+            .filter(|c| c.mirror_of.is_some())
+            .count();
+        self.reused.fetch_add(mirrored as u64, Ordering::Relaxed);
         let text = serde_json::to_string(summary).expect("summary serialises");
         self.write(Table::Summaries, plan_key(request, plan), text);
     }

@@ -225,6 +225,9 @@ pub struct SolvedCase {
     /// Clear spacing the case was solved with [m].
     pub spacing_m: f64,
     pub outcome: Outcome,
+    /// The earlier case (index into [`Solved::cases`]) whose mirror image this case is: its
+    /// outcome is that case's, mirrored ([`fem::mirror`]), not a solve of its own.
+    pub mirror_of: Option<usize>,
 }
 
 /// Every case a plan solved: the bounding cases (in plan order), then the refinement solves.
@@ -250,6 +253,26 @@ pub fn execute(plan: &Plan, ctl: &Control) -> Result<Solved, SolveError> {
     let first = plan.requested();
     let prepared = fem::prepare(&first.bridge, &first.analysis)?;
     execute_prepared(plan, &prepared, ctl)
+}
+
+/// The outcome of `scenario`: the mirror image of an earlier case's (`solved`, whose
+/// scenarios are `scenarios`) when it is that case mirrored in still water ([`fem::mirror`]:
+/// exactly what solving it gives), else `solve`'s. Returns the twin's index when mirrored.
+fn solve_or_mirror(
+    solved: &[SolvedCase],
+    scenarios: &[Scenario],
+    scenario: &Scenario,
+    ctl: &Control,
+    solve: &mut SolveCase<'_>,
+) -> Result<(Outcome, Option<usize>), SolveError> {
+    if scenario.eccentricity_m != 0.0 && fem::mirror::symmetric(scenario) {
+        let twin = fem::mirror::scenario(scenario);
+        if let Some(j) = scenarios.iter().position(|s| *s == twin) {
+            ctl.report(1.0);
+            return Ok((fem::mirror::mirrored(&solved[j].outcome), Some(j)));
+        }
+    }
+    Ok((solve(scenario, ctl)?, None))
 }
 
 /// Share of the progress bar the bounding cases take; refinement fills the rest.
@@ -292,6 +315,8 @@ pub fn execute_with(
     };
     let mut done = 0.0;
     let mut out: Vec<SolvedCase> = Vec::with_capacity(plan.max_solves());
+    // The scenario of each entry of `out`, to find mirror twins.
+    let mut scenarios: Vec<Scenario> = Vec::with_capacity(plan.max_solves());
     for (i, (case, scenario)) in plan.cases.iter().enumerate() {
         debug_assert_eq!(scenario.bridge, plan.requested().bridge);
         let w = weights[i];
@@ -300,12 +325,14 @@ pub fn execute_with(
         if ctl.cancelled() {
             return Err(SolveError::Cancelled);
         }
-        let outcome = solve(scenario, &sub)?;
+        let (outcome, mirror_of) = solve_or_mirror(&out, &scenarios, scenario, &sub, solve)?;
         out.push(SolvedCase {
             case: case.clone(),
             spacing_m: scenario.spacing_m,
             outcome,
+            mirror_of,
         });
+        scenarios.push(scenario.clone());
         done += w;
     }
     let bounding = out.len();
@@ -375,13 +402,15 @@ pub fn execute_with(
             let report =
                 |f: f64| ctl.report(share + (1.0 - share) * ((k + f) / expected as f64).min(1.0));
             let sub = ctl.with_progress(&report);
-            let outcome = solve(&scenario, &sub)?;
+            let (outcome, mirror_of) = solve_or_mirror(&out, &scenarios, &scenario, &sub, solve)?;
             let u = outcome.freeboard_utilisation;
             out.push(SolvedCase {
                 case,
                 spacing_m: scenario.spacing_m,
                 outcome,
+                mirror_of,
             });
+            scenarios.push(scenario);
             Ok(u)
         })?;
     }
@@ -444,6 +473,55 @@ mod tests {
                 r#", "condition": "caution", "verify_envelope": false"#
             ))
             .is_err()
+        );
+    }
+
+    /// A plan's ±e pairs in still water: the planner solves one of each pair and mirrors it
+    /// (`fem::mirror`); every mirrored case's summary equals a direct solve of its own
+    /// scenario (the independent reference), and the verdict is the one solving all gives.
+    #[test]
+    fn mirror_pairs_are_solved_once() {
+        let p = plan(&req(
+            r#", "condition": "normal", "speed_kmh": 7.5, "analysis": {"element_length_m": 1.0}"#,
+        ))
+        .unwrap();
+        assert!(p.cases.iter().any(|c| c.0.eccentricity_m < 0.0));
+        let prepared = fem::prepare(&p.requested().bridge, &p.requested().analysis).unwrap();
+        let mut solves = 0;
+        let solved = execute_with(&p, &Control::default(), &mut |s, c| {
+            solves += 1;
+            fem::assess_prepared(&prepared, s, c)
+        })
+        .unwrap();
+        let mirrored: Vec<&SolvedCase> =
+            solved.cases.iter().filter(|c| c.mirror_of.is_some()).collect();
+        assert_eq!(solves + mirrored.len(), solved.cases.len());
+        assert_eq!(2 * mirrored.len(), solved.cases.len(), "one of each pair");
+        let mut all_direct = Vec::new();
+        for (i, c) in solved.cases.iter().enumerate() {
+            let scenario = Scenario {
+                speed_ms: c.case.speed_kmh.unwrap() / 3.6,
+                eccentricity_m: c.case.eccentricity_m,
+                ..p.requested().clone()
+            };
+            let direct = fem::assess_prepared(&prepared, &scenario, &Control::default()).unwrap();
+            if let Some(j) = c.mirror_of {
+                assert!(j < i);
+                assert_eq!(solved.cases[j].case.eccentricity_m, -c.case.eccentricity_m);
+                assert_eq!(
+                    summary::CaseSummary::of(&c.case, &c.outcome, None),
+                    summary::CaseSummary::of(&c.case, &direct, None),
+                    "{}",
+                    c.case.label
+                );
+            }
+            all_direct.push(direct);
+        }
+        let refs: Vec<&Outcome> = all_direct.iter().collect();
+        let g = governing(&refs).unwrap();
+        assert_eq!(
+            solved.governing().outcome.freeboard_utilisation,
+            all_direct[g].freeboard_utilisation
         );
     }
 }

@@ -24,11 +24,17 @@ pub struct CaseSummary {
     pub daf_deflection: Option<f64>,
     pub daf_moment: Option<f64>,
     pub max_moment_knm: f64,
+    /// When set, this case was not solved on its own: its outcome is the mirror image of the
+    /// case with that `index` (the same crossing at the opposite eccentricity in still water,
+    /// `fem::mirror`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mirror_of: Option<usize>,
 }
 
 impl CaseSummary {
-    pub fn of(c: &Case, o: &Outcome) -> Self {
+    pub fn of(c: &Case, o: &Outcome, mirror_of: Option<usize>) -> Self {
         CaseSummary {
+            mirror_of,
             index: c.index,
             label: c.label.clone(),
             speed_kmh: c.speed_kmh,
@@ -103,7 +109,7 @@ pub fn summarise(plan: &Plan, solved: &Solved) -> Summary {
     let all: Vec<CaseSummary> = solved
         .cases
         .iter()
-        .map(|c| CaseSummary::of(&c.case, &c.outcome))
+        .map(|c| CaseSummary::of(&c.case, &c.outcome, c.mirror_of))
         .collect();
     let mut warnings: Vec<String> = Vec::new();
     let condition_warnings = plan.applied.iter().flat_map(|a| a.warnings.iter());

@@ -54,7 +54,10 @@ fn case_row(c: &CaseSummary, governing: usize) -> (bool, Vec<String>) {
         c.index == governing,
         vec![
             c.index.to_string(),
-            c.label.clone(),
+            match c.mirror_of {
+                Some(j) => format!("{} (mirror image of case {j})", c.label),
+                None => c.label.clone(),
+            },
             num(c.speed_kmh, 1),
             format!("{:.2}", c.eccentricity_m),
             c.convoy_count.to_string(),
