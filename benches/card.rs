@@ -17,7 +17,7 @@ fn main() {
         body["vehicle_classes"] = serde_json::json!(c.split(',').collect::<Vec<_>>());
     }
     let req = pontoon::study::parse_study(&body.to_string()).expect("study parses");
-    let study = pontoon::jobs::study::admit(&req, &lookup).expect("study admitted");
+    let (study, _) = pontoon::jobs::study::admit(&req, &lookup).expect("study admitted");
     let dir = tempfile::tempdir().expect("tempdir");
     let url = format!("sqlite://{}", dir.path().join("card.db").display());
     let rt = tokio::runtime::Builder::new_multi_thread()

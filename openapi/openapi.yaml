@@ -994,7 +994,7 @@ components:
         max_moment_knm: {type: number}
         mirror_of:
           type: integer
-          description: Present when this case was not solved on its own: its outcome is the
+          description: Present when this case was not solved on its own. Its outcome is the
             mirror image of the case with this `index` (the same crossing at the opposite
             eccentricity in still water, which the solver reproduces exactly).
     Summary:
@@ -1262,9 +1262,21 @@ components:
       properties:
         id: {type: string}
         status: {type: string, enum: [queued, running, succeeded, failed, cancelled]}
-        progress: {type: number, minimum: 0, maximum: 1, description: Lines done / lines.}
+        progress:
+          type: number
+          minimum: 0
+          maximum: 1
+          description: Crossings done of `cases_expected` — a finished line counts its whole
+            estimate, a running line its crossings (solved or reused) at its last heartbeat — and
+            1 once succeeded. It moves as crossings finish.
         lines_done: {type: integer}
         line_count: {type: integer, description: Class × condition × current lines.}
+        cases_expected:
+          type: integer
+          description: The crossings the study is expected to take, the denominator of
+            `progress` — every grid speed GO, each assessment solving its bounding cases and one
+            refinement bracket per lateral position; a line that stops at a NO-GO takes fewer,
+            convoy assessments come on top.
         cancel_requested: {type: boolean}
         created_at: {type: string, format: date-time}
         started_at: {type: [string, 'null'], format: date-time}

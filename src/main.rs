@@ -753,7 +753,7 @@ fn card(a: CardArgs) -> ExitCode {
     let study = match pontoon::study::parse_study(&body.to_string())
         .and_then(|r| pontoon::jobs::study::admit(&r, &lookup))
     {
-        Ok(s) => s,
+        Ok((s, _)) => s,
         Err(errs) => {
             return invalid("study", &errs);
         }

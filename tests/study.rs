@@ -27,7 +27,7 @@ fn study_of(body: &str) -> Study {
              "speed_step_kmh": 2.5, "max_speed_kmh": 5, {COARSE}, {body}}}"#
     ))
     .unwrap();
-    pontoon::jobs::study::admit(&req, &lookup).unwrap()
+    pontoon::jobs::study::admit(&req, &lookup).unwrap().0
 }
 
 fn speed(r: &StudyResult, class: &str, c: Condition, current: f64) -> Option<f64> {

@@ -1,5 +1,5 @@
-//! `/v1/capacity-studies`: submit a study (202 + `Location`), poll it (progress: lines done of
-//! lines), fetch its result in the same body once succeeded, cancel it, list them; and
+//! `/v1/capacity-studies`: submit a study (202 + `Location`), poll it (progress: crossings done
+//! of the crossings expected), fetch its result in the same body once succeeded, cancel it, list them; and
 //! `/v1/bridges/{id}/card`, the latest succeeded study's card for a bridge. Submission plans
 //! and prices every line's most demanding assessments first (`jobs::study::admit`), so a study
 //! that cannot run is an immediate 422.
@@ -54,10 +54,15 @@ struct Links {
 struct View {
     id: String,
     status: String,
-    /// Lines done / lines (a line: one class × condition × current).
+    /// Crossings done of the crossings expected (`cases_expected`): a finished line counts
+    /// its whole estimate, a running line its crossings at its last heartbeat; 1 once
+    /// succeeded. (Lines done / lines for a study stored without estimates.)
     progress: f64,
     lines_done: i64,
     line_count: i64,
+    /// The crossings the study is expected to take: every grid speed GO, one refinement
+    /// bracket per lateral position and speed (`study::expected_cases`; convoys on top).
+    cases_expected: i64,
     cancel_requested: bool,
     created_at: String,
     started_at: Option<String>,
@@ -81,13 +86,18 @@ fn view(r: &StudyRecord) -> View {
     View {
         id: r.id.clone(),
         status: r.status.clone(),
-        progress: if r.line_count > 0 {
+        progress: if r.status() == Status::Succeeded {
+            1.0
+        } else if r.cases_expected > 0 {
+            r.cases_progressed as f64 / r.cases_expected as f64
+        } else if r.line_count > 0 {
             r.lines_done as f64 / r.line_count as f64
         } else {
             0.0
         },
         lines_done: r.lines_done,
         line_count: r.line_count,
+        cases_expected: r.cases_expected,
         cancel_requested: r.cancel_requested,
         created_at: r.created_at.clone(),
         started_at: r.started_at.clone(),
@@ -118,7 +128,7 @@ async fn submission(ctx: &ApiContext, body: &Value, owner: &Principal) -> Result
         .map_err(|e| Error::Validation(name_root_field(e.errors)))?;
     let snapshot = bridge_snapshot(ctx, &req.bridge).await?;
     let lookup = |name: &str| crate::presets::bridge(name).or_else(|| snapshot.clone());
-    let study =
+    let (study, expected) =
         crate::jobs::study::admit(&req, &lookup).map_err(|e| Error::Validation(e.errors))?;
     // The bridge's key as permits name it, from the first line's assessment.
     let first = &study.lines[0];
@@ -132,6 +142,7 @@ async fn submission(ctx: &ApiContext, body: &Value, owner: &Principal) -> Result
             .map(|s| serde_json::to_string(s).expect("spec serialises")),
         bridge_key: p.bridge_key.clone(),
         line_count: study.lines.len() as i64,
+        line_case_estimates: expected,
         created_at: timestamp(Utc::now()),
         created_by: Some(owner.key_id.clone()),
     })
@@ -151,6 +162,8 @@ fn queued_record(s: &NewStudy) -> StudyRecord {
         result_json: None,
         cases_solved: 0,
         cases_reused: 0,
+        cases_expected: s.line_case_estimates.iter().sum::<u64>() as i64,
+        cases_progressed: 0,
         created_at: s.created_at.clone(),
         started_at: None,
         finished_at: None,

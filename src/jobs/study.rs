@@ -46,14 +46,15 @@ fn lookup(snapshot: Option<BridgeSpec>) -> impl Fn(&str) -> Option<BridgeSpec> +
 }
 
 /// What a submission must pass to be queued: the study's own fields, and every line's most
-/// demanding assessments planned and priced within `crate::limits` (`study::admit`).
+/// demanding assessments planned and priced within `crate::limits` (`study::admit`). Returns
+/// the study and each line's expected crossings (`study::expected_cases`).
 pub fn admit(
     request: &StudyRequest,
     lookup: &dyn Fn(&str) -> Option<BridgeSpec>,
-) -> Result<Study, ValidationErrors> {
+) -> Result<(Study, Vec<u64>), ValidationErrors> {
     let s = Study::new(request)?;
-    study::admit(&s, lookup)?;
-    Ok(s)
+    let expected = study::admit(&s, lookup)?;
+    Ok((s, expected))
 }
 
 fn parse(

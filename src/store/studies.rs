@@ -14,6 +14,8 @@ pub struct NewStudy {
     pub bridge_spec_json: Option<String>,
     pub bridge_key: String,
     pub line_count: i64,
+    /// Each line's expected crossings (`study::expected_cases`), by line index.
+    pub line_case_estimates: Vec<u64>,
     pub created_at: String,
     pub created_by: Option<String>,
 }
@@ -32,6 +34,11 @@ pub struct StudyRecord {
     pub result_json: Option<String>,
     pub cases_solved: i64,
     pub cases_reused: i64,
+    /// Σ of the lines' expected crossings.
+    pub cases_expected: i64,
+    /// Crossings towards it: a finished line's whole estimate, a running line's count at its
+    /// last heartbeat (at most its estimate).
+    pub cases_progressed: i64,
     pub created_at: String,
     pub started_at: Option<String>,
     pub finished_at: Option<String>,

@@ -813,8 +813,9 @@ pub fn result(
 pub fn admit(
     study: &Study,
     lookup: &dyn Fn(&str) -> Option<BridgeSpec>,
-) -> Result<f64, ValidationErrors> {
+) -> Result<Vec<u64>, ValidationErrors> {
     let mut work = 0.0;
+    let mut expected = vec![0u64; study.lines.len()];
     let mut length: Option<f64> = None;
     let mut check =
         |req: &ScenarioRequest, n: usize, what: &str| -> Result<plan::Plan, ValidationErrors> {
@@ -851,7 +852,7 @@ pub fn admit(
     // a study every line of which is refused has a bridge or analysis at fault.
     let mut first_refusal: Option<ValidationErrors> = None;
     let mut planned = 0usize;
-    for line in &study.lines {
+    for (li, line) in study.lines.iter().enumerate() {
         let top = *line.speeds_kmh.last().expect("a grid has its cap");
         let what = format!(
             "{} {} at {top} km/h{}",
@@ -870,6 +871,7 @@ pub fn admit(
         }
         planned += 1;
         let p = check(&req, line.speeds_kmh.len(), &what)?;
+        expected[li] = expected_cases(line, &p);
         let l = *length.get_or_insert(p.requested().bridge.length_m);
         if line.condition == Condition::Normal
             && let Some(&s) = study.spacings_m.first()
@@ -895,7 +897,30 @@ pub fn admit(
             ),
         ));
     }
-    Ok(work)
+    Ok(expected)
+}
+
+/// The crossings (solved or reused) a line's speed grid is expected to take: every grid
+/// speed's assessment GO, each solving its bounding cases and refining one bracket per line of
+/// its plan — its top interval, where a response that rises with speed peaks. `p` is the plan
+/// of the line's top speed. An estimate, the denominator of a study's progress: a line that
+/// stops at a NO-GO takes fewer, one whose response peaks inside its grid more, and its convoy
+/// assessments come on top.
+pub fn expected_cases(line: &Line, p: &plan::Plan) -> u64 {
+    let lines = p.refinement_bound().len().max(1) as u64;
+    line.speeds_kmh
+        .iter()
+        .map(|&v| {
+            let grid = plan::cases::speed_grid_kmh(v);
+            let n = grid.len();
+            let refined = if n >= 2 {
+                plan::refine::evaluations(grid[n - 1] - grid[n - 2], plan::refine::SPEED_TOLERANCE_KMH)
+            } else {
+                0
+            };
+            lines * (n + refined) as u64
+        })
+        .sum()
 }
 
 /// A planning error of one of the study's assessments, named as such. Fields of the study

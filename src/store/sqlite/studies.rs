@@ -10,6 +10,11 @@ const STUDY_COLUMNS: &str = "id, status, request_json, bridge_spec_json, bridge_
         WHERE l.study_id = studies.id AND l.status = 'running') AS cases_solved, \
     cases_reused + (SELECT COALESCE(SUM(l.cases_reused), 0) FROM study_lines l \
         WHERE l.study_id = studies.id AND l.status = 'running') AS cases_reused, \
+    (SELECT COALESCE(SUM(l.case_estimate), 0) FROM study_lines l \
+        WHERE l.study_id = studies.id) AS cases_expected, \
+    (SELECT COALESCE(SUM(CASE WHEN l.status = 'done' THEN l.case_estimate \
+        WHEN l.status = 'running' THEN MIN(l.cases_solved + l.cases_reused, l.case_estimate) \
+        ELSE 0 END), 0) FROM study_lines l WHERE l.study_id = studies.id) AS cases_progressed, \
     created_at, started_at, finished_at, updated_at, created_by";
 
 fn study_select(tail: &'static str) -> sqlx::AssertSqlSafe<String> {
@@ -97,13 +102,18 @@ impl StudyStore for SqliteStore {
         .bind(&s.created_by)
         .execute(&mut *tx)
         .await?;
-        // One row per line: 0 .. line_count (a recursive counter, bounded by the study limit).
+        // One row per line: 0 .. line_count (a recursive counter, bounded by the study limit),
+        // each with its expected crossings (0 where none was given).
+        let estimates =
+            serde_json::to_string(&s.line_case_estimates).expect("integers serialise");
         sqlx::query(
             "WITH RECURSIVE n(i) AS (SELECT 0 UNION ALL SELECT i + 1 FROM n WHERE i + 1 < ?2) \
-             INSERT INTO study_lines (study_id, line_index, status) SELECT ?1, i, 'queued' FROM n",
+             INSERT INTO study_lines (study_id, line_index, status, case_estimate) \
+             SELECT ?1, i, 'queued', COALESCE(json_extract(?3, '$[' || i || ']'), 0) FROM n",
         )
         .bind(&s.id)
         .bind(s.line_count)
+        .bind(estimates)
         .execute(&mut *tx)
         .await?;
         audit(
