@@ -378,11 +378,12 @@ pub fn run_local(
     line_done: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<study::StudyResult, SolveError> {
     let start = std::time::Instant::now();
-    // Longest lines first (the most grid speeds: normal, then caution, then risk; the study's
-    // order within), so the short lines fill in at the end instead of one long line running
-    // alone while the other threads idle. The result lists lines in the study's order anyway.
+    // Longest lines first (the most expected crossings, as the service claims them; the
+    // study's order within), so the short lines fill in at the end instead of one long line
+    // running alone while the other threads idle. The result lists lines in the study's order.
+    let expected = study::expected_cases_of(study, lookup);
     let mut order: Vec<&study::Line> = study.lines.iter().collect();
-    order.sort_by_key(|l| std::cmp::Reverse(l.speeds_kmh.len()));
+    order.sort_by_key(|l| std::cmp::Reverse(expected[l.index]));
     let next = std::sync::atomic::AtomicUsize::new(0);
     let results: Mutex<Vec<LineResult>> = Mutex::new(Vec::with_capacity(study.lines.len()));
     let failed: Mutex<Option<SolveError>> = Mutex::new(None);

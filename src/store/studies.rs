@@ -127,7 +127,8 @@ pub trait StudyStore: Send + Sync + 'static {
     async fn cancel_study(&self, id: &str, now: &str, actor: &str) -> StoreResult<StudyCancel>;
 
     // --- the worker's side ---------------------------------------------------------------
-    /// The next queued line of the oldest queued or running study (the study becomes running).
+    /// The next queued line of the oldest queued or running study, its longest first (the
+    /// most expected crossings; the study becomes running).
     async fn claim_line(
         &self,
         owner: &str,

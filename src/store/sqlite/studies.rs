@@ -214,7 +214,7 @@ impl StudyStore for SqliteStore {
         let next: Option<(String, i64)> = sqlx::query_as(
             "SELECT l.study_id, l.line_index FROM study_lines l JOIN studies s ON s.id = l.study_id \
              WHERE l.status = 'queued' AND s.status IN ('queued', 'running') \
-             ORDER BY s.created_at, s.id, l.line_index LIMIT 1",
+             ORDER BY s.created_at, s.id, l.case_estimate DESC, l.line_index LIMIT 1",
         )
         .fetch_optional(&mut *tx)
         .await?;
