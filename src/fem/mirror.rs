@@ -61,7 +61,7 @@ mod tests {
     }
 
     /// The guarantee the planner relies on: on every preset bridge, for tracked and wheeled
-    /// classes, a convoy, both wheel-contact models and several speeds (below, at and above the
+    /// classes, a convoy, both wheel-contact models, both water models and several speeds (below, at and above the
     /// hinged bridge's resonance near 20 km/h, where the hull lifts out and the dry-hull second
     /// solve runs), the crossing at −e equals the mirror of the crossing at +e in every field
     /// of the outcome — the independent reference is the solver run at −e itself.
@@ -74,7 +74,7 @@ mod tests {
             "ribbon-84-hinged-aluminium",
         ];
         // (vehicles, speed km/h, e m, extra analysis settings)
-        let runs: [(&str, f64, f64, &str); 4] = [
+        let runs: [(&str, f64, f64, &str); 5] = [
             (r#"[{"vehicle_class": "MLC70T"}]"#, 20.0, 0.2925, ""),
             (r#"[{"vehicle_class": "MLC40W"}]"#, 12.5, 1.1, ""),
             (
@@ -84,12 +84,18 @@ mod tests {
                 r#", "wheel_contact": "bilateral""#,
             ),
             (r#"[{"vehicle_class": "MLC60T"}]"#, 7.5, 0.5, ""),
+            (
+                r#"[{"vehicle_class": "MLC50W"}]"#,
+                15.0,
+                0.8,
+                r#", "buoyancy": "linear""#,
+            ),
         ];
         let mut dry = 0;
         for bridge in presets {
             for (k, (vehicles, v, e, extra)) in runs.iter().enumerate() {
-                // The slow run only on the hinged steel bridge (it costs the most steps).
-                if k == 3 && bridge != "ribbon-84-hinged-steel" {
+                // The slow run and the thesis' linear water only on the hinged steel bridge.
+                if k >= 3 && bridge != "ribbon-84-hinged-steel" {
                     continue;
                 }
                 let at = |ecc: f64| {
