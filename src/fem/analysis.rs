@@ -220,16 +220,33 @@ pub fn assess_prepared(
     s: &Scenario,
     ctl: &Control,
 ) -> Result<super::Outcome, SolveError> {
-    super::contact::assess_both(p, s, ctl, assess_with)
+    super::contact::assess_both(p, s, ctl)
 }
 
-/// One crossing with the given treatment of the added mass of dry hull.
+/// The state of a crossing solved with the dry hull's added mass removed, taken just before
+/// its first change of mass: up to there the run is step for step the one with the added mass
+/// kept (which never changes mass), so [`finish_fork`] completes the "kept" run from here
+/// instead of solving it again from t = 0 ([`super::contact::assess_both`]).
+pub(super) struct Fork(Box<Crossing>);
+
+impl Fork {
+    /// The step the fork resumes in (1-based; begun, not finished) and the run's steps.
+    #[cfg(test)]
+    pub fn resumes_at(&self) -> (usize, usize) {
+        (self.0.next, self.0.nsteps)
+    }
+}
+
+/// One crossing with the given treatment of the added mass of dry hull. With `want_fork`, a
+/// dynamic run that removes the dry hull's added mass also returns its [`Fork`] if its mass
+/// changed (`None` otherwise, and always for a static run or a "kept" one).
 pub(super) fn assess_with(
     p: &PreparedBridge,
     s: &Scenario,
     ctl: &Control,
     dry: DryAddedMass,
-) -> Result<super::Outcome, SolveError> {
+    want_fork: bool,
+) -> Result<(super::Outcome, Option<Fork>), SolveError> {
     let model = &p.model;
     let axles: usize = s.vehicles.iter().map(|v| v.axles.len()).sum();
     if axles > crate::limits::MAX_COLUMN_AXLES {
@@ -250,22 +267,7 @@ pub(super) fn assess_with(
         )));
     }
     let column = Column::new(&s.vehicles, s.spacing_m);
-    let mut warnings = p.warnings.clone();
-    let n = model.vt.n();
-    let mut loads = Loads::new(column.axles.len());
-    let mut lift = LiftOff::new(model, s.analysis.buoyancy);
-    let mut f_scratch = vec![0.0; n];
-    let mut u_static = vec![0.0; n];
-    let mut static_rec = Recorder::new(model);
-    let mut dyn_rec = Recorder::new(model);
-    let mut histories = Histories::default();
-    let mut placements = Vec::new();
-    let (mut max_acc, mut min_contact): (Option<f64>, Option<f64>) = (None, None);
-    let (time_step, steps, duration);
-    let (mut ever_lifted, mut mass_changes) = (false, 0);
-    let mut dyn_states = (None, None);
-    let (mut separations, mut unsettled_steps) = (None, 0);
-    let mut water = s.current.as_ref().map(|c| {
+    let water = s.current.as_ref().map(|c| {
         let boats: Vec<Boat> = if s.optimise_boat_forces {
             let f = optimise_boat_forces(p, c, &s.boats);
             s.boats
@@ -278,250 +280,490 @@ pub(super) fn assess_with(
         };
         Water::new(p, c, &boats, s.optimise_boat_forces)
     });
+    if s.mode == RunMode::Static {
+        let r = solve_static(p, s, ctl, &column, water)?;
+        return Ok((outcome(p, s, dry, r), None));
+    }
+    let mut c = Crossing::new(p, s, column, water)?;
+    // Added mass follows the wetted hull (fem/wetted.rs).
+    let mut wetted = (dry == DryAddedMass::Removed
+        && s.analysis.buoyancy == BuoyancyModel::LiftOff)
+        .then(|| WettedMass::new(model));
+    let mut fork = None;
+    c.run(
+        p,
+        s,
+        ctl,
+        wetted.as_mut(),
+        (want_fork && dry == DryAddedMass::Removed).then_some(&mut fork),
+    )?;
+    let r = c.finish(ctl, wetted.as_ref().map_or(0, |w| w.changes))?;
+    Ok((outcome(p, s, dry, r), fork.map(Fork)))
+}
 
-    match s.mode {
-        RunMode::Static if s.vehicles.is_empty() => {
-            // Current-only study: the bridge at rest under its self-weight, current and boats.
-            let w = water
-                .as_mut()
-                .expect("validation: a current-only study has a current");
-            u_static.fill(0.0);
-            w.static_response(p, &mut u_static);
-            finite(&u_static, "static displacement")?;
-            finite(&w.u_lat, "static lateral displacement")?;
-            static_rec.record_with_torque(model, &u_static, &[], Some(&w.statics.t_torsion), 0.0);
-            w.rec.record(model, &w.u_lat, &w.statics.q_lateral);
-            time_step = None;
-            steps = 1;
-            duration = None;
-        }
-        RunMode::Static => {
-            for (k, &x) in s.vehicle_positions_m.iter().enumerate() {
-                loads.place(model, &column, x, s.eccentricity_m);
-                loads.solve_static_lifting(p, &column, &mut lift, &mut f_scratch, &mut u_static);
-                let torque = match water.as_mut() {
-                    Some(w) => {
-                        w.static_response(p, &mut u_static);
-                        finite(&w.u_lat, "static lateral displacement")?;
-                        w.rec.record(model, &w.u_lat, &w.statics.q_lateral);
-                        Some(w.statics.t_torsion.as_slice())
-                    }
-                    None => None,
-                };
-                finite(&u_static, "static displacement")?;
-                let mut one = Recorder::new(model);
-                one.record_with_torque(model, &u_static, &loads.static_loads, torque, 0.0);
-                static_rec.record_with_torque(
-                    model,
-                    &u_static,
-                    &loads.static_loads,
-                    torque,
-                    k as f64,
-                );
-                placements.push(report::placement(p, x, &one));
-                if ctl.cancelled() {
-                    return Err(SolveError::Cancelled);
+/// Complete the run with the dry hull's added mass kept from a [`Fork`] of the same scenario's
+/// "removed" run; the outcome is the one `assess_with(p, s, ctl, Kept, _)` gives.
+pub(super) fn finish_fork(
+    p: &PreparedBridge,
+    s: &Scenario,
+    ctl: &Control,
+    fork: Fork,
+) -> Result<super::Outcome, SolveError> {
+    let mut c = *fork.0;
+    c.run(p, s, ctl, None, None)?;
+    let r = c.finish(ctl, 0)?;
+    Ok(outcome(p, s, DryAddedMass::Kept, r))
+}
+
+/// What the verdict and the report read of a finished run, static or dynamic.
+struct Responses {
+    /// The static solves' lift-off (its excursions).
+    lift: LiftOff,
+    static_rec: Recorder,
+    dyn_rec: Recorder,
+    water: Option<Water>,
+    histories: Histories,
+    placements: Vec<Placement>,
+    max_acc: Option<f64>,
+    min_contact: Option<f64>,
+    time_step: Option<f64>,
+    steps: usize,
+    duration: Option<f64>,
+    ever_lifted: bool,
+    mass_changes: usize,
+    /// The dynamic state's furthest lift and submersion.
+    dyn_states: (Option<Excursion>, Option<Excursion>),
+    separations: Option<Separations>,
+    unsettled_steps: usize,
+}
+
+/// The static placements (or the current-only study at rest).
+fn solve_static(
+    p: &PreparedBridge,
+    s: &Scenario,
+    ctl: &Control,
+    column: &Column,
+    mut water: Option<Water>,
+) -> Result<Responses, SolveError> {
+    let model = &p.model;
+    let n = model.vt.n();
+    let mut loads = Loads::new(column.axles.len());
+    let mut lift = LiftOff::new(model, s.analysis.buoyancy);
+    let mut f_scratch = vec![0.0; n];
+    let mut u_static = vec![0.0; n];
+    let mut static_rec = Recorder::new(model);
+    let mut placements = Vec::new();
+    let steps = if s.vehicles.is_empty() {
+        // Current-only study: the bridge at rest under its self-weight, current and boats.
+        let w = water
+            .as_mut()
+            .expect("validation: a current-only study has a current");
+        u_static.fill(0.0);
+        w.static_response(p, &mut u_static);
+        finite(&u_static, "static displacement")?;
+        finite(&w.u_lat, "static lateral displacement")?;
+        static_rec.record_with_torque(model, &u_static, &[], Some(&w.statics.t_torsion), 0.0);
+        w.rec.record(model, &w.u_lat, &w.statics.q_lateral);
+        1
+    } else {
+        for (k, &x) in s.vehicle_positions_m.iter().enumerate() {
+            loads.place(model, column, x, s.eccentricity_m);
+            loads.solve_static_lifting(p, column, &mut lift, &mut f_scratch, &mut u_static);
+            let torque = match water.as_mut() {
+                Some(w) => {
+                    w.static_response(p, &mut u_static);
+                    finite(&w.u_lat, "static lateral displacement")?;
+                    w.rec.record(model, &w.u_lat, &w.statics.q_lateral);
+                    Some(w.statics.t_torsion.as_slice())
                 }
-            }
-            time_step = None;
-            steps = s.vehicle_positions_m.len();
-            duration = None;
-        }
-        RunMode::Dynamic => {
-            let v = s.speed_ms;
-            let h = s
-                .analysis
-                .time_step_s
-                .unwrap_or_else(|| default_time_step(p, &column, v));
-            let total = (model.length() + column.length_m) / v + s.analysis.tail_s;
-            let nsteps_f = (total / h).ceil();
-            if !(nsteps_f.is_finite()
-                && nsteps_f >= 1.0
-                && nsteps_f <= crate::limits::MAX_STEPS_PER_CASE as f64)
-            {
-                return Err(SolveError::Limit(format!(
-                    "{nsteps_f} time steps of {h} s; at most {} per case",
-                    crate::limits::MAX_STEPS_PER_CASE
-                )));
-            }
-            let nsteps = nsteps_f as usize;
-            let mut stepper = CoupledStepper::new(
-                &model.vt.m,
-                &model.vt.k,
-                p.damping.alpha_m,
-                p.damping.beta_k,
-                h,
-                column.clone(),
-            )
-            .map_err(stepper_error)?;
-            stepper.bilateral = s.analysis.wheel_contact == WheelContact::Bilateral;
-            // The lateral block, stepped only when a current loads it.
-            let mut lat_stepper = match &water {
-                Some(_) => Some(
-                    CoupledStepper::new(
-                        &model.lateral.m,
-                        &model.lateral.k,
-                        p.damping.alpha_m,
-                        p.damping.beta_k,
-                        h,
-                        Column::new(&[], 0.0),
-                    )
-                    .map_err(stepper_error)?,
-                ),
                 None => None,
             };
-            // Before the first vehicle enters, the bridge stands in the current at rest.
-            if let (Some(w), Some(ls)) = (water.as_mut(), lat_stepper.as_mut()) {
-                let mut u0 = vec![0.0; n];
-                w.static_response(p, &mut u0);
-                stepper.d.copy_from_slice(&u0);
-                ls.d.copy_from_slice(&w.u_lat);
+            finite(&u_static, "static displacement")?;
+            let mut one = Recorder::new(model);
+            one.record_with_torque(model, &u_static, &loads.static_loads, torque, 0.0);
+            static_rec.record_with_torque(model, &u_static, &loads.static_loads, torque, k as f64);
+            placements.push(report::placement(p, x, &one));
+            if ctl.cancelled() {
+                return Err(SolveError::Cancelled);
             }
-            let stride = nsteps.div_ceil(2000).max(1);
-            // Lift-off correction for the dynamic state (explicit, from the shape at t).
-            let mut dyn_lift = LiftOff::new(model, s.analysis.buoyancy);
-            let mut wetted = (dry == DryAddedMass::Removed
-                && s.analysis.buoyancy == BuoyancyModel::LiftOff)
-                .then(|| WettedMass::new(model));
-            let mut f_vt = vec![0.0; n];
-            let mut seps = Separations::new(&column);
-            let mid = model.midspan_node();
-            let mid_dof = model.node_dofs[mid][super::element::dof::UY];
-            let bounce_dofs: Vec<usize> = column
-                .vehicle_dofs
-                .iter()
-                .filter(|(_, nd)| *nd > 0)
-                .map(|(d0, _)| *d0)
-                .collect();
-            let report_every = (nsteps / 100).max(1);
-            // The static twin is smooth in the load position: sample it every 1/8 element.
-            let static_stride = ((model.element_length / 8.0 / (v * h)).floor() as usize).max(1);
-            for i in 1..=nsteps {
-                let t = i as f64 * h;
-                loads.place(model, &column, v * t, s.eccentricity_m);
-                dyn_lift.set_time(t - h);
-                let lifted_now = dyn_lift.update(model, &p.self_weight, &stepper.d);
-                ever_lifted |= dyn_lift.any_lifted();
+        }
+        s.vehicle_positions_m.len()
+    };
+    Ok(Responses {
+        lift,
+        static_rec,
+        dyn_rec: Recorder::new(model),
+        water,
+        histories: Histories::default(),
+        placements,
+        max_acc: None,
+        min_contact: None,
+        time_step: None,
+        steps,
+        duration: None,
+        ever_lifted: false,
+        mass_changes: 0,
+        dyn_states: (None, None),
+        separations: None,
+        unsettled_steps: 0,
+    })
+}
+
+/// A dynamic crossing: its constants and the whole state of its time loop. Step `i` reads
+/// nothing else (but the prepared bridge and the scenario), so a clone taken between steps, or
+/// inside one, continues exactly as the original would ([`Fork`]). The added mass that follows
+/// the wetted hull is kept outside (`run`'s `wetted`): a run without it never changes mass.
+#[derive(Clone)]
+struct Crossing {
+    column: Column,
+    v: f64,
+    h: f64,
+    nsteps: usize,
+    /// History samples every `stride` steps.
+    stride: usize,
+    report_every: usize,
+    /// The static twin is smooth in the load position: sampled every 1/8 element.
+    static_stride: usize,
+    mid_dof: Option<usize>,
+    bounce_dofs: Vec<usize>,
+    /// The step being run (if `begun`) or to run next, 1-based.
+    next: usize,
+    /// Step `next` is begun: its loads are placed and the lift-off updated from the shape at t.
+    begun: bool,
+    /// Whether some hull is out of the water at the start of step `next` (when begun).
+    lifted_now: bool,
+    ever_lifted: bool,
+    loads: Loads,
+    /// The static twin's lift-off.
+    lift: LiftOff,
+    f_scratch: Vec<f64>,
+    u_static: Vec<f64>,
+    static_rec: Recorder,
+    dyn_rec: Recorder,
+    histories: Histories,
+    max_acc: Option<f64>,
+    min_contact: Option<f64>,
+    water: Option<Water>,
+    stepper: CoupledStepper,
+    /// The lateral block, stepped only when a current loads it.
+    lat_stepper: Option<CoupledStepper>,
+    /// Lift-off correction for the dynamic state (explicit, from the shape at t).
+    dyn_lift: LiftOff,
+    f_vt: Vec<f64>,
+    seps: Separations,
+}
+
+impl Crossing {
+    fn new(
+        p: &PreparedBridge,
+        s: &Scenario,
+        column: Column,
+        mut water: Option<Water>,
+    ) -> Result<Self, SolveError> {
+        let model = &p.model;
+        let n = model.vt.n();
+        let v = s.speed_ms;
+        let h = s
+            .analysis
+            .time_step_s
+            .unwrap_or_else(|| default_time_step(p, &column, v));
+        let total = (model.length() + column.length_m) / v + s.analysis.tail_s;
+        let nsteps_f = (total / h).ceil();
+        if !(nsteps_f.is_finite()
+            && nsteps_f >= 1.0
+            && nsteps_f <= crate::limits::MAX_STEPS_PER_CASE as f64)
+        {
+            return Err(SolveError::Limit(format!(
+                "{nsteps_f} time steps of {h} s; at most {} per case",
+                crate::limits::MAX_STEPS_PER_CASE
+            )));
+        }
+        let nsteps = nsteps_f as usize;
+        let mut stepper = CoupledStepper::new(
+            &model.vt.m,
+            &model.vt.k,
+            p.damping.alpha_m,
+            p.damping.beta_k,
+            h,
+            column.clone(),
+        )
+        .map_err(stepper_error)?;
+        stepper.bilateral = s.analysis.wheel_contact == WheelContact::Bilateral;
+        let mut lat_stepper = match &water {
+            Some(_) => Some(
+                CoupledStepper::new(
+                    &model.lateral.m,
+                    &model.lateral.k,
+                    p.damping.alpha_m,
+                    p.damping.beta_k,
+                    h,
+                    Column::new(&[], 0.0),
+                )
+                .map_err(stepper_error)?,
+            ),
+            None => None,
+        };
+        // Before the first vehicle enters, the bridge stands in the current at rest.
+        if let (Some(w), Some(ls)) = (water.as_mut(), lat_stepper.as_mut()) {
+            let mut u0 = vec![0.0; n];
+            w.static_response(p, &mut u0);
+            stepper.d.copy_from_slice(&u0);
+            ls.d.copy_from_slice(&w.u_lat);
+        }
+        let mid = model.midspan_node();
+        let bounce_dofs = column
+            .vehicle_dofs
+            .iter()
+            .filter(|(_, nd)| *nd > 0)
+            .map(|(d0, _)| *d0)
+            .collect();
+        Ok(Self {
+            v,
+            h,
+            nsteps,
+            stride: nsteps.div_ceil(2000).max(1),
+            report_every: (nsteps / 100).max(1),
+            static_stride: ((model.element_length / 8.0 / (v * h)).floor() as usize).max(1),
+            mid_dof: model.node_dofs[mid][super::element::dof::UY],
+            bounce_dofs,
+            next: 1,
+            begun: false,
+            lifted_now: false,
+            ever_lifted: false,
+            loads: Loads::new(column.axles.len()),
+            lift: LiftOff::new(model, s.analysis.buoyancy),
+            f_scratch: vec![0.0; n],
+            u_static: vec![0.0; n],
+            static_rec: Recorder::new(model),
+            dyn_rec: Recorder::new(model),
+            histories: Histories::default(),
+            max_acc: None,
+            min_contact: None,
+            water,
+            stepper,
+            lat_stepper,
+            dyn_lift: LiftOff::new(model, s.analysis.buoyancy),
+            f_vt: vec![0.0; n],
+            seps: Separations::new(&column),
+            column,
+        })
+    }
+
+    /// Step to the end. With `wetted`, the added mass follows the wetted hull; with `fork`,
+    /// the state just before the first change of mass is cloned into it (if it is empty).
+    fn run(
+        &mut self,
+        p: &PreparedBridge,
+        s: &Scenario,
+        ctl: &Control,
+        mut wetted: Option<&mut WettedMass>,
+        mut fork: Option<&mut Option<Box<Crossing>>>,
+    ) -> Result<(), SolveError> {
+        loop {
+            if !self.begun {
+                if self.next > self.nsteps {
+                    return Ok(());
+                }
+                self.begin(p, s);
                 // Added mass follows the wetted hull (fem/wetted.rs), from the shape at t.
-                if let Some(wm) = wetted.as_mut()
-                    && (dyn_lift.any_lifted() || wm.any_dry())
-                    && wm.follow(dyn_lift.lifted())
+                if let Some(wm) = wetted.as_deref_mut()
+                    && (self.dyn_lift.any_lifted() || wm.any_dry())
+                    && wm.follow(self.dyn_lift.lifted())
                 {
-                    stepper.change_mass(&wm.m, &wm.arrived).map_err(numerical)?;
-                }
-                match (water.as_mut(), lat_stepper.as_mut()) {
-                    (Some(w), Some(ls)) => {
-                        // Current loads for t + h from the shape at t (thesis §3.11.4).
-                        w.dynamic
-                            .assemble(model, &stepper.d, &mut w.f_lat, &mut w.f_tor);
-                        f_vt.copy_from_slice(&w.f_tor);
-                        if lifted_now {
-                            dyn_lift.add_correction(model, &p.self_weight, &stepper.d, &mut f_vt);
-                        }
-                        stepper.step(&loads.contacts, Some(&f_vt));
-                        ls.step(&[], Some(&w.f_lat));
-                        w.rec.record(model, &ls.d, &w.dynamic.q_lateral);
+                    if let Some(f) = fork.as_deref_mut()
+                        && f.is_none()
+                    {
+                        *f = Some(Box::new(self.clone()));
                     }
-                    _ => {
-                        if lifted_now {
-                            f_vt.fill(0.0);
-                            dyn_lift.add_correction(model, &p.self_weight, &stepper.d, &mut f_vt);
-                            stepper.step(&loads.contacts, Some(&f_vt));
-                        } else {
-                            stepper.step(&loads.contacts, None);
-                        }
-                    }
-                }
-                seps.observe(t, v * t, stepper.wheels());
-                // Quasi-static twin at the same positions, every `static_stride` steps.
-                if i % static_stride == 0 || i == nsteps {
-                    lift.set_time(t);
-                    loads.solve_static_lifting(
-                        p,
-                        &column,
-                        &mut lift,
-                        &mut f_scratch,
-                        &mut u_static,
-                    );
-                    let torque = match water.as_mut() {
-                        Some(w) => {
-                            w.static_response(p, &mut u_static);
-                            Some(w.statics.t_torsion.as_slice())
-                        }
-                        None => None,
-                    };
-                    finite(&u_static, "static displacement")?;
-                    static_rec.record_with_torque(model, &u_static, &loads.static_loads, torque, t);
-                }
-                // Dynamic loads: actual contact forces.
-                loads.dyn_loads.clear();
-                for (ct, sl) in loads.contacts.iter().zip(&loads.static_loads) {
-                    let f = stepper.contact_force[ct.axle];
-                    loads.dyn_loads.push(ElementLoad {
-                        force_down_n: f,
-                        ..*sl
-                    });
-                    min_contact = Some(min_contact.map_or(f, |m: f64| m.min(f)));
-                }
-                let torque = water.as_ref().map(|w| w.dynamic.t_torsion.as_slice());
-                dyn_rec.record_with_torque(model, &stepper.d, &loads.dyn_loads, torque, t);
-                let mut step_acc = 0.0f64;
-                for &d0 in &bounce_dofs {
-                    let a = stepper.ya[d0].abs();
-                    step_acc = step_acc.max(a);
-                    max_acc = Some(max_acc.map_or(a, |m: f64| m.max(a)));
-                }
-                if i % stride == 0 || i == nsteps {
-                    histories.t_s.push(t);
-                    histories.vehicle_acceleration_ms2.push(step_acc);
-                    histories
-                        .midspan_deflection_m
-                        .push(mid_dof.map_or(0.0, |k| stepper.d[k]));
-                    histories
-                        .midspan_acceleration_ms2
-                        .push(mid_dof.map_or(0.0, |k| stepper.a[k]));
-                }
-                if i % report_every == 0 {
-                    ctl.report(i as f64 / nsteps as f64);
-                }
-                if i % 64 == 0 && ctl.cancelled() {
-                    return Err(SolveError::Cancelled);
-                }
-                if i % 64 == 0
-                    && !(stepper.d.iter().all(|x| x.is_finite())
-                        && stepper.contact_force.iter().all(|x| x.is_finite())
-                        && lat_stepper
-                            .as_ref()
-                            .is_none_or(|ls| ls.d.iter().all(|x| x.is_finite())))
-                {
-                    return Err(SolveError::Numerical(format!(
-                        "non-finite displacement at t = {t:.3} s"
-                    )));
+                    self.stepper
+                        .change_mass(&wm.m, &wm.arrived)
+                        .map_err(numerical)?;
                 }
             }
-            if !stepper
-                .d
-                .iter()
-                .chain(&stepper.contact_force)
-                .chain(lat_stepper.as_ref().map_or(&[][..], |ls| &ls.d[..]))
-                .all(|x| x.is_finite())
-            {
-                return Err(SolveError::Numerical(
-                    "non-finite state at the end of the crossing".into(),
-                ));
-            }
-            ctl.report(1.0);
-            seps.finish(nsteps as f64 * h);
-            separations = Some(seps);
-            unsettled_steps = stepper.unsettled_steps();
-            mass_changes = wetted.as_ref().map_or(0, |w| w.changes);
-            dyn_states = (dyn_lift.lift, dyn_lift.submersion);
-            time_step = Some(h);
-            steps = nsteps;
-            duration = Some(nsteps as f64 * h);
+            self.end(p, ctl)?;
         }
     }
 
+    /// Start step `next`: place the column at t and update the lift-off from the shape at t − h.
+    fn begin(&mut self, p: &PreparedBridge, s: &Scenario) {
+        let model = &p.model;
+        let t = self.next as f64 * self.h;
+        self.loads
+            .place(model, &self.column, self.v * t, s.eccentricity_m);
+        self.dyn_lift.set_time(t - self.h);
+        self.lifted_now = self.dyn_lift.update(model, &p.self_weight, &self.stepper.d);
+        self.ever_lifted |= self.dyn_lift.any_lifted();
+        self.begun = true;
+    }
+
+    /// Finish step `next` (begun): step the coupled system, the quasi-static twin, record.
+    fn end(&mut self, p: &PreparedBridge, ctl: &Control) -> Result<(), SolveError> {
+        let model = &p.model;
+        let (i, h, nsteps) = (self.next, self.h, self.nsteps);
+        let t = i as f64 * h;
+        let stepper = &mut self.stepper;
+        let (loads, dyn_lift, f_vt) = (&mut self.loads, &mut self.dyn_lift, &mut self.f_vt);
+        match (self.water.as_mut(), self.lat_stepper.as_mut()) {
+            (Some(w), Some(ls)) => {
+                // Current loads for t + h from the shape at t (thesis §3.11.4).
+                w.dynamic
+                    .assemble(model, &stepper.d, &mut w.f_lat, &mut w.f_tor);
+                f_vt.copy_from_slice(&w.f_tor);
+                if self.lifted_now {
+                    dyn_lift.add_correction(model, &p.self_weight, &stepper.d, f_vt);
+                }
+                stepper.step(&loads.contacts, Some(f_vt));
+                ls.step(&[], Some(&w.f_lat));
+                w.rec.record(model, &ls.d, &w.dynamic.q_lateral);
+            }
+            _ => {
+                if self.lifted_now {
+                    f_vt.fill(0.0);
+                    dyn_lift.add_correction(model, &p.self_weight, &stepper.d, f_vt);
+                    stepper.step(&loads.contacts, Some(f_vt));
+                } else {
+                    stepper.step(&loads.contacts, None);
+                }
+            }
+        }
+        self.seps.observe(t, self.v * t, stepper.wheels());
+        // Quasi-static twin at the same positions, every `static_stride` steps.
+        if i % self.static_stride == 0 || i == nsteps {
+            self.lift.set_time(t);
+            loads.solve_static_lifting(
+                p,
+                &self.column,
+                &mut self.lift,
+                &mut self.f_scratch,
+                &mut self.u_static,
+            );
+            let torque = match self.water.as_mut() {
+                Some(w) => {
+                    w.static_response(p, &mut self.u_static);
+                    Some(w.statics.t_torsion.as_slice())
+                }
+                None => None,
+            };
+            finite(&self.u_static, "static displacement")?;
+            self.static_rec.record_with_torque(
+                model,
+                &self.u_static,
+                &loads.static_loads,
+                torque,
+                t,
+            );
+        }
+        // Dynamic loads: actual contact forces.
+        loads.dyn_loads.clear();
+        for (ct, sl) in loads.contacts.iter().zip(&loads.static_loads) {
+            let f = stepper.contact_force[ct.axle];
+            loads.dyn_loads.push(ElementLoad {
+                force_down_n: f,
+                ..*sl
+            });
+            self.min_contact = Some(self.min_contact.map_or(f, |m: f64| m.min(f)));
+        }
+        let torque = self.water.as_ref().map(|w| w.dynamic.t_torsion.as_slice());
+        self.dyn_rec
+            .record_with_torque(model, &stepper.d, &loads.dyn_loads, torque, t);
+        let mut step_acc = 0.0f64;
+        for &d0 in &self.bounce_dofs {
+            let a = stepper.ya[d0].abs();
+            step_acc = step_acc.max(a);
+            self.max_acc = Some(self.max_acc.map_or(a, |m: f64| m.max(a)));
+        }
+        if i % self.stride == 0 || i == nsteps {
+            let hs = &mut self.histories;
+            hs.t_s.push(t);
+            hs.vehicle_acceleration_ms2.push(step_acc);
+            hs.midspan_deflection_m
+                .push(self.mid_dof.map_or(0.0, |k| stepper.d[k]));
+            hs.midspan_acceleration_ms2
+                .push(self.mid_dof.map_or(0.0, |k| stepper.a[k]));
+        }
+        if i % self.report_every == 0 {
+            ctl.report(i as f64 / nsteps as f64);
+        }
+        if i % 64 == 0 && ctl.cancelled() {
+            return Err(SolveError::Cancelled);
+        }
+        if i % 64 == 0
+            && !(stepper.d.iter().all(|x| x.is_finite())
+                && stepper.contact_force.iter().all(|x| x.is_finite())
+                && self
+                    .lat_stepper
+                    .as_ref()
+                    .is_none_or(|ls| ls.d.iter().all(|x| x.is_finite())))
+        {
+            return Err(SolveError::Numerical(format!(
+                "non-finite displacement at t = {t:.3} s"
+            )));
+        }
+        self.begun = false;
+        self.next += 1;
+        Ok(())
+    }
+
+    /// The run's responses once every step is done.
+    fn finish(mut self, ctl: &Control, mass_changes: usize) -> Result<Responses, SolveError> {
+        let stepper = &self.stepper;
+        if !stepper
+            .d
+            .iter()
+            .chain(&stepper.contact_force)
+            .chain(self.lat_stepper.as_ref().map_or(&[][..], |ls| &ls.d[..]))
+            .all(|x| x.is_finite())
+        {
+            return Err(SolveError::Numerical(
+                "non-finite state at the end of the crossing".into(),
+            ));
+        }
+        ctl.report(1.0);
+        let duration = self.nsteps as f64 * self.h;
+        self.seps.finish(duration);
+        Ok(Responses {
+            unsettled_steps: stepper.unsettled_steps(),
+            lift: self.lift,
+            static_rec: self.static_rec,
+            dyn_rec: self.dyn_rec,
+            water: self.water,
+            histories: self.histories,
+            placements: Vec::new(),
+            max_acc: self.max_acc,
+            min_contact: self.min_contact,
+            time_step: Some(self.h),
+            steps: self.nsteps,
+            duration: Some(duration),
+            ever_lifted: self.ever_lifted,
+            mass_changes,
+            dyn_states: (self.dyn_lift.lift, self.dyn_lift.submersion),
+            separations: Some(self.seps),
+        })
+    }
+}
+
+/// The verdict and the result of a finished run.
+fn outcome(p: &PreparedBridge, s: &Scenario, dry: DryAddedMass, r: Responses) -> super::Outcome {
+    let model = &p.model;
+    let mut warnings = p.warnings.clone();
+    let Responses {
+        lift,
+        static_rec,
+        dyn_rec,
+        water,
+        histories,
+        placements,
+        max_acc,
+        min_contact,
+        time_step,
+        steps,
+        duration,
+        ever_lifted,
+        mass_changes,
+        dyn_states,
+        separations,
+        unsettled_steps,
+    } = r;
     // Outside the model's validity no GO is given (`wheels`, `contact::water_states`).
     let mut invalid = super::wheels::unsettled(unsettled_steps).or_else(|| {
         (s.analysis.wheel_contact == WheelContact::Bilateral)
@@ -580,7 +822,7 @@ pub(super) fn assess_with(
         refused.as_deref(),
         &model.nodes_x,
     );
-    Ok(report::outcome(
+    report::outcome(
         p,
         s,
         &fb,
@@ -614,7 +856,7 @@ pub(super) fn assess_with(
         }),
         hull_lifted_out,
         deck_submerged,
-    ))
+    )
 }
 
 fn dynamic_speed(s: &Scenario) -> f64 {

@@ -9,14 +9,12 @@
 //! (`analysis.added_mass_when_dry`) or chose the linear water gets that solve alone, and
 //! `permit::permit_obstacle` withholds the permit.
 
-use super::analysis::PreparedBridge;
+use super::analysis::{self, PreparedBridge};
 use super::buoyancy::Excursion;
 use super::mesh::BridgeModel;
 use super::model::{DryAddedMass, Scenario};
 use super::result::{Outcome, Verdict, WaterState};
 use super::{Control, SolveError};
-
-type Solve = fn(&PreparedBridge, &Scenario, &Control, DryAddedMass) -> Result<Outcome, SolveError>;
 
 /// The worse of two outcomes for the verdict: NO-GO before GO, then the higher utilisation
 /// (a non-finite utilisation is the worst). `true` if `b` is worse than `a`.
@@ -35,18 +33,22 @@ pub fn worse_of(a: &Outcome, b: &Outcome) -> bool {
 }
 
 /// Solve `s` as [`assess_prepared`](super::assess_prepared) documents.
-pub fn assess_both(
-    p: &PreparedBridge,
-    s: &Scenario,
-    ctl: &Control,
-    solve: Solve,
-) -> Result<Outcome, SolveError> {
+///
+/// The "kept" solve is not started again from t = 0: up to the "removed" run's first change of
+/// mass the two runs are the same step for step (the "kept" run never changes mass), so the
+/// "removed" run hands back its state from just before that change ([`analysis::Fork`]) and
+/// the "kept" run is finished from there; its outcome is bitwise the one of a solve from
+/// scratch (`tests::forked_kept_solve_is_the_solve_from_scratch`). Where the "removed" run
+/// took no fork (its mass never changed; a static run has no dry hull to decide on), the
+/// "kept" crossing is solved in full, as before.
+pub fn assess_both(p: &PreparedBridge, s: &Scenario, ctl: &Control) -> Result<Outcome, SolveError> {
     let first_choice = s
         .analysis
         .added_mass_when_dry
         .unwrap_or(DryAddedMass::Removed);
-    let first = solve(p, s, ctl, first_choice)?;
-    let needs_second = s.analysis.added_mass_when_dry.is_none()
+    let unpinned = s.analysis.added_mass_when_dry.is_none();
+    let (first, fork) = analysis::assess_with(p, s, ctl, first_choice, unpinned)?;
+    let needs_second = unpinned
         && first
             .added_mass_when_dry
             .as_ref()
@@ -59,7 +61,16 @@ pub fn assess_both(
         progress: None,
         cancel: ctl.cancel,
     };
-    let second = solve(p, s, &quiet, DryAddedMass::Kept)?;
+    let second = match fork {
+        Some(fork) => analysis::finish_fork(p, s, &quiet, fork)?,
+        None => analysis::assess_with(p, s, &quiet, DryAddedMass::Kept, false)?.0,
+    };
+    Ok(governing(first, second))
+}
+
+/// The outcome that governs of the "removed" (`first`) and the "kept" (`second`) solves of
+/// one crossing, marked with which governs and both utilisations.
+pub(super) fn governing(first: Outcome, second: Outcome) -> Outcome {
     let (u_removed, u_kept) = (first.freeboard_utilisation, second.freeboard_utilisation);
     let (mut gov, other) = if worse_of(&first, &second) {
         (second, first)
@@ -90,7 +101,7 @@ pub fn assess_both(
             gov.warnings.push(w);
         }
     }
-    Ok(gov)
+    gov
 }
 
 /// The range of validity of the water model (issue 10, part 2). Beyond it the reported
@@ -147,4 +158,155 @@ pub fn water_states(
     }
     let why = (!why.is_empty()).then(|| why.join("; "));
     (lifted, submerged, why)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fem::analysis::{assess_with, finish_fork, prepare};
+    use serde_json::{Value, json};
+    use std::sync::Mutex;
+    use std::sync::atomic::AtomicBool;
+
+    fn scenario(v: Value) -> Scenario {
+        crate::scenario::request_from_value(v)
+            .unwrap()
+            .validate()
+            .unwrap()
+    }
+
+    /// The first path at which two JSON documents differ (`None` if they are the same).
+    /// serde_json prints every f64 in its shortest round-trip form (and −0 as "-0.0"), so
+    /// equal documents mean bitwise equal numbers.
+    fn first_difference(a: &Value, b: &Value, at: &str) -> Option<String> {
+        match (a, b) {
+            (Value::Object(x), Value::Object(y)) => {
+                let keys: std::collections::BTreeSet<_> = x.keys().chain(y.keys()).collect();
+                keys.into_iter().find_map(|k| match (x.get(k), y.get(k)) {
+                    (Some(u), Some(v)) => first_difference(u, v, &format!("{at}.{k}")),
+                    _ => Some(format!("{at}.{k}: present in one only")),
+                })
+            }
+            (Value::Array(x), Value::Array(y)) if x.len() == y.len() => x
+                .iter()
+                .zip(y)
+                .enumerate()
+                .find_map(|(i, (u, v))| first_difference(u, v, &format!("{at}[{i}]"))),
+            _ => {
+                // As printed, not `==`: serde_json's numbers compare 0.0 and −0.0 equal.
+                let (x, y) = (a.to_string(), b.to_string());
+                (x != y).then(|| format!("{at}: {x} vs {y}"))
+            }
+        }
+    }
+
+    fn same(a: &Outcome, b: &Outcome, what: &str) {
+        let (a, b) = (
+            serde_json::to_value(a).unwrap(),
+            serde_json::to_value(b).unwrap(),
+        );
+        if let Some(d) = first_difference(&a, &b, "outcome") {
+            panic!("{what}: {d}");
+        }
+        assert_eq!(a.to_string(), b.to_string(), "{what}");
+    }
+
+    /// Heavy crossings whose hull lifts out of the water (the capacity study's kind): MLC 70
+    /// tracked on the hinged steel bridge at 10 and 20 km/h, normal condition's eccentricity
+    /// 0.2925 m; MLC 50 tracked on the hinged aluminium bridge; MLC 70 tracked in a 1 m/s
+    /// current (the lateral block stepped too).
+    fn dry_hull_cases() -> Vec<Value> {
+        let mlc70 = json!([{"vehicle_class": "MLC70T"}]);
+        vec![
+            json!({"bridge": "ribbon-84-hinged-steel", "vehicles": mlc70, "speed_kmh": 10, "eccentricity_m": 0.2925}),
+            json!({"bridge": "ribbon-84-hinged-steel", "vehicles": mlc70, "speed_kmh": 20, "eccentricity_m": 0.2925}),
+            json!({"bridge": "ribbon-84-hinged-aluminium", "vehicles": [{"vehicle_class": "MLC50T"}],
+                   "speed_kmh": 12.9, "eccentricity_m": 0.2925}),
+            json!({"bridge": "ribbon-84-hinged-steel", "vehicles": mlc70, "speed_kmh": 16,
+                   "current": {"velocity_ms": 1.0}}),
+        ]
+    }
+
+    /// The "kept" run finished from the "removed" run's fork is the "kept" run solved from
+    /// t = 0, every field of the outcome bitwise; the forking run is the run without a fork;
+    /// and `assess_both` gives what it gave before forks (both solved from scratch, the worse
+    /// governs). Each fork skips a part of the crossing (it resumes after step 1).
+    #[test]
+    fn forked_kept_solve_is_the_solve_from_scratch() {
+        let ctl = Control::default();
+        for case in dry_hull_cases() {
+            let s = scenario(case.clone());
+            let p = prepare(&s.bridge, &s.analysis).unwrap();
+            let (removed, fork) = assess_with(&p, &s, &ctl, DryAddedMass::Removed, true).unwrap();
+            let d = removed.added_mass_when_dry.as_ref().unwrap();
+            assert!(d.hull_dry && d.mass_changes > 0, "{case}: {d:?}");
+            let fork = fork.unwrap_or_else(|| panic!("{case}: no fork"));
+            let (at, steps) = fork.resumes_at();
+            assert!(1 < at && at <= steps, "{case}: resumes at {at} of {steps}");
+            eprintln!(
+                "{case}: the kept run resumes at step {at} of {steps} ({:.1} % skipped)",
+                100.0 * (at - 1) as f64 / steps as f64
+            );
+            let forked = finish_fork(&p, &s, &ctl, fork).unwrap();
+            let (scratch, none) = assess_with(&p, &s, &ctl, DryAddedMass::Kept, true).unwrap();
+            assert!(none.is_none(), "a kept run never forks");
+            same(
+                &forked,
+                &scratch,
+                &format!("{case}: forked vs from scratch"),
+            );
+            let (plain, _) = assess_with(&p, &s, &ctl, DryAddedMass::Removed, false).unwrap();
+            same(&removed, &plain, &format!("{case}: forking run vs plain"));
+            let both = assess_both(&p, &s, &ctl).unwrap();
+            same(
+                &both,
+                &governing(plain, scratch),
+                &format!("{case}: assess_both vs both from scratch"),
+            );
+        }
+    }
+
+    /// Where no hull lifts (the rigid bridge under R1's vehicle) the run takes no fork: there
+    /// is nothing to decide and one solve.
+    #[test]
+    fn no_fork_where_no_hull_lifts() {
+        let s = scenario(json!({"bridge": "ribbon-84-rigid-steel",
+            "vehicles": [{"mass_t": 50, "axle_count": 2, "axle_spacing_m": 6}], "speed_kmh": 15}));
+        let p = prepare(&s.bridge, &s.analysis).unwrap();
+        let (o, fork) =
+            assess_with(&p, &s, &Control::default(), DryAddedMass::Removed, true).unwrap();
+        assert!(!o.added_mass_when_dry.as_ref().unwrap().hull_dry);
+        assert!(fork.is_none());
+    }
+
+    /// Progress runs once from 0 to 1 (the finished fork reports none), and a cancelled solve
+    /// stops in the forked part too.
+    #[test]
+    fn forked_solve_keeps_progress_and_cancellation() {
+        let s = scenario(dry_hull_cases().swap_remove(1));
+        let p = prepare(&s.bridge, &s.analysis).unwrap();
+        let seen = Mutex::new(Vec::new());
+        let report = |f: f64| seen.lock().unwrap().push(f);
+        let ctl = Control {
+            progress: Some(&report),
+            cancel: None,
+        };
+        assess_both(&p, &s, &ctl).unwrap();
+        let seen = seen.into_inner().unwrap();
+        assert!(seen.windows(2).all(|w| w[0] <= w[1]), "{seen:?}");
+        assert_eq!(seen.last(), Some(&1.0));
+        assert!(seen.len() >= 100, "{}", seen.len());
+
+        let (_, fork) =
+            assess_with(&p, &s, &Control::default(), DryAddedMass::Removed, true).unwrap();
+        let stop = AtomicBool::new(true);
+        let ctl = Control {
+            progress: None,
+            cancel: Some(&stop),
+        };
+        assert!(matches!(
+            finish_fork(&p, &s, &ctl, fork.unwrap()),
+            Err(SolveError::Cancelled)
+        ));
+    }
 }

@@ -86,6 +86,7 @@ pub enum StepperError {
 }
 
 /// The coupled structure–vehicle stepper.
+#[derive(Clone)]
 pub struct CoupledStepper {
     pub c: Constants,
     /// Two-sided tyre contact (`WheelContact::Bilateral`, for comparison): no axle separates.

@@ -8,6 +8,7 @@ use super::newmark::Contact;
 use super::recorder::{self, ElementLoad};
 use super::vehicle::Column;
 
+#[derive(Clone)]
 pub(super) struct Loads {
     pub contacts: Vec<Contact>,
     pub dyn_loads: Vec<ElementLoad>,

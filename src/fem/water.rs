@@ -7,6 +7,7 @@ use super::model::{Boat, Current};
 use super::recorder::LateralRecorder;
 
 /// The current's loads and the lateral response, beside the vertical crossing.
+#[derive(Clone)]
 pub(super) struct Water {
     /// Loads on the dynamic state.
     pub dynamic: CurrentLoads,
