@@ -227,13 +227,59 @@ pub fn assess_prepared(
 /// its first change of mass: up to there the run is step for step the one with the added mass
 /// kept (which never changes mass), so [`finish_fork`] completes the "kept" run from here
 /// instead of solving it again from t = 0 ([`super::contact::assess_both`]).
-pub(super) struct Fork(Box<Crossing>);
+///
+/// The quasi-static twin (static solves at the same positions, `Crossing::end`) reads nothing
+/// of the dynamic state, so it is the same in both runs to the end: the "kept" run does not
+/// solve it again but takes the "removed" run's ([`StaticTwin`]).
+pub(super) struct Fork {
+    kept: Box<Crossing>,
+    twin: Option<StaticTwin>,
+}
+
+/// What the quasi-static twin leaves behind at the end of a run: its lift-off (excursions),
+/// its recorder, and the current's static loads and scratch, which it alone writes last.
+struct StaticTwin {
+    lift: LiftOff,
+    static_rec: Recorder,
+    water: Option<WaterStatics>,
+}
+
+/// The parts of [`Water`] that the static twin writes (`Water::static_response`).
+struct WaterStatics {
+    statics: super::current::CurrentLoads,
+    f_lat: Vec<f64>,
+    f_tor: Vec<f64>,
+    u_lat: Vec<f64>,
+}
+
+impl StaticTwin {
+    fn of(c: &Crossing) -> Self {
+        Self {
+            lift: c.lift.clone(),
+            static_rec: c.static_rec.clone(),
+            water: c.water.as_ref().map(|w| WaterStatics {
+                statics: w.statics.clone(),
+                f_lat: w.f_lat.clone(),
+                f_tor: w.f_tor.clone(),
+                u_lat: w.u_lat.clone(),
+            }),
+        }
+    }
+
+    fn into(self, c: &mut Crossing) {
+        c.lift = self.lift;
+        c.static_rec = self.static_rec;
+        if let (Some(w), Some(s)) = (c.water.as_mut(), self.water) {
+            (w.statics, w.f_lat, w.f_tor, w.u_lat) = (s.statics, s.f_lat, s.f_tor, s.u_lat);
+        }
+    }
+}
 
 impl Fork {
     /// The step the fork resumes in (1-based; begun, not finished) and the run's steps.
     #[cfg(test)]
     pub fn resumes_at(&self) -> (usize, usize) {
-        (self.0.next, self.0.nsteps)
+        (self.kept.next, self.kept.nsteps)
     }
 }
 
@@ -297,8 +343,12 @@ pub(super) fn assess_with(
         wetted.as_mut(),
         (want_fork && dry == DryAddedMass::Removed).then_some(&mut fork),
     )?;
+    let fork = fork.map(|kept| Fork {
+        kept,
+        twin: Some(StaticTwin::of(&c)),
+    });
     let r = c.finish(ctl, wetted.as_ref().map_or(0, |w| w.changes))?;
-    Ok((outcome(p, s, dry, r), fork.map(Fork)))
+    Ok((outcome(p, s, dry, r), fork))
 }
 
 /// Complete the run with the dry hull's added mass kept from a [`Fork`] of the same scenario's
@@ -309,8 +359,13 @@ pub(super) fn finish_fork(
     ctl: &Control,
     fork: Fork,
 ) -> Result<super::Outcome, SolveError> {
-    let mut c = *fork.0;
+    let mut c = *fork.kept;
+    let twin = fork
+        .twin
+        .expect("a fork is handed out with its run's static twin");
+    c.static_twin = false;
     c.run(p, s, ctl, None, None)?;
+    twin.into(&mut c);
     let r = c.finish(ctl, 0)?;
     Ok(outcome(p, s, DryAddedMass::Kept, r))
 }
@@ -432,6 +487,9 @@ struct Crossing {
     begun: bool,
     /// Whether some hull is out of the water at the start of step `next` (when begun).
     lifted_now: bool,
+    /// Whether this run solves its quasi-static twin (not when it is taken from the run it
+    /// forked from, [`Fork`]).
+    static_twin: bool,
     ever_lifted: bool,
     loads: Loads,
     /// The static twin's lift-off.
@@ -529,6 +587,7 @@ impl Crossing {
             next: 1,
             begun: false,
             lifted_now: false,
+            static_twin: true,
             ever_lifted: false,
             loads: Loads::new(column.axles.len()),
             lift: LiftOff::new(model, s.analysis.buoyancy),
@@ -627,8 +686,11 @@ impl Crossing {
             }
         }
         self.seps.observe(t, self.v * t, stepper.wheels());
-        // Quasi-static twin at the same positions, every `static_stride` steps.
-        if i % self.static_stride == 0 || i == nsteps {
+        // Quasi-static twin at the same positions, every `static_stride` steps. It reads the
+        // placed loads and its own state only (never the dynamic state), and writes nothing the
+        // dynamic step reads: the current's `f_lat` and `f_tor` are overwritten by
+        // `dynamic.assemble` before use.
+        if self.static_twin && (i % self.static_stride == 0 || i == nsteps) {
             self.lift.set_time(t);
             loads.solve_static_lifting(
                 p,

@@ -37,8 +37,9 @@ pub fn worse_of(a: &Outcome, b: &Outcome) -> bool {
 /// The "kept" solve is not started again from t = 0: up to the "removed" run's first change of
 /// mass the two runs are the same step for step (the "kept" run never changes mass), so the
 /// "removed" run hands back its state from just before that change ([`analysis::Fork`]) and
-/// the "kept" run is finished from there; its outcome is bitwise the one of a solve from
-/// scratch (`tests::forked_kept_solve_is_the_solve_from_scratch`). Where the "removed" run
+/// the "kept" run is finished from there, without the quasi-static twin (it does not depend on
+/// the added mass: the "removed" run's is taken). Its outcome is bitwise the one of a solve
+/// from scratch (`tests::forked_kept_solve_is_the_solve_from_scratch`). Where the "removed" run
 /// took no fork (its mass never changed; a static run has no dry hull to decide on), the
 /// "kept" crossing is solved in full, as before.
 pub fn assess_both(p: &PreparedBridge, s: &Scenario, ctl: &Control) -> Result<Outcome, SolveError> {
