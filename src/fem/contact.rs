@@ -229,7 +229,8 @@ mod tests {
     }
 
     /// The "kept" run finished from the "removed" run's fork is the "kept" run solved from
-    /// t = 0, every field of the outcome bitwise; the forking run is the run without a fork;
+    /// t = 0 (and, but for `pinned`, a request pinning "kept"), every field of the outcome
+    /// bitwise; the forking run is the run without a fork;
     /// and `assess_both` gives what it gave before forks (both solved from scratch, the worse
     /// governs). Each fork skips a part of the crossing (it resumes after step 1).
     #[test]
@@ -255,6 +256,17 @@ mod tests {
                 &forked,
                 &scratch,
                 &format!("{case}: forked vs from scratch"),
+            );
+            // The request that pins "kept" is solved from scratch alone, and says it was pinned.
+            let mut pinned_case = case.clone();
+            pinned_case["analysis"] = json!({"added_mass_when_dry": "kept"});
+            let pinned = super::super::assess_prepared(&p, &scenario(pinned_case), &ctl).unwrap();
+            let mut forked_pinned = forked.clone();
+            forked_pinned.added_mass_when_dry.as_mut().unwrap().pinned = true;
+            same(
+                &forked_pinned,
+                &pinned,
+                &format!("{case}: forked vs pinned"),
             );
             let (plain, _) = assess_with(&p, &s, &ctl, DryAddedMass::Removed, false).unwrap();
             same(&removed, &plain, &format!("{case}: forking run vs plain"));
