@@ -233,7 +233,7 @@ pub fn assess_prepared(
 /// solve it again but takes the "removed" run's ([`StaticTwin`]).
 pub(super) struct Fork {
     kept: Box<Crossing>,
-    twin: Option<StaticTwin>,
+    twin: StaticTwin,
 }
 
 /// What the quasi-static twin leaves behind at the end of a run: its lift-off (excursions),
@@ -266,7 +266,7 @@ impl StaticTwin {
         }
     }
 
-    fn into(self, c: &mut Crossing) {
+    fn restore_into(self, c: &mut Crossing) {
         c.lift = self.lift;
         c.static_rec = self.static_rec;
         if let (Some(w), Some(s)) = (c.water.as_mut(), self.water) {
@@ -345,7 +345,7 @@ pub(super) fn assess_with(
     )?;
     let fork = fork.map(|kept| Fork {
         kept,
-        twin: Some(StaticTwin::of(&c)),
+        twin: StaticTwin::of(&c),
     });
     let r = c.finish(ctl, wetted.as_ref().map_or(0, |w| w.changes))?;
     Ok((outcome(p, s, dry, r), fork))
@@ -360,12 +360,9 @@ pub(super) fn finish_fork(
     fork: Fork,
 ) -> Result<super::Outcome, SolveError> {
     let mut c = *fork.kept;
-    let twin = fork
-        .twin
-        .expect("a fork is handed out with its run's static twin");
     c.static_twin = false;
     c.run(p, s, ctl, None, None)?;
-    twin.into(&mut c);
+    fork.twin.restore_into(&mut c);
     let r = c.finish(ctl, 0)?;
     Ok(outcome(p, s, DryAddedMass::Kept, r))
 }
