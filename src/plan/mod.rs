@@ -493,8 +493,11 @@ mod tests {
             fem::assess_prepared(&prepared, s, c)
         })
         .unwrap();
-        let mirrored: Vec<&SolvedCase> =
-            solved.cases.iter().filter(|c| c.mirror_of.is_some()).collect();
+        let mirrored: Vec<&SolvedCase> = solved
+            .cases
+            .iter()
+            .filter(|c| c.mirror_of.is_some())
+            .collect();
         assert_eq!(solves + mirrored.len(), solved.cases.len());
         assert_eq!(2 * mirrored.len(), solved.cases.len(), "one of each pair");
         let mut all_direct = Vec::new();

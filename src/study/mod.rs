@@ -928,7 +928,10 @@ pub fn expected_cases(line: &Line, p: &plan::Plan) -> u64 {
             let grid = plan::cases::speed_grid_kmh(v);
             let n = grid.len();
             let refined = if n >= 2 {
-                plan::refine::evaluations(grid[n - 1] - grid[n - 2], plan::refine::SPEED_TOLERANCE_KMH)
+                plan::refine::evaluations(
+                    grid[n - 1] - grid[n - 2],
+                    plan::refine::SPEED_TOLERANCE_KMH,
+                )
             } else {
                 0
             };

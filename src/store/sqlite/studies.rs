@@ -104,8 +104,7 @@ impl StudyStore for SqliteStore {
         .await?;
         // One row per line: 0 .. line_count (a recursive counter, bounded by the study limit),
         // each with its expected crossings (0 where none was given).
-        let estimates =
-            serde_json::to_string(&s.line_case_estimates).expect("integers serialise");
+        let estimates = serde_json::to_string(&s.line_case_estimates).expect("integers serialise");
         sqlx::query(
             "WITH RECURSIVE n(i) AS (SELECT 0 UNION ALL SELECT i + 1 FROM n WHERE i + 1 < ?2) \
              INSERT INTO study_lines (study_id, line_index, status, case_estimate) \
