@@ -19,7 +19,7 @@
 //! Both states are tracked ([`Excursion`]): how far, where and when the hull rose out of the
 //! water or the deck went under, and the stretch of bridge ever in that state.
 
-use super::banded::{BandedCholesky, SymBanded};
+use super::banded::BandedCholesky;
 use super::mesh::BridgeModel;
 use super::model::BuoyancyModel;
 
@@ -97,6 +97,91 @@ pub struct LiftOff {
     pad_u: Vec<f64>,
     pad_sw: Vec<f64>,
     up: Vec<f64>,
+    /// Scratch of [`static_solve`](Self::static_solve): the previous round's sets and the
+    /// current set's key.
+    prev_lifted: Vec<bool>,
+    prev_submerged: Vec<bool>,
+    key: Vec<u64>,
+    /// The factors of K − Σ_S Kf_e for the last few sets S ([`FactorCache`]).
+    factors: FactorCache,
+}
+
+/// How many factorisations [`LiftOff::static_solve`] keeps (the most recently used sets).
+/// Consecutive samples of a crossing's twin and consecutive rounds of one sample meet the same
+/// few sets again and again (the linear answer's set, the converged one, one in between), so
+/// a handful covers them; each entry is one banded factor (≈ 3·n·(b+1) numbers).
+pub const FACTOR_CACHE_SETS: usize = 8;
+
+#[cfg(test)]
+thread_local! {
+    /// Test hook: the capacity the next [`LiftOff::new`] on this thread gives its cache
+    /// (0: every round factors afresh, the uncached path).
+    pub(crate) static FACTOR_CACHE_CAPACITY: std::cell::Cell<usize> =
+        const { std::cell::Cell::new(FACTOR_CACHE_SETS) };
+    /// Test hook: the rounds of [`LiftOff::static_solve`] on this thread that took a cached
+    /// factor and those that factored, [hits, factorisations].
+    pub(crate) static FACTOR_CACHE_STATS: std::cell::Cell<[usize; 2]> =
+        const { std::cell::Cell::new([0; 2]) };
+}
+
+/// Factorisations of K − Σ_S Kf_e keyed by the set S of elements whose foundation is modified
+/// (lifted or submerged: the matrix depends on S alone, the load also on which of the two).
+/// The same S builds the same matrix by the same additions in the same order, so a cached
+/// factor is bitwise the one a new factorisation would give: the cache changes no result.
+/// Most recently used first; a clone starts empty (a cache is never shared between runs).
+#[derive(Debug)]
+struct FactorCache {
+    capacity: usize,
+    entries: Vec<(Vec<u64>, BandedCholesky)>,
+}
+
+impl Clone for FactorCache {
+    fn clone(&self) -> Self {
+        Self {
+            capacity: self.capacity,
+            entries: Vec::new(),
+        }
+    }
+}
+
+impl FactorCache {
+    fn new(capacity: usize) -> Self {
+        Self {
+            capacity,
+            entries: Vec::new(),
+        }
+    }
+
+    /// The cached factor for `key`, moved to the front; `None` if it is not cached.
+    fn get(&mut self, key: &[u64]) -> Option<&BandedCholesky> {
+        if self.capacity == 0 {
+            return None;
+        }
+        let at = self.entries.iter().position(|(k, _)| k == key)?;
+        self.entries[..=at].rotate_right(1);
+        Some(&self.entries[0].1)
+    }
+
+    /// Keep `factor` for `key` at the front (dropping the least recently used past capacity)
+    /// and return it.
+    fn insert(&mut self, key: &[u64], factor: BandedCholesky) -> &BandedCholesky {
+        if self.capacity == 0 {
+            // Uncached: hold the one factor only while it is used.
+            self.entries.clear();
+            self.entries.push((key.to_vec(), factor));
+            return &self.entries[0].1;
+        }
+        if self.entries.len() < self.capacity {
+            self.entries.push((key.to_vec(), factor));
+        } else {
+            // Reuse the evicted entry's key buffer.
+            let last = self.entries.len() - 1;
+            self.entries[last].0.copy_from_slice(key);
+            self.entries[last].1 = factor;
+        }
+        self.entries.rotate_right(1);
+        &self.entries[0].1
+    }
 }
 
 impl LiftOff {
@@ -121,7 +206,21 @@ impl LiftOff {
             pad_u: vec![0.0; model.vt.n() + 1],
             pad_sw: vec![0.0; model.vt.n() + 1],
             up: vec![0.0; model.elements.len()],
+            prev_lifted: vec![false; model.elements.len()],
+            prev_submerged: vec![false; model.elements.len()],
+            key: vec![0; model.elements.len().div_ceil(64)],
+            factors: FactorCache::new(Self::cache_capacity()),
         }
+    }
+
+    #[cfg(not(test))]
+    fn cache_capacity() -> usize {
+        FACTOR_CACHE_SETS
+    }
+
+    #[cfg(test)]
+    fn cache_capacity() -> usize {
+        FACTOR_CACHE_CAPACITY.with(|c| c.get())
     }
 
     /// The time stamped on the excursions the next updates see.
@@ -189,12 +288,7 @@ impl LiftOff {
     /// The heave the linear springs are measured against: 0 for a lifted element (no force),
     /// −depth in heave for a submerged one (the fully submerged hull's force), over VT_LOCAL.
     fn w_sat(&self, e: usize) -> [f64; 6] {
-        if self.submerged[e] {
-            let d = -self.depth;
-            [d, 0.0, 0.0, d, 0.0, 0.0]
-        } else {
-            [0.0; 6]
-        }
+        w_sat(self.submerged[e], self.depth)
     }
 
     /// f += Σ Kf_e·(w_sw + u − w_sat) over the lifted and submerged elements: replaces their
@@ -219,13 +313,16 @@ impl LiftOff {
     }
 
     /// Static equilibrium with lift-off and saturation: given the linear solution `u` of K u = f
-    /// (f = `load`), find the lifted and submerged sets S and solve
+    /// (f = `load`, K = `model.vt.k`, the matrix of the model this was built for), find the
+    /// lifted and submerged sets S and solve
     /// (K − Σ_S Kf_e) u = f + Σ_S Kf_e·(w_sw − w_sat) until the sets no longer change (at most
     /// 30 rounds). Returns the number of rounds taken (0: neither state).
+    ///
+    /// Each set's factor is kept ([`FactorCache`]): a round whose set was factored before (in
+    /// this sample or a recent one) only builds its load and solves; a hit allocates nothing.
     pub fn static_solve(
         &mut self,
         model: &BridgeModel,
-        k: &SymBanded,
         sw: &[f64],
         load: &[f64],
         u: &mut [f64],
@@ -233,41 +330,80 @@ impl LiftOff {
         if !self.update(model, sw, u) {
             return 0;
         }
-        let mut prev = (self.lifted.clone(), self.submerged.clone());
+        self.prev_lifted.copy_from_slice(&self.lifted);
+        self.prev_submerged.copy_from_slice(&self.submerged);
         for round in 1..=30 {
-            let mut km = k.clone();
-            let mut rhs = load.to_vec();
+            self.key.fill(0);
+            for (e, (&l, &s)) in self.lifted.iter().zip(&self.submerged).enumerate() {
+                self.key[e / 64] |= u64::from(l | s) << (e % 64);
+            }
+            #[cfg(test)]
+            let hit = self.factors.get(&self.key).is_some();
+            #[cfg(test)]
+            FACTOR_CACHE_STATS.with(|c| {
+                let [h, m] = c.get();
+                c.set(if hit { [h + 1, m] } else { [h, m + 1] })
+            });
+            let f = match self.factors.get(&self.key) {
+                Some(f) => f,
+                None => {
+                    let mut km = model.vt.k.clone();
+                    for (e, el) in model.elements.iter().enumerate() {
+                        if !self.lifted[e] && !self.submerged[e] {
+                            continue;
+                        }
+                        for (a, &i) in el.vt_idx.iter().enumerate() {
+                            if i == usize::MAX {
+                                continue;
+                            }
+                            for (b, &j) in el.vt_idx.iter().enumerate() {
+                                if j != usize::MAX && j <= i && el.kf_vt[a][b] != 0.0 {
+                                    km.add(i, j, -el.kf_vt[a][b]);
+                                }
+                            }
+                        }
+                    }
+                    let Ok(f) = BandedCholesky::factor(&km) else {
+                        // A part floats free of both shores and the water: keep the linear
+                        // answer, which the lift warning then flags.
+                        return round;
+                    };
+                    self.factors.insert(&self.key, f)
+                }
+            };
+            // The load, built in u in the same order as ever: f, then each element's term.
+            u.copy_from_slice(load);
             for (e, el) in model.elements.iter().enumerate() {
                 if !self.lifted[e] && !self.submerged[e] {
                     continue;
                 }
-                let (s, w) = (el.gather_vt(sw), self.w_sat(e));
+                let s = el.gather_vt(sw);
+                let w = w_sat(self.submerged[e], self.depth);
                 for (a, &i) in el.vt_idx.iter().enumerate() {
                     if i == usize::MAX {
                         continue;
                     }
-                    rhs[i] += (0..6).map(|b| el.kf_vt[a][b] * (s[b] - w[b])).sum::<f64>();
-                    for (b, &j) in el.vt_idx.iter().enumerate() {
-                        if j != usize::MAX && j <= i && el.kf_vt[a][b] != 0.0 {
-                            km.add(i, j, -el.kf_vt[a][b]);
-                        }
-                    }
+                    u[i] += (0..6).map(|b| el.kf_vt[a][b] * (s[b] - w[b])).sum::<f64>();
                 }
             }
-            let Ok(f) = BandedCholesky::factor(&km) else {
-                // A part floats free of both shores and the water: keep the linear answer,
-                // which the lift warning then flags.
-                return round;
-            };
-            u.copy_from_slice(&rhs);
             f.solve_in_place(u);
             self.update(model, sw, u);
-            if self.lifted == prev.0 && self.submerged == prev.1 {
+            if self.lifted == self.prev_lifted && self.submerged == self.prev_submerged {
                 return round;
             }
-            prev.0.clone_from(&self.lifted);
-            prev.1.clone_from(&self.submerged);
+            self.prev_lifted.copy_from_slice(&self.lifted);
+            self.prev_submerged.copy_from_slice(&self.submerged);
         }
         30
+    }
+}
+
+/// [`LiftOff::w_sat`] of an element that is submerged or not, for a hull of depth `depth`.
+fn w_sat(submerged: bool, depth: f64) -> [f64; 6] {
+    if submerged {
+        let d = -depth;
+        [d, 0.0, 0.0, d, 0.0, 0.0]
+    } else {
+        [0.0; 6]
     }
 }

@@ -279,6 +279,49 @@ mod tests {
         }
     }
 
+    /// The quasi-static twin's factor cache (`buoyancy::FactorCache`) changes no result: each
+    /// lift-off crossing's whole outcome (both added-mass solves, the fork, the twin's
+    /// envelopes and excursions, the verdict) with the cache is the one with a cache of
+    /// capacity 0, which factors every round afresh as before. The reference is the uncached
+    /// solve in the same test, not a stored number. The crossings: the dry-hull cases
+    /// (hinged steel and aluminium, a 1 m/s current) and the rigid aluminium bridge under an
+    /// eccentric 150 t (GO) and 300 t (NO-GO) two-axle vehicle; the rigid steel bridge lifts
+    /// under none of these loads (not even 300 t), so it never reaches the active set. Each
+    /// case must reach it and reuse factors (hits counted), or the comparison proves nothing.
+    #[test]
+    fn twin_factor_cache_changes_no_outcome() {
+        use crate::fem::buoyancy::{FACTOR_CACHE_CAPACITY, FACTOR_CACHE_SETS, FACTOR_CACHE_STATS};
+        let ctl = Control::default();
+        let mut cases = dry_hull_cases();
+        for mass_t in [150, 300] {
+            cases.push(
+                json!({"bridge": "ribbon-84-rigid-aluminium", "speed_kmh": 10,
+                "vehicles": [{"mass_t": mass_t, "axle_count": 2, "axle_spacing_m": 4}],
+                "eccentricity_m": 0.2925}),
+            );
+        }
+        for case in cases {
+            let s = scenario(case.clone());
+            let p = prepare(&s.bridge, &s.analysis).unwrap();
+            let run = |capacity: usize| {
+                FACTOR_CACHE_CAPACITY.with(|c| c.set(capacity));
+                FACTOR_CACHE_STATS.with(|c| c.set([0; 2]));
+                let o = assess_both(&p, &s, &ctl).unwrap();
+                FACTOR_CACHE_CAPACITY.with(|c| c.set(FACTOR_CACHE_SETS));
+                (o, FACTOR_CACHE_STATS.with(|c| c.get()))
+            };
+            let (cached, [hits, factored]) = run(FACTOR_CACHE_SETS);
+            let (uncached, [no_hits, rounds]) = run(0);
+            eprintln!(
+                "{case}: {rounds} rounds, {factored} factored with the cache ({hits} reused)"
+            );
+            assert_eq!(no_hits, 0, "{case}: capacity 0 reuses nothing");
+            assert_eq!(hits + factored, rounds, "{case}: the same rounds");
+            assert!(hits > 0, "{case}: the cache was never used");
+            same(&cached, &uncached, &format!("{case}: cached vs uncached"));
+        }
+    }
+
     /// Where no hull lifts (the rigid bridge under R1's vehicle) the run takes no fork: there
     /// is nothing to decide and one solve.
     #[test]

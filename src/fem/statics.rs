@@ -55,7 +55,7 @@ impl Loads {
             for ct in &self.contacts {
                 ct.row.axpy(-column.axles[ct.axle].p_static, f);
             }
-            lift.static_solve(&p.model, &p.model.vt.k, &p.self_weight, f, u);
+            lift.static_solve(&p.model, &p.self_weight, f, u);
             // Record the converged state only, not the active-set iterates.
             (lift.lift, lift.submersion) = seen;
             lift.update(&p.model, &p.self_weight, u);
