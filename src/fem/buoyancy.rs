@@ -106,18 +106,32 @@ pub struct LiftOff {
     factors: FactorCache,
 }
 
-/// How many factorisations [`LiftOff::static_solve`] keeps (the most recently used sets).
-/// Consecutive samples of a crossing's twin and consecutive rounds of one sample meet the same
-/// few sets again and again (the linear answer's set, the converged one, one in between), so
-/// a handful covers them; each entry is one banded factor (≈ 3·n·(b+1) numbers).
-pub const FACTOR_CACHE_SETS: usize = 8;
+/// How many factorisations [`LiftOff::static_solve`] keeps at most (the most recently used
+/// sets). Consecutive samples of a crossing's twin and consecutive rounds of one sample meet
+/// the same few sets again and again (the linear answer's set, the converged one, one in
+/// between). On the dry-hull cases (`examples/dry_hull.rs`) the rounds that factor fall with
+/// the capacity as 1,026 (none kept), 257 (4), 223 (8), 195 (16), 159 (32), 159 (64) and 158
+/// (unbounded) for hinged steel at 10 km/h; 4,213, 680, 609, 559, 504, 504, 497 for aluminium.
+pub const FACTOR_CACHE_SETS: usize = 32;
+
+/// The memory the cache of one [`LiftOff`] may hold, in bytes: it keeps fewer than
+/// [`FACTOR_CACHE_SETS`] factors (at least one) where they are larger than this allows.
+pub const FACTOR_CACHE_BYTES: usize = 8 << 20;
+
+/// The capacity of the cache for factors of an n-row matrix of half-bandwidth `bw`: a factor
+/// holds L, the two pivot-scaled copies of its band and the inverse pivots, ≈ (3·n·(bw+1) + n)
+/// numbers.
+fn cache_capacity_for(n: usize, bw: usize) -> usize {
+    let factor_bytes = (3 * n * (bw + 1) + n) * std::mem::size_of::<f64>();
+    (FACTOR_CACHE_BYTES / factor_bytes.max(1)).clamp(1, FACTOR_CACHE_SETS)
+}
 
 #[cfg(test)]
 thread_local! {
     /// Test hook: the capacity the next [`LiftOff::new`] on this thread gives its cache
-    /// (0: every round factors afresh, the uncached path).
-    pub(crate) static FACTOR_CACHE_CAPACITY: std::cell::Cell<usize> =
-        const { std::cell::Cell::new(FACTOR_CACHE_SETS) };
+    /// (0: every round factors afresh, the uncached path; `None`: the default).
+    pub(crate) static FACTOR_CACHE_CAPACITY: std::cell::Cell<Option<usize>> =
+        const { std::cell::Cell::new(None) };
     /// Test hook: the rounds of [`LiftOff::static_solve`] on this thread that took a cached
     /// factor and those that factored, [hits, factorisations].
     pub(crate) static FACTOR_CACHE_STATS: std::cell::Cell<[usize; 2]> =
@@ -209,18 +223,20 @@ impl LiftOff {
             prev_lifted: vec![false; model.elements.len()],
             prev_submerged: vec![false; model.elements.len()],
             key: vec![0; model.elements.len().div_ceil(64)],
-            factors: FactorCache::new(Self::cache_capacity()),
+            factors: FactorCache::new(Self::cache_capacity(model)),
         }
     }
 
     #[cfg(not(test))]
-    fn cache_capacity() -> usize {
-        FACTOR_CACHE_SETS
+    fn cache_capacity(model: &BridgeModel) -> usize {
+        cache_capacity_for(model.vt.k.n(), model.vt.k.bandwidth())
     }
 
     #[cfg(test)]
-    fn cache_capacity() -> usize {
-        FACTOR_CACHE_CAPACITY.with(|c| c.get())
+    fn cache_capacity(model: &BridgeModel) -> usize {
+        FACTOR_CACHE_CAPACITY
+            .with(|c| c.get())
+            .unwrap_or_else(|| cache_capacity_for(model.vt.k.n(), model.vt.k.bandwidth()))
     }
 
     /// The time stamped on the excursions the next updates see.
@@ -405,5 +421,55 @@ fn w_sat(submerged: bool, depth: f64) -> [f64; 6] {
         [d, 0.0, 0.0, d, 0.0, 0.0]
     } else {
         [0.0; 6]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fem::banded::SymBanded;
+
+    /// A 1×1 factor of [v]: its one pivot tells the entries apart.
+    fn factor_of(v: f64) -> BandedCholesky {
+        let mut m = SymBanded::zeros(1, 0);
+        m.add(0, 0, v);
+        BandedCholesky::factor(&m).unwrap()
+    }
+
+    fn pivot(f: &BandedCholesky) -> f64 {
+        let mut x = [1.0];
+        f.solve_in_place(&mut x);
+        1.0 / x[0]
+    }
+
+    /// Least recently used out first, a hit moves to the front, capacity 0 never hits, and a
+    /// clone starts empty.
+    #[test]
+    fn factor_cache_keeps_the_most_recently_used_sets() {
+        let mut c = FactorCache::new(2);
+        c.insert(&[1], factor_of(1.0));
+        c.insert(&[2], factor_of(4.0));
+        assert_eq!(c.get(&[1]).map(pivot), Some(1.0)); // [1] is now the most recent
+        c.insert(&[3], factor_of(9.0)); // evicts [2]
+        assert!(c.get(&[2]).is_none());
+        assert_eq!(c.get(&[1]).map(pivot), Some(1.0));
+        assert_eq!(c.get(&[3]).map(pivot), Some(9.0));
+        assert_eq!(c.entries.len(), 2);
+        assert!(c.clone().get(&[3]).is_none());
+        let mut none = FactorCache::new(0);
+        none.insert(&[1], factor_of(1.0));
+        assert!(none.get(&[1]).is_none());
+    }
+
+    /// 32 sets for the 84 m bridges' few hundred rows; fewer, never none, for long ones: the
+    /// bytes stay within the budget (a factor: 3·n·(b+1) + n numbers of 8 bytes).
+    #[test]
+    fn factor_cache_capacity_is_bounded_in_bytes() {
+        assert_eq!(cache_capacity_for(1_006, 5), FACTOR_CACHE_SETS);
+        let n = 20_000;
+        let cap = cache_capacity_for(n, 5);
+        assert_eq!(cap, (8 << 20) / ((3 * n * 6 + n) * 8));
+        assert!(cap * (3 * n * 6 + n) * 8 <= FACTOR_CACHE_BYTES);
+        assert_eq!(cache_capacity_for(10_000_000, 5), 1);
     }
 }

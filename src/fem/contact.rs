@@ -290,7 +290,7 @@ mod tests {
     /// case must reach it and reuse factors (hits counted), or the comparison proves nothing.
     #[test]
     fn twin_factor_cache_changes_no_outcome() {
-        use crate::fem::buoyancy::{FACTOR_CACHE_CAPACITY, FACTOR_CACHE_SETS, FACTOR_CACHE_STATS};
+        use crate::fem::buoyancy::{FACTOR_CACHE_CAPACITY, FACTOR_CACHE_STATS};
         let ctl = Control::default();
         let mut cases = dry_hull_cases();
         for mass_t in [150, 300] {
@@ -303,15 +303,17 @@ mod tests {
         for case in cases {
             let s = scenario(case.clone());
             let p = prepare(&s.bridge, &s.analysis).unwrap();
-            let run = |capacity: usize| {
+            let run = |capacity: Option<usize>| {
                 FACTOR_CACHE_CAPACITY.with(|c| c.set(capacity));
                 FACTOR_CACHE_STATS.with(|c| c.set([0; 2]));
                 let o = assess_both(&p, &s, &ctl).unwrap();
-                FACTOR_CACHE_CAPACITY.with(|c| c.set(FACTOR_CACHE_SETS));
+                FACTOR_CACHE_CAPACITY.with(|c| c.set(None));
                 (o, FACTOR_CACHE_STATS.with(|c| c.get()))
             };
-            let (cached, [hits, factored]) = run(FACTOR_CACHE_SETS);
-            let (uncached, [no_hits, rounds]) = run(0);
+            let (cached, [hits, factored]) = run(None);
+            let (uncached, [no_hits, rounds]) = run(Some(0));
+            // A cache of one (every new set evicts the last) is exact too.
+            let (one, _) = run(Some(1));
             eprintln!(
                 "{case}: {rounds} rounds, {factored} factored with the cache ({hits} reused)"
             );
@@ -319,6 +321,11 @@ mod tests {
             assert_eq!(hits + factored, rounds, "{case}: the same rounds");
             assert!(hits > 0, "{case}: the cache was never used");
             same(&cached, &uncached, &format!("{case}: cached vs uncached"));
+            same(
+                &one,
+                &uncached,
+                &format!("{case}: one set cached vs uncached"),
+            );
         }
     }
 
