@@ -123,6 +123,18 @@ impl SymBanded {
         }
     }
 
+    /// The rows i..i+n with half-bandwidth `bw` (entries of the band beyond `bw` dropped:
+    /// callers pass a block of [`diagonal_blocks`], where those are zero).
+    pub fn sub(&self, i0: usize, n: usize, bw: usize) -> SymBanded {
+        let mut s = SymBanded::zeros(n, bw);
+        for i in 0..n {
+            for k in 0..=bw.min(i) {
+                s.a[i * (bw + 1) + k] = self.get(i0 + i, i0 + i - k);
+            }
+        }
+        s
+    }
+
     /// Diagonal entries.
     pub fn diagonal(&self) -> Vec<f64> {
         (0..self.n).map(|i| self.a[i * (self.bw + 1)]).collect()
@@ -133,6 +145,63 @@ impl SymBanded {
             .map(|i| (0..self.n).map(|j| self.get(i, j)).collect())
             .collect()
     }
+}
+
+/// A diagonal block of a symmetric banded matrix: rows `start..start + n`, which no non-zero
+/// entry couples to a row outside, at its own half-bandwidth `bw` (the widest reach of a
+/// non-zero entry inside it).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Block {
+    pub start: usize,
+    pub n: usize,
+    pub bw: usize,
+}
+
+/// The diagonal blocks the matrices share (their union's pattern): every split between rows
+/// that no non-zero entry of any of them crosses, adjacent blocks of the same half-bandwidth
+/// merged. The bridge's vertical–torsional matrices come out as two blocks, heave–pitch at
+/// half-bandwidth 3 and roll at 1 (`fem/mesh.rs` numbers the roll DOFs after all heave and
+/// pitch DOFs, and the element matrices never couple them); a matrix that couples them is
+/// one block. Exact zeros only: the test is on the stored values, not on the model.
+pub fn diagonal_blocks(ms: &[&SymBanded]) -> Vec<Block> {
+    let Some(first) = ms.first() else {
+        return Vec::new();
+    };
+    let (n, bw) = (first.n, first.bw);
+    assert!(ms.iter().all(|m| m.n == n && m.bw == bw), "same shape");
+    // reach[i]: how far left row i's non-zero entries go.
+    let reach: Vec<usize> = (0..n)
+        .map(|i| {
+            (1..=bw.min(i))
+                .rev()
+                .find(|&k| ms.iter().any(|m| m.a[i * (bw + 1) + k] != 0.0))
+                .unwrap_or(0)
+        })
+        .collect();
+    // A block may start at row s when no row from s on reaches left of s.
+    let mut lowest = usize::MAX;
+    let mut starts = Vec::new();
+    for s in (0..n).rev() {
+        lowest = lowest.min(s - reach[s]);
+        if lowest >= s {
+            starts.push(s);
+        }
+    }
+    starts.reverse();
+    let mut blocks: Vec<Block> = Vec::new();
+    for (b, &s) in starts.iter().enumerate() {
+        let e = starts.get(b + 1).copied().unwrap_or(n);
+        let w = reach[s..e].iter().copied().max().unwrap_or(0);
+        match blocks.last_mut() {
+            Some(last) if last.bw == w => last.n += e - s,
+            _ => blocks.push(Block {
+                start: s,
+                n: e - s,
+                bw: w,
+            }),
+        }
+    }
+    blocks
 }
 
 /// The same symmetric matrix stored as full rows of the band (2b+1 entries per row, zero
@@ -147,10 +216,38 @@ pub struct FullBand {
     /// a block of consecutive rows multiplies as element-wise products of contiguous slices
     /// (vectorised across rows; each row still sums its terms in the order k = 0..2b).
     diags: Vec<f64>,
+    /// When the matrix is block-diagonal ([`diagonal_blocks`]): each block on its own, at its
+    /// own bandwidth (the product skips only zero terms, so it is the same sums).
+    parts: Vec<(Block, FullBand)>,
 }
 
 impl FullBand {
+    /// The matrix alone, split into its own diagonal blocks.
     pub fn new(m: &SymBanded) -> Self {
+        Self::with_blocks(m, &diagonal_blocks(&[m]))
+    }
+
+    /// Two matrices for [`Self::mul2_into`], split into the diagonal blocks they share.
+    pub fn pair(a: &SymBanded, b: &SymBanded) -> (Self, Self) {
+        let blocks = diagonal_blocks(&[a, b]);
+        (Self::with_blocks(a, &blocks), Self::with_blocks(b, &blocks))
+    }
+
+    /// `blocks` must be diagonal blocks of `m` (from [`diagonal_blocks`]); one block, or
+    /// none, keeps the whole band.
+    fn with_blocks(m: &SymBanded, blocks: &[Block]) -> Self {
+        let mut f = Self::whole(m);
+        if blocks.len() > 1 {
+            f.parts = blocks
+                .iter()
+                .map(|&bl| (bl, Self::whole(&m.sub(bl.start, bl.n, bl.bw))))
+                .collect();
+        }
+        f
+    }
+
+    /// The whole band, unsplit.
+    pub fn whole(m: &SymBanded) -> Self {
         let (n, b) = (m.n, m.bw);
         let w = 2 * b + 1;
         let mut rows = vec![0.0; n * w];
@@ -173,6 +270,7 @@ impl FullBand {
             bw: b,
             rows,
             diags,
+            parts: Vec::new(),
         }
     }
 
@@ -193,6 +291,24 @@ impl FullBand {
                 && x2.len() == a1.n
                 && y.len() == a1.n
         );
+        if !a1.parts.is_empty() || !a2.parts.is_empty() {
+            assert!(
+                a1.parts.len() == a2.parts.len()
+                    && a1.parts.iter().zip(&a2.parts).all(|(p, q)| p.0 == q.0),
+                "the two matrices must share their blocks (FullBand::pair)"
+            );
+            for ((bl, p1), (_, p2)) in a1.parts.iter().zip(&a2.parts) {
+                let r = bl.start..bl.start + bl.n;
+                // Both vectors +0.0 over the block: every row's sums are +0.0 (a product of a
+                // finite entry and +0.0 is ±0, and +0.0 + ±0 is +0.0), so the row is s1·0 + s2·0.
+                if all_positive_zero(&x1[r.clone()]) && all_positive_zero(&x2[r.clone()]) {
+                    y[r].fill(s1 * 0.0 + s2 * 0.0);
+                    continue;
+                }
+                Self::mul2_into(p1, s1, &x1[r.clone()], p2, s2, &x2[r.clone()], &mut y[r]);
+            }
+            return;
+        }
         match a1.bw {
             1 => Self::mul2_w::<3>(a1, s1, x1, a2, s2, x2, y),
             3 => Self::mul2_w::<7>(a1, s1, x1, a2, s2, x2, y),
@@ -297,6 +413,11 @@ impl FullBand {
     }
 }
 
+/// Every entry is +0.0 (bitwise: not −0.0, not NaN).
+fn all_positive_zero(x: &[f64]) -> bool {
+    x.iter().all(|v| v.to_bits() == 0)
+}
+
 /// Rows per block of [`FullBand`]'s product (two AVX registers).
 const BLOCK: usize = 8;
 
@@ -334,6 +455,11 @@ pub struct BandedCholesky {
     fwd: Vec<f64>,
     /// Row form of the backward pass: `bwd[i*(b+1) + k]` = L[i][i−k] / L[i][i].
     bwd: Vec<f64>,
+    /// When the matrix is block-diagonal ([`diagonal_blocks`]): each block's own factor, at
+    /// its own bandwidth (the whole-band fields above are then empty). The factor of a block
+    /// diagonal matrix is block diagonal with the same bands, so this skips only products
+    /// with exact zeros: the same values, up to the sign of a zero.
+    parts: Vec<(Block, BandedCholesky)>,
 }
 
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -344,7 +470,36 @@ pub struct NotPositiveDefinite {
 }
 
 impl BandedCholesky {
+    /// Factor A, block by block when it is block-diagonal ([`diagonal_blocks`]).
     pub fn factor(m: &SymBanded) -> Result<Self, NotPositiveDefinite> {
+        let blocks = diagonal_blocks(&[m]);
+        if blocks.len() <= 1 {
+            return Self::factor_whole(m);
+        }
+        let parts = blocks
+            .iter()
+            .map(|&bl| {
+                Self::factor_whole(&m.sub(bl.start, bl.n, bl.bw))
+                    .map(|f| (bl, f))
+                    .map_err(|e| NotPositiveDefinite {
+                        row: e.row + bl.start,
+                        pivot: e.pivot,
+                    })
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(Self {
+            n: m.n,
+            bw: m.bw,
+            l: Vec::new(),
+            dinv: Vec::new(),
+            fwd: Vec::new(),
+            bwd: Vec::new(),
+            parts,
+        })
+    }
+
+    /// Factor A over its whole band, unsplit (the general path; the reference for the split).
+    pub fn factor_whole(m: &SymBanded) -> Result<Self, NotPositiveDefinite> {
         let (n, b) = (m.n, m.bw);
         let w = b + 1;
         let mut l = m.a.clone();
@@ -385,20 +540,19 @@ impl BandedCholesky {
             dinv,
             fwd,
             bwd,
+            parts: Vec::new(),
         })
     }
     pub fn n(&self) -> usize {
         self.n
     }
+    /// The diagonal blocks solved apart (empty: one block, the whole band).
+    pub fn blocks(&self) -> Vec<Block> {
+        self.parts.iter().map(|p| p.0).collect()
+    }
     /// Solve A x = b in place.
     pub fn solve_in_place(&self, x: &mut [f64]) {
-        assert_eq!(x.len(), self.n);
-        match self.bw {
-            1 => self.solve_w::<2>(0, x),
-            3 => self.solve_w::<4>(0, x),
-            5 => self.solve_w::<6>(0, x),
-            _ => self.solve_generic(x),
-        }
+        self.solve_from(0, x)
     }
 
     /// Solve A x = b in place for a b whose entries before `first` are zero: the forward pass
@@ -406,9 +560,24 @@ impl BandedCholesky {
     pub fn solve_from(&self, first: usize, x: &mut [f64]) {
         assert_eq!(x.len(), self.n);
         debug_assert!(x[..first.min(self.n)].iter().all(|&v| v == 0.0));
+        if !self.parts.is_empty() {
+            // A block wholly before `first`, or whose right-hand side is all +0.0 (the roll
+            // block of a crossing without eccentricity or torque), has the solution +0.0:
+            // exactly what its substitution would give (every product is ±0, every sum +0).
+            for (bl, f) in self.parts.iter().filter(|p| p.0.start + p.0.n > first) {
+                let xs = &mut x[bl.start..bl.start + bl.n];
+                let from = first.saturating_sub(bl.start);
+                if !all_positive_zero(&xs[from..]) {
+                    f.solve_from(from, xs);
+                }
+            }
+            return;
+        }
         match self.bw {
             1 => self.solve_w::<2>(first, x),
+            2 => self.solve_w::<3>(first, x),
             3 => self.solve_w::<4>(first, x),
+            4 => self.solve_w::<5>(first, x),
             5 => self.solve_w::<6>(first, x),
             _ => self.solve_generic(x),
         }
@@ -555,6 +724,9 @@ impl SparseRow {
 pub struct DenseInverse {
     n: usize,
     rows: Vec<f64>,
+    /// Per row: the columns of its diagonal block (the inverse of a block-diagonal matrix is
+    /// zero outside them), `0..n` for an unsplit factor.
+    span: Vec<(usize, usize)>,
 }
 
 /// Largest block for which an explicit inverse is kept (n² doubles: 1500 → 18 MB).
@@ -568,11 +740,26 @@ impl DenseInverse {
             return None;
         }
         let mut rows = vec![0.0; n * n];
-        for (k, col) in rows.chunks_exact_mut(n).enumerate() {
-            col[k] = 1.0;
-            f.solve_from(k, col);
+        let mut span = vec![(0, n); n];
+        if f.parts.is_empty() {
+            for (k, col) in rows.chunks_exact_mut(n).enumerate() {
+                col[k] = 1.0;
+                f.solve_from(k, col);
+            }
+        } else {
+            // Block by block: a unit column's solution is zero outside its own block.
+            for (bl, pf) in &f.parts {
+                let cols = bl.start..bl.start + bl.n;
+                for k in 0..bl.n {
+                    let row = bl.start + k;
+                    let col = &mut rows[row * n + bl.start..row * n + bl.start + bl.n];
+                    col[k] = 1.0;
+                    pf.solve_from(k, col);
+                    span[row] = (cols.start, cols.end);
+                }
+            }
         }
-        Some(Self { n, rows })
+        Some(Self { n, rows, span })
     }
     /// out += scale · A⁻¹ v (A⁻¹ is symmetric: row k is column k).
     pub fn apply_add(&self, v: &SparseRow, scale: f64, out: &mut [f64]) {
@@ -581,8 +768,9 @@ impl DenseInverse {
             || {
                 for k in 0..v.len {
                     let a = scale * v.val[k];
-                    let row = &self.rows[v.idx[k] * self.n..(v.idx[k] + 1) * self.n];
-                    for (o, r) in out.iter_mut().zip(row) {
+                    let (lo, hi) = self.span[v.idx[k]];
+                    let row = &self.rows[v.idx[k] * self.n + lo..v.idx[k] * self.n + hi];
+                    for (o, r) in out[lo..hi].iter_mut().zip(row) {
                         *o += a * r;
                     }
                 }
@@ -700,7 +888,7 @@ mod tests {
     /// residual, also for matrices shorter than their band.
     #[test]
     fn windowed_solve_matches_plain_substitution() {
-        for (n, b) in [(20, 5), (4, 5), (1, 5), (17, 3), (9, 1)] {
+        for (n, b) in [(20, 5), (4, 5), (1, 5), (17, 3), (9, 1), (15, 2), (13, 4)] {
             let mut a = SymBanded::zeros(n, b);
             for i in 0..n {
                 a.add(i, i, 10.0 + (i % 3) as f64);
@@ -729,6 +917,163 @@ mod tests {
                 f.solve_from(first, &mut y);
                 assert_eq!(x, y, "n {n} b {b} first {first}");
             }
+        }
+    }
+
+    /// A matrix built of three blocks (full band 3, diagonal, tridiagonal) comes apart into
+    /// exactly those; one coupling entry (or a shared pattern that couples) joins them; two
+    /// neighbouring blocks of the same band stay one.
+    #[test]
+    fn diagonal_blocks_follow_the_non_zero_pattern() {
+        let mut a = SymBanded::zeros(10, 3);
+        for i in 0..10 {
+            a.add(i, i, 5.0);
+        }
+        for i in 1..4 {
+            for j in 0..i {
+                a.add(i, j, 0.5);
+            }
+        }
+        for i in 7..10 {
+            a.add(i, i - 1, -1.0);
+        }
+        let bl = |start, n, bw| Block { start, n, bw };
+        assert_eq!(
+            diagonal_blocks(&[&a]),
+            [bl(0, 4, 3), bl(4, 2, 0), bl(6, 4, 1)]
+        );
+        let mut c = SymBanded::zeros(10, 3);
+        c.add(6, 5, 1e-30);
+        assert_eq!(
+            diagonal_blocks(&[&a, &c]),
+            [bl(0, 4, 3), bl(4, 1, 0), bl(5, 5, 1)]
+        );
+        c.add(4, 3, 1e-30);
+        assert_eq!(diagonal_blocks(&[&a, &c]), [bl(0, 5, 3), bl(5, 5, 1)]);
+        c.add(7, 4, 1e-30);
+        assert_eq!(diagonal_blocks(&[&a, &c]), [bl(0, 10, 3)]);
+        // Two tridiagonal runs that touch without coupling: one block of band 1.
+        let mut t = SymBanded::zeros(6, 3);
+        for i in 0..6 {
+            t.add(i, i, 2.0);
+            if i % 3 != 0 {
+                t.add(i, i - 1, -1.0);
+            }
+        }
+        assert_eq!(diagonal_blocks(&[&t]), [bl(0, 6, 1)]);
+        // The factor solves it block by block, the same as the whole band.
+        let f = BandedCholesky::factor(&a).unwrap();
+        assert_eq!(f.blocks().len(), 3);
+        let w = BandedCholesky::factor_whole(&a).unwrap();
+        let rhs: Vec<f64> = (0..10).map(|i| (i as f64 * 1.3).sin()).collect();
+        let (mut x, mut y) = (rhs.clone(), rhs.clone());
+        f.solve_in_place(&mut x);
+        w.solve_in_place(&mut y);
+        assert_eq!(x, y);
+        let mut r = vec![0.0; 10];
+        a.mul_into(&x, &mut r);
+        for i in 0..10 {
+            assert!((r[i] - rhs[i]).abs() < 1e-14, "residual {i}");
+        }
+    }
+
+    /// Every preset bridge (rigid and hinged, steel and aluminium; 0.5 m elements and R1's
+    /// 0.005 s step): the vertical–torsional M and K never couple a roll DOF to a heave or pitch
+    /// DOF, and roll DOFs reach only their neighbours (read off the DOF labels, entry by
+    /// entry), so the stepped A0 = K + a0 M + a1 (α M + β K) comes apart into the heave–pitch
+    /// block at half-bandwidth 3 and the roll block at 1. The split solve, product and explicit
+    /// inverse give what the whole band gives: the same values (compared with `==`, so up to
+    /// the sign of a zero), the solve also against the residual of A0 itself.
+    #[test]
+    fn split_solve_equals_whole_band_solve_on_every_preset() {
+        use crate::fem::element::dof;
+        for name in crate::presets::names() {
+            let req = format!(
+                r#"{{"bridge": "{name}", "vehicles": [{{"mass_t": 50, "axle_count": 2,
+                "axle_spacing_m": 6}}], "speed_kmh": 15,
+                "analysis": {{"element_length_m": 0.5, "time_step_s": 0.005}}}}"#
+            );
+            let s = crate::scenario::parse_request(&req)
+                .unwrap()
+                .validate()
+                .unwrap();
+            let p = crate::fem::prepare(&s.bridge, &s.analysis).unwrap();
+            let vt = &p.model.vt;
+            let n = vt.n();
+            let roll: Vec<bool> = vt.dofs.iter().map(|d| d.local == dof::RX).collect();
+            let n_hp = roll.iter().filter(|&&r| !r).count();
+            assert!(roll[..n_hp].iter().all(|&r| !r), "{name}: roll DOFs last");
+            for i in 0..n {
+                for j in i.saturating_sub(vt.k.bandwidth())..i {
+                    let zero = roll[i] != roll[j] || (roll[i] && i - j > 1);
+                    if zero {
+                        assert_eq!(vt.k.get(i, j), 0.0, "{name}: K[{i}][{j}]");
+                        assert_eq!(vt.m.get(i, j), 0.0, "{name}: M[{i}][{j}]");
+                    }
+                }
+            }
+            let c = crate::fem::newmark::Constants::average_acceleration(0.005);
+            let (alpha, beta) = (p.damping.alpha_m, p.damping.beta_k);
+            let a0 = vt.k.combine(1.0 + c.a1 * beta, &vt.m, c.a0 + c.a1 * alpha);
+            let expect = [
+                Block {
+                    start: 0,
+                    n: n_hp,
+                    bw: 3,
+                },
+                Block {
+                    start: n_hp,
+                    n: n - n_hp,
+                    bw: 1,
+                },
+            ];
+            assert_eq!(diagonal_blocks(&[&vt.m, &vt.k]), expect, "{name}");
+            let split = BandedCholesky::factor(&a0).unwrap();
+            assert_eq!(split.blocks(), expect, "{name}");
+            let whole = BandedCholesky::factor_whole(&a0).unwrap();
+            assert!(whole.blocks().is_empty());
+            // A dense right-hand side, and one with a zero roll block (no eccentricity).
+            let dense: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin() * 1e5).collect();
+            let no_roll: Vec<f64> = (0..n)
+                .map(|i| if roll[i] { 0.0 } else { dense[i] })
+                .collect();
+            for rhs in [&dense, &no_roll] {
+                let (mut x, mut y) = (rhs.clone(), rhs.clone());
+                split.solve_in_place(&mut x);
+                whole.solve_in_place(&mut y);
+                assert_eq!(x, y, "{name}: split and whole-band solve");
+                let mut r = vec![0.0; n];
+                a0.mul_into(&x, &mut r);
+                let scale = rhs.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+                for i in 0..n {
+                    assert!((r[i] - rhs[i]).abs() < 1e-9 * scale, "{name}: residual {i}");
+                }
+            }
+            // r = M x1 + β K x2, as the time loop forms it.
+            let (fm, fk) = FullBand::pair(&vt.m, &vt.k);
+            let (wm, wk) = (FullBand::whole(&vt.m), FullBand::whole(&vt.k));
+            let x2: Vec<f64> = (0..n).map(|i| (i as f64 * 0.11).cos()).collect();
+            for x1 in [&dense, &no_roll] {
+                let (mut y1, mut y2) = (vec![0.0; n], vec![0.0; n]);
+                FullBand::mul2_into(&fm, 1.0, x1, &fk, beta, &x2, &mut y1);
+                FullBand::mul2_into(&wm, 1.0, x1, &wk, beta, &x2, &mut y2);
+                assert_eq!(y1, y2, "{name}: split and whole-band product");
+            }
+            // The explicit inverse on an eccentric axle's row (heave, pitch and roll entries).
+            let (si, wi) = (
+                DenseInverse::new(&split).unwrap(),
+                DenseInverse::new(&whole).unwrap(),
+            );
+            let node = p.model.midspan_node();
+            let mut row = SparseRow::default();
+            for (local, v) in [(dof::UY, 0.7), (dof::RZ, -0.2), (dof::RX, 0.9)] {
+                row.push(p.model.node_dofs[node][local].unwrap(), v);
+            }
+            let (mut x, mut y) = (dense.clone(), dense.clone());
+            si.apply_add(&row, -2.5, &mut x);
+            wi.apply_add(&row, -2.5, &mut y);
+            assert_eq!(x, y, "{name}: split and whole-band inverse");
+            assert_eq!(si.bilinear(&row, &row), wi.bilinear(&row, &row), "{name}");
         }
     }
 

@@ -200,11 +200,12 @@ impl CoupledStepper {
             .map(|(&(_, ndof), a)| invert_body_block(*a, ndof))
             .collect();
         let contact_force = column.axles.iter().map(|a| a.p_static).collect();
+        let (m_full, k_full) = FullBand::pair(m, k);
         Ok(Self {
             c,
             bilateral: false,
-            m: FullBand::new(m),
-            k: FullBand::new(k),
+            m: m_full,
+            k: k_full,
             m_sym: m.clone(),
             k_sym: k.clone(),
             impulse: vec![0.0; m.n()],
@@ -272,7 +273,7 @@ impl CoupledStepper {
         // The explicit inverse costs n banded solves: after a change the contacts are solved
         // with the banded factor instead (a few per step, far cheaper than re-inverting).
         self.eff_inv = None;
-        self.m = FullBand::new(m_new);
+        (self.m, self.k) = FullBand::pair(m_new, &self.k_sym);
         self.m_sym = m_new.clone();
         self.impulse_pending = false;
         for (i, (&m, &v)) in arrived.iter().zip(&self.v).enumerate() {
