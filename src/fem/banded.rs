@@ -212,10 +212,12 @@ pub struct FullBand {
     n: usize,
     bw: usize,
     rows: Vec<f64>,
-    /// The same entries by diagonal: `diags[k*n + i]` = A[i][i+k-b] (zero outside), so that
-    /// a block of consecutive rows multiplies as element-wise products of contiguous slices
-    /// (vectorised across rows; each row still sums its terms in the order k = 0..2b).
-    diags: Vec<f64>,
+    /// The interior rows' entries by diagonal, eight rows at a time: for the rows
+    /// i0 = b + 8j .. i0 + 8, `blocked[(j*(2b+1) + k)*8 + r]` = A[i0+r][i0+r+k−b], so that a
+    /// block of consecutive rows multiplies as element-wise products of contiguous arrays
+    /// (vectorised across rows; each row still sums its terms in the order k = 0..2b), read in
+    /// storage order.
+    blocked: Vec<f64>,
     /// When the matrix is block-diagonal ([`diagonal_blocks`]): each block on its own, at its
     /// own bandwidth (the product skips only zero terms, so it is the same sums).
     parts: Vec<(Block, FullBand)>,
@@ -259,17 +261,20 @@ impl FullBand {
                 }
             }
         }
-        let mut diags = vec![0.0; n * w];
-        for i in 0..n {
+        let nblk = if n >= w { (n - 2 * b) / BLOCK } else { 0 };
+        let mut blocked = vec![0.0; nblk * w * BLOCK];
+        for j in 0..nblk {
             for k in 0..w {
-                diags[k * n + i] = rows[i * w + k];
+                for r in 0..BLOCK {
+                    blocked[(j * w + k) * BLOCK + r] = rows[(b + j * BLOCK + r) * w + k];
+                }
             }
         }
         Self {
             n,
             bw: b,
             rows,
-            diags,
+            blocked,
             parts: Vec::new(),
         }
     }
@@ -366,47 +371,52 @@ impl FullBand {
         simd::dispatch(
             #[inline(always)]
             || {
-                for i0 in (b..end).step_by(BLOCK) {
-                    Self::mul2_block::<W>(a1, s1, x1, a2, s2, x2, y, i0);
+                let d1 = a1.blocked.as_chunks::<BLOCK>().0.chunks_exact(W);
+                let d2 = a2.blocked.as_chunks::<BLOCK>().0.chunks_exact(W);
+                let outs = y[b..end].as_chunks_mut::<BLOCK>().0;
+                for (j, ((out, d1), d2)) in outs.iter_mut().zip(d1).zip(d2).enumerate() {
+                    let i0 = b + j * BLOCK;
+                    Self::mul2_block::<W>(
+                        d1,
+                        s1,
+                        &x1[i0 - b..i0 + b + BLOCK],
+                        d2,
+                        s2,
+                        &x2[i0 - b..i0 + b + BLOCK],
+                        out,
+                    );
                 }
             },
         );
         Self::mul2_rows(a1, s1, x1, a2, s2, x2, y, end..n);
     }
 
-    #[allow(clippy::too_many_arguments)]
+    /// Eight rows: `d1`, `d2` their W diagonals' entries, `x1`, `x2` the windows of the
+    /// vectors they reach (8 + W − 1 entries from the first row's first column).
     #[inline(always)]
     fn mul2_block<const W: usize>(
-        a1: &FullBand,
+        d1: &[[f64; BLOCK]],
         s1: f64,
         x1: &[f64],
-        a2: &FullBand,
+        d2: &[[f64; BLOCK]],
         s2: f64,
         x2: &[f64],
-        y: &mut [f64],
-        i0: usize,
+        out: &mut [f64; BLOCK],
     ) {
-        let (n, b) = (a1.n, W / 2);
         let (mut acc1, mut acc2) = ([0.0; BLOCK], [0.0; BLOCK]);
+        let (d1, d2): (&[[f64; BLOCK]; W], &[[f64; BLOCK]; W]) = (
+            d1.try_into().expect("diagonals"),
+            d2.try_into().expect("diagonals"),
+        );
+        let (x1, x2) = (&x1[..BLOCK + W - 1], &x2[..BLOCK + W - 1]);
         for k in 0..W {
-            let d1: &[f64; BLOCK] = a1.diags[k * n + i0..k * n + i0 + BLOCK]
-                .try_into()
-                .expect("diagonal");
-            let d2: &[f64; BLOCK] = a2.diags[k * n + i0..k * n + i0 + BLOCK]
-                .try_into()
-                .expect("diagonal");
-            let v1: &[f64; BLOCK] = x1[i0 + k - b..i0 + k - b + BLOCK]
-                .try_into()
-                .expect("window");
-            let v2: &[f64; BLOCK] = x2[i0 + k - b..i0 + k - b + BLOCK]
-                .try_into()
-                .expect("window");
+            let v1: &[f64; BLOCK] = x1[k..k + BLOCK].try_into().expect("window");
+            let v2: &[f64; BLOCK] = x2[k..k + BLOCK].try_into().expect("window");
             for r in 0..BLOCK {
-                acc1[r] += d1[r] * v1[r];
-                acc2[r] += d2[r] * v2[r];
+                acc1[r] += d1[k][r] * v1[r];
+                acc2[r] += d2[k][r] * v2[r];
             }
         }
-        let out: &mut [f64; BLOCK] = (&mut y[i0..i0 + BLOCK]).try_into().expect("block");
         for r in 0..BLOCK {
             out[r] = s1 * acc1[r] + s2 * acc2[r];
         }
@@ -624,9 +634,17 @@ impl BandedCholesky {
         // the main one has no branch.
         let head = n.saturating_sub(b);
         if first < head {
-            let cols = self.fwd[first * W..head * W].chunks_exact(W);
-            for ((i, col), &d) in (first..head).zip(cols).zip(&self.dinv[first..head]) {
-                x[i] = fwd_row(col.try_into().expect("column"), d, x[i + b], &mut pend);
+            // Row i writes x[i] and reads x[i + b]: cells let both run as iterators (no
+            // bounds checks).
+            let cells = std::cell::Cell::from_mut(&mut x[first..]).as_slice_of_cells();
+            let cols = self.fwd[first * W..head * W].as_chunks::<W>().0;
+            for (((out, next), col), &d) in cells
+                .iter()
+                .zip(&cells[b..])
+                .zip(cols)
+                .zip(&self.dinv[first..head])
+            {
+                out.set(fwd_row(col, d, next.get(), &mut pend));
             }
         }
         for i in head.max(first)..n {
@@ -641,10 +659,19 @@ impl BandedCholesky {
         let mut cur = x[n - 1];
         let tail = n.min(b + 1);
         if tail < n {
-            let rows = self.bwd[tail * W..n * W].chunks_exact(W);
-            for ((i, row), &d) in (tail..n).zip(rows).zip(&self.dinv[tail..n]).rev() {
-                let next = x[i - 1 - b];
-                (x[i], cur) = bwd_row(row.try_into().expect("band row"), d, cur, next, &mut pend);
+            // Row i writes x[i] and reads x[i − 1 − b] (tail = b + 1 here).
+            let cells = std::cell::Cell::from_mut(&mut x[..]).as_slice_of_cells();
+            let rows = self.bwd[tail * W..n * W].as_chunks::<W>().0;
+            for (((out, next), row), &d) in cells[tail..]
+                .iter()
+                .zip(cells)
+                .zip(rows)
+                .zip(&self.dinv[tail..n])
+                .rev()
+            {
+                let x_i;
+                (x_i, cur) = bwd_row(row, d, cur, next.get(), &mut pend);
+                out.set(x_i);
             }
         }
         for i in (0..tail).rev() {
