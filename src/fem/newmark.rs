@@ -31,7 +31,7 @@
 //! terms (v·N'·u, v²·N''·u) are neglected; for these bridges they change the contact force by
 //! well under 1 %.
 
-use super::banded::{BandedCholesky, DenseInverse, FullBand, NotPositiveDefinite, SymBanded};
+use super::banded::{BandedCholesky, DenseInverse, FullBand, NotPositiveDefinite, SymBanded, simd};
 use super::vehicle::Column;
 
 /// Newmark integration constants (γ = 1/2, β = 1/4: average acceleration, unconditionally
@@ -366,17 +366,23 @@ impl CoupledStepper {
         let n = self.d.len();
         // Histories.
         let alpha = self.alpha;
-        for (((hm, hc), tmp), ((d, v), a)) in self
-            .hm
-            .iter_mut()
-            .zip(self.hc.iter_mut())
-            .zip(self.tmp.iter_mut())
-            .zip(self.d.iter().zip(&self.v).zip(&self.a))
-        {
-            *hm = c.a0 * d + c.a2 * v + c.a3 * a;
-            *hc = c.a1 * d + c.a4 * v + c.a5 * a;
-            *tmp = *hm + alpha * *hc;
-        }
+        // Element-wise (AVX2 where the CPU has it: the same operations per entry).
+        simd::dispatch(
+            #[inline(always)]
+            || {
+                for (((hm, hc), tmp), ((d, v), a)) in self
+                    .hm
+                    .iter_mut()
+                    .zip(self.hc.iter_mut())
+                    .zip(self.tmp.iter_mut())
+                    .zip(self.d.iter().zip(&self.v).zip(&self.a))
+                {
+                    *hm = c.a0 * d + c.a2 * v + c.a3 * a;
+                    *hc = c.a1 * d + c.a4 * v + c.a5 * a;
+                    *tmp = *hm + alpha * *hc;
+                }
+            },
+        );
         for i in 0..self.y.len() {
             self.hmy[i] = c.a0 * self.y[i] + c.a2 * self.yv[i] + c.a3 * self.ya[i];
             self.hcy[i] = c.a1 * self.y[i] + c.a4 * self.yv[i] + c.a5 * self.ya[i];
@@ -666,15 +672,20 @@ impl CoupledStepper {
     fn commit(&mut self) {
         let c = self.c;
         let y0 = &mut self.r;
-        for ((dn, d), (v, a)) in y0
-            .iter()
-            .zip(&self.d)
-            .zip(self.v.iter_mut().zip(self.a.iter_mut()))
-        {
-            let an = c.a0 * (dn - d) - c.a2 * *v - c.a3 * *a;
-            *v += c.a6 * *a + c.a7 * an;
-            *a = an;
-        }
+        simd::dispatch(
+            #[inline(always)]
+            || {
+                for ((dn, d), (v, a)) in y0
+                    .iter()
+                    .zip(&self.d)
+                    .zip(self.v.iter_mut().zip(self.a.iter_mut()))
+                {
+                    let an = c.a0 * (dn - d) - c.a2 * *v - c.a3 * *a;
+                    *v += c.a6 * *a + c.a7 * an;
+                    *a = an;
+                }
+            },
+        );
         std::mem::swap(&mut self.d, y0);
         for i in 0..self.y.len() {
             let an = c.a0 * (self.y_next[i] - self.y[i]) - c.a2 * self.yv[i] - c.a3 * self.ya[i];
