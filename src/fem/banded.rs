@@ -296,12 +296,12 @@ impl FullBand {
                 && x2.len() == a1.n
                 && y.len() == a1.n
         );
-        if !a1.parts.is_empty() || !a2.parts.is_empty() {
-            assert!(
-                a1.parts.len() == a2.parts.len()
-                    && a1.parts.iter().zip(&a2.parts).all(|(p, q)| p.0 == q.0),
-                "the two matrices must share their blocks (FullBand::pair)"
-            );
+        // Block by block when both are split alike ([`Self::pair`]); otherwise the whole
+        // bands, which every `FullBand` keeps.
+        if !a1.parts.is_empty()
+            && a1.parts.len() == a2.parts.len()
+            && a1.parts.iter().zip(&a2.parts).all(|(p, q)| p.0 == q.0)
+        {
             for ((bl, p1), (_, p2)) in a1.parts.iter().zip(&a2.parts) {
                 let r = bl.start..bl.start + bl.n;
                 // Both vectors +0.0 over the block: every row's sums are +0.0 (a product of a
@@ -1001,6 +1001,25 @@ mod tests {
         a.mul_into(&x, &mut r);
         for i in 0..10 {
             assert!((r[i] - rhs[i]).abs() < 1e-14, "residual {i}");
+        }
+        // Products: two matrices split alike (block by block), and split differently (each
+        // alone: the whole bands), against the symmetric product.
+        let full = a.combine(1.0, &c, 1.0);
+        let (fa, fc) = (FullBand::new(&a), FullBand::new(&full));
+        assert_eq!((fa.parts.len(), fc.parts.len()), (3, 0));
+        let (pa, pa2) = FullBand::pair(&a, &a);
+        assert_eq!(pa.parts.len(), 3);
+        for (f1, f2, second) in [(&fa, &fc, &full), (&pa, &pa2, &a)] {
+            let (mut y1, mut y2, mut y) = (vec![0.0; 10], vec![0.0; 10], vec![0.0; 10]);
+            a.mul_into(&rhs, &mut y1);
+            second.mul_into(&x, &mut y2);
+            FullBand::mul2_into(f1, 2.0, &rhs, f2, -0.5, &x, &mut y);
+            for i in 0..10 {
+                assert!(
+                    (y[i] - (2.0 * y1[i] - 0.5 * y2[i])).abs() < 1e-13,
+                    "row {i}"
+                );
+            }
         }
     }
 
