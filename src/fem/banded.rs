@@ -305,7 +305,8 @@ impl FullBand {
             for ((bl, p1), (_, p2)) in a1.parts.iter().zip(&a2.parts) {
                 let r = bl.start..bl.start + bl.n;
                 // Both vectors +0.0 over the block: every row's sums are +0.0 (a product of a
-                // finite entry and +0.0 is ±0, and +0.0 + ±0 is +0.0), so the row is s1·0 + s2·0.
+                // finite entry and +0.0 is ±0, and +0.0 + ±0 is +0.0), so the row is s1·0 + s2·0
+                // (a non-finite entry there would have given NaN: the matrices are finite).
                 if all_positive_zero(&x1[r.clone()]) && all_positive_zero(&x2[r.clone()]) {
                     y[r].fill(s1 * 0.0 + s2 * 0.0);
                     continue;
@@ -571,14 +572,14 @@ impl BandedCholesky {
         assert_eq!(x.len(), self.n);
         debug_assert!(x[..first.min(self.n)].iter().all(|&v| v == 0.0));
         if !self.parts.is_empty() {
-            // A block wholly before `first`, or whose right-hand side is all +0.0 (the roll
-            // block of a crossing without eccentricity or torque), has the solution +0.0:
-            // exactly what its substitution would give (every product is ±0, every sum +0).
+            // A block wholly before `first` has a zero right-hand side and so a zero solution.
+            // One whose right-hand side is all +0.0 (the roll block of a crossing without
+            // eccentricity or torque) keeps it: that is exactly what its substitution gives
+            // (the factor's entries are finite, so every product is ±0 and every sum +0.0).
             for (bl, f) in self.parts.iter().filter(|p| p.0.start + p.0.n > first) {
                 let xs = &mut x[bl.start..bl.start + bl.n];
-                let from = first.saturating_sub(bl.start);
-                if !all_positive_zero(&xs[from..]) {
-                    f.solve_from(from, xs);
+                if !all_positive_zero(xs) {
+                    f.solve_from(first.saturating_sub(bl.start), xs);
                 }
             }
             return;
@@ -1023,13 +1024,18 @@ mod tests {
         }
     }
 
+    fn bits(x: &[f64]) -> Vec<u64> {
+        x.iter().map(|v| v.to_bits()).collect()
+    }
+
     /// Every preset bridge (rigid and hinged, steel and aluminium; 0.5 m elements and R1's
     /// 0.005 s step): the vertical–torsional M and K never couple a roll DOF to a heave or pitch
     /// DOF, and roll DOFs reach only their neighbours (read off the DOF labels, entry by
     /// entry), so the stepped A0 = K + a0 M + a1 (α M + β K) comes apart into the heave–pitch
     /// block at half-bandwidth 3 and the roll block at 1. The split solve, product and explicit
-    /// inverse give what the whole band gives: the same values (compared with `==`, so up to
-    /// the sign of a zero), the solve also against the residual of A0 itself.
+    /// inverse give bitwise what the whole band gives (the skipped products are with exact
+    /// zeros; a zero roll block stays +0.0 either way), the solve also against the residual of
+    /// A0 itself.
     #[test]
     fn split_solve_equals_whole_band_solve_on_every_preset() {
         use crate::fem::element::dof;
@@ -1087,7 +1093,7 @@ mod tests {
                 let (mut x, mut y) = (rhs.clone(), rhs.clone());
                 split.solve_in_place(&mut x);
                 whole.solve_in_place(&mut y);
-                assert_eq!(x, y, "{name}: split and whole-band solve");
+                assert_eq!(bits(&x), bits(&y), "{name}: split and whole-band solve");
                 let mut r = vec![0.0; n];
                 a0.mul_into(&x, &mut r);
                 let scale = rhs.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
@@ -1099,11 +1105,13 @@ mod tests {
             let (fm, fk) = FullBand::pair(&vt.m, &vt.k);
             let (wm, wk) = (FullBand::whole(&vt.m), FullBand::whole(&vt.k));
             let x2: Vec<f64> = (0..n).map(|i| (i as f64 * 0.11).cos()).collect();
-            for x1 in [&dense, &no_roll] {
+            let x2_no_roll: Vec<f64> = (0..n).map(|i| if roll[i] { 0.0 } else { x2[i] }).collect();
+            // The last pair has a zero roll block in both vectors: skipped.
+            for (x1, x2) in [(&dense, &x2), (&no_roll, &x2), (&no_roll, &x2_no_roll)] {
                 let (mut y1, mut y2) = (vec![0.0; n], vec![0.0; n]);
-                FullBand::mul2_into(&fm, 1.0, x1, &fk, beta, &x2, &mut y1);
-                FullBand::mul2_into(&wm, 1.0, x1, &wk, beta, &x2, &mut y2);
-                assert_eq!(y1, y2, "{name}: split and whole-band product");
+                FullBand::mul2_into(&fm, 1.0, x1, &fk, beta, x2, &mut y1);
+                FullBand::mul2_into(&wm, 1.0, x1, &wk, beta, x2, &mut y2);
+                assert_eq!(bits(&y1), bits(&y2), "{name}: split and whole-band product");
             }
             // The explicit inverse on an eccentric axle's row (heave, pitch and roll entries).
             let (si, wi) = (
@@ -1118,7 +1126,7 @@ mod tests {
             let (mut x, mut y) = (dense.clone(), dense.clone());
             si.apply_add(&row, -2.5, &mut x);
             wi.apply_add(&row, -2.5, &mut y);
-            assert_eq!(x, y, "{name}: split and whole-band inverse");
+            assert_eq!(bits(&x), bits(&y), "{name}: split and whole-band inverse");
             assert_eq!(si.bilinear(&row, &row), wi.bilinear(&row, &row), "{name}");
         }
     }
