@@ -126,11 +126,13 @@ impl SymBanded {
     /// The rows i..i+n with half-bandwidth `bw` (entries of the band beyond `bw` dropped:
     /// callers pass a block of [`diagonal_blocks`], where those are zero).
     pub fn sub(&self, i0: usize, n: usize, bw: usize) -> SymBanded {
+        assert!(bw <= self.bw && i0 + n <= self.n);
         let mut s = SymBanded::zeros(n, bw);
-        for i in 0..n {
-            for k in 0..=bw.min(i) {
-                s.a[i * (bw + 1) + k] = self.get(i0 + i, i0 + i - k);
-            }
+        for (i, row) in s.a.chunks_exact_mut(bw + 1).enumerate() {
+            // Row i's stored entries A[i][i−k], k = 0..=bw, are the first of row i0 + i's.
+            let len = bw.min(i) + 1;
+            let from = (i0 + i) * (self.bw + 1);
+            row[..len].copy_from_slice(&self.a[from..from + len]);
         }
         s
     }
@@ -170,14 +172,16 @@ pub fn diagonal_blocks(ms: &[&SymBanded]) -> Vec<Block> {
     let (n, bw) = (first.n, first.bw);
     assert!(ms.iter().all(|m| m.n == n && m.bw == bw), "same shape");
     // reach[i]: how far left row i's non-zero entries go.
-    let reach: Vec<usize> = (0..n)
-        .map(|i| {
-            (1..=bw.min(i))
-                .rev()
-                .find(|&k| ms.iter().any(|m| m.a[i * (bw + 1) + k] != 0.0))
-                .unwrap_or(0)
-        })
-        .collect();
+    let mut reach = vec![0usize; n];
+    for m in ms {
+        for (i, (row, r)) in m.a.chunks_exact(bw + 1).zip(reach.iter_mut()).enumerate() {
+            for (k, &v) in row.iter().enumerate().take(bw.min(i) + 1).skip(1) {
+                if v != 0.0 {
+                    *r = (*r).max(k);
+                }
+            }
+        }
+    }
     // A block may start at row s when no row from s on reaches left of s.
     let mut lowest = usize::MAX;
     let mut starts = Vec::new();
@@ -235,46 +239,80 @@ impl FullBand {
         (Self::with_blocks(a, &blocks), Self::with_blocks(b, &blocks))
     }
 
+    /// M for a product with `k` (made by [`Self::pair`] with the old M): `k` is kept when the
+    /// new pair has its blocks, else rebuilt (a change of mass rebuilds only M).
+    pub fn repair(m: &SymBanded, k_sym: &SymBanded, k: &mut FullBand) -> Self {
+        let blocks = diagonal_blocks(&[m, k_sym]);
+        let same = if blocks.len() > 1 {
+            k.parts.len() == blocks.len() && k.parts.iter().zip(&blocks).all(|(p, b)| p.0 == *b)
+        } else {
+            k.parts.is_empty()
+        };
+        if !same {
+            *k = Self::with_blocks(k_sym, &blocks);
+        }
+        Self::with_blocks(m, &blocks)
+    }
+
     /// `blocks` must be diagonal blocks of `m` (from [`diagonal_blocks`]); one block, or
     /// none, keeps the whole band.
     fn with_blocks(m: &SymBanded, blocks: &[Block]) -> Self {
-        let mut f = Self::whole(m);
+        let mut f = Self::whole_rows(m);
         if blocks.len() > 1 {
             f.parts = blocks
                 .iter()
                 .map(|&bl| (bl, Self::whole(&m.sub(bl.start, bl.n, bl.bw))))
                 .collect();
+        } else {
+            f.fill_blocked();
         }
         f
     }
 
     /// The whole band, unsplit.
     pub fn whole(m: &SymBanded) -> Self {
-        let (n, b) = (m.n, m.bw);
+        let mut f = Self::whole_rows(m);
+        f.fill_blocked();
+        f
+    }
+
+    /// The interior rows eight at a time by diagonal, from `rows`.
+    fn fill_blocked(&mut self) {
+        let (n, b) = (self.n, self.bw);
         let w = 2 * b + 1;
-        let mut rows = vec![0.0; n * w];
-        for i in 0..n {
-            for k in 0..w {
-                let j = i as isize + k as isize - b as isize;
-                if j >= 0 && (j as usize) < n {
-                    rows[i * w + k] = m.get(i, j as usize);
-                }
-            }
-        }
         let nblk = if n >= w { (n - 2 * b) / BLOCK } else { 0 };
         let mut blocked = vec![0.0; nblk * w * BLOCK];
         for j in 0..nblk {
             for k in 0..w {
                 for r in 0..BLOCK {
-                    blocked[(j * w + k) * BLOCK + r] = rows[(b + j * BLOCK + r) * w + k];
+                    blocked[(j * w + k) * BLOCK + r] = self.rows[(b + j * BLOCK + r) * w + k];
                 }
+            }
+        }
+        self.blocked = blocked;
+    }
+
+    /// The full rows only (`blocked` empty: a split matrix multiplies by its parts, or, paired
+    /// with one split differently, row by row).
+    fn whole_rows(m: &SymBanded) -> Self {
+        let (n, b) = (m.n, m.bw);
+        let w = 2 * b + 1;
+        let mut rows = vec![0.0; n * w];
+        for i in 0..n {
+            // Row i, columns i−b..=i+b: A[i][i−d] from row i's band, A[i][i+d] = A[i+d][i]
+            // from row i+d's.
+            for d in 0..=b.min(i) {
+                rows[i * w + b - d] = m.a[i * (b + 1) + d];
+            }
+            for d in 1..=b.min(n - 1 - i) {
+                rows[i * w + b + d] = m.a[(i + d) * (b + 1) + d];
             }
         }
         Self {
             n,
             bw: b,
             rows,
-            blocked,
+            blocked: Vec::new(),
             parts: Vec::new(),
         }
     }
@@ -314,6 +352,10 @@ impl FullBand {
                 Self::mul2_into(p1, s1, &x1[r.clone()], p2, s2, &x2[r.clone()], &mut y[r]);
             }
             return;
+        }
+        if !a1.parts.is_empty() || !a2.parts.is_empty() {
+            // Split differently: row by row over the full rows (the same sums as by blocks).
+            return Self::mul2_rows(a1, s1, x1, a2, s2, x2, y, 0..a1.n);
         }
         match a1.bw {
             1 => Self::mul2_w::<3>(a1, s1, x1, a2, s2, x2, y),

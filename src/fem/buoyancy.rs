@@ -254,7 +254,8 @@ impl LiftOff {
                     }
                 }
             }
-            let Ok(f) = BandedCholesky::factor(&km) else {
+            // One solve per factor: the whole band (a block split costs more than it saves).
+            let Ok(f) = BandedCholesky::factor_whole(&km) else {
                 // A part floats free of both shores and the water: keep the linear answer,
                 // which the lift warning then flags.
                 return round;

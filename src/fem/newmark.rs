@@ -273,7 +273,7 @@ impl CoupledStepper {
         // The explicit inverse costs n banded solves: after a change the contacts are solved
         // with the banded factor instead (a few per step, far cheaper than re-inverting).
         self.eff_inv = None;
-        (self.m, self.k) = FullBand::pair(m_new, &self.k_sym);
+        self.m = FullBand::repair(m_new, &self.k_sym, &mut self.k);
         self.m_sym = m_new.clone();
         self.impulse_pending = false;
         for (i, (&m, &v)) in arrived.iter().zip(&self.v).enumerate() {
