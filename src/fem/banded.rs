@@ -123,6 +123,20 @@ impl SymBanded {
         }
     }
 
+    /// The rows i..i+n with half-bandwidth `bw` (entries of the band beyond `bw` dropped:
+    /// callers pass a block of [`diagonal_blocks`], where those are zero).
+    pub fn sub(&self, i0: usize, n: usize, bw: usize) -> SymBanded {
+        assert!(bw <= self.bw && i0 + n <= self.n);
+        let mut s = SymBanded::zeros(n, bw);
+        for (i, row) in s.a.chunks_exact_mut(bw + 1).enumerate() {
+            // Row i's stored entries A[i][i−k], k = 0..=bw, are the first of row i0 + i's.
+            let len = bw.min(i) + 1;
+            let from = (i0 + i) * (self.bw + 1);
+            row[..len].copy_from_slice(&self.a[from..from + len]);
+        }
+        s
+    }
+
     /// Diagonal entries.
     pub fn diagonal(&self) -> Vec<f64> {
         (0..self.n).map(|i| self.a[i * (self.bw + 1)]).collect()
@@ -135,6 +149,65 @@ impl SymBanded {
     }
 }
 
+/// A diagonal block of a symmetric banded matrix: rows `start..start + n`, which no non-zero
+/// entry couples to a row outside, at its own half-bandwidth `bw` (the widest reach of a
+/// non-zero entry inside it).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Block {
+    pub start: usize,
+    pub n: usize,
+    pub bw: usize,
+}
+
+/// The diagonal blocks the matrices share (their union's pattern): every split between rows
+/// that no non-zero entry of any of them crosses, adjacent blocks of the same half-bandwidth
+/// merged. The bridge's vertical–torsional matrices come out as two blocks, heave–pitch at
+/// half-bandwidth 3 and roll at 1 (`fem/mesh.rs` numbers the roll DOFs after all heave and
+/// pitch DOFs, and the element matrices never couple them); a matrix that couples them is
+/// one block. Exact zeros only: the test is on the stored values, not on the model.
+pub fn diagonal_blocks(ms: &[&SymBanded]) -> Vec<Block> {
+    let Some(first) = ms.first() else {
+        return Vec::new();
+    };
+    let (n, bw) = (first.n, first.bw);
+    assert!(ms.iter().all(|m| m.n == n && m.bw == bw), "same shape");
+    // reach[i]: how far left row i's non-zero entries go.
+    let mut reach = vec![0usize; n];
+    for m in ms {
+        for (i, (row, r)) in m.a.chunks_exact(bw + 1).zip(reach.iter_mut()).enumerate() {
+            for (k, &v) in row.iter().enumerate().take(bw.min(i) + 1).skip(1) {
+                if v != 0.0 {
+                    *r = (*r).max(k);
+                }
+            }
+        }
+    }
+    // A block may start at row s when no row from s on reaches left of s.
+    let mut lowest = usize::MAX;
+    let mut starts = Vec::new();
+    for s in (0..n).rev() {
+        lowest = lowest.min(s - reach[s]);
+        if lowest >= s {
+            starts.push(s);
+        }
+    }
+    starts.reverse();
+    let mut blocks: Vec<Block> = Vec::new();
+    for (b, &s) in starts.iter().enumerate() {
+        let e = starts.get(b + 1).copied().unwrap_or(n);
+        let w = reach[s..e].iter().copied().max().unwrap_or(0);
+        match blocks.last_mut() {
+            Some(last) if last.bw == w => last.n += e - s,
+            _ => blocks.push(Block {
+                start: s,
+                n: e - s,
+                bw: w,
+            }),
+        }
+    }
+    blocks
+}
+
 /// The same symmetric matrix stored as full rows of the band (2b+1 entries per row, zero
 /// padded at the ends), so that y = A x is one contiguous dot product per row: no scatter,
 /// and the compiler vectorises it. Used in the time loop.
@@ -143,36 +216,104 @@ pub struct FullBand {
     n: usize,
     bw: usize,
     rows: Vec<f64>,
-    /// The same entries by diagonal: `diags[k*n + i]` = A[i][i+k-b] (zero outside), so that
-    /// a block of consecutive rows multiplies as element-wise products of contiguous slices
-    /// (vectorised across rows; each row still sums its terms in the order k = 0..2b).
-    diags: Vec<f64>,
+    /// The interior rows' entries by diagonal, eight rows at a time: for the rows
+    /// i0 = b + 8j .. i0 + 8, `blocked[(j*(2b+1) + k)*8 + r]` = A[i0+r][i0+r+k−b], so that a
+    /// block of consecutive rows multiplies as element-wise products of contiguous arrays
+    /// (vectorised across rows; each row still sums its terms in the order k = 0..2b), read in
+    /// storage order.
+    blocked: Vec<f64>,
+    /// When the matrix is block-diagonal ([`diagonal_blocks`]): each block on its own, at its
+    /// own bandwidth (the product skips only zero terms, so it is the same sums).
+    parts: Vec<(Block, FullBand)>,
 }
 
 impl FullBand {
+    /// The matrix alone, split into its own diagonal blocks.
     pub fn new(m: &SymBanded) -> Self {
+        Self::with_blocks(m, &diagonal_blocks(&[m]))
+    }
+
+    /// Two matrices for [`Self::mul2_into`], split into the diagonal blocks they share.
+    pub fn pair(a: &SymBanded, b: &SymBanded) -> (Self, Self) {
+        let blocks = diagonal_blocks(&[a, b]);
+        (Self::with_blocks(a, &blocks), Self::with_blocks(b, &blocks))
+    }
+
+    /// M for a product with `k` (made by [`Self::pair`] with the old M): `k` is kept when the
+    /// new pair has its blocks, else rebuilt (a change of mass rebuilds only M).
+    pub fn repair(m: &SymBanded, k_sym: &SymBanded, k: &mut FullBand) -> Self {
+        let blocks = diagonal_blocks(&[m, k_sym]);
+        let same = if blocks.len() > 1 {
+            k.parts.len() == blocks.len() && k.parts.iter().zip(&blocks).all(|(p, b)| p.0 == *b)
+        } else {
+            k.parts.is_empty()
+        };
+        if !same {
+            *k = Self::with_blocks(k_sym, &blocks);
+        }
+        Self::with_blocks(m, &blocks)
+    }
+
+    /// `blocks` must be diagonal blocks of `m` (from [`diagonal_blocks`]); one block, or
+    /// none, keeps the whole band.
+    fn with_blocks(m: &SymBanded, blocks: &[Block]) -> Self {
+        let mut f = Self::whole_rows(m);
+        if blocks.len() > 1 {
+            f.parts = blocks
+                .iter()
+                .map(|&bl| (bl, Self::whole(&m.sub(bl.start, bl.n, bl.bw))))
+                .collect();
+        } else {
+            f.fill_blocked();
+        }
+        f
+    }
+
+    /// The whole band, unsplit.
+    pub fn whole(m: &SymBanded) -> Self {
+        let mut f = Self::whole_rows(m);
+        f.fill_blocked();
+        f
+    }
+
+    /// The interior rows eight at a time by diagonal, from `rows`.
+    fn fill_blocked(&mut self) {
+        let (n, b) = (self.n, self.bw);
+        let w = 2 * b + 1;
+        let nblk = if n >= w { (n - 2 * b) / BLOCK } else { 0 };
+        let mut blocked = vec![0.0; nblk * w * BLOCK];
+        for j in 0..nblk {
+            for k in 0..w {
+                for r in 0..BLOCK {
+                    blocked[(j * w + k) * BLOCK + r] = self.rows[(b + j * BLOCK + r) * w + k];
+                }
+            }
+        }
+        self.blocked = blocked;
+    }
+
+    /// The full rows only (`blocked` empty: a split matrix multiplies by its parts, or, paired
+    /// with one split differently, row by row).
+    fn whole_rows(m: &SymBanded) -> Self {
         let (n, b) = (m.n, m.bw);
         let w = 2 * b + 1;
         let mut rows = vec![0.0; n * w];
         for i in 0..n {
-            for k in 0..w {
-                let j = i as isize + k as isize - b as isize;
-                if j >= 0 && (j as usize) < n {
-                    rows[i * w + k] = m.get(i, j as usize);
-                }
+            // Row i, columns i−b..=i+b: A[i][i−d] from row i's band, A[i][i+d] = A[i+d][i]
+            // from row i+d's.
+            for d in 0..=b.min(i) {
+                rows[i * w + b - d] = m.a[i * (b + 1) + d];
             }
-        }
-        let mut diags = vec![0.0; n * w];
-        for i in 0..n {
-            for k in 0..w {
-                diags[k * n + i] = rows[i * w + k];
+            for d in 1..=b.min(n - 1 - i) {
+                rows[i * w + b + d] = m.a[(i + d) * (b + 1) + d];
             }
         }
         Self {
             n,
             bw: b,
             rows,
-            diags,
+            blocked: Vec::new(),
+            parts: Vec::new(),
         }
     }
 
@@ -193,6 +334,29 @@ impl FullBand {
                 && x2.len() == a1.n
                 && y.len() == a1.n
         );
+        // Block by block when both are split alike ([`Self::pair`]); otherwise the whole
+        // bands, which every `FullBand` keeps.
+        if !a1.parts.is_empty()
+            && a1.parts.len() == a2.parts.len()
+            && a1.parts.iter().zip(&a2.parts).all(|(p, q)| p.0 == q.0)
+        {
+            for ((bl, p1), (_, p2)) in a1.parts.iter().zip(&a2.parts) {
+                let r = bl.start..bl.start + bl.n;
+                // Both vectors +0.0 over the block: every row's sums are +0.0 (a product of a
+                // finite entry and +0.0 is ±0, and +0.0 + ±0 is +0.0), so the row is s1·0 + s2·0
+                // (a non-finite entry there would have given NaN: the matrices are finite).
+                if all_positive_zero(&x1[r.clone()]) && all_positive_zero(&x2[r.clone()]) {
+                    y[r].fill(s1 * 0.0 + s2 * 0.0);
+                    continue;
+                }
+                Self::mul2_into(p1, s1, &x1[r.clone()], p2, s2, &x2[r.clone()], &mut y[r]);
+            }
+            return;
+        }
+        if !a1.parts.is_empty() || !a2.parts.is_empty() {
+            // Split differently: row by row over the full rows (the same sums as by blocks).
+            return Self::mul2_rows(a1, s1, x1, a2, s2, x2, y, 0..a1.n);
+        }
         match a1.bw {
             1 => Self::mul2_w::<3>(a1, s1, x1, a2, s2, x2, y),
             3 => Self::mul2_w::<7>(a1, s1, x1, a2, s2, x2, y),
@@ -250,51 +414,61 @@ impl FullBand {
         simd::dispatch(
             #[inline(always)]
             || {
-                for i0 in (b..end).step_by(BLOCK) {
-                    Self::mul2_block::<W>(a1, s1, x1, a2, s2, x2, y, i0);
+                let d1 = a1.blocked.as_chunks::<BLOCK>().0.chunks_exact(W);
+                let d2 = a2.blocked.as_chunks::<BLOCK>().0.chunks_exact(W);
+                let outs = y[b..end].as_chunks_mut::<BLOCK>().0;
+                for (j, ((out, d1), d2)) in outs.iter_mut().zip(d1).zip(d2).enumerate() {
+                    let i0 = b + j * BLOCK;
+                    Self::mul2_block::<W>(
+                        d1,
+                        s1,
+                        &x1[i0 - b..i0 + b + BLOCK],
+                        d2,
+                        s2,
+                        &x2[i0 - b..i0 + b + BLOCK],
+                        out,
+                    );
                 }
             },
         );
         Self::mul2_rows(a1, s1, x1, a2, s2, x2, y, end..n);
     }
 
-    #[allow(clippy::too_many_arguments)]
+    /// Eight rows: `d1`, `d2` their W diagonals' entries, `x1`, `x2` the windows of the
+    /// vectors they reach (8 + W − 1 entries from the first row's first column).
     #[inline(always)]
     fn mul2_block<const W: usize>(
-        a1: &FullBand,
+        d1: &[[f64; BLOCK]],
         s1: f64,
         x1: &[f64],
-        a2: &FullBand,
+        d2: &[[f64; BLOCK]],
         s2: f64,
         x2: &[f64],
-        y: &mut [f64],
-        i0: usize,
+        out: &mut [f64; BLOCK],
     ) {
-        let (n, b) = (a1.n, W / 2);
         let (mut acc1, mut acc2) = ([0.0; BLOCK], [0.0; BLOCK]);
+        let (d1, d2): (&[[f64; BLOCK]; W], &[[f64; BLOCK]; W]) = (
+            d1.try_into().expect("diagonals"),
+            d2.try_into().expect("diagonals"),
+        );
+        let (x1, x2) = (&x1[..BLOCK + W - 1], &x2[..BLOCK + W - 1]);
         for k in 0..W {
-            let d1: &[f64; BLOCK] = a1.diags[k * n + i0..k * n + i0 + BLOCK]
-                .try_into()
-                .expect("diagonal");
-            let d2: &[f64; BLOCK] = a2.diags[k * n + i0..k * n + i0 + BLOCK]
-                .try_into()
-                .expect("diagonal");
-            let v1: &[f64; BLOCK] = x1[i0 + k - b..i0 + k - b + BLOCK]
-                .try_into()
-                .expect("window");
-            let v2: &[f64; BLOCK] = x2[i0 + k - b..i0 + k - b + BLOCK]
-                .try_into()
-                .expect("window");
+            let v1: &[f64; BLOCK] = x1[k..k + BLOCK].try_into().expect("window");
+            let v2: &[f64; BLOCK] = x2[k..k + BLOCK].try_into().expect("window");
             for r in 0..BLOCK {
-                acc1[r] += d1[r] * v1[r];
-                acc2[r] += d2[r] * v2[r];
+                acc1[r] += d1[k][r] * v1[r];
+                acc2[r] += d2[k][r] * v2[r];
             }
         }
-        let out: &mut [f64; BLOCK] = (&mut y[i0..i0 + BLOCK]).try_into().expect("block");
         for r in 0..BLOCK {
             out[r] = s1 * acc1[r] + s2 * acc2[r];
         }
     }
+}
+
+/// Every entry is +0.0 (bitwise: not −0.0, not NaN).
+fn all_positive_zero(x: &[f64]) -> bool {
+    x.iter().all(|v| v.to_bits() == 0)
 }
 
 /// Rows per block of [`FullBand`]'s product (two AVX registers).
@@ -334,6 +508,11 @@ pub struct BandedCholesky {
     fwd: Vec<f64>,
     /// Row form of the backward pass: `bwd[i*(b+1) + k]` = L[i][i−k] / L[i][i].
     bwd: Vec<f64>,
+    /// When the matrix is block-diagonal ([`diagonal_blocks`]): each block's own factor, at
+    /// its own bandwidth (the whole-band fields above are then empty). The factor of a block
+    /// diagonal matrix is block diagonal with the same bands, so this skips only products
+    /// with exact zeros: the same values, up to the sign of a zero.
+    parts: Vec<(Block, BandedCholesky)>,
 }
 
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -344,7 +523,36 @@ pub struct NotPositiveDefinite {
 }
 
 impl BandedCholesky {
+    /// Factor A, block by block when it is block-diagonal ([`diagonal_blocks`]).
     pub fn factor(m: &SymBanded) -> Result<Self, NotPositiveDefinite> {
+        let blocks = diagonal_blocks(&[m]);
+        if blocks.len() <= 1 {
+            return Self::factor_whole(m);
+        }
+        let parts = blocks
+            .iter()
+            .map(|&bl| {
+                Self::factor_whole(&m.sub(bl.start, bl.n, bl.bw))
+                    .map(|f| (bl, f))
+                    .map_err(|e| NotPositiveDefinite {
+                        row: e.row + bl.start,
+                        pivot: e.pivot,
+                    })
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(Self {
+            n: m.n,
+            bw: m.bw,
+            l: Vec::new(),
+            dinv: Vec::new(),
+            fwd: Vec::new(),
+            bwd: Vec::new(),
+            parts,
+        })
+    }
+
+    /// Factor A over its whole band, unsplit (the general path; the reference for the split).
+    pub fn factor_whole(m: &SymBanded) -> Result<Self, NotPositiveDefinite> {
         let (n, b) = (m.n, m.bw);
         let w = b + 1;
         let mut l = m.a.clone();
@@ -385,20 +593,19 @@ impl BandedCholesky {
             dinv,
             fwd,
             bwd,
+            parts: Vec::new(),
         })
     }
     pub fn n(&self) -> usize {
         self.n
     }
+    /// The diagonal blocks solved apart (empty: one block, the whole band).
+    pub fn blocks(&self) -> Vec<Block> {
+        self.parts.iter().map(|p| p.0).collect()
+    }
     /// Solve A x = b in place.
     pub fn solve_in_place(&self, x: &mut [f64]) {
-        assert_eq!(x.len(), self.n);
-        match self.bw {
-            1 => self.solve_w::<2>(0, x),
-            3 => self.solve_w::<4>(0, x),
-            5 => self.solve_w::<6>(0, x),
-            _ => self.solve_generic(x),
-        }
+        self.solve_from(0, x)
     }
 
     /// Solve A x = b in place for a b whose entries before `first` are zero: the forward pass
@@ -406,9 +613,24 @@ impl BandedCholesky {
     pub fn solve_from(&self, first: usize, x: &mut [f64]) {
         assert_eq!(x.len(), self.n);
         debug_assert!(x[..first.min(self.n)].iter().all(|&v| v == 0.0));
+        if !self.parts.is_empty() {
+            // A block wholly before `first` has a zero right-hand side and so a zero solution.
+            // One whose right-hand side is all +0.0 (the roll block of a crossing without
+            // eccentricity or torque) keeps it: that is exactly what its substitution gives
+            // (the factor's entries are finite, so every product is ±0 and every sum +0.0).
+            for (bl, f) in self.parts.iter().filter(|p| p.0.start + p.0.n > first) {
+                let xs = &mut x[bl.start..bl.start + bl.n];
+                if !all_positive_zero(xs) {
+                    f.solve_from(first.saturating_sub(bl.start), xs);
+                }
+            }
+            return;
+        }
         match self.bw {
             1 => self.solve_w::<2>(first, x),
+            2 => self.solve_w::<3>(first, x),
             3 => self.solve_w::<4>(first, x),
+            4 => self.solve_w::<5>(first, x),
             5 => self.solve_w::<6>(first, x),
             _ => self.solve_generic(x),
         }
@@ -455,9 +677,17 @@ impl BandedCholesky {
         // the main one has no branch.
         let head = n.saturating_sub(b);
         if first < head {
-            let cols = self.fwd[first * W..head * W].chunks_exact(W);
-            for ((i, col), &d) in (first..head).zip(cols).zip(&self.dinv[first..head]) {
-                x[i] = fwd_row(col.try_into().expect("column"), d, x[i + b], &mut pend);
+            // Row i writes x[i] and reads x[i + b]: cells let both run as iterators (no
+            // bounds checks).
+            let cells = std::cell::Cell::from_mut(&mut x[first..]).as_slice_of_cells();
+            let cols = self.fwd[first * W..head * W].as_chunks::<W>().0;
+            for (((out, next), col), &d) in cells
+                .iter()
+                .zip(&cells[b..])
+                .zip(cols)
+                .zip(&self.dinv[first..head])
+            {
+                out.set(fwd_row(col, d, next.get(), &mut pend));
             }
         }
         for i in head.max(first)..n {
@@ -472,10 +702,19 @@ impl BandedCholesky {
         let mut cur = x[n - 1];
         let tail = n.min(b + 1);
         if tail < n {
-            let rows = self.bwd[tail * W..n * W].chunks_exact(W);
-            for ((i, row), &d) in (tail..n).zip(rows).zip(&self.dinv[tail..n]).rev() {
-                let next = x[i - 1 - b];
-                (x[i], cur) = bwd_row(row.try_into().expect("band row"), d, cur, next, &mut pend);
+            // Row i writes x[i] and reads x[i − 1 − b] (tail = b + 1 here).
+            let cells = std::cell::Cell::from_mut(&mut x[..]).as_slice_of_cells();
+            let rows = self.bwd[tail * W..n * W].as_chunks::<W>().0;
+            for (((out, next), row), &d) in cells[tail..]
+                .iter()
+                .zip(cells)
+                .zip(rows)
+                .zip(&self.dinv[tail..n])
+                .rev()
+            {
+                let x_i;
+                (x_i, cur) = bwd_row(row, d, cur, next.get(), &mut pend);
+                out.set(x_i);
             }
         }
         for i in (0..tail).rev() {
@@ -555,6 +794,9 @@ impl SparseRow {
 pub struct DenseInverse {
     n: usize,
     rows: Vec<f64>,
+    /// Per row: the columns of its diagonal block (the inverse of a block-diagonal matrix is
+    /// zero outside them), `0..n` for an unsplit factor.
+    span: Vec<(usize, usize)>,
 }
 
 /// Largest block for which an explicit inverse is kept (n² doubles: 1500 → 18 MB).
@@ -568,11 +810,26 @@ impl DenseInverse {
             return None;
         }
         let mut rows = vec![0.0; n * n];
-        for (k, col) in rows.chunks_exact_mut(n).enumerate() {
-            col[k] = 1.0;
-            f.solve_from(k, col);
+        let mut span = vec![(0, n); n];
+        if f.parts.is_empty() {
+            for (k, col) in rows.chunks_exact_mut(n).enumerate() {
+                col[k] = 1.0;
+                f.solve_from(k, col);
+            }
+        } else {
+            // Block by block: a unit column's solution is zero outside its own block.
+            for (bl, pf) in &f.parts {
+                let cols = bl.start..bl.start + bl.n;
+                for k in 0..bl.n {
+                    let row = bl.start + k;
+                    let col = &mut rows[row * n + bl.start..row * n + bl.start + bl.n];
+                    col[k] = 1.0;
+                    pf.solve_from(k, col);
+                    span[row] = (cols.start, cols.end);
+                }
+            }
         }
-        Some(Self { n, rows })
+        Some(Self { n, rows, span })
     }
     /// out += scale · A⁻¹ v (A⁻¹ is symmetric: row k is column k).
     pub fn apply_add(&self, v: &SparseRow, scale: f64, out: &mut [f64]) {
@@ -581,8 +838,9 @@ impl DenseInverse {
             || {
                 for k in 0..v.len {
                     let a = scale * v.val[k];
-                    let row = &self.rows[v.idx[k] * self.n..(v.idx[k] + 1) * self.n];
-                    for (o, r) in out.iter_mut().zip(row) {
+                    let (lo, hi) = self.span[v.idx[k]];
+                    let row = &self.rows[v.idx[k] * self.n + lo..v.idx[k] * self.n + hi];
+                    for (o, r) in out[lo..hi].iter_mut().zip(row) {
                         *o += a * r;
                     }
                 }
@@ -700,7 +958,7 @@ mod tests {
     /// residual, also for matrices shorter than their band.
     #[test]
     fn windowed_solve_matches_plain_substitution() {
-        for (n, b) in [(20, 5), (4, 5), (1, 5), (17, 3), (9, 1)] {
+        for (n, b) in [(20, 5), (4, 5), (1, 5), (17, 3), (9, 1), (15, 2), (13, 4)] {
             let mut a = SymBanded::zeros(n, b);
             for i in 0..n {
                 a.add(i, i, 10.0 + (i % 3) as f64);
@@ -729,6 +987,189 @@ mod tests {
                 f.solve_from(first, &mut y);
                 assert_eq!(x, y, "n {n} b {b} first {first}");
             }
+        }
+    }
+
+    /// A matrix built of three blocks (full band 3, diagonal, tridiagonal) comes apart into
+    /// exactly those; one coupling entry (or a shared pattern that couples) joins them; two
+    /// neighbouring blocks of the same band stay one.
+    #[test]
+    fn diagonal_blocks_follow_the_non_zero_pattern() {
+        let mut a = SymBanded::zeros(10, 3);
+        for i in 0..10 {
+            a.add(i, i, 5.0);
+        }
+        for i in 1..4 {
+            for j in 0..i {
+                a.add(i, j, 0.5);
+            }
+        }
+        for i in 7..10 {
+            a.add(i, i - 1, -1.0);
+        }
+        let bl = |start, n, bw| Block { start, n, bw };
+        assert_eq!(
+            diagonal_blocks(&[&a]),
+            [bl(0, 4, 3), bl(4, 2, 0), bl(6, 4, 1)]
+        );
+        let mut c = SymBanded::zeros(10, 3);
+        c.add(6, 5, 1e-30);
+        assert_eq!(
+            diagonal_blocks(&[&a, &c]),
+            [bl(0, 4, 3), bl(4, 1, 0), bl(5, 5, 1)]
+        );
+        c.add(4, 3, 1e-30);
+        assert_eq!(diagonal_blocks(&[&a, &c]), [bl(0, 5, 3), bl(5, 5, 1)]);
+        c.add(7, 4, 1e-30);
+        assert_eq!(diagonal_blocks(&[&a, &c]), [bl(0, 10, 3)]);
+        // Two tridiagonal runs that touch without coupling: one block of band 1.
+        let mut t = SymBanded::zeros(6, 3);
+        for i in 0..6 {
+            t.add(i, i, 2.0);
+            if i % 3 != 0 {
+                t.add(i, i - 1, -1.0);
+            }
+        }
+        assert_eq!(diagonal_blocks(&[&t]), [bl(0, 6, 1)]);
+        // The factor solves it block by block, the same as the whole band.
+        let f = BandedCholesky::factor(&a).unwrap();
+        assert_eq!(f.blocks().len(), 3);
+        let w = BandedCholesky::factor_whole(&a).unwrap();
+        let rhs: Vec<f64> = (0..10).map(|i| (i as f64 * 1.3).sin()).collect();
+        let (mut x, mut y) = (rhs.clone(), rhs.clone());
+        f.solve_in_place(&mut x);
+        w.solve_in_place(&mut y);
+        assert_eq!(x, y);
+        let mut r = vec![0.0; 10];
+        a.mul_into(&x, &mut r);
+        for i in 0..10 {
+            assert!((r[i] - rhs[i]).abs() < 1e-14, "residual {i}");
+        }
+        // Products: two matrices split alike (block by block), and split differently (each
+        // alone: the whole bands), against the symmetric product.
+        let full = a.combine(1.0, &c, 1.0);
+        let (fa, fc) = (FullBand::new(&a), FullBand::new(&full));
+        assert_eq!((fa.parts.len(), fc.parts.len()), (3, 0));
+        let (pa, pa2) = FullBand::pair(&a, &a);
+        assert_eq!(pa.parts.len(), 3);
+        for (f1, f2, second) in [(&fa, &fc, &full), (&pa, &pa2, &a)] {
+            let (mut y1, mut y2, mut y) = (vec![0.0; 10], vec![0.0; 10], vec![0.0; 10]);
+            a.mul_into(&rhs, &mut y1);
+            second.mul_into(&x, &mut y2);
+            FullBand::mul2_into(f1, 2.0, &rhs, f2, -0.5, &x, &mut y);
+            for i in 0..10 {
+                assert!(
+                    (y[i] - (2.0 * y1[i] - 0.5 * y2[i])).abs() < 1e-13,
+                    "row {i}"
+                );
+            }
+        }
+    }
+
+    fn bits(x: &[f64]) -> Vec<u64> {
+        x.iter().map(|v| v.to_bits()).collect()
+    }
+
+    /// Every preset bridge (rigid and hinged, steel and aluminium; 0.5 m elements and R1's
+    /// 0.005 s step): the vertical–torsional M and K never couple a roll DOF to a heave or pitch
+    /// DOF, and roll DOFs reach only their neighbours (read off the DOF labels, entry by
+    /// entry), so the stepped A0 = K + a0 M + a1 (α M + β K) comes apart into the heave–pitch
+    /// block at half-bandwidth 3 and the roll block at 1. The split solve, product and explicit
+    /// inverse give bitwise what the whole band gives (the skipped products are with exact
+    /// zeros; a zero roll block stays +0.0 either way), the solve also against the residual of
+    /// A0 itself.
+    #[test]
+    fn split_solve_equals_whole_band_solve_on_every_preset() {
+        use crate::fem::element::dof;
+        for name in crate::presets::names() {
+            let req = format!(
+                r#"{{"bridge": "{name}", "vehicles": [{{"mass_t": 50, "axle_count": 2,
+                "axle_spacing_m": 6}}], "speed_kmh": 15,
+                "analysis": {{"element_length_m": 0.5, "time_step_s": 0.005}}}}"#
+            );
+            let s = crate::scenario::parse_request(&req)
+                .unwrap()
+                .validate()
+                .unwrap();
+            let p = crate::fem::prepare(&s.bridge, &s.analysis).unwrap();
+            let vt = &p.model.vt;
+            let n = vt.n();
+            let roll: Vec<bool> = vt.dofs.iter().map(|d| d.local == dof::RX).collect();
+            let n_hp = roll.iter().filter(|&&r| !r).count();
+            assert!(roll[..n_hp].iter().all(|&r| !r), "{name}: roll DOFs last");
+            for i in 0..n {
+                for j in i.saturating_sub(vt.k.bandwidth())..i {
+                    let zero = roll[i] != roll[j] || (roll[i] && i - j > 1);
+                    if zero {
+                        assert_eq!(vt.k.get(i, j), 0.0, "{name}: K[{i}][{j}]");
+                        assert_eq!(vt.m.get(i, j), 0.0, "{name}: M[{i}][{j}]");
+                    }
+                }
+            }
+            let c = crate::fem::newmark::Constants::average_acceleration(0.005);
+            let (alpha, beta) = (p.damping.alpha_m, p.damping.beta_k);
+            let a0 = vt.k.combine(1.0 + c.a1 * beta, &vt.m, c.a0 + c.a1 * alpha);
+            let expect = [
+                Block {
+                    start: 0,
+                    n: n_hp,
+                    bw: 3,
+                },
+                Block {
+                    start: n_hp,
+                    n: n - n_hp,
+                    bw: 1,
+                },
+            ];
+            assert_eq!(diagonal_blocks(&[&vt.m, &vt.k]), expect, "{name}");
+            let split = BandedCholesky::factor(&a0).unwrap();
+            assert_eq!(split.blocks(), expect, "{name}");
+            let whole = BandedCholesky::factor_whole(&a0).unwrap();
+            assert!(whole.blocks().is_empty());
+            // A dense right-hand side, and one with a zero roll block (no eccentricity).
+            let dense: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin() * 1e5).collect();
+            let no_roll: Vec<f64> = (0..n)
+                .map(|i| if roll[i] { 0.0 } else { dense[i] })
+                .collect();
+            for rhs in [&dense, &no_roll] {
+                let (mut x, mut y) = (rhs.clone(), rhs.clone());
+                split.solve_in_place(&mut x);
+                whole.solve_in_place(&mut y);
+                assert_eq!(bits(&x), bits(&y), "{name}: split and whole-band solve");
+                let mut r = vec![0.0; n];
+                a0.mul_into(&x, &mut r);
+                let scale = rhs.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+                for i in 0..n {
+                    assert!((r[i] - rhs[i]).abs() < 1e-9 * scale, "{name}: residual {i}");
+                }
+            }
+            // r = M x1 + β K x2, as the time loop forms it.
+            let (fm, fk) = FullBand::pair(&vt.m, &vt.k);
+            let (wm, wk) = (FullBand::whole(&vt.m), FullBand::whole(&vt.k));
+            let x2: Vec<f64> = (0..n).map(|i| (i as f64 * 0.11).cos()).collect();
+            let x2_no_roll: Vec<f64> = (0..n).map(|i| if roll[i] { 0.0 } else { x2[i] }).collect();
+            // The last pair has a zero roll block in both vectors: skipped.
+            for (x1, x2) in [(&dense, &x2), (&no_roll, &x2), (&no_roll, &x2_no_roll)] {
+                let (mut y1, mut y2) = (vec![0.0; n], vec![0.0; n]);
+                FullBand::mul2_into(&fm, 1.0, x1, &fk, beta, x2, &mut y1);
+                FullBand::mul2_into(&wm, 1.0, x1, &wk, beta, x2, &mut y2);
+                assert_eq!(bits(&y1), bits(&y2), "{name}: split and whole-band product");
+            }
+            // The explicit inverse on an eccentric axle's row (heave, pitch and roll entries).
+            let (si, wi) = (
+                DenseInverse::new(&split).unwrap(),
+                DenseInverse::new(&whole).unwrap(),
+            );
+            let node = p.model.midspan_node();
+            let mut row = SparseRow::default();
+            for (local, v) in [(dof::UY, 0.7), (dof::RZ, -0.2), (dof::RX, 0.9)] {
+                row.push(p.model.node_dofs[node][local].unwrap(), v);
+            }
+            let (mut x, mut y) = (dense.clone(), dense.clone());
+            si.apply_add(&row, -2.5, &mut x);
+            wi.apply_add(&row, -2.5, &mut y);
+            assert_eq!(bits(&x), bits(&y), "{name}: split and whole-band inverse");
+            assert_eq!(si.bilinear(&row, &row), wi.bilinear(&row, &row), "{name}");
         }
     }
 

@@ -379,7 +379,8 @@ impl LiftOff {
                             }
                         }
                     }
-                    let Ok(f) = BandedCholesky::factor(&km) else {
+                    // The whole band: a block split costs more than it saves here.
+                    let Ok(f) = BandedCholesky::factor_whole(&km) else {
                         // A part floats free of both shores and the water: keep the linear
                         // answer, which the lift warning then flags.
                         return round;

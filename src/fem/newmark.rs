@@ -31,7 +31,7 @@
 //! terms (v·N'·u, v²·N''·u) are neglected; for these bridges they change the contact force by
 //! well under 1 %.
 
-use super::banded::{BandedCholesky, DenseInverse, FullBand, NotPositiveDefinite, SymBanded};
+use super::banded::{BandedCholesky, DenseInverse, FullBand, NotPositiveDefinite, SymBanded, simd};
 use super::vehicle::Column;
 
 /// Newmark integration constants (γ = 1/2, β = 1/4: average acceleration, unconditionally
@@ -201,11 +201,12 @@ impl CoupledStepper {
             .map(|(&(_, ndof), a)| invert_body_block(*a, ndof))
             .collect();
         let contact_force = column.axles.iter().map(|a| a.p_static).collect();
+        let (m_full, k_full) = FullBand::pair(m, k);
         Ok(Self {
             c,
             bilateral: false,
-            m: FullBand::new(m),
-            k: FullBand::new(k),
+            m: m_full,
+            k: k_full,
             m_sym: m.clone(),
             k_sym: k.clone(),
             impulse: vec![0.0; m.n()],
@@ -273,7 +274,7 @@ impl CoupledStepper {
         // The explicit inverse costs n banded solves: after a change the contacts are solved
         // with the banded factor instead (a few per step, far cheaper than re-inverting).
         self.eff_inv = None;
-        self.m = FullBand::new(m_new);
+        self.m = FullBand::repair(m_new, &self.k_sym, &mut self.k);
         self.m_sym = m_new.clone();
         self.impulse_pending = false;
         for (i, (&m, &v)) in arrived.iter().zip(&self.v).enumerate() {
@@ -366,17 +367,23 @@ impl CoupledStepper {
         let n = self.d.len();
         // Histories.
         let alpha = self.alpha;
-        for (((hm, hc), tmp), ((d, v), a)) in self
-            .hm
-            .iter_mut()
-            .zip(self.hc.iter_mut())
-            .zip(self.tmp.iter_mut())
-            .zip(self.d.iter().zip(&self.v).zip(&self.a))
-        {
-            *hm = c.a0 * d + c.a2 * v + c.a3 * a;
-            *hc = c.a1 * d + c.a4 * v + c.a5 * a;
-            *tmp = *hm + alpha * *hc;
-        }
+        // Element-wise (AVX2 where the CPU has it: the same operations per entry).
+        simd::dispatch(
+            #[inline(always)]
+            || {
+                for (((hm, hc), tmp), ((d, v), a)) in self
+                    .hm
+                    .iter_mut()
+                    .zip(self.hc.iter_mut())
+                    .zip(self.tmp.iter_mut())
+                    .zip(self.d.iter().zip(&self.v).zip(&self.a))
+                {
+                    *hm = c.a0 * d + c.a2 * v + c.a3 * a;
+                    *hc = c.a1 * d + c.a4 * v + c.a5 * a;
+                    *tmp = *hm + alpha * *hc;
+                }
+            },
+        );
         for i in 0..self.y.len() {
             self.hmy[i] = c.a0 * self.y[i] + c.a2 * self.yv[i] + c.a3 * self.ya[i];
             self.hcy[i] = c.a1 * self.y[i] + c.a4 * self.yv[i] + c.a5 * self.ya[i];
@@ -666,15 +673,20 @@ impl CoupledStepper {
     fn commit(&mut self) {
         let c = self.c;
         let y0 = &mut self.r;
-        for ((dn, d), (v, a)) in y0
-            .iter()
-            .zip(&self.d)
-            .zip(self.v.iter_mut().zip(self.a.iter_mut()))
-        {
-            let an = c.a0 * (dn - d) - c.a2 * *v - c.a3 * *a;
-            *v += c.a6 * *a + c.a7 * an;
-            *a = an;
-        }
+        simd::dispatch(
+            #[inline(always)]
+            || {
+                for ((dn, d), (v, a)) in y0
+                    .iter()
+                    .zip(&self.d)
+                    .zip(self.v.iter_mut().zip(self.a.iter_mut()))
+                {
+                    let an = c.a0 * (dn - d) - c.a2 * *v - c.a3 * *a;
+                    *v += c.a6 * *a + c.a7 * an;
+                    *a = an;
+                }
+            },
+        );
         std::mem::swap(&mut self.d, y0);
         for i in 0..self.y.len() {
             let an = c.a0 * (self.y_next[i] - self.y[i]) - c.a2 * self.yv[i] - c.a3 * self.ya[i];
