@@ -13,8 +13,10 @@
 //! the deck edges enter every water and edge term as the pair `w ± θ·b/2`, combined by
 //! symmetric operations. The tests below solve both crossings on every preset — tracked and
 //! wheeled vehicles, convoys, both contact models, fast and slow — and require [`mirrored`] of
-//! the one to equal the other in every field. The planner relies on it to solve one of each
-//! mirror pair (`plan::execute_with`).
+//! the one to equal the other in every field, number by number (`==`: a torsion envelope that
+//! never leaves its starting zero reads +0.0, and its negated mirror −0.0; the two are the
+//! same number). The planner relies on it to solve one of each mirror pair
+//! (`plan::execute_with`).
 
 use super::model::{Mode, Scenario};
 use super::result::{Envelope, Outcome};
@@ -64,7 +66,9 @@ mod tests {
     /// classes, a convoy, both wheel-contact models, both water models and several speeds (below, at and above the
     /// hinged bridge's resonance near 20 km/h, where the hull lifts out and the dry-hull second
     /// solve runs), the crossing at −e equals the mirror of the crossing at +e in every field
-    /// of the outcome — the independent reference is the solver run at −e itself.
+    /// of the outcome, number by number (serde_json's `==` takes −0.0 and +0.0 as equal, which
+    /// an envelope that stays at its starting zero needs once negated) — the independent
+    /// reference is the solver run at −e itself.
     #[test]
     fn a_crossing_at_minus_e_is_the_mirror_of_the_one_at_plus_e() {
         let presets = [
