@@ -17,7 +17,7 @@ fn main() {
         body["vehicle_classes"] = serde_json::json!(c.split(',').collect::<Vec<_>>());
     }
     let req = pontoon::study::parse_study(&body.to_string()).expect("study parses");
-    let (study, _) = pontoon::jobs::study::admit(&req, &lookup).expect("study admitted");
+    let (study, expected) = pontoon::jobs::study::admit(&req, &lookup).expect("study admitted");
     let dir = tempfile::tempdir().expect("tempdir");
     let url = format!("sqlite://{}", dir.path().join("card.db").display());
     let rt = tokio::runtime::Builder::new_multi_thread()
@@ -43,7 +43,7 @@ fn main() {
                 t.elapsed().as_secs_f64()
             )
         };
-        let r = pontoon::jobs::study::run_local(&study, &lookup, 2, &cache, &progress)
+        let r = pontoon::jobs::study::run_local(&study, &expected, &lookup, 2, &cache, &progress)
             .expect("study runs");
         let wall = t.elapsed().as_secs_f64();
         println!(

@@ -750,10 +750,10 @@ fn card(a: CardArgs) -> ExitCode {
         body["spacings_m"] = serde_json::json!(a.spacings_m);
     }
     let lookup = |name: &str| pontoon::presets::bridge(name);
-    let study = match pontoon::study::parse_study(&body.to_string())
+    let (study, expected) = match pontoon::study::parse_study(&body.to_string())
         .and_then(|r| pontoon::jobs::study::admit(&r, &lookup))
     {
-        Ok((s, _)) => s,
+        Ok(admitted) => admitted,
         Err(errs) => {
             return invalid("study", &errs);
         }
@@ -788,7 +788,8 @@ fn card(a: CardArgs) -> ExitCode {
         a.workers
     );
     let progress = |done: usize, total: usize| eprint!("\r{done}/{total} lines done");
-    match pontoon::jobs::study::run_local(&study, &lookup, a.workers, &cache, &progress) {
+    match pontoon::jobs::study::run_local(&study, &expected, &lookup, a.workers, &cache, &progress)
+    {
         Ok(r) if a.json => {
             println!(
                 "{}",

@@ -21,13 +21,14 @@ fn lookup(name: &str) -> Option<pontoon::request::BridgeSpec> {
 
 const COARSE: &str = r#""analysis": {"element_length_m": 1.0, "time_step_s": 0.01}"#;
 
-fn study_of(body: &str) -> Study {
+/// The study and each line's expected crossings (`jobs::study::admit`).
+fn study_of(body: &str) -> (Study, Vec<u64>) {
     let req = study::parse_study(&format!(
         r#"{{"bridge": "ribbon-84-hinged-steel", "vehicle_classes": ["MLC30T", "MLC70T"],
              "speed_step_kmh": 2.5, "max_speed_kmh": 5, {COARSE}, {body}}}"#
     ))
     .unwrap();
-    pontoon::jobs::study::admit(&req, &lookup).unwrap().0
+    pontoon::jobs::study::admit(&req, &lookup).unwrap()
 }
 
 fn speed(r: &StudyResult, class: &str, c: Condition, current: f64) -> Option<f64> {
@@ -42,13 +43,30 @@ fn speed(r: &StudyResult, class: &str, c: Condition, current: f64) -> Option<f64
 fn hinged_card_properties_and_agreement_with_one_assessment() {
     // Normal and risk in still water; risk in still water and a 1.5 m/s current (the
     // risk/still-water lines are shared through the cache).
-    let conditions = study_of(r#""conditions": ["normal", "risk"]"#);
-    let currents = study_of(r#""conditions": ["risk"], "currents_ms": [0, 1.5]"#);
+    let (conditions, conditions_expected) = study_of(r#""conditions": ["normal", "risk"]"#);
+    let (currents, currents_expected) =
+        study_of(r#""conditions": ["risk"], "currents_ms": [0, 1.5]"#);
     assert_eq!((conditions.lines.len(), currents.lines.len()), (4, 4));
     let cache = Cache::memory();
-    let r = pontoon::jobs::study::run_local(&conditions, &lookup, 2, &cache, &|_, _| {}).unwrap();
+    let r = pontoon::jobs::study::run_local(
+        &conditions,
+        &conditions_expected,
+        &lookup,
+        2,
+        &cache,
+        &|_, _| {},
+    )
+    .unwrap();
     print!("{}", study::table(&r));
-    let rc = pontoon::jobs::study::run_local(&currents, &lookup, 2, &cache, &|_, _| {}).unwrap();
+    let rc = pontoon::jobs::study::run_local(
+        &currents,
+        &currents_expected,
+        &lookup,
+        2,
+        &cache,
+        &|_, _| {},
+    )
+    .unwrap();
     print!("{}", study::table(&rc));
 
     for c in [Condition::Normal, Condition::Risk] {
@@ -112,8 +130,15 @@ fn hinged_card_properties_and_agreement_with_one_assessment() {
     // crossings count as reused: as many as the first run solved and reused together.
     let (solved_once, reused_before) = cache.counts();
     let memo_before = cache.memo_hits.load(std::sync::atomic::Ordering::Relaxed);
-    let again =
-        pontoon::jobs::study::run_local(&conditions, &lookup, 2, &cache, &|_, _| {}).unwrap();
+    let again = pontoon::jobs::study::run_local(
+        &conditions,
+        &conditions_expected,
+        &lookup,
+        2,
+        &cache,
+        &|_, _| {},
+    )
+    .unwrap();
     assert_eq!(cache.counts().0, solved_once, "a repeat solves nothing");
     assert_eq!(again.classes, r.classes);
     let assessments: usize = r.classes.iter().map(|c| c.assessments).sum();

@@ -368,10 +368,12 @@ impl Worker {
 
 /// Run a whole study in this process on `workers` threads (`pontoon card`, the card
 /// benchmark): the same lines, assessments and cache as the service, each thread with its own
-/// prepared bridge, lines taken longest first by whichever thread is free; `line_done(done,
-/// total)` after each line. Blocking.
+/// prepared bridge, lines taken longest first (`expected`: each line's expected crossings, as
+/// [`admit`] returns them) by whichever thread is free; `line_done(done, total)` after each
+/// line. Blocking.
 pub fn run_local(
     study: &Study,
+    expected: &[u64],
     lookup: &(dyn Fn(&str) -> Option<BridgeSpec> + Sync),
     workers: usize,
     cache: &Cache,
@@ -381,9 +383,8 @@ pub fn run_local(
     // Longest lines first (the most expected crossings, as the service claims them; the
     // study's order within), so the short lines fill in at the end instead of one long line
     // running alone while the other threads idle. The result lists lines in the study's order.
-    let expected = study::expected_cases_of(study, lookup);
     let mut order: Vec<&study::Line> = study.lines.iter().collect();
-    order.sort_by_key(|l| std::cmp::Reverse(expected[l.index]));
+    order.sort_by_key(|l| std::cmp::Reverse(expected.get(l.index).copied().unwrap_or(0)));
     let next = std::sync::atomic::AtomicUsize::new(0);
     let results: Mutex<Vec<LineResult>> = Mutex::new(Vec::with_capacity(study.lines.len()));
     let failed: Mutex<Option<SolveError>> = Mutex::new(None);

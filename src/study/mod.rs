@@ -900,20 +900,6 @@ pub fn admit(
     Ok(expected)
 }
 
-/// [`expected_cases`] of every line, planned at its top speed (0 for a line whose class the
-/// condition refuses: it takes no crossing).
-pub fn expected_cases_of(study: &Study, lookup: &dyn Fn(&str) -> Option<BridgeSpec>) -> Vec<u64> {
-    study
-        .lines
-        .iter()
-        .map(|line| {
-            let top = *line.speeds_kmh.last().expect("a grid has its cap");
-            plan::plan_with(&study.request(line, top), lookup)
-                .map_or(0, |p| expected_cases(line, &p))
-        })
-        .collect()
-}
-
 /// The crossings (solved or reused) a line's speed grid is expected to take: every grid
 /// speed's assessment GO, each solving its bounding cases and refining one bracket per line of
 /// its plan — its top interval, where a response that rises with speed peaks. `p` is the plan
