@@ -1,6 +1,6 @@
 //! `/v1/capacity-studies`: submit a study (202 + `Location`), poll it (progress: crossings done
-//! of the crossings expected), fetch its result in the same body once succeeded, cancel it, list them; and
-//! `/v1/bridges/{id}/card`, the latest succeeded study's card for a bridge. Submission plans
+//! of the crossings expected), fetch its result in the same body once succeeded, cancel it,
+//! list them; and `/v1/bridges/{id}/card`, the latest succeeded study's card for a bridge. Submission plans
 //! and prices every line's most demanding assessments first (`jobs::study::admit`), so a study
 //! that cannot run is an immediate 422.
 
