@@ -790,46 +790,90 @@ impl SparseRow {
 /// The explicit inverse of a factored SPD matrix, for small blocks: applying it to a sparse
 /// vector costs a few contiguous axpys instead of a banded solve. Worth it when many solves
 /// with sparse right-hand sides follow (an axle's shape row every step).
+///
+/// Its rows can be filled on demand ([`Self::lazy`], [`Self::ensure`]): a row is one solve
+/// with a unit right-hand side, the same solve whether it is done up front ([`Self::new`]) or
+/// when a row is first read, so a row is bitwise the same either way. After the matrix
+/// changes, [`Self::forget`] marks every row stale and the rows are filled again from the new
+/// factor as they are read.
 #[derive(Debug, Clone)]
 pub struct DenseInverse {
     n: usize,
     rows: Vec<f64>,
     /// Per row: the columns of its diagonal block (the inverse of a block-diagonal matrix is
-    /// zero outside them), `0..n` for an unsplit factor.
+    /// zero outside them), `0..n` for an unsplit factor; empty before the row is first filled.
     span: Vec<(usize, usize)>,
+    /// Per row: filled from the present factor.
+    ready: Vec<bool>,
 }
 
 /// Largest block for which an explicit inverse is kept (n² doubles: 1500 → 18 MB).
 pub const DENSE_INVERSE_MAX_N: usize = 1500;
 
 impl DenseInverse {
-    /// `None` when the block is too large to keep an n×n inverse.
+    /// Every row filled up front. `None` when the block is too large to keep an n×n inverse.
     pub fn new(f: &BandedCholesky) -> Option<Self> {
+        let mut inv = Self::lazy(f)?;
+        for row in 0..inv.n {
+            inv.ensure(f, row);
+        }
+        Some(inv)
+    }
+    /// No row filled yet: each is solved when first [`ensure`](Self::ensure)d. `None` when the
+    /// block is too large to keep an n×n inverse.
+    pub fn lazy(f: &BandedCholesky) -> Option<Self> {
         let n = f.n;
         if n > DENSE_INVERSE_MAX_N {
             return None;
         }
-        let mut rows = vec![0.0; n * n];
-        let mut span = vec![(0, n); n];
-        if f.parts.is_empty() {
-            for (k, col) in rows.chunks_exact_mut(n).enumerate() {
-                col[k] = 1.0;
-                f.solve_from(k, col);
-            }
-        } else {
-            // Block by block: a unit column's solution is zero outside its own block.
-            for (bl, pf) in &f.parts {
-                let cols = bl.start..bl.start + bl.n;
-                for k in 0..bl.n {
-                    let row = bl.start + k;
-                    let col = &mut rows[row * n + bl.start..row * n + bl.start + bl.n];
-                    col[k] = 1.0;
-                    pf.solve_from(k, col);
-                    span[row] = (cols.start, cols.end);
-                }
-            }
+        Some(Self {
+            n,
+            rows: vec![0.0; n * n],
+            // Nothing written yet.
+            span: vec![(0, 0); n],
+            ready: vec![false; n],
+        })
+    }
+    /// The factor changed: every row is stale until it is filled again.
+    pub fn forget(&mut self) {
+        self.ready.fill(false);
+    }
+    /// Fill row `row` from `f` (the factor of the matrix this is the inverse of) unless it is
+    /// already filled from it. Row k is the solution for the unit vector e_k: zero outside
+    /// k's diagonal block, and within it the block's own solve from row k (the entries before
+    /// k of e_k are zero).
+    #[inline]
+    pub fn ensure(&mut self, f: &BandedCholesky, row: usize) {
+        if !self.ready[row] {
+            self.fill(f, row);
         }
-        Some(Self { n, rows, span })
+    }
+    #[inline(never)]
+    fn fill(&mut self, f: &BandedCholesky, row: usize) {
+        assert_eq!(f.n, self.n, "the inverse of another matrix");
+        let n = self.n;
+        let r = &mut self.rows[row * n..(row + 1) * n];
+        // Every entry written so far lies in the row's last span: clearing it clears the row.
+        let (lo, hi) = self.span[row];
+        r[lo..hi].fill(0.0);
+        if f.parts.is_empty() {
+            r[row] = 1.0;
+            f.solve_from(row, r);
+            self.span[row] = (0, n);
+        } else if let Some((bl, pf)) = f
+            .parts
+            .iter()
+            .find(|(bl, _)| (bl.start..bl.start + bl.n).contains(&row))
+        {
+            let col = &mut r[bl.start..bl.start + bl.n];
+            col[row - bl.start] = 1.0;
+            pf.solve_from(row - bl.start, col);
+            self.span[row] = (bl.start, bl.start + bl.n);
+        } else {
+            // In no block: a zero row over the whole width, as an unsplit factor's would be.
+            self.span[row] = (0, n);
+        }
+        self.ready[row] = true;
     }
     /// out += scale · A⁻¹ v (A⁻¹ is symmetric: row k is column k).
     pub fn apply_add(&self, v: &SparseRow, scale: f64, out: &mut [f64]) {
@@ -837,6 +881,7 @@ impl DenseInverse {
             #[inline(always)]
             || {
                 for k in 0..v.len {
+                    debug_assert!(self.ready[v.idx[k]], "row {} not filled", v.idx[k]);
                     let a = scale * v.val[k];
                     let (lo, hi) = self.span[v.idx[k]];
                     let row = &self.rows[v.idx[k] * self.n + lo..v.idx[k] * self.n + hi];
@@ -851,6 +896,7 @@ impl DenseInverse {
     pub fn bilinear(&self, u: &SparseRow, v: &SparseRow) -> f64 {
         let mut s = 0.0;
         for a in 0..u.len {
+            debug_assert!(self.ready[u.idx[a]], "row {} not filled", u.idx[a]);
             let row = &self.rows[u.idx[a] * self.n..(u.idx[a] + 1) * self.n];
             s += u.val[a] * v.dot(row);
         }
@@ -916,6 +962,88 @@ mod tests {
         f.solve_in_place(&mut b);
         for i in 0..n {
             assert!((x[i] - b[i]).abs() < 1e-14);
+        }
+    }
+
+    /// Rows filled on demand are bitwise the rows filled up front, for an unsplit and a split
+    /// (block-diagonal) factor, and after the matrix changes ([`DenseInverse::forget`]) they are
+    /// the new matrix's rows, not the old ones'. Each is also checked against the residual
+    /// A x = e_k of the matrix it belongs to (independent of the factor's storage).
+    #[test]
+    fn lazy_rows_are_the_eager_rows_and_follow_a_new_factor() {
+        let n = 11;
+        // Bandwidth 2; `coupled` false leaves rows 0..5 (bandwidth 2) and 5..11 (tridiagonal)
+        // uncoupled: two blocks.
+        let matrix = |shift: f64, coupled: bool| {
+            let mut a = SymBanded::zeros(n, 2);
+            for i in 0..n {
+                a.add(
+                    i,
+                    i,
+                    5.0 + (i as f64 * 0.3).sin() + if i == 7 { shift } else { 0.0 },
+                );
+                for k in 1..=2.min(i) {
+                    if coupled || (i < 5 && i - k < 5) || (i - k >= 5 && k == 1) {
+                        a.add(i, i - k, -0.7 / k as f64);
+                    }
+                }
+            }
+            a
+        };
+        let row = |inv: &DenseInverse, k: usize| {
+            (0..n)
+                .map(|j| {
+                    let (mut u, mut v) = (SparseRow::default(), SparseRow::default());
+                    u.push(k, 1.0);
+                    v.push(j, 1.0);
+                    inv.bilinear(&u, &v).to_bits()
+                })
+                .collect::<Vec<u64>>()
+        };
+        for coupled in [true, false] {
+            let (a, b) = (matrix(0.0, coupled), matrix(3.5, coupled));
+            let (fa, fb) = (
+                BandedCholesky::factor(&a).unwrap(),
+                BandedCholesky::factor(&b).unwrap(),
+            );
+            assert_eq!(fa.blocks().len(), if coupled { 0 } else { 2 });
+            let (ea, eb) = (
+                DenseInverse::new(&fa).unwrap(),
+                DenseInverse::new(&fb).unwrap(),
+            );
+            let mut lazy = DenseInverse::lazy(&fa).unwrap();
+            for k in [6, 2, 9] {
+                lazy.ensure(&fa, k);
+                assert_eq!(
+                    row(&lazy, k),
+                    row(&ea, k),
+                    "coupled {coupled}: row {k} of A"
+                );
+            }
+            lazy.forget();
+            for k in [9, 0, 6, 10] {
+                lazy.ensure(&fb, k);
+                assert_eq!(
+                    row(&lazy, k),
+                    row(&eb, k),
+                    "coupled {coupled}: row {k} of B"
+                );
+                // B differs from A at row 7: every row of its block changes.
+                if coupled || k >= 5 {
+                    assert_ne!(row(&lazy, k), row(&ea, k), "row {k} still A's");
+                }
+                // B x = e_k.
+                let x: Vec<f64> = row(&lazy, k).into_iter().map(f64::from_bits).collect();
+                let mut r = vec![0.0; n];
+                b.mul_into(&x, &mut r);
+                for (i, ri) in r.iter().enumerate() {
+                    let e = if i == k { 1.0 } else { 0.0 };
+                    assert!(
+                        (ri - e).abs() < 1e-13,
+                        "coupled {coupled}: (B x)[{i}] = {ri}"
+                    );
+                }
+            }
         }
     }
 

@@ -102,7 +102,8 @@ pub struct CoupledStepper {
     alpha: f64,
     beta: f64,
     eff: BandedCholesky,
-    /// A0⁻¹ when the block is small enough (contact solves become axpys).
+    /// A0⁻¹ when the block is small enough (contact solves become axpys), its rows filled as
+    /// contacts read them and forgotten at a change of mass.
     eff_inv: Option<DenseInverse>,
     column: Column,
     /// Per vehicle: its body block a0 M_v + Σ α g gᵀ over all its axles (row-major 2×2; 1×1
@@ -168,10 +169,11 @@ impl CoupledStepper {
         // A0 = K + a0 M + a1 (α M + β K)
         let eff_m = k.combine(1.0 + c.a1 * beta, m, c.a0 + c.a1 * alpha);
         let eff = BandedCholesky::factor(&eff_m)?;
+        // Rows of A0⁻¹ are filled as contacts first read them (`solve_pass`).
         let eff_inv = if column.axles.is_empty() {
             None
         } else {
-            DenseInverse::new(&eff)
+            DenseInverse::lazy(&eff)
         };
         let nb = column.n_body_dofs();
         let mut avv = Vec::with_capacity(column.vehicle_dofs.len());
@@ -271,9 +273,12 @@ impl CoupledStepper {
             .k_sym
             .combine(1.0 + c.a1 * self.beta, m_new, c.a0 + c.a1 * self.alpha);
         self.eff = BandedCholesky::factor(&eff_m)?;
-        // The explicit inverse costs n banded solves: after a change the contacts are solved
-        // with the banded factor instead (a few per step, far cheaper than re-inverting).
-        self.eff_inv = None;
+        // The explicit inverse's rows are stale; each is solved again from the new factor
+        // when a contact first reads it (`solve_pass`), which is the rows under the column,
+        // not all n.
+        if let Some(inv) = &mut self.eff_inv {
+            inv.forget();
+        }
         self.m = FullBand::repair(m_new, &self.k_sym, &mut self.k);
         self.m_sym = m_new.clone();
         self.impulse_pending = false;
@@ -501,7 +506,20 @@ impl CoupledStepper {
         // y0 = A0⁻¹ r.
         let mut y0 = std::mem::take(&mut self.r);
         self.eff.solve_in_place(&mut y0);
-        let m = active.len();
+        // Point forces alone (no unsprung mass, no suspension: `"model": "force"`) make S zero,
+        // so the correction below is exactly zero: skip it (and the inverse's rows).
+        let coupled = active.iter().any(|ct| {
+            let ax = &self.column.axles[ct.axle];
+            ax.mu != 0.0 || ax.k + c.a1 * ax.c != 0.0
+        });
+        let m = if coupled { active.len() } else { 0 };
+        if let Some(inv) = self.eff_inv.as_mut().filter(|_| coupled) {
+            for ct in &active {
+                for &i in &ct.row.idx[..ct.row.len] {
+                    inv.ensure(&self.eff, i);
+                }
+            }
+        }
         if m > 0 {
             // Z_j = A0⁻¹ N_j (formed only without the explicit inverse, which gives Uᵀ Z and
             // the correction directly).
