@@ -137,6 +137,61 @@ impl SymBanded {
         s
     }
 
+    /// Whether `new` (same shape) differs from `self` only on the diagonal, bitwise; if so,
+    /// `rows` is set to the rows whose diagonal entry differs (ascending). `false` (and `rows`
+    /// unspecified) when the shapes or any off-diagonal entry differ.
+    pub fn diagonal_changes(&self, new: &SymBanded, rows: &mut Vec<usize>) -> bool {
+        rows.clear();
+        if (self.n, self.bw) != (new.n, new.bw) {
+            return false;
+        }
+        let w = self.bw + 1;
+        for (i, (a, b)) in self
+            .a
+            .chunks_exact(w)
+            .zip(new.a.chunks_exact(w))
+            .enumerate()
+        {
+            if a[1..]
+                .iter()
+                .zip(&b[1..])
+                .any(|(x, y)| x.to_bits() != y.to_bits())
+            {
+                return false;
+            }
+            if a[0].to_bits() != b[0].to_bits() {
+                rows.push(i);
+            }
+        }
+        true
+    }
+
+    /// Copy `src`'s diagonal entries at `rows` (same shape).
+    pub fn copy_diagonal(&mut self, src: &SymBanded, rows: &[usize]) {
+        assert_eq!((self.n, self.bw), (src.n, src.bw));
+        let w = self.bw + 1;
+        for &i in rows {
+            self.a[i * w] = src.a[i * w];
+        }
+    }
+
+    /// The diagonal entries at `rows` of `x.combine(alpha, y, beta)` (all three the same
+    /// shape), written into `self`: the same expression, so the same bits.
+    pub fn recombine_diagonal(
+        &mut self,
+        x: &SymBanded,
+        alpha: f64,
+        y: &SymBanded,
+        beta: f64,
+        rows: &[usize],
+    ) {
+        assert!((self.n, self.bw) == (x.n, x.bw) && (x.n, x.bw) == (y.n, y.bw));
+        let w = self.bw + 1;
+        for &i in rows {
+            self.a[i * w] = alpha * x.a[i * w] + beta * y.a[i * w];
+        }
+    }
+
     /// Diagonal entries.
     pub fn diagonal(&self) -> Vec<f64> {
         (0..self.n).map(|i| self.a[i * (self.bw + 1)]).collect()
@@ -252,6 +307,33 @@ impl FullBand {
             *k = Self::with_blocks(k_sym, &blocks);
         }
         Self::with_blocks(m, &blocks)
+    }
+
+    /// Write `m`'s diagonal entries at `rows` into the stored bands, where `self` holds a
+    /// matrix of `m`'s shape that differs from `m` at most there (a change of mass). The
+    /// diagonal blocks follow the off-diagonal entries only, so they stay; the storage is
+    /// then what [`Self::pair`] or [`Self::repair`] would build from `m` afresh.
+    pub fn set_diagonal(&mut self, m: &SymBanded, rows: &[usize]) {
+        assert_eq!((self.n, self.bw), (m.n, m.bw));
+        for &i in rows {
+            self.set_diagonal_entry(i, m.a[i * (m.bw + 1)]);
+        }
+    }
+
+    fn set_diagonal_entry(&mut self, i: usize, v: f64) {
+        let (b, w) = (self.bw, 2 * self.bw + 1);
+        self.rows[i * w + b] = v;
+        let nblk = self.blocked.len() / (w * BLOCK);
+        if i >= b && (i - b) / BLOCK < nblk {
+            let (j, r) = ((i - b) / BLOCK, (i - b) % BLOCK);
+            self.blocked[(j * w + b) * BLOCK + r] = v;
+        }
+        let p = self.parts.partition_point(|p| p.0.start <= i);
+        if p > 0 {
+            let (bl, part) = &mut self.parts[p - 1];
+            debug_assert!(i < bl.start + bl.n);
+            part.set_diagonal_entry(i - bl.start, v);
+        }
     }
 
     /// `blocks` must be diagonal blocks of `m` (from [`diagonal_blocks`]); one block, or
@@ -556,46 +638,141 @@ impl BandedCholesky {
         let (n, b) = (m.n, m.bw);
         let w = b + 1;
         let mut l = m.a.clone();
-        for i in 0..n {
-            let jmin = i.saturating_sub(b);
-            for j in jmin..=i {
-                // L[i][j] = (A[i][j] - sum_k L[i][k] L[j][k]) / L[j][j], k in [max(i,j)-b .. j)
-                let kmin = i.saturating_sub(b);
-                let mut s = l[i * w + (i - j)];
-                for k in kmin..j {
-                    s -= l[i * w + (i - k)] * l[j * w + (j - k)];
-                }
-                if i == j {
-                    if s.is_nan() || s <= 0.0 || !s.is_finite() {
-                        return Err(NotPositiveDefinite { row: i, pivot: s });
-                    }
-                    l[i * w] = s.sqrt();
-                } else {
-                    l[i * w + (i - j)] = s / l[j * w];
-                }
-            }
+        for (i, a) in m.a.chunks_exact(w).enumerate() {
+            factor_row(&mut l, a, i, b)?;
         }
-        let dinv: Vec<f64> = (0..n).map(|i| 1.0 / l[i * w]).collect();
-        let mut fwd = vec![0.0; n * w];
-        let mut bwd = vec![0.0; n * w];
-        for i in 0..n {
-            for k in 1..w {
-                if i + k < n {
-                    fwd[i * w + k] = l[(i + k) * w + k] * dinv[i];
-                }
-                bwd[i * w + k] = l[i * w + k] * dinv[i];
-            }
-        }
-        Ok(Self {
+        let mut f = Self {
             n,
             bw: b,
             l,
-            dinv,
-            fwd,
-            bwd,
+            dinv: vec![0.0; n],
+            fwd: vec![0.0; n * w],
+            bwd: vec![0.0; n * w],
             parts: Vec::new(),
-        })
+        };
+        f.fill_scaled(0, n);
+        Ok(f)
     }
+
+    /// `dinv`, and `fwd` and `bwd` from it and L, where L's rows `lo..hi` changed.
+    fn fill_scaled(&mut self, lo: usize, hi: usize) {
+        let (n, w) = (self.n, self.bw + 1);
+        for i in lo..hi {
+            self.dinv[i] = 1.0 / self.l[i * w];
+        }
+        // fwd's row i holds column i of L: rows i..=i+b of it.
+        for i in lo.saturating_sub(w - 1)..hi {
+            for k in 1..w {
+                if i + k < n {
+                    self.fwd[i * w + k] = self.l[(i + k) * w + k] * self.dinv[i];
+                }
+            }
+        }
+        for i in lo..hi {
+            for k in 1..w {
+                self.bwd[i * w + k] = self.l[i * w + k] * self.dinv[i];
+            }
+        }
+    }
+
+    /// Refactor after a change of A's diagonal entries at `rows` (ascending; `a` is the new
+    /// matrix, `self` the factor of one that differs from it only there), bitwise what
+    /// [`Self::factor`] of `a` gives, doing only the rows that can change. Row i of L depends
+    /// only on row i of A and on rows i−b..i of L, so in each diagonal block (which a change on
+    /// the diagonal leaves as it is) the rows before the block's first changed row stay; from
+    /// there the rows are computed again until b consecutive rows come out bitwise unchanged
+    /// with no changed row of A ahead, after which nothing can change any more (the
+    /// computation has the same inputs); a later changed row of A resumes it there.
+    ///
+    /// On an error (the same as [`Self::factor`] of `a` reports) the factor is left partly
+    /// updated: [`Self::revert_diagonal`] with the old matrix restores it.
+    pub fn update_diagonal(
+        &mut self,
+        a: &SymBanded,
+        rows: &[usize],
+    ) -> Result<(), NotPositiveDefinite> {
+        self.refactor(a, rows, true)
+    }
+
+    /// Undo a failed [`Self::update_diagonal`]: `a` is the matrix factored before it, `rows`
+    /// the same. Every row of each block from its first listed row on is computed again
+    /// (no early stop), which gives the old factor bitwise (that matrix factored before).
+    pub fn revert_diagonal(&mut self, a: &SymBanded, rows: &[usize]) {
+        self.refactor(a, rows, false)
+            .expect("the matrix factored before the failed update");
+    }
+
+    fn refactor(
+        &mut self,
+        a: &SymBanded,
+        rows: &[usize],
+        stop_early: bool,
+    ) -> Result<(), NotPositiveDefinite> {
+        assert_eq!((a.n, a.bw), (self.n, self.bw));
+        debug_assert!(rows.windows(2).all(|r| r[0] < r[1]) && rows.iter().all(|&r| r < a.n));
+        let stride = a.bw + 1;
+        if self.parts.is_empty() {
+            return self.refactor_rows(&a.a, stride, 0, rows, stop_early);
+        }
+        let mut rest = rows;
+        for (bl, f) in &mut self.parts {
+            let k = rest.partition_point(|&r| r < bl.start + bl.n);
+            let (mine, more) = rest.split_at(k);
+            rest = more;
+            if !mine.is_empty() {
+                f.refactor_rows(&a.a, stride, bl.start, mine, stop_early)
+                    .map_err(|e| NotPositiveDefinite {
+                        row: e.row + bl.start,
+                        pivot: e.pivot,
+                    })?;
+            }
+        }
+        Ok(())
+    }
+
+    /// [`Self::refactor`] of an unsplit factor: its row i is row `offset + i` of `a` (rows of
+    /// `stride` entries; a block's first entries, as [`SymBanded::sub`] takes them), `rows`
+    /// the changed rows of `a`, all in this block.
+    fn refactor_rows(
+        &mut self,
+        a: &[f64],
+        stride: usize,
+        offset: usize,
+        rows: &[usize],
+        stop_early: bool,
+    ) -> Result<(), NotPositiveDefinite> {
+        let (n, b) = (self.n, self.bw);
+        let Some(&first) = rows.first() else {
+            return Ok(());
+        };
+        let first = first - offset;
+        let (mut next, mut last) = (0, first);
+        // Rows just computed (or passed over) in a row whose L came out bitwise unchanged.
+        let mut same = 0;
+        let mut i = first;
+        while i < n {
+            while next < rows.len() && rows[next] - offset <= i {
+                next += 1;
+            }
+            let row = &a[(offset + i) * stride..(offset + i) * stride + b + 1];
+            if factor_row(&mut self.l, row, i, b)? {
+                (same, last) = (0, i);
+            } else {
+                same += 1;
+            }
+            i += 1;
+            if stop_early && same >= b {
+                // L's rows i−b..i are unchanged and so is A up to the next changed row.
+                match rows.get(next) {
+                    Some(&r) => i = r - offset,
+                    None => break,
+                }
+            }
+        }
+        self.fill_scaled(first, last + 1);
+        Ok(())
+    }
+
     pub fn n(&self) -> usize {
         self.n
     }
@@ -722,6 +899,35 @@ impl BandedCholesky {
             (x[i], cur) = bwd_row(row, self.dinv[i], cur, 0.0, &mut pend);
         }
     }
+}
+
+/// Row i of L (A = L Lᵀ at half-bandwidth b; `l` holds L's rows of b+1 entries, L[i][i−k] at
+/// `l[i*(b+1) + k]`) from row i of A (`a[k]` = A[i][i−k], k ≤ min(i, b) read) and L's rows
+/// before it, written into `l`. Returns whether any entry written changed, bitwise.
+#[inline(always)]
+fn factor_row(l: &mut [f64], a: &[f64], i: usize, b: usize) -> Result<bool, NotPositiveDefinite> {
+    let w = b + 1;
+    let kmin = i.saturating_sub(b);
+    let mut changed = false;
+    for j in kmin..=i {
+        // L[i][j] = (A[i][j] - sum_k L[i][k] L[j][k]) / L[j][j], k in [max(i,j)-b .. j)
+        let mut s = a[i - j];
+        for k in kmin..j {
+            s -= l[i * w + (i - k)] * l[j * w + (j - k)];
+        }
+        let v = if i == j {
+            if s.is_nan() || s <= 0.0 || !s.is_finite() {
+                return Err(NotPositiveDefinite { row: i, pivot: s });
+            }
+            s.sqrt()
+        } else {
+            s / l[j * w]
+        };
+        let slot = &mut l[i * w + (i - j)];
+        changed |= slot.to_bits() != v.to_bits();
+        *slot = v;
+    }
+    Ok(changed)
 }
 
 /// One row of the forward pass of `BandedCholesky::solve_w`: `col` is its pivot-scaled column,
@@ -859,8 +1065,37 @@ impl DenseInverse {
 }
 
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     use super::*;
+
+    /// Every number a factor stores, bitwise, with its shape and blocks (to compare two).
+    pub(in crate::fem) fn factor_bits(f: &BandedCholesky) -> Vec<u64> {
+        let mut v = vec![f.n as u64, f.bw as u64];
+        let all = f.l.iter().chain(&f.dinv).chain(&f.fwd).chain(&f.bwd);
+        v.extend(all.map(|x| x.to_bits()));
+        for (bl, p) in &f.parts {
+            v.extend([u64::MAX, bl.start as u64, bl.n as u64, bl.bw as u64]);
+            v.extend(factor_bits(p));
+        }
+        v
+    }
+
+    /// The same for a [`FullBand`].
+    pub(in crate::fem) fn band_bits(f: &FullBand) -> Vec<u64> {
+        let mut v = vec![f.n as u64, f.bw as u64];
+        v.extend(f.rows.iter().chain(&f.blocked).map(|x| x.to_bits()));
+        for (bl, p) in &f.parts {
+            v.extend([u64::MAX, bl.start as u64, bl.n as u64, bl.bw as u64]);
+            v.extend(band_bits(p));
+        }
+        v
+    }
+
+    pub(in crate::fem) fn sym_bits(m: &SymBanded) -> Vec<u64> {
+        let mut v = vec![m.n as u64, m.bw as u64];
+        v.extend(m.a.iter().map(|x| x.to_bits()));
+        v
+    }
 
     /// A tridiagonal SPD matrix (the 1-D Laplacian plus identity) against a dense solve.
     #[test]
@@ -1170,6 +1405,183 @@ mod tests {
             wi.apply_add(&row, -2.5, &mut y);
             assert_eq!(bits(&x), bits(&y), "{name}: split and whole-band inverse");
             assert_eq!(si.bilinear(&row, &row), wi.bilinear(&row, &row), "{name}");
+        }
+    }
+
+    /// Set A[i][i] for each (i, value).
+    fn set_diag(a: &mut SymBanded, changes: &[(usize, f64)]) {
+        for &(i, v) in changes {
+            let w = a.bw + 1;
+            a.a[i * w] = v;
+        }
+    }
+
+    /// A change of diagonal entries refactors only the rows it can change, and writes only the
+    /// changed entries into a product's bands: after each of a series of changes (one row; the
+    /// first and the last; rows in every block; a change by one ulp; many rows), the updated
+    /// factor and bands are bitwise what `factor` and `pair` build afresh, for a matrix that is
+    /// one block and for one of three blocks (bands 3, 0 and 1). A change that makes the matrix
+    /// indefinite reports what `factor` reports, and `revert_diagonal` restores the factor
+    /// bitwise, also when an earlier block was already updated.
+    #[test]
+    fn diagonal_update_equals_a_fresh_factor() {
+        let n = 60;
+        let mut one = SymBanded::zeros(n, 3);
+        let mut three = SymBanded::zeros(n, 3);
+        for i in 0..n {
+            one.add(i, i, 6.0 + (i % 5) as f64 * 0.3);
+            for k in 1..=3.min(i) {
+                one.add(i, i - k, 1.0 / (1.0 + k as f64 + (i % 3) as f64));
+            }
+            three.add(i, i, 4.0 + (i % 7) as f64 * 0.2);
+            if i < 30 {
+                for k in 1..=3.min(i) {
+                    three.add(i, i - k, -0.4 / (k as f64 + (i % 2) as f64));
+                }
+            } else if i > 40 {
+                three.add(i, i - 1, 0.7);
+            }
+        }
+        assert_eq!(diagonal_blocks(&[&one]).len(), 1);
+        assert_eq!(
+            diagonal_blocks(&[&three]),
+            [
+                Block {
+                    start: 0,
+                    n: 30,
+                    bw: 3
+                },
+                Block {
+                    start: 30,
+                    n: 10,
+                    bw: 0
+                },
+                Block {
+                    start: 40,
+                    n: 20,
+                    bw: 1
+                }
+            ]
+        );
+        let d = |a: &SymBanded, i: usize| a.get(i, i);
+        for m0 in [one, three] {
+            // The product's partner (as K is M's): the same pattern.
+            let k = m0.combine(0.5, &m0, 0.0);
+            let mut m = m0.clone();
+            let mut f = BandedCholesky::factor(&m).unwrap();
+            let (mut fm, _) = FullBand::pair(&m, &k);
+            let ulp = f64::from_bits(d(&m, 12).to_bits() + 1);
+            let series: Vec<Vec<(usize, f64)>> = vec![
+                vec![(10, d(&m, 10) + 0.5)],
+                vec![(0, 2.0 * d(&m, 0)), (n - 1, d(&m, n - 1) + 1.0)],
+                vec![(5, 3.0), (33, 7.5), (50, 2.5)],
+                vec![(20, 4.1), (21, 4.2), (22, 4.3), (45, 9.0)],
+                vec![(12, ulp)],
+                (0..n).step_by(7).map(|i| (i, d(&m, i) * 1.5)).collect(),
+            ];
+            let mut rows = Vec::new();
+            for changes in &series {
+                let old = m.clone();
+                set_diag(&mut m, changes);
+                assert!(old.diagonal_changes(&m, &mut rows));
+                assert_eq!(rows, changes.iter().map(|c| c.0).collect::<Vec<_>>());
+                let before = factor_bits(&f);
+                f.update_diagonal(&m, &rows).unwrap();
+                let fresh = BandedCholesky::factor(&m).unwrap();
+                assert_eq!(factor_bits(&f), factor_bits(&fresh), "{changes:?}");
+                if changes.len() > 1 {
+                    assert_ne!(factor_bits(&f), before, "the factor changed");
+                }
+                fm.set_diagonal(&m, &rows);
+                assert_eq!(band_bits(&fm), band_bits(&FullBand::pair(&m, &k).0));
+            }
+            // Indefinite in the last block, with a valid change in the first: the same error.
+            let good = m.clone();
+            let before = factor_bits(&f);
+            let mut bad = m.clone();
+            set_diag(&mut bad, &[(5, 5.0), (45, -1.0)]);
+            assert!(good.diagonal_changes(&bad, &mut rows));
+            let err = f.update_diagonal(&bad, &rows).unwrap_err();
+            let expect = BandedCholesky::factor(&bad).unwrap_err();
+            assert_eq!(
+                (err.row, err.pivot.to_bits()),
+                (expect.row, expect.pivot.to_bits())
+            );
+            assert_eq!(err.row, 45);
+            f.revert_diagonal(&good, &rows);
+            assert_eq!(factor_bits(&f), before);
+            // A change off the diagonal is no diagonal change.
+            let mut off = m.clone();
+            off.add(40, 38, 1e-3);
+            assert!(!m.diagonal_changes(&off, &mut rows));
+        }
+    }
+
+    /// The preset bridges' real matrices through a series of changes of the dry hull's added
+    /// mass (fem/wetted.rs: stretches of hull going dry, more of it, another stretch, all of
+    /// it, none): A0 = K + a0 M + a1 (α M + β K) updated on its diagonal, its factor updated by
+    /// [`BandedCholesky::update_diagonal`] and M's product bands by [`FullBand::set_diagonal`]
+    /// are bitwise what combining, factoring and pairing afresh give after every change; K's
+    /// bands stay what pairing with the new M gives.
+    #[test]
+    fn mass_changes_on_every_preset_equal_fresh_factors() {
+        for name in crate::presets::names() {
+            let req = format!(
+                r#"{{"bridge": "{name}", "vehicles": [{{"mass_t": 50, "axle_count": 2,
+                "axle_spacing_m": 6}}], "speed_kmh": 15}}"#
+            );
+            let s = crate::scenario::parse_request(&req)
+                .unwrap()
+                .validate()
+                .unwrap();
+            let p = crate::fem::prepare(&s.bridge, &s.analysis).unwrap();
+            let vt = &p.model.vt;
+            let c = crate::fem::newmark::Constants::average_acceleration(0.01);
+            let (alpha, beta) = (p.damping.alpha_m, p.damping.beta_k);
+            let (ck, cm) = (1.0 + c.a1 * beta, c.a0 + c.a1 * alpha);
+            let mut wm = crate::fem::wetted::WettedMass::new(&p.model);
+            let mut m = vt.m.clone();
+            let mut a0 = vt.k.combine(ck, &m, cm);
+            let mut f = BandedCholesky::factor(&a0).unwrap();
+            assert_eq!(f.blocks().len(), 2, "{name}");
+            let (mut fm, fk) = FullBand::pair(&m, &vt.k);
+            let ne = p.model.elements.len();
+            // Elements from..to of each pair dry.
+            let dry = |r: &[(usize, usize)]| -> Vec<bool> {
+                (0..ne)
+                    .map(|e| r.iter().any(|&(from, to)| (from..to).contains(&e)))
+                    .collect()
+            };
+            let (q, h) = (ne / 3, ne / 2);
+            let series = [
+                dry(&[(q, q + 4)]),
+                dry(&[(q + 2, q + 8)]),
+                dry(&[(0, 2), (h, h + 3)]),
+                dry(&[(0, ne)]),
+                dry(&[]),
+                dry(&[(ne - 3, ne)]),
+            ];
+            let mut rows = Vec::new();
+            for lifted in &series {
+                assert!(wm.follow(lifted));
+                assert!(m.diagonal_changes(&wm.m, &mut rows), "{name}");
+                assert!(!rows.is_empty());
+                a0.recombine_diagonal(&vt.k, ck, &wm.m, cm, &rows);
+                assert_eq!(
+                    sym_bits(&a0),
+                    sym_bits(&vt.k.combine(ck, &wm.m, cm)),
+                    "{name}"
+                );
+                f.update_diagonal(&a0, &rows).unwrap();
+                let fresh = BandedCholesky::factor(&a0).unwrap();
+                assert_eq!(factor_bits(&f), factor_bits(&fresh), "{name}: factor");
+                fm.set_diagonal(&wm.m, &rows);
+                let (pm, pk) = FullBand::pair(&wm.m, &vt.k);
+                assert_eq!(band_bits(&fm), band_bits(&pm), "{name}: M's bands");
+                assert_eq!(band_bits(&fk), band_bits(&pk), "{name}: K's bands");
+                m.copy_diagonal(&wm.m, &rows);
+                assert_eq!(sym_bits(&m), sym_bits(&wm.m));
+            }
         }
     }
 

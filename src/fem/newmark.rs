@@ -102,6 +102,9 @@ pub struct CoupledStepper {
     alpha: f64,
     beta: f64,
     eff: BandedCholesky,
+    /// A0 in symmetric storage (what `eff` factors), and the rows a change of mass changed.
+    eff_sym: SymBanded,
+    changed_rows: Vec<usize>,
     /// A0⁻¹ when the block is small enough (contact solves become axpys).
     eff_inv: Option<DenseInverse>,
     column: Column,
@@ -214,6 +217,8 @@ impl CoupledStepper {
             alpha,
             beta,
             eff,
+            eff_sym: eff_m,
+            changed_rows: Vec::new(),
             eff_inv,
             avv,
             avv_inv,
@@ -260,22 +265,41 @@ impl CoupledStepper {
     /// −arrived·v / h over the next step (which the average-acceleration rule integrates to
     /// exactly the impulse) rather than as a velocity jump, which would leave v and a
     /// inconsistent and, through the stiffness-proportional damping, excite the element's
-    /// highest modes. Refactors A0 (banded; cheap).
+    /// highest modes. Refactors A0 (banded; cheap): when only diagonal entries of M change
+    /// (the added mass of hull going dry or wet), only the rows of A0's factor and the entries
+    /// of M's bands that this can change, bitwise what factoring and storing afresh give
+    /// (`tests::change_of_mass_equals_a_fresh_stepper_on_every_preset`). On an error the
+    /// stepper is as it was.
     pub fn change_mass(
         &mut self,
         m_new: &SymBanded,
         arrived: &[f64],
     ) -> Result<(), NotPositiveDefinite> {
         let c = self.c;
-        let eff_m = self
-            .k_sym
-            .combine(1.0 + c.a1 * self.beta, m_new, c.a0 + c.a1 * self.alpha);
-        self.eff = BandedCholesky::factor(&eff_m)?;
+        // A0 = (1 + a1 β) K + (a0 + a1 α) M, as in `new`.
+        let (ck, cm) = (1.0 + c.a1 * self.beta, c.a0 + c.a1 * self.alpha);
+        if self.m_sym.diagonal_changes(m_new, &mut self.changed_rows) {
+            let rows = &self.changed_rows;
+            self.eff_sym
+                .recombine_diagonal(&self.k_sym, ck, m_new, cm, rows);
+            if let Err(e) = self.eff.update_diagonal(&self.eff_sym, rows) {
+                self.eff_sym
+                    .recombine_diagonal(&self.k_sym, ck, &self.m_sym, cm, rows);
+                self.eff.revert_diagonal(&self.eff_sym, rows);
+                return Err(e);
+            }
+            self.m.set_diagonal(m_new, rows);
+            self.m_sym.copy_diagonal(m_new, rows);
+        } else {
+            let eff_m = self.k_sym.combine(ck, m_new, cm);
+            self.eff = BandedCholesky::factor(&eff_m)?;
+            self.eff_sym = eff_m;
+            self.m = FullBand::repair(m_new, &self.k_sym, &mut self.k);
+            self.m_sym.clone_from(m_new);
+        }
         // The explicit inverse costs n banded solves: after a change the contacts are solved
         // with the banded factor instead (a few per step, far cheaper than re-inverting).
         self.eff_inv = None;
-        self.m = FullBand::repair(m_new, &self.k_sym, &mut self.k);
-        self.m_sym = m_new.clone();
         self.impulse_pending = false;
         for (i, (&m, &v)) in arrived.iter().zip(&self.v).enumerate() {
             self.impulse[i] = -m * v / c.h;
@@ -931,6 +955,81 @@ mod tests {
         // Over two steps the spring changes the velocity by at most k·|u|·2h/(M_s+m_a).
         let tol = ks * (2.0 * amp * w_dry * h) * 2.0 * h / (ms + ma) + 1e-3 * v_after.abs();
         assert!((s.v[0] - v_after).abs() < tol, "{} vs {v_after}", s.v[0]);
+    }
+
+    /// What a change of mass leaves in the stepper is what a stepper built afresh on the new
+    /// M holds, bitwise: A0 and its factor, M's and K's product bands, M itself. On a preset
+    /// hinged bridge with its real matrices, over a series of changes of the dry hull's added
+    /// mass (fem/wetted.rs) on the diagonal path, one that also changes an off-diagonal entry
+    /// (the general path: everything built again) and back. A matrix that is not positive
+    /// definite is refused with the error a fresh factorisation gives, on either path, and
+    /// leaves the stepper as it was.
+    #[test]
+    fn change_of_mass_equals_a_fresh_stepper_on_every_preset() {
+        use crate::fem::banded::tests::{band_bits, factor_bits, sym_bits};
+        let state = |s: &CoupledStepper| {
+            [
+                factor_bits(&s.eff),
+                sym_bits(&s.eff_sym),
+                band_bits(&s.m),
+                band_bits(&s.k),
+                sym_bits(&s.m_sym),
+                sym_bits(&s.k_sym),
+            ]
+        };
+        for name in crate::presets::names() {
+            let req = format!(
+                r#"{{"bridge": "{name}", "vehicles": [{{"vehicle_class": "MLC70T"}}],
+                "speed_kmh": 10}}"#
+            );
+            let sc = crate::scenario::parse_request(&req)
+                .unwrap()
+                .validate()
+                .unwrap();
+            let p = crate::fem::prepare(&sc.bridge, &sc.analysis).unwrap();
+            let (vt, h) = (&p.model.vt, 0.01);
+            let (alpha, beta) = (p.damping.alpha_m, p.damping.beta_k);
+            let fresh = |m: &SymBanded| {
+                CoupledStepper::new(m, &vt.k, alpha, beta, h, Column::new(&[], 0.0)).unwrap()
+            };
+            let mut s = fresh(&vt.m);
+            let mut wm = crate::fem::wetted::WettedMass::new(&p.model);
+            let ne = p.model.elements.len();
+            let dry = |r: std::ops::Range<usize>| -> Vec<bool> {
+                (0..ne).map(|e| r.contains(&e)).collect()
+            };
+            let zero = vec![0.0; vt.n()];
+            for lifted in [dry(ne / 4..ne / 4 + 5), dry(ne / 4 + 3..ne / 2), dry(0..0)] {
+                assert!(wm.follow(&lifted));
+                s.change_mass(&wm.m, &wm.arrived).unwrap();
+                assert_eq!(state(&s), state(&fresh(&wm.m)), "{name}");
+            }
+            // An off-diagonal change (heave–pitch coupling of the first node), then back on the
+            // diagonal path.
+            let mut coupled = wm.m.clone();
+            coupled.add(1, 0, 1.0);
+            s.change_mass(&coupled, &zero).unwrap();
+            assert_eq!(state(&s), state(&fresh(&coupled)), "{name}");
+            s.change_mass(&wm.m, &zero).unwrap();
+            assert_eq!(state(&s), state(&fresh(&wm.m)), "{name}");
+            // Refused, on both paths, with the fresh factorisation's error; nothing changed.
+            let before = state(&s);
+            let j = vt.n() / 2;
+            for off in [0.0, 1.0] {
+                let mut bad = wm.m.clone();
+                bad.add(j, j, -1e12);
+                bad.add(j + 1, j, off);
+                let err = s.change_mass(&bad, &zero).unwrap_err();
+                let a0 =
+                    vt.k.combine(1.0 + s.c.a1 * beta, &bad, s.c.a0 + s.c.a1 * alpha);
+                let expect = BandedCholesky::factor(&a0).unwrap_err();
+                assert_eq!(
+                    (err.row, err.pivot.to_bits()),
+                    (expect.row, expect.pivot.to_bits())
+                );
+                assert_eq!(state(&s), before, "{name}");
+            }
+        }
     }
 
     #[test]
