@@ -146,21 +146,28 @@ impl SymBanded {
             return false;
         }
         let w = self.bw + 1;
-        for (i, (a, b)) in self
-            .a
-            .chunks_exact(w)
-            .zip(new.a.chunks_exact(w))
-            .enumerate()
-        {
-            if a[1..]
+        // Sixteen rows at a time: most are bitwise the same (an OR of XORs, vectorised).
+        const ROWS: usize = 16;
+        let chunks = self.a.chunks(ROWS * w).zip(new.a.chunks(ROWS * w));
+        for (c, (ca, cb)) in chunks.enumerate() {
+            let diff = ca
                 .iter()
-                .zip(&b[1..])
-                .any(|(x, y)| x.to_bits() != y.to_bits())
-            {
-                return false;
+                .zip(cb)
+                .fold(0, |acc, (x, y)| acc | (x.to_bits() ^ y.to_bits()));
+            if diff == 0 {
+                continue;
             }
-            if a[0].to_bits() != b[0].to_bits() {
-                rows.push(i);
+            for (r, (a, b)) in ca.chunks_exact(w).zip(cb.chunks_exact(w)).enumerate() {
+                if a[1..]
+                    .iter()
+                    .zip(&b[1..])
+                    .any(|(x, y)| x.to_bits() != y.to_bits())
+                {
+                    return false;
+                }
+                if a[0].to_bits() != b[0].to_bits() {
+                    rows.push(c * ROWS + r);
+                }
             }
         }
         true
@@ -656,11 +663,55 @@ impl BandedCholesky {
 
     /// `dinv`, and `fwd` and `bwd` from it and L, where L's rows `lo..hi` changed.
     fn fill_scaled(&mut self, lo: usize, hi: usize) {
+        match self.bw {
+            1 => self.fill_scaled_w::<2>(lo, hi),
+            2 => self.fill_scaled_w::<3>(lo, hi),
+            3 => self.fill_scaled_w::<4>(lo, hi),
+            4 => self.fill_scaled_w::<5>(lo, hi),
+            5 => self.fill_scaled_w::<6>(lo, hi),
+            _ => self.fill_scaled_generic(lo, hi),
+        }
+    }
+
+    /// [`Self::fill_scaled`] with rows of W = b + 1 entries (the same products).
+    fn fill_scaled_w<const W: usize>(&mut self, lo: usize, hi: usize) {
+        let n = self.n;
+        let l = self.l.as_chunks::<W>().0;
+        let (fwd, bwd) = (
+            self.fwd.as_chunks_mut::<W>().0,
+            self.bwd.as_chunks_mut::<W>().0,
+        );
+        for ((li, bi), d) in l[lo..hi]
+            .iter()
+            .zip(&mut bwd[lo..hi])
+            .zip(&mut self.dinv[lo..hi])
+        {
+            *d = 1.0 / li[0];
+            for k in 1..W {
+                bi[k] = li[k] * *d;
+            }
+        }
+        // fwd's row j holds column j of L, from rows j..=j+b; the last b rows' run off the end.
+        let from = lo.saturating_sub(W - 1);
+        let full = hi.min(n.saturating_sub(W - 1)).max(from);
+        for j in from..full {
+            let (d, rows) = (self.dinv[j], &l[j..j + W]);
+            for k in 1..W {
+                fwd[j][k] = rows[k][k] * d;
+            }
+        }
+        for j in full..hi {
+            for k in 1..W.min(n - j) {
+                fwd[j][k] = l[j + k][k] * self.dinv[j];
+            }
+        }
+    }
+
+    fn fill_scaled_generic(&mut self, lo: usize, hi: usize) {
         let (n, w) = (self.n, self.bw + 1);
         for i in lo..hi {
             self.dinv[i] = 1.0 / self.l[i * w];
         }
-        // fwd's row i holds column i of L: rows i..=i+b of it.
         for i in lo.saturating_sub(w - 1)..hi {
             for k in 1..w {
                 if i + k < n {
@@ -903,9 +954,66 @@ impl BandedCholesky {
 
 /// Row i of L (A = L Lᵀ at half-bandwidth b; `l` holds L's rows of b+1 entries, L[i][i−k] at
 /// `l[i*(b+1) + k]`) from row i of A (`a[k]` = A[i][i−k], k ≤ min(i, b) read) and L's rows
-/// before it, written into `l`. Returns whether any entry written changed, bitwise.
+/// before it, written into `l`. Returns whether any entry written changed, bitwise. Rows with
+/// a full band at the bands the bridge produces take fixed-size windows (unrolled, no bounds
+/// checks): the same operations in the same order, so the same bits.
 #[inline(always)]
 fn factor_row(l: &mut [f64], a: &[f64], i: usize, b: usize) -> Result<bool, NotPositiveDefinite> {
+    match b {
+        1 if i >= 1 => factor_row_w::<2>(l, a, i),
+        2 if i >= 2 => factor_row_w::<3>(l, a, i),
+        3 if i >= 3 => factor_row_w::<4>(l, a, i),
+        4 if i >= 4 => factor_row_w::<5>(l, a, i),
+        5 if i >= 5 => factor_row_w::<6>(l, a, i),
+        _ => factor_row_generic(l, a, i, b),
+    }
+}
+
+/// [`factor_row`] for half-bandwidth W − 1 and i ≥ W − 1: the window holds L's rows
+/// i−b..=i, row r of it being matrix row i − b + r.
+#[inline(always)]
+fn factor_row_w<const W: usize>(
+    l: &mut [f64],
+    a: &[f64],
+    i: usize,
+) -> Result<bool, NotPositiveDefinite> {
+    let b = W - 1;
+    let win: &mut [[f64; W]; W] = l[(i - b) * W..(i + 1) * W]
+        .as_chunks_mut::<W>()
+        .0
+        .try_into()
+        .expect("window");
+    let a: &[f64; W] = a[..W].try_into().expect("band row");
+    let mut changed = false;
+    // j = i − b + jj, k = i − b + kk: L[i][k] = win[b][b − kk], L[j][k] = win[jj][jj − kk].
+    for jj in 0..W {
+        let mut s = a[b - jj];
+        for kk in 0..jj {
+            s -= win[b][b - kk] * win[jj][jj - kk];
+        }
+        let v = if jj == b {
+            if s.is_nan() || s <= 0.0 || !s.is_finite() {
+                return Err(NotPositiveDefinite { row: i, pivot: s });
+            }
+            s.sqrt()
+        } else {
+            s / win[jj][0]
+        };
+        let slot = &mut win[b][b - jj];
+        changed |= slot.to_bits() != v.to_bits();
+        *slot = v;
+    }
+    Ok(changed)
+}
+
+/// [`factor_row`] for any band and row.
+#[inline(always)]
+fn factor_row_generic(
+    l: &mut [f64],
+    a: &[f64],
+    i: usize,
+    b: usize,
+) -> Result<bool, NotPositiveDefinite> {
     let w = b + 1;
     let kmin = i.saturating_sub(b);
     let mut changed = false;
