@@ -1516,6 +1516,55 @@ pub(super) mod tests {
         }
     }
 
+    /// The fixed-window Cholesky rows and pivot-scaled copies (bands 1–5) against the plain
+    /// loops, bitwise, also for matrices shorter than their band and for partial row ranges.
+    #[test]
+    fn windowed_factor_rows_equal_the_generic_loops() {
+        for (n, b) in [
+            (30, 1),
+            (30, 2),
+            (31, 3),
+            (29, 4),
+            (33, 5),
+            (4, 5),
+            (2, 3),
+            (1, 1),
+        ] {
+            let mut a = SymBanded::zeros(n, b);
+            for i in 0..n {
+                a.add(i, i, 7.0 + (i % 4) as f64 * 0.37);
+                for k in 1..=b.min(i) {
+                    a.add(i, i - k, (0.3 + (i * k % 5) as f64 * 0.11) / k as f64);
+                }
+            }
+            let f = BandedCholesky::factor_whole(&a).unwrap();
+            let mut l = a.a.clone();
+            for (i, row) in a.a.chunks_exact(b + 1).enumerate() {
+                factor_row_generic(&mut l, row, i, b).unwrap();
+            }
+            assert_eq!(bits(&f.l), bits(&l), "n {n} b {b}: L");
+            for (lo, hi) in [(0, n), (n / 2, n), (n / 3, n / 2 + 1), (0, 1)] {
+                let mut g = f.clone();
+                g.dinv.fill(0.0);
+                g.fwd.fill(0.0);
+                g.bwd.fill(0.0);
+                let mut h = g.clone();
+                g.fill_scaled(lo, hi);
+                h.fill_scaled_generic(lo, hi);
+                assert_eq!(
+                    factor_bits(&g),
+                    factor_bits(&h),
+                    "n {n} b {b} rows {lo}..{hi}"
+                );
+            }
+            assert_eq!(factor_bits(&f), {
+                let mut g = f.clone();
+                g.fill_scaled_generic(0, n);
+                factor_bits(&g)
+            });
+        }
+    }
+
     /// Set A[i][i] for each (i, value).
     fn set_diag(a: &mut SymBanded, changes: &[(usize, f64)]) {
         for &(i, v) in changes {
