@@ -691,7 +691,7 @@ impl BandedCholesky {
                 bi[k] = li[k] * *d;
             }
         }
-        // fwd's row j holds column j of L, from rows j..=j+b; the last b rows' run off the end.
+        // fwd's row j holds column j of L, from rows j..=j+b (cut short in the last b rows).
         let from = lo.saturating_sub(W - 1);
         let full = hi.min(n.saturating_sub(W - 1)).max(from);
         for j in from..full {

@@ -958,8 +958,8 @@ mod tests {
     }
 
     /// What a change of mass leaves in the stepper is what a stepper built afresh on the new
-    /// M holds, bitwise: A0 and its factor, M's and K's product bands, M itself. On a preset
-    /// hinged bridge with its real matrices, over a series of changes of the dry hull's added
+    /// M holds, bitwise: A0 and its factor, M's and K's product bands, M itself. On every
+    /// preset bridge with its real matrices, over a series of changes of the dry hull's added
     /// mass (fem/wetted.rs) on the diagonal path, one that also changes an off-diagonal entry
     /// (the general path: everything built again) and back. A matrix that is not positive
     /// definite is refused with the error a fresh factorisation gives, on either path, and
