@@ -5,6 +5,12 @@
 //! factorisation costs O(n·b²) and a solve O(n·b), so a crossing of thousands of steps is
 //! cheap. Storage is row-major lower band: `a[i*(b+1) + k]` holds A[i][i-k].
 
+/// One entry of α X + β Y ([`SymBanded::combine`], [`SymBanded::recombine_diagonal`]).
+#[inline(always)]
+fn combined(alpha: f64, x: f64, beta: f64, y: f64) -> f64 {
+    alpha * x + beta * y
+}
+
 /// A symmetric matrix stored by its lower band.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SymBanded {
@@ -56,7 +62,7 @@ impl SymBanded {
                 .a
                 .iter()
                 .zip(&other.a)
-                .map(|(x, y)| alpha * x + beta * y)
+                .map(|(&x, &y)| combined(alpha, x, beta, y))
                 .collect(),
         }
     }
@@ -183,7 +189,7 @@ impl SymBanded {
     }
 
     /// The diagonal entries at `rows` of `x.combine(alpha, y, beta)` (all three the same
-    /// shape), written into `self`: the same expression, so the same bits.
+    /// shape), written into `self`: the same function of the same entries, so the same bits.
     pub fn recombine_diagonal(
         &mut self,
         x: &SymBanded,
@@ -195,7 +201,7 @@ impl SymBanded {
         assert!((self.n, self.bw) == (x.n, x.bw) && (x.n, x.bw) == (y.n, y.bw));
         let w = self.bw + 1;
         for &i in rows {
-            self.a[i * w] = alpha * x.a[i * w] + beta * y.a[i * w];
+            self.a[i * w] = combined(alpha, x.a[i * w], beta, y.a[i * w]);
         }
     }
 

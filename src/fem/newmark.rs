@@ -50,6 +50,11 @@ pub struct Constants {
 }
 
 impl Constants {
+    /// The effective matrix of a step with Rayleigh damping C = α M + β K:
+    /// A0 = K + a0 M + a1 C = (1 + a1 β) K + (a0 + a1 α) M, as the factors of K and M.
+    pub fn effective_coefficients(&self, alpha: f64, beta: f64) -> (f64, f64) {
+        (1.0 + self.a1 * beta, self.a0 + self.a1 * alpha)
+    }
     pub fn average_acceleration(h: f64) -> Self {
         let (gamma, beta) = (0.5, 0.25);
         Self {
@@ -169,8 +174,8 @@ impl CoupledStepper {
             )));
         }
         let c = Constants::average_acceleration(h);
-        // A0 = K + a0 M + a1 (α M + β K)
-        let eff_m = k.combine(1.0 + c.a1 * beta, m, c.a0 + c.a1 * alpha);
+        let (ck, cm) = c.effective_coefficients(alpha, beta);
+        let eff_m = k.combine(ck, m, cm);
         let eff = BandedCholesky::factor(&eff_m)?;
         // Rows of A0⁻¹ are filled as contacts first read them (`solve_pass`).
         let eff_inv = if column.axles.is_empty() {
@@ -278,8 +283,7 @@ impl CoupledStepper {
         arrived: &[f64],
     ) -> Result<(), NotPositiveDefinite> {
         let c = self.c;
-        // A0 = (1 + a1 β) K + (a0 + a1 α) M, as in `new`.
-        let (ck, cm) = (1.0 + c.a1 * self.beta, c.a0 + c.a1 * self.alpha);
+        let (ck, cm) = c.effective_coefficients(self.alpha, self.beta);
         if self.m_sym.diagonal_changes(m_new, &mut self.changed_rows) {
             let rows = &self.changed_rows;
             self.eff_sym
