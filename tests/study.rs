@@ -31,6 +31,11 @@ fn study_of(body: &str) -> (Study, Vec<u64>) {
     pontoon::jobs::study::admit(&req, &lookup).unwrap()
 }
 
+/// `pontoon card`'s run of a study on 2 workers through `cache`.
+fn run(study: &Study, expected: &[u64], cache: &Cache) -> StudyResult {
+    pontoon::jobs::study::run_local(study, expected, &lookup, 2, cache, &|_, _| {}).unwrap()
+}
+
 fn speed(r: &StudyResult, class: &str, c: Condition, current: f64) -> Option<f64> {
     r.classes
         .iter()
@@ -48,25 +53,9 @@ fn hinged_card_properties_and_agreement_with_one_assessment() {
         study_of(r#""conditions": ["risk"], "currents_ms": [0, 1.5]"#);
     assert_eq!((conditions.lines.len(), currents.lines.len()), (4, 4));
     let cache = Cache::memory();
-    let r = pontoon::jobs::study::run_local(
-        &conditions,
-        &conditions_expected,
-        &lookup,
-        2,
-        &cache,
-        &|_, _| {},
-    )
-    .unwrap();
+    let r = run(&conditions, &conditions_expected, &cache);
     print!("{}", study::table(&r));
-    let rc = pontoon::jobs::study::run_local(
-        &currents,
-        &currents_expected,
-        &lookup,
-        2,
-        &cache,
-        &|_, _| {},
-    )
-    .unwrap();
+    let rc = run(&currents, &currents_expected, &cache);
     print!("{}", study::table(&rc));
 
     for c in [Condition::Normal, Condition::Risk] {
@@ -130,15 +119,7 @@ fn hinged_card_properties_and_agreement_with_one_assessment() {
     // crossings count as reused: as many as the first run solved and reused together.
     let (solved_once, reused_before) = cache.counts();
     let memo_before = cache.memo_hits.load(std::sync::atomic::Ordering::Relaxed);
-    let again = pontoon::jobs::study::run_local(
-        &conditions,
-        &conditions_expected,
-        &lookup,
-        2,
-        &cache,
-        &|_, _| {},
-    )
-    .unwrap();
+    let again = run(&conditions, &conditions_expected, &cache);
     assert_eq!(cache.counts().0, solved_once, "a repeat solves nothing");
     assert_eq!(again.classes, r.classes);
     let assessments: usize = r.classes.iter().map(|c| c.assessments).sum();
