@@ -1068,12 +1068,13 @@ fn bwd_row<const W: usize>(
     pend: &mut [f64; W],
 ) -> (f64, f64) {
     let b = W - 1;
-    for k in 1..W {
-        pend[k - 1] -= row[k] * cur;
-    }
-    let up = pend[0];
+    // pend[k − 1] −= row[k]·cur for every k, then a shift down by one, formed directly in the
+    // shifted places (as `fwd_row` does): the same operations, and `pend` stays in registers
+    // (shifting it in place after the update made the compiler keep it on the stack, where a
+    // wide load of two narrow stores stalls every row).
+    let up = pend[0] - row[1] * cur;
     for k in 0..b - 1 {
-        pend[k] = pend[k + 1];
+        pend[k] = pend[k + 1] - row[k + 2] * cur;
     }
     pend[b - 1] = next;
     (cur * d, up)
