@@ -1201,14 +1201,56 @@ impl DenseInverse {
         simd::dispatch(
             #[inline(always)]
             || {
-                for k in 0..v.len {
-                    debug_assert!(self.ready[v.idx[k]], "row {} not filled", v.idx[k]);
-                    let a = scale * v.val[k];
-                    let (lo, hi) = self.span[v.idx[k]];
-                    let row = &self.rows[v.idx[k] * self.n + lo..v.idx[k] * self.n + hi];
-                    for (o, r) in out[lo..hi].iter_mut().zip(row) {
-                        *o += a * r;
+                // Consecutive entries whose rows share a span (the DOFs of one block), up to
+                // four, in one pass over `out`: every entry of `out` gets the same additions
+                // in the same order (entry k before k + 1) as one pass per entry gives, so the
+                // result is bitwise the same, with a quarter of the loads and stores of `out`.
+                let mut k = 0;
+                while k < v.len {
+                    let span = self.span[v.idx[k]];
+                    let mut m = 1;
+                    while m < 4 && k + m < v.len && self.span[v.idx[k + m]] == span {
+                        m += 1;
                     }
+                    let (lo, hi) = span;
+                    let o = &mut out[lo..hi];
+                    let len = o.len();
+                    let row = |j: usize| {
+                        debug_assert!(self.ready[v.idx[j]], "row {} not filled", v.idx[j]);
+                        &self.rows[v.idx[j] * self.n + lo..][..len]
+                    };
+                    let a = |j: usize| scale * v.val[j];
+                    match m {
+                        1 => {
+                            let (a0, r0) = (a(k), row(k));
+                            for (o, r) in o.iter_mut().zip(r0) {
+                                *o += a0 * r;
+                            }
+                        }
+                        2 => {
+                            let (a0, r0, a1, r1) = (a(k), row(k), a(k + 1), row(k + 1));
+                            for (o, (r0, r1)) in o.iter_mut().zip(r0.iter().zip(r1)) {
+                                *o = *o + a0 * r0 + a1 * r1;
+                            }
+                        }
+                        3 => {
+                            let (a0, r0, a1, r1) = (a(k), row(k), a(k + 1), row(k + 1));
+                            let (a2, r2) = (a(k + 2), row(k + 2));
+                            for (o, ((r0, r1), r2)) in o.iter_mut().zip(r0.iter().zip(r1).zip(r2)) {
+                                *o = *o + a0 * r0 + a1 * r1 + a2 * r2;
+                            }
+                        }
+                        _ => {
+                            let (a0, r0, a1, r1) = (a(k), row(k), a(k + 1), row(k + 1));
+                            let (a2, r2, a3, r3) = (a(k + 2), row(k + 2), a(k + 3), row(k + 3));
+                            for (o, (((r0, r1), r2), r3)) in
+                                o.iter_mut().zip(r0.iter().zip(r1).zip(r2).zip(r3))
+                            {
+                                *o = *o + a0 * r0 + a1 * r1 + a2 * r2 + a3 * r3;
+                            }
+                        }
+                    }
+                    k += m;
                 }
             },
         )
