@@ -1221,34 +1221,18 @@ impl DenseInverse {
                     };
                     let a = |j: usize| scale * v.val[j];
                     match m {
-                        1 => {
-                            let (a0, r0) = (a(k), row(k));
-                            for (o, r) in o.iter_mut().zip(r0) {
-                                *o += a0 * r;
-                            }
-                        }
-                        2 => {
-                            let (a0, r0, a1, r1) = (a(k), row(k), a(k + 1), row(k + 1));
-                            for (o, (r0, r1)) in o.iter_mut().zip(r0.iter().zip(r1)) {
-                                *o = *o + a0 * r0 + a1 * r1;
-                            }
-                        }
-                        3 => {
-                            let (a0, r0, a1, r1) = (a(k), row(k), a(k + 1), row(k + 1));
-                            let (a2, r2) = (a(k + 2), row(k + 2));
-                            for (o, ((r0, r1), r2)) in o.iter_mut().zip(r0.iter().zip(r1).zip(r2)) {
-                                *o = *o + a0 * r0 + a1 * r1 + a2 * r2;
-                            }
-                        }
-                        _ => {
-                            let (a0, r0, a1, r1) = (a(k), row(k), a(k + 1), row(k + 1));
-                            let (a2, r2, a3, r3) = (a(k + 2), row(k + 2), a(k + 3), row(k + 3));
-                            for (o, (((r0, r1), r2), r3)) in
-                                o.iter_mut().zip(r0.iter().zip(r1).zip(r2).zip(r3))
-                            {
-                                *o = *o + a0 * r0 + a1 * r1 + a2 * r2 + a3 * r3;
-                            }
-                        }
+                        1 => add_rows(o, [a(k)], [row(k)]),
+                        2 => add_rows(o, [a(k), a(k + 1)], [row(k), row(k + 1)]),
+                        3 => add_rows(
+                            o,
+                            [a(k), a(k + 1), a(k + 2)],
+                            [row(k), row(k + 1), row(k + 2)],
+                        ),
+                        _ => add_rows(
+                            o,
+                            [a(k), a(k + 1), a(k + 2), a(k + 3)],
+                            [row(k), row(k + 1), row(k + 2), row(k + 3)],
+                        ),
                     }
                     k += m;
                 }
@@ -1264,6 +1248,21 @@ impl DenseInverse {
             s += u.val[a] * v.dot(row);
         }
         s
+    }
+}
+
+/// `out[i] += a[0]·rows[0][i]`, then `+= a[1]·rows[1][i]`, … for every i, in one pass: each
+/// entry gets the same additions in the same order as one pass per row.
+#[inline(always)]
+fn add_rows<const M: usize>(out: &mut [f64], a: [f64; M], rows: [&[f64]; M]) {
+    let n = out.len();
+    let rows = rows.map(|r| &r[..n]);
+    for (i, o) in out.iter_mut().enumerate() {
+        let mut x = *o;
+        for j in 0..M {
+            x += a[j] * rows[j][i];
+        }
+        *o = x;
     }
 }
 
@@ -1628,7 +1627,8 @@ pub(super) mod tests {
             }
             let c = crate::fem::newmark::Constants::average_acceleration(0.005);
             let (alpha, beta) = (p.damping.alpha_m, p.damping.beta_k);
-            let a0 = vt.k.combine(1.0 + c.a1 * beta, &vt.m, c.a0 + c.a1 * alpha);
+            let (ck, cm) = c.effective_coefficients(alpha, beta);
+            let a0 = vt.k.combine(ck, &vt.m, cm);
             let expect = [
                 Block {
                     start: 0,
@@ -1690,6 +1690,42 @@ pub(super) mod tests {
             wi.apply_add(&row, -2.5, &mut y);
             assert_eq!(bits(&x), bits(&y), "{name}: split and whole-band inverse");
             assert_eq!(si.bilinear(&row, &row), wi.bilinear(&row, &row), "{name}");
+            // The rows of one span applied together (up to four) against one pass per entry,
+            // in two orders of the same six entries (two nodes' heave, pitch and roll): bitwise.
+            let d = &p.model.node_dofs;
+            for order in [
+                [
+                    (node, dof::UY),
+                    (node, dof::RZ),
+                    (node + 1, dof::UY),
+                    (node + 1, dof::RZ),
+                ],
+                [
+                    (node, dof::UY),
+                    (node, dof::RZ),
+                    (node, dof::RX),
+                    (node + 1, dof::UY),
+                ],
+            ] {
+                let mut row = SparseRow::default();
+                for (k, (nd, local)) in order.into_iter().chain([(node + 1, dof::RX)]).enumerate() {
+                    row.push(d[nd][local].unwrap(), 0.3 + k as f64);
+                }
+                for inv in [&si, &wi] {
+                    let mut x = dense.clone();
+                    inv.apply_add(&row, -2.5, &mut x);
+                    let mut y = dense.clone();
+                    for k in 0..row.len {
+                        let a = -2.5 * row.val[k];
+                        let (lo, hi) = inv.span[row.idx[k]];
+                        let r = &inv.rows[row.idx[k] * n + lo..row.idx[k] * n + hi];
+                        for (o, r) in y[lo..hi].iter_mut().zip(r) {
+                            *o += a * r;
+                        }
+                    }
+                    assert_eq!(bits(&x), bits(&y), "{name}: apply_add one pass per entry");
+                }
+            }
         }
     }
 
