@@ -1240,12 +1240,47 @@ impl DenseInverse {
         )
     }
     /// uᵀ A⁻¹ v for two sparse vectors.
+    ///
+    /// The same operations in the same order as `Σ_a u_a (v · row_a)` with `v.dot` (whose
+    /// sum starts from −0.0, as `f64`'s `Sum` does); the common shapes — four or six entries
+    /// on each side (a contact's heave–pitch, or heave–pitch–roll, row) — run with fixed
+    /// lengths, so the loops unroll and the entries stay in registers across the rows.
     pub fn bilinear(&self, u: &SparseRow, v: &SparseRow) -> f64 {
+        match (u.len, v.len) {
+            (4, 4) => self.bilinear_n::<4, 4>(u, v),
+            (6, 6) => self.bilinear_n::<6, 6>(u, v),
+            _ => {
+                let mut s = 0.0;
+                for a in 0..u.len {
+                    debug_assert!(self.ready[u.idx[a]], "row {} not filled", u.idx[a]);
+                    let row = &self.rows[u.idx[a] * self.n..(u.idx[a] + 1) * self.n];
+                    s += u.val[a] * v.dot(row);
+                }
+                s
+            }
+        }
+    }
+
+    #[inline(always)]
+    fn bilinear_n<const A: usize, const B: usize>(&self, u: &SparseRow, v: &SparseRow) -> f64 {
+        let n = self.n;
+        let vi: [usize; B] = std::array::from_fn(|k| v.idx[k]);
+        let vv: [f64; B] = std::array::from_fn(|k| v.val[k]);
+        // Every column read is checked once here, not once per row.
+        assert!(
+            vi.iter().all(|&i| i < n),
+            "a sparse index beyond the inverse"
+        );
         let mut s = 0.0;
-        for a in 0..u.len {
+        for a in 0..A {
             debug_assert!(self.ready[u.idx[a]], "row {} not filled", u.idx[a]);
-            let row = &self.rows[u.idx[a] * self.n..(u.idx[a] + 1) * self.n];
-            s += u.val[a] * v.dot(row);
+            let row = &self.rows[u.idx[a] * n..][..n];
+            let mut d = -0.0;
+            for k in 0..B {
+                // SAFETY: vi[k] < n = row.len(), asserted above.
+                d += vv[k] * row[vi[k]];
+            }
+            s += u.val[a] * d;
         }
         s
     }
@@ -1353,6 +1388,59 @@ pub(super) mod tests {
         f.solve_in_place(&mut b);
         for i in 0..n {
             assert!((x[i] - b[i]).abs() < 1e-14);
+        }
+    }
+
+    /// `bilinear`'s fixed-length paths (4×4 and 6×6 entries) give bitwise what the general
+    /// form Σ_a u_a (v · row_a) gives with `SparseRow::dot`, and every path agrees with uᵀ x
+    /// for x = A⁻¹ v solved independently by the factor (a check of the value, not only of the
+    /// order).
+    #[test]
+    fn bilinear_fixed_lengths_are_the_general_form() {
+        let n = 13;
+        let mut a = SymBanded::zeros(n, 2);
+        for i in 0..n {
+            a.add(i, i, 6.0 + (i as f64 * 0.7).cos());
+            for k in 1..=2.min(i) {
+                a.add(i, i - k, -0.9 / k as f64 + 0.05 * i as f64);
+            }
+        }
+        let f = BandedCholesky::factor(&a).unwrap();
+        let inv = DenseInverse::new(&f).unwrap();
+        let sparse = |idx: &[usize], seed: f64| {
+            let mut r = SparseRow::default();
+            for (k, &i) in idx.iter().enumerate() {
+                r.push(i, (seed + 1.3 * k as f64).sin() * 1e3);
+            }
+            r
+        };
+        let general = |u: &SparseRow, v: &SparseRow| {
+            let mut s = 0.0;
+            for a in 0..u.len {
+                s += u.val[a] * v.dot(&inv.rows[u.idx[a] * n..(u.idx[a] + 1) * n]);
+            }
+            s
+        };
+        let cases = [
+            (sparse(&[0, 1, 4, 5], 0.1), sparse(&[4, 5, 6, 7], 0.9)),
+            (sparse(&[9, 10, 11, 12], 0.3), sparse(&[0, 1, 2, 3], 1.7)),
+            (
+                sparse(&[2, 3, 4, 5, 6, 7], 0.5),
+                sparse(&[6, 7, 8, 9, 10, 11], 2.2),
+            ),
+            (sparse(&[3, 4, 5], 0.2), sparse(&[1, 2, 3, 4, 5, 6], 0.4)),
+        ];
+        for (u, v) in &cases {
+            let got = inv.bilinear(u, v);
+            assert_eq!(got.to_bits(), general(u, v).to_bits(), "{u:?} {v:?}");
+            let mut x = vec![0.0; n];
+            v.axpy(1.0, &mut x);
+            f.solve_in_place(&mut x);
+            let want = u.dot(&x);
+            assert!(
+                (got - want).abs() <= 1e-12 * want.abs().max(1.0),
+                "{got} vs {want}"
+            );
         }
     }
 

@@ -575,27 +575,34 @@ impl CoupledStepper {
                 self.uy0[jj] = cj.row.dot(&y0);
             }
             // small = I + S Uᵀ Z ; rhs = S Uᵀ y0.
-            for jj in 0..m {
-                let mut rh = 0.0;
-                for kk in 0..m {
-                    rh += self.s_mat[jj * m + kk] * self.uy0[kk];
+            // (Each sum in index order, over slices cut to m once, so the loops run without
+            // bounds checks.)
+            let s_mat = &self.s_mat[..m * m];
+            let uy0 = &self.uy0[..m];
+            for (rh, srow) in self.rhs[..m].iter_mut().zip(s_mat.chunks_exact(m)) {
+                let mut acc = 0.0;
+                for (a, b) in srow.iter().zip(uy0) {
+                    acc += a * b;
                 }
-                self.rhs[jj] = rh;
+                *rh = acc;
             }
+            let small = &mut self.small[..m * m];
             for kk in 0..m {
                 // (Uᵀ Z)_{l,kk} = N_l · Z_kk
-                for l in 0..m {
-                    self.nd[l] = match &self.eff_inv {
+                let nd = &mut self.nd[..m];
+                for (l, x) in nd.iter_mut().enumerate() {
+                    *x = match &self.eff_inv {
                         Some(inv) => inv.bilinear(&active[l].row, &active[kk].row),
                         None => active[l].row.dot(&self.z[kk]),
                     };
                 }
-                for jj in 0..m {
+                let nd = &self.nd[..m];
+                for (jj, srow) in s_mat.chunks_exact(m).enumerate() {
                     let mut s = if jj == kk { 1.0 } else { 0.0 };
-                    for l in 0..m {
-                        s += self.s_mat[jj * m + l] * self.nd[l];
+                    for (a, b) in srow.iter().zip(nd) {
+                        s += a * b;
                     }
-                    self.small[jj * m + kk] = s;
+                    small[jj * m + kk] = s;
                 }
             }
             solve_dense_in_place(&mut self.small[..m * m], &mut self.rhs[..m], m);
@@ -812,6 +819,9 @@ pub struct Landing {
 /// Solve the small dense system A x = b (row-major, m×m) in place by Gaussian elimination with
 /// partial pivoting; `b` receives x.
 pub fn solve_dense_in_place(a: &mut [f64], b: &mut [f64], m: usize) {
+    // Row slices cut once (the same operations in the same order as indexing `a[r * m + k]`).
+    let a = &mut a[..m * m];
+    let b = &mut b[..m];
     for col in 0..m {
         let mut p = col;
         for r in col + 1..m {
@@ -820,28 +830,32 @@ pub fn solve_dense_in_place(a: &mut [f64], b: &mut [f64], m: usize) {
             }
         }
         if p != col {
-            for k in 0..m {
-                a.swap(col * m + k, p * m + k);
-            }
+            let (top, bottom) = a.split_at_mut(p * m);
+            top[col * m..(col + 1) * m].swap_with_slice(&mut bottom[..m]);
             b.swap(col, p);
         }
-        let piv = a[col * m + col];
-        for r in col + 1..m {
-            let f = a[r * m + col] / piv;
+        let (upper, lower) = a.split_at_mut((col + 1) * m);
+        let prow = &upper[col * m + col..(col + 1) * m];
+        let piv = prow[0];
+        let (b_upper, b_lower) = b.split_at_mut(col + 1);
+        let bc = b_upper[col];
+        for (row, br) in lower.chunks_exact_mut(m).zip(b_lower.iter_mut()) {
+            let f = row[col] / piv;
             if f != 0.0 {
-                for k in col..m {
-                    a[r * m + k] -= f * a[col * m + k];
+                for (x, &y) in row[col..].iter_mut().zip(prow) {
+                    *x -= f * y;
                 }
-                b[r] -= f * b[col];
+                *br -= f * bc;
             }
         }
     }
     for col in (0..m).rev() {
+        let row = &a[col * m..(col + 1) * m];
         let mut s = b[col];
-        for k in col + 1..m {
-            s -= a[col * m + k] * b[k];
+        for (x, y) in row[col + 1..].iter().zip(&b[col + 1..]) {
+            s -= x * y;
         }
-        b[col] = s / a[col * m + col];
+        b[col] = s / row[col];
     }
 }
 
@@ -1060,5 +1074,79 @@ mod tests {
         let mut b = vec![4.0, 3.0];
         solve_dense_in_place(&mut a, &mut b, 2);
         assert!((b[0] - 1.0).abs() < 1e-14 && (b[1] - 2.0).abs() < 1e-14);
+    }
+
+    /// Partial-pivot elimination written with `a[r * m + k]` indexing, as the solver was
+    /// before its loops took row slices: the reference the slices must match bit for bit.
+    fn dense_reference(a: &mut [f64], b: &mut [f64], m: usize) {
+        for col in 0..m {
+            let mut p = col;
+            for r in col + 1..m {
+                if a[r * m + col].abs() > a[p * m + col].abs() {
+                    p = r;
+                }
+            }
+            if p != col {
+                for k in 0..m {
+                    a.swap(col * m + k, p * m + k);
+                }
+                b.swap(col, p);
+            }
+            let piv = a[col * m + col];
+            for r in col + 1..m {
+                let f = a[r * m + col] / piv;
+                if f != 0.0 {
+                    for k in col..m {
+                        a[r * m + k] -= f * a[col * m + k];
+                    }
+                    b[r] -= f * b[col];
+                }
+            }
+        }
+        for col in (0..m).rev() {
+            let mut s = b[col];
+            for k in col + 1..m {
+                s -= a[col * m + k] * b[k];
+            }
+            b[col] = s / a[col * m + col];
+        }
+    }
+
+    /// The slice-based solver is bitwise the indexed reference on systems that pivot (a zero
+    /// and small leading entries) and skip zero multipliers, and its answer satisfies A x = b.
+    #[test]
+    fn dense_solver_is_the_indexed_reference() {
+        for m in 1..=9 {
+            let a0: Vec<f64> = (0..m * m)
+                .map(|i| {
+                    let (r, c) = (i / m, i % m);
+                    if r == c && r % 3 == 0 {
+                        0.0
+                    } else if (r + 2 * c) % 5 == 0 {
+                        0.0
+                    } else {
+                        ((i as f64) * 0.37).sin() + if r == c { 0.5 } else { 0.0 }
+                    }
+                })
+                .collect();
+            let b0: Vec<f64> = (0..m).map(|i| (i as f64 * 1.1).cos()).collect();
+            let (mut a1, mut b1) = (a0.clone(), b0.clone());
+            let (mut a2, mut b2) = (a0.clone(), b0.clone());
+            solve_dense_in_place(&mut a1, &mut b1, m);
+            dense_reference(&mut a2, &mut b2, m);
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&b1), bits(&b2), "m = {m}");
+            assert_eq!(bits(&a1), bits(&a2), "m = {m}");
+            if b1.iter().all(|x| x.is_finite()) {
+                for r in 0..m {
+                    let s: f64 = (0..m).map(|c| a0[r * m + c] * b1[c]).sum();
+                    assert!(
+                        (s - b0[r]).abs() < 1e-9,
+                        "m = {m}, row {r}: {s} vs {}",
+                        b0[r]
+                    );
+                }
+            }
+        }
     }
 }
