@@ -93,6 +93,14 @@ pub struct LiftOff {
     /// the padded copies' trailing zero), so the per-step test reads four numbers instead of
     /// gathering two six-vectors.
     heave_pad: Vec<[usize; 2]>,
+    /// Per node: the padded index of its heave, when every element's two heaves are its
+    /// nodes' (`heave_pad[e] == [node_pad[e], node_pad[e + 1]]`, a deck of one chain of
+    /// elements): the scan then gathers each node once, not once per element end. Empty
+    /// otherwise.
+    node_pad: Vec<usize>,
+    /// Scratch of the node gather: sw and u at each node's heave.
+    node_sw: Vec<f64>,
+    node_u: Vec<f64>,
     /// Scratch: u and sw with a trailing zero; each element's mean total heave.
     pad_u: Vec<f64>,
     pad_sw: Vec<f64>,
@@ -200,6 +208,23 @@ impl FactorCache {
 
 impl LiftOff {
     pub fn new(model: &BridgeModel, buoyancy: BuoyancyModel) -> Self {
+        let n = model.vt.n();
+        // VT_LOCAL[0] and [3]: heave of node 1 and node 2.
+        let heave_pad: Vec<[usize; 2]> = model
+            .elements
+            .iter()
+            .map(|el| [el.vt_idx[0], el.vt_idx[3]].map(|i| i.min(n)))
+            .collect();
+        let mut node_pad: Vec<usize> = heave_pad.iter().map(|h| h[0]).collect();
+        node_pad.extend(heave_pad.last().map(|h| h[1]));
+        let chain = heave_pad
+            .iter()
+            .enumerate()
+            .all(|(e, h)| *h == [node_pad[e], node_pad[e + 1]]);
+        if !chain {
+            node_pad.clear();
+        }
+        let nn = node_pad.len();
         Self {
             lifted: vec![false; model.elements.len()],
             submerged: vec![false; model.elements.len()],
@@ -211,12 +236,10 @@ impl LiftOff {
             submersion: None,
             enabled: buoyancy == BuoyancyModel::LiftOff
                 && model.bridge.water_density_kg_m3.is_some(),
-            // VT_LOCAL[0] and [3]: heave of node 1 and node 2.
-            heave_pad: model
-                .elements
-                .iter()
-                .map(|el| [el.vt_idx[0], el.vt_idx[3]].map(|i| i.min(model.vt.n())))
-                .collect(),
+            heave_pad,
+            node_pad,
+            node_sw: vec![0.0; nn],
+            node_u: vec![0.0; nn],
             pad_u: vec![0.0; model.vt.n() + 1],
             pad_sw: vec![0.0; model.vt.n() + 1],
             up: vec![0.0; model.elements.len()],
@@ -250,28 +273,66 @@ impl LiftOff {
         if !self.enabled {
             return false;
         }
-        // u and sw copied with a trailing zero that the constrained heaves read: the scan
-        // below has no branch per element, and the rare elements in a state are visited in a
-        // second pass (in element order, as before, so the excursions are the same).
-        let n = u.len();
-        self.pad_u[..n].copy_from_slice(u);
-        self.pad_sw[..n].copy_from_slice(sw);
-        let (pu, ps) = (&self.pad_u[..=n], &self.pad_sw[..=n]);
         let depth = self.depth;
         let (mut any_lift, mut any_sub) = (false, false);
-        for (((up, l), s), &[i1, i2]) in self
-            .up
-            .iter_mut()
-            .zip(self.lifted.iter_mut())
-            .zip(self.submerged.iter_mut())
-            .zip(&self.heave_pad)
-        {
-            let v = 0.5 * (ps[i1] + pu[i1] + ps[i2] + pu[i2]);
-            *up = v;
-            *l = v > 0.0;
-            *s = v < -depth;
-            any_lift |= *l;
-            any_sub |= *s & !*l;
+        if self.node_pad.is_empty() {
+            // u and sw copied with a trailing zero that the constrained heaves read: the scan
+            // below has no branch per element, and the rare elements in a state are visited
+            // in a second pass (in element order, as before, so the excursions are the same).
+            let n = u.len();
+            self.pad_u[..n].copy_from_slice(u);
+            self.pad_sw[..n].copy_from_slice(sw);
+            let (pu, ps) = (&self.pad_u[..=n], &self.pad_sw[..=n]);
+            for (((up, l), s), &[i1, i2]) in self
+                .up
+                .iter_mut()
+                .zip(self.lifted.iter_mut())
+                .zip(self.submerged.iter_mut())
+                .zip(&self.heave_pad)
+            {
+                let v = 0.5 * (ps[i1] + pu[i1] + ps[i2] + pu[i2]);
+                *up = v;
+                *l = v > 0.0;
+                *s = v < -depth;
+                any_lift |= *l;
+                any_sub |= *s & !*l;
+            }
+        } else {
+            // Each node gathered once, in place (a constrained heave, index u.len(), reads
+            // 0), then the same sum per element, ((s₁ + u₁) + s₂) + u₂, and the two tests in
+            // loops over contiguous arrays that run in vector lanes.
+            let nn = self.node_pad.len();
+            let (ns, nu) = (&mut self.node_sw[..nn], &mut self.node_u[..nn]);
+            for ((a, b), &i) in ns.iter_mut().zip(nu.iter_mut()).zip(&self.node_pad) {
+                *a = sw.get(i).copied().unwrap_or(0.0);
+                *b = u.get(i).copied().unwrap_or(0.0);
+            }
+            let ne = nn - 1;
+            let (s1, s2, u1, u2) = (&ns[..ne], &ns[1..], &nu[..ne], &nu[1..]);
+            let (up, lifted, submerged) = (
+                &mut self.up[..ne],
+                &mut self.lifted[..ne],
+                &mut self.submerged[..ne],
+            );
+            super::banded::simd::dispatch(
+                #[inline(always)]
+                || {
+                    for e in 0..ne {
+                        up[e] = 0.5 * (s1[e] + u1[e] + s2[e] + u2[e]);
+                    }
+                    for (l, &v) in lifted.iter_mut().zip(up.iter()) {
+                        *l = v > 0.0;
+                    }
+                    for (s, &v) in submerged.iter_mut().zip(up.iter()) {
+                        *s = v < -depth;
+                    }
+                    any_lift = lifted.iter().fold(false, |a, &l| a | l);
+                    any_sub = submerged
+                        .iter()
+                        .zip(lifted.iter())
+                        .fold(false, |a, (&s, &l)| a | (s & !l));
+                },
+            );
         }
         self.any_lifted = any_lift;
         if any_lift || any_sub {
@@ -441,6 +502,66 @@ mod tests {
         let mut x = [1.0];
         f.solve_in_place(&mut x);
         1.0 / x[0]
+    }
+
+    /// The scan's node-gather path (a deck of one chain of elements) marks the same elements,
+    /// with bitwise the same mean heaves and excursions, as the per-element gather it replaced,
+    /// on the hinged and the rigid 84 m bridges (constrained shore heaves read 0) through
+    /// lifted, submerged and neutral states; and each mark agrees with the mean heave computed
+    /// here from the elements' own DOF indices.
+    #[test]
+    fn node_gather_scan_is_the_element_scan() {
+        for bridge in ["ribbon-84-hinged-steel", "ribbon-84-rigid-steel"] {
+            let req = format!(
+                r#"{{"bridge": "{bridge}", "vehicles": [{{"mass_t": 50}}], "speed_kmh": 10,
+                    "analysis": {{"element_length_m": 1.0}}}}"#
+            );
+            let s = crate::scenario::parse_request(&req)
+                .unwrap()
+                .validate()
+                .unwrap();
+            let p = crate::fem::prepare(&s.bridge, &s.analysis).unwrap();
+            let model = &p.model;
+            let mut fast = LiftOff::new(model, BuoyancyModel::LiftOff);
+            assert!(!fast.node_pad.is_empty(), "{bridge}: a chain of elements");
+            let mut slow = fast.clone();
+            slow.node_pad.clear();
+            let n = model.vt.n();
+            let depth = model.bridge.depth_m;
+            for k in 0..60 {
+                let t = k as f64 * 0.1;
+                // Heaves from well out of the water to below the deck along the bridge.
+                let u: Vec<f64> = (0..n)
+                    .map(|i| 1.5 * depth * ((i as f64) * 0.05 + 0.7 * t).sin())
+                    .collect();
+                fast.set_time(t);
+                slow.set_time(t);
+                let (a, b) = (
+                    fast.update(model, &p.self_weight, &u),
+                    slow.update(model, &p.self_weight, &u),
+                );
+                assert_eq!(a, b, "{bridge} step {k}");
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&fast.up), bits(&slow.up), "{bridge} step {k}");
+                assert_eq!(fast.lifted, slow.lifted, "{bridge} step {k}");
+                assert_eq!(fast.submerged, slow.submerged, "{bridge} step {k}");
+                assert_eq!((fast.lift, fast.submersion), (slow.lift, slow.submersion));
+                for (e, el) in model.elements.iter().enumerate() {
+                    let w = |i: usize| {
+                        if i == usize::MAX {
+                            0.0
+                        } else {
+                            p.self_weight[i] + u[i]
+                        }
+                    };
+                    let mean = 0.5 * (w(el.vt_idx[0]) + w(el.vt_idx[3]));
+                    assert!((mean - fast.up[e]).abs() <= 1e-12, "{bridge} element {e}");
+                    assert_eq!(fast.lifted[e], mean > 0.0, "{bridge} element {e}");
+                    assert_eq!(fast.submerged[e], mean < -depth, "{bridge} element {e}");
+                }
+            }
+            assert!(fast.lift.is_some() && fast.submersion.is_some(), "{bridge}");
+        }
     }
 
     /// Least recently used out first, a hit moves to the front, capacity 0 never hits, and a
