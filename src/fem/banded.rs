@@ -852,6 +852,30 @@ impl BandedCholesky {
             // One whose right-hand side is all +0.0 (the roll block of a crossing without
             // eccentricity or torque) keeps it: that is exactly what its substitution gives
             // (the factor's entries are finite, so every product is ±0 and every sum +0.0).
+            let needs = |bl: &Block, x: &[f64]| {
+                bl.start + bl.n > first && !all_positive_zero(&x[bl.start..bl.start + bl.n])
+            };
+            // The bridge's two blocks (heave–pitch at half-bandwidth 3, roll at 1), both to be
+            // solved: their substitutions run side by side ([`solve_pair`]).
+            if let [(ba, fa), (bb, fb)] = &self.parts[..]
+                && (fa.bw, fb.bw) == (3, 1)
+                && fa.parts.is_empty()
+                && fb.parts.is_empty()
+                && ba.start + ba.n <= bb.start
+                && needs(ba, x)
+                && needs(bb, x)
+            {
+                let (left, right) = x.split_at_mut(bb.start);
+                solve_pair::<4, 2>(
+                    (
+                        fa,
+                        &mut left[ba.start..ba.start + ba.n],
+                        first.saturating_sub(ba.start),
+                    ),
+                    (fb, &mut right[..bb.n], first.saturating_sub(bb.start)),
+                );
+                return;
+            }
             for (bl, f) in self.parts.iter().filter(|p| p.0.start + p.0.n > first) {
                 let xs = &mut x[bl.start..bl.start + bl.n];
                 if !all_positive_zero(xs) {
@@ -954,6 +978,133 @@ impl BandedCholesky {
         for i in (0..tail).rev() {
             let row = self.bwd[i * W..(i + 1) * W].try_into().expect("band row");
             (x[i], cur) = bwd_row(row, self.dinv[i], cur, 0.0, &mut pend);
+        }
+    }
+}
+
+/// Two blocks' solves at once, a row of one and a row of the other in turn: each block's rows
+/// are the same operations in the same order as its own `solve_w` (bitwise the same answer),
+/// but the two dependency chains — every row of a substitution waits on the one before —
+/// overlap instead of following each other. Each `(factor, x, first)` as `solve_from`, with
+/// `x` non-empty. (The pending sums are locals, so they stay in registers.)
+fn solve_pair<const WA: usize, const WB: usize>(
+    a: (&BandedCholesky, &mut [f64], usize),
+    b: (&BandedCholesky, &mut [f64], usize),
+) {
+    let ((fa, xa, first_a), (fb, xb, first_b)) = (a, b);
+    let (na, nb) = (fa.n, fb.n);
+    assert!(fa.bw + 1 == WA && fb.bw + 1 == WB);
+    assert!(xa.len() == na && xb.len() == nb && na > 0 && nb > 0);
+    let (ba, bb) = (WA - 1, WB - 1);
+    let (fwd_a, bwd_a) = (fa.fwd.as_chunks::<WA>().0, fa.bwd.as_chunks::<WA>().0);
+    let (fwd_b, bwd_b) = (fb.fwd.as_chunks::<WB>().0, fb.bwd.as_chunks::<WB>().0);
+    let (da, db) = (&fa.dinv[..na], &fb.dinv[..nb]);
+    // Forward, from each block's `first` (as `solve_w`: rows past the end read 0).
+    let (first_a, first_b) = (first_a.min(na - 1), first_b.min(nb - 1));
+    let mut pa = [0.0; WA];
+    for k in 0..ba {
+        pa[k] = if first_a + k < na {
+            xa[first_a + k]
+        } else {
+            0.0
+        };
+    }
+    let mut pb = [0.0; WB];
+    for k in 0..bb {
+        pb[k] = if first_b + k < nb {
+            xb[first_b + k]
+        } else {
+            0.0
+        };
+    }
+    let (mut ia, mut ib) = (first_a, first_b);
+    // Rows whose window lies inside both blocks, side by side as iterators (no bounds checks;
+    // row i writes x[i] and reads x[i + b], so both are cells).
+    let main = na
+        .saturating_sub(ba)
+        .saturating_sub(first_a)
+        .min(nb.saturating_sub(bb).saturating_sub(first_b));
+    if main > 0 {
+        let ca = std::cell::Cell::from_mut(&mut xa[first_a..]).as_slice_of_cells();
+        let cb = std::cell::Cell::from_mut(&mut xb[first_b..]).as_slice_of_cells();
+        let rows_a = ca
+            .iter()
+            .zip(&ca[ba..])
+            .zip(&fwd_a[first_a..])
+            .zip(&da[first_a..]);
+        let rows_b = cb
+            .iter()
+            .zip(&cb[bb..])
+            .zip(&fwd_b[first_b..])
+            .zip(&db[first_b..]);
+        for ((((oa, na_), ca_), &da_), (((ob, nb_), cb_), &db_)) in rows_a.zip(rows_b).take(main) {
+            oa.set(fwd_row(ca_, da_, na_.get(), &mut pa));
+            ob.set(fwd_row(cb_, db_, nb_.get(), &mut pb));
+        }
+        (ia, ib) = (first_a + main, first_b + main);
+    }
+    while ia < na || ib < nb {
+        if ia < na {
+            let next = if ia + ba < na { xa[ia + ba] } else { 0.0 };
+            xa[ia] = fwd_row(&fwd_a[ia], da[ia], next, &mut pa);
+            ia += 1;
+        }
+        if ib < nb {
+            let next = if ib + bb < nb { xb[ib + bb] } else { 0.0 };
+            xb[ib] = fwd_row(&fwd_b[ib], db[ib], next, &mut pb);
+            ib += 1;
+        }
+    }
+    // Backward, from each block's last row (rows before the start read 0).
+    for k in 1..=ba {
+        pa[k - 1] = if na > k { xa[na - 1 - k] } else { 0.0 };
+    }
+    for k in 1..=bb {
+        pb[k - 1] = if nb > k { xb[nb - 1 - k] } else { 0.0 };
+    }
+    let (mut cur_a, mut cur_b) = (xa[na - 1], xb[nb - 1]);
+    let (mut ia, mut ib) = (na, nb);
+    // Rows i > b of both blocks, side by side as iterators from the last row down (row i
+    // writes x[i] and reads x[i − 1 − b]).
+    let main = na.saturating_sub(ba + 1).min(nb.saturating_sub(bb + 1));
+    if main > 0 {
+        let ca = std::cell::Cell::from_mut(&mut xa[..]).as_slice_of_cells();
+        let cb = std::cell::Cell::from_mut(&mut xb[..]).as_slice_of_cells();
+        let (ta, tb) = (na - main, nb - main);
+        let rows_a = ca[ta..]
+            .iter()
+            .zip(&ca[ta - ba - 1..])
+            .zip(&bwd_a[ta..na])
+            .zip(&da[ta..]);
+        let rows_b = cb[tb..]
+            .iter()
+            .zip(&cb[tb - bb - 1..])
+            .zip(&bwd_b[tb..nb])
+            .zip(&db[tb..]);
+        for ((((oa, na_), ra), &da_), (((ob, nb_), rb), &db_)) in rows_a.rev().zip(rows_b.rev()) {
+            let x_i;
+            (x_i, cur_a) = bwd_row(ra, da_, cur_a, na_.get(), &mut pa);
+            oa.set(x_i);
+            let x_i;
+            (x_i, cur_b) = bwd_row(rb, db_, cur_b, nb_.get(), &mut pb);
+            ob.set(x_i);
+        }
+        (ia, ib) = (ta, tb);
+    }
+    while ia > 0 || ib > 0 {
+        if ia > 0 {
+            ia -= 1;
+            let next = if ia > ba { xa[ia - 1 - ba] } else { 0.0 };
+            let x_i;
+            (x_i, cur_a) = bwd_row(&bwd_a[ia], da[ia], cur_a, next, &mut pa);
+            xa[ia] = x_i;
+        }
+        if ib > 0 {
+            ib -= 1;
+            let next = if ib > bb { xb[ib - 1 - bb] } else { 0.0 };
+            let x_i;
+            (x_i, cur_b) = bwd_row(&bwd_b[ib], db[ib], cur_b, next, &mut pb);
+            xb[ib] = x_i;
         }
     }
 }
@@ -1388,6 +1539,63 @@ pub(super) mod tests {
         f.solve_in_place(&mut b);
         for i in 0..n {
             assert!((x[i] - b[i]).abs() < 1e-14);
+        }
+    }
+
+    /// A matrix of the bridge's two blocks (half-bandwidths 3 and 1, uncoupled) solves both
+    /// side by side (`solve_pair`): bitwise what each block's own factor gives alone, for
+    /// every start row `first` (in the first block, in the second, at the end) and for blocks
+    /// long and short against their bands; and A x = b holds.
+    #[test]
+    fn paired_blocks_solve_as_each_alone() {
+        for (n1, n2) in [(17, 9), (5, 12), (4, 2), (6, 3), (30, 30)] {
+            let n = n1 + n2;
+            let mut a = SymBanded::zeros(n, 3);
+            for i in 0..n {
+                a.add(i, i, 7.0 + (i as f64 * 0.9).sin());
+                let bw = if i < n1 { 3 } else { 1 };
+                for k in 1..=bw {
+                    if i >= k && (i < n1 || i - k >= n1) {
+                        a.add(i, i - k, -1.1 / k as f64 + 0.02 * i as f64);
+                    }
+                }
+            }
+            let f = BandedCholesky::factor(&a).unwrap();
+            assert_eq!(
+                f.blocks()
+                    .iter()
+                    .map(|b| (b.start, b.n, b.bw))
+                    .collect::<Vec<_>>(),
+                vec![(0, n1, 3), (n1, n2, 1)]
+            );
+            let (f1, f2) = (
+                BandedCholesky::factor_whole(&a.sub(0, n1, 3)).unwrap(),
+                BandedCholesky::factor_whole(&a.sub(n1, n2, 1)).unwrap(),
+            );
+            for first in [0, 1, n1 / 2, n1.saturating_sub(1)] {
+                let b: Vec<f64> = (0..n)
+                    .map(|i| {
+                        if i < first {
+                            0.0
+                        } else {
+                            (i as f64 * 1.3).cos() + 0.1
+                        }
+                    })
+                    .collect();
+                let mut x = b.clone();
+                f.solve_from(first, &mut x);
+                let (mut x1, mut x2) = (b[..n1].to_vec(), b[n1..].to_vec());
+                f1.solve_from(first.min(n1), &mut x1);
+                f2.solve_from(0, &mut x2);
+                x1.extend(x2);
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&x), bits(&x1), "{n1} + {n2}, first {first}");
+                let d = a.to_dense();
+                for i in 0..n {
+                    let s: f64 = (0..n).map(|j| d[i][j] * x[j]).sum();
+                    assert!((s - b[i]).abs() < 1e-12, "{n1} + {n2}, row {i}");
+                }
+            }
         }
     }
 
