@@ -852,28 +852,29 @@ impl BandedCholesky {
             // One whose right-hand side is all +0.0 (the roll block of a crossing without
             // eccentricity or torque) keeps it: that is exactly what its substitution gives
             // (the factor's entries are finite, so every product is ±0 and every sum +0.0).
-            let needs = |bl: &Block, x: &[f64]| {
-                bl.start + bl.n > first && !all_positive_zero(&x[bl.start..bl.start + bl.n])
-            };
-            // The bridge's two blocks (heave–pitch at half-bandwidth 3, roll at 1), both to be
-            // solved: their substitutions run side by side ([`solve_pair`]).
+            // `xs`: the block's own entries.
+            let needs = |bl: &Block, xs: &[f64]| bl.start + bl.n > first && !all_positive_zero(xs);
+            // The bridge's two blocks (heave–pitch at half-bandwidth 3, roll at 1): when both
+            // are to be solved, their substitutions run side by side ([`solve_pair`]).
             if let [(ba, fa), (bb, fb)] = &self.parts[..]
                 && (fa.bw, fb.bw) == (3, 1)
                 && fa.parts.is_empty()
                 && fb.parts.is_empty()
                 && ba.start + ba.n <= bb.start
-                && needs(ba, x)
-                && needs(bb, x)
             {
                 let (left, right) = x.split_at_mut(bb.start);
-                solve_pair::<4, 2>(
-                    (
-                        fa,
-                        &mut left[ba.start..ba.start + ba.n],
-                        first.saturating_sub(ba.start),
-                    ),
-                    (fb, &mut right[..bb.n], first.saturating_sub(bb.start)),
+                let xa = &mut left[ba.start..ba.start + ba.n];
+                let xb = &mut right[..bb.n];
+                let (first_a, first_b) = (
+                    first.saturating_sub(ba.start),
+                    first.saturating_sub(bb.start),
                 );
+                match (needs(ba, xa), needs(bb, xb)) {
+                    (true, true) => solve_pair::<4, 2>((fa, xa, first_a), (fb, xb, first_b)),
+                    (true, false) => fa.solve_from(first_a, xa),
+                    (false, true) => fb.solve_from(first_b, xb),
+                    (false, false) => {}
+                }
                 return;
             }
             for (bl, f) in self.parts.iter().filter(|p| p.0.start + p.0.n > first) {
