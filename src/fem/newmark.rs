@@ -1120,9 +1120,7 @@ mod tests {
             let a0: Vec<f64> = (0..m * m)
                 .map(|i| {
                     let (r, c) = (i / m, i % m);
-                    if r == c && r % 3 == 0 {
-                        0.0
-                    } else if (r + 2 * c) % 5 == 0 {
+                    if (r == c && r % 3 == 0) || (r + 2 * c) % 5 == 0 {
                         0.0
                     } else {
                         ((i as f64) * 0.37).sin() + if r == c { 0.5 } else { 0.0 }
