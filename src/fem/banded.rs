@@ -1353,16 +1353,26 @@ impl DenseInverse {
         simd::dispatch(
             #[inline(always)]
             || {
-                // Consecutive entries whose rows share a span (the DOFs of one block), up to
-                // four, in one pass over `out`: every entry of `out` gets the same additions
-                // in the same order (entry k before k + 1) as one pass per entry gives, so the
-                // result is bitwise the same, with a quarter of the loads and stores of `out`.
+                // The entries whose rows share a span (the DOFs of one block: spans are the
+                // same or disjoint), in their order, up to four at a time in one pass over
+                // `out`. An entry of `out` is added to only by the entries whose span holds
+                // it, so taking each span's entries together (a contact row interleaves
+                // heave–pitch and roll: uy, rx, rz at each node) leaves every entry of `out`
+                // the same additions in the same order as one pass per entry: bitwise the
+                // same, with a fraction of the loads and stores of `out`.
+                let spans = |j: usize| self.span[v.idx[j]];
+                let mut done = 0u16;
                 let mut k = 0;
                 while k < v.len {
-                    let span = self.span[v.idx[k]];
-                    let mut m = 1;
-                    while m < 4 && k + m < v.len && self.span[v.idx[k + m]] == span {
-                        m += 1;
+                    let span = spans(k);
+                    let mut take = [0usize; 12];
+                    let mut m = 0;
+                    for j in k..v.len {
+                        if done & (1 << j) == 0 && spans(j) == span {
+                            take[m] = j;
+                            m += 1;
+                            done |= 1 << j;
+                        }
                     }
                     let (lo, hi) = span;
                     let o = &mut out[lo..hi];
@@ -1372,21 +1382,23 @@ impl DenseInverse {
                         &self.rows[v.idx[j] * self.n + lo..][..len]
                     };
                     let a = |j: usize| scale * v.val[j];
-                    match m {
-                        1 => add_rows(o, [a(k)], [row(k)]),
-                        2 => add_rows(o, [a(k), a(k + 1)], [row(k), row(k + 1)]),
-                        3 => add_rows(
-                            o,
-                            [a(k), a(k + 1), a(k + 2)],
-                            [row(k), row(k + 1), row(k + 2)],
-                        ),
-                        _ => add_rows(
-                            o,
-                            [a(k), a(k + 1), a(k + 2), a(k + 3)],
-                            [row(k), row(k + 1), row(k + 2), row(k + 3)],
-                        ),
+                    for t in take[..m].chunks(4) {
+                        match *t {
+                            [p] => add_rows(o, [a(p)], [row(p)]),
+                            [p, q] => add_rows(o, [a(p), a(q)], [row(p), row(q)]),
+                            [p, q, r] => add_rows(o, [a(p), a(q), a(r)], [row(p), row(q), row(r)]),
+                            [p, q, r, s] => add_rows(
+                                o,
+                                [a(p), a(q), a(r), a(s)],
+                                [row(p), row(q), row(r), row(s)],
+                            ),
+                            _ => unreachable!("chunks of one to four"),
+                        }
                     }
-                    k += m;
+                    // The next entry not yet taken.
+                    while k < v.len && done & (1 << k) != 0 {
+                        k += 1;
+                    }
                 }
             },
         )
@@ -2022,6 +2034,36 @@ pub(super) mod tests {
                     }
                     assert_eq!(bits(&x), bits(&y), "{name}: apply_add one pass per entry");
                 }
+            }
+            // A contact row's own order (heave, roll, pitch at each node: the spans
+            // interleaved) over three nodes: five heave–pitch entries (a pass of four and one
+            // of one) and three roll entries, each span's taken together.
+            let mut row = SparseRow::default();
+            for (k, (nd, local)) in (node..node + 3)
+                .flat_map(|nd| [(nd, dof::UY), (nd, dof::RX), (nd, dof::RZ)])
+                .take(8)
+                .enumerate()
+            {
+                row.push(d[nd][local].unwrap(), 0.45 - 0.1 * k as f64);
+            }
+            assert_eq!(row.len, 8);
+            for inv in [&si, &wi] {
+                let mut x = dense.clone();
+                inv.apply_add(&row, 1.5, &mut x);
+                let mut y = dense.clone();
+                for k in 0..row.len {
+                    let a = 1.5 * row.val[k];
+                    let (lo, hi) = inv.span[row.idx[k]];
+                    let r = &inv.rows[row.idx[k] * n + lo..row.idx[k] * n + hi];
+                    for (o, r) in y[lo..hi].iter_mut().zip(r) {
+                        *o += a * r;
+                    }
+                }
+                assert_eq!(
+                    bits(&x),
+                    bits(&y),
+                    "{name}: interleaved spans, one pass per entry"
+                );
             }
         }
     }
