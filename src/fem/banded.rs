@@ -1361,6 +1361,36 @@ impl DenseInverse {
                 // the same additions in the same order as one pass per entry: bitwise the
                 // same, with a fraction of the loads and stores of `out`.
                 let spans = |j: usize| self.span[v.idx[j]];
+                if v.len > 0 && (1..v.len).all(|j| spans(j) == spans(0)) {
+                    // One span (a row without roll, or an unsplit inverse): in order.
+                    let (lo, hi) = spans(0);
+                    let o = &mut out[lo..hi];
+                    let len = o.len();
+                    let row = |j: usize| {
+                        debug_assert!(self.ready[v.idx[j]], "row {} not filled", v.idx[j]);
+                        &self.rows[v.idx[j] * self.n + lo..][..len]
+                    };
+                    let a = |j: usize| scale * v.val[j];
+                    let mut k = 0;
+                    while k < v.len {
+                        match v.len - k {
+                            1 => add_rows(o, [a(k)], [row(k)]),
+                            2 => add_rows(o, [a(k), a(k + 1)], [row(k), row(k + 1)]),
+                            3 => add_rows(
+                                o,
+                                [a(k), a(k + 1), a(k + 2)],
+                                [row(k), row(k + 1), row(k + 2)],
+                            ),
+                            _ => add_rows(
+                                o,
+                                [a(k), a(k + 1), a(k + 2), a(k + 3)],
+                                [row(k), row(k + 1), row(k + 2), row(k + 3)],
+                            ),
+                        }
+                        k += 4;
+                    }
+                    return;
+                }
                 let mut done = 0u16;
                 let mut k = 0;
                 while k < v.len {
