@@ -877,9 +877,9 @@ impl BandedCholesky {
                 }
                 return;
             }
-            for (bl, f) in self.parts.iter().filter(|p| p.0.start + p.0.n > first) {
+            for (bl, f) in &self.parts {
                 let xs = &mut x[bl.start..bl.start + bl.n];
-                if !all_positive_zero(xs) {
+                if needs(bl, xs) {
                     f.solve_from(first.saturating_sub(bl.start), xs);
                 }
             }
@@ -1362,33 +1362,11 @@ impl DenseInverse {
                 // same, with a fraction of the loads and stores of `out`.
                 let spans = |j: usize| self.span[v.idx[j]];
                 if v.len > 0 && (1..v.len).all(|j| spans(j) == spans(0)) {
-                    // One span (a row without roll, or an unsplit inverse): in order.
+                    // One span (a row without roll, or an unsplit inverse): every entry, in
+                    // order, without the grouping's bookkeeping.
+                    const ALL: [usize; 12] = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11];
                     let (lo, hi) = spans(0);
-                    let o = &mut out[lo..hi];
-                    let len = o.len();
-                    let row = |j: usize| {
-                        debug_assert!(self.ready[v.idx[j]], "row {} not filled", v.idx[j]);
-                        &self.rows[v.idx[j] * self.n + lo..][..len]
-                    };
-                    let a = |j: usize| scale * v.val[j];
-                    let mut k = 0;
-                    while k < v.len {
-                        match v.len - k {
-                            1 => add_rows(o, [a(k)], [row(k)]),
-                            2 => add_rows(o, [a(k), a(k + 1)], [row(k), row(k + 1)]),
-                            3 => add_rows(
-                                o,
-                                [a(k), a(k + 1), a(k + 2)],
-                                [row(k), row(k + 1), row(k + 2)],
-                            ),
-                            _ => add_rows(
-                                o,
-                                [a(k), a(k + 1), a(k + 2), a(k + 3)],
-                                [row(k), row(k + 1), row(k + 2), row(k + 3)],
-                            ),
-                        }
-                        k += 4;
-                    }
+                    self.add_span(v, scale, &mut out[lo..hi], lo, &ALL[..v.len]);
                     return;
                 }
                 let mut done = 0u16;
@@ -1405,26 +1383,7 @@ impl DenseInverse {
                         }
                     }
                     let (lo, hi) = span;
-                    let o = &mut out[lo..hi];
-                    let len = o.len();
-                    let row = |j: usize| {
-                        debug_assert!(self.ready[v.idx[j]], "row {} not filled", v.idx[j]);
-                        &self.rows[v.idx[j] * self.n + lo..][..len]
-                    };
-                    let a = |j: usize| scale * v.val[j];
-                    for t in take[..m].chunks(4) {
-                        match *t {
-                            [p] => add_rows(o, [a(p)], [row(p)]),
-                            [p, q] => add_rows(o, [a(p), a(q)], [row(p), row(q)]),
-                            [p, q, r] => add_rows(o, [a(p), a(q), a(r)], [row(p), row(q), row(r)]),
-                            [p, q, r, s] => add_rows(
-                                o,
-                                [a(p), a(q), a(r), a(s)],
-                                [row(p), row(q), row(r), row(s)],
-                            ),
-                            _ => unreachable!("chunks of one to four"),
-                        }
-                    }
+                    self.add_span(v, scale, &mut out[lo..hi], lo, &take[..m]);
                     // The next entry not yet taken.
                     while k < v.len && done & (1 << k) != 0 {
                         k += 1;
@@ -1432,6 +1391,31 @@ impl DenseInverse {
                 }
             },
         )
+    }
+    /// `o += scale · Σ A⁻¹[v.idx[j]] v.val[j]` over the entries `take` of `v` (all of one span,
+    /// starting at column `lo`; `o` is that span of the output), four at a time, in order.
+    /// Inlined into [`Self::apply_add`]'s dispatch, so it runs under its target features.
+    #[inline(always)]
+    fn add_span(&self, v: &SparseRow, scale: f64, o: &mut [f64], lo: usize, take: &[usize]) {
+        let len = o.len();
+        let row = |j: usize| {
+            debug_assert!(self.ready[v.idx[j]], "row {} not filled", v.idx[j]);
+            &self.rows[v.idx[j] * self.n + lo..][..len]
+        };
+        let a = |j: usize| scale * v.val[j];
+        for t in take.chunks(4) {
+            match *t {
+                [p] => add_rows(o, [a(p)], [row(p)]),
+                [p, q] => add_rows(o, [a(p), a(q)], [row(p), row(q)]),
+                [p, q, r] => add_rows(o, [a(p), a(q), a(r)], [row(p), row(q), row(r)]),
+                [p, q, r, s] => add_rows(
+                    o,
+                    [a(p), a(q), a(r), a(s)],
+                    [row(p), row(q), row(r), row(s)],
+                ),
+                _ => unreachable!("chunks of one to four"),
+            }
+        }
     }
     /// uᵀ A⁻¹ v for two sparse vectors.
     ///
