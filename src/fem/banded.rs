@@ -473,23 +473,29 @@ impl FullBand {
     ) {
         let (n, b) = (a1.n, a1.bw);
         let w = 2 * b + 1;
-        for i in rows {
-            let lo = i.saturating_sub(b);
-            let hi = (i + b).min(n - 1);
-            let k0 = lo + b - i;
-            let (mut acc1, mut acc2) = (0.0, 0.0);
-            for j in lo..=hi {
-                acc1 += a1.rows[i * w + k0 + j - lo] * x1[j];
-                acc2 += a2.rows[i * w + k0 + j - lo] * x2[j];
-            }
-            y[i] = s1 * acc1 + s2 * acc2;
-        }
+        // Under the dispatch so that `mul_add` is one instruction here as in the blocks.
+        simd::dispatch(
+            #[inline(always)]
+            || {
+                for i in rows.clone() {
+                    let lo = i.saturating_sub(b);
+                    let hi = (i + b).min(n - 1);
+                    let k0 = lo + b - i;
+                    let (mut acc1, mut acc2) = (0.0f64, 0.0f64);
+                    for j in lo..=hi {
+                        acc1 = a1.rows[i * w + k0 + j - lo].mul_add(x1[j], acc1);
+                        acc2 = a2.rows[i * w + k0 + j - lo].mul_add(x2[j], acc2);
+                    }
+                    y[i] = s1 * acc1 + s2 * acc2;
+                }
+            },
+        );
     }
 
     /// Interior rows with fixed-size windows (W = 2b+1), eight rows at a time by diagonals.
     /// Every row's sum is formed in the same order as [`mul2_rows`](Self::mul2_rows) does
-    /// (k = 0..W, then s1·acc1 + s2·acc2), so the result is bitwise the same whichever path or
-    /// instruction set runs it.
+    /// (k = 0..W, each term one fused multiply–add, then s1·acc1 + s2·acc2), so the result is
+    /// bitwise the same whichever path or instruction set runs it.
     fn mul2_w<const W: usize>(
         a1: &FullBand,
         s1: f64,
@@ -551,8 +557,8 @@ impl FullBand {
             let v1: &[f64; BLOCK] = x1[k..k + BLOCK].try_into().expect("window");
             let v2: &[f64; BLOCK] = x2[k..k + BLOCK].try_into().expect("window");
             for r in 0..BLOCK {
-                acc1[r] += d1[k][r] * v1[r];
-                acc2[r] += d2[k][r] * v2[r];
+                acc1[r] = d1[k][r].mul_add(v1[r], acc1[r]);
+                acc2[r] = d2[k][r].mul_add(v2[r], acc2[r]);
             }
         }
         for r in 0..BLOCK {
@@ -570,14 +576,16 @@ fn all_positive_zero(x: &[f64]) -> bool {
 const BLOCK: usize = 8;
 
 /// Runtime choice of instruction set for the kernels whose loops vectorise across independent
-/// lanes (no reassociation, so results are bitwise the same on every path): AVX2 where the CPU
-/// has it, the baseline otherwise.
+/// lanes: AVX2 and FMA where the CPU has them, the baseline otherwise. No reassociation, and a
+/// fused multiply–add only where the code asks for one (`f64::mul_add`, one correctly rounded
+/// operation on every path: without FMA the library's exact `fma`), so results are bitwise the
+/// same on every path.
 pub(super) mod simd {
     #[inline(always)]
     pub fn dispatch<F: FnMut()>(mut f: F) {
         #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU supports AVX2 (checked just above).
+        if has_fma() {
+            // SAFETY: the CPU supports AVX2 and FMA (checked just above).
             unsafe { avx2(&mut f) };
             return;
         }
@@ -585,9 +593,17 @@ pub(super) mod simd {
     }
 
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,fma")]
     fn avx2<F: FnMut()>(f: &mut F) {
         f()
+    }
+
+    /// Whether the CPU has AVX2 and FMA (for the kernels compiled with `mul_add` as one
+    /// instruction).
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    pub fn has_fma() -> bool {
+        std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
     }
 }
 
@@ -845,6 +861,28 @@ impl BandedCholesky {
     /// Solve A x = b in place for a b whose entries before `first` are zero: the forward pass
     /// starts at row `first` (the rows before it would only produce those zeros again).
     pub fn solve_from(&self, first: usize, x: &mut [f64]) {
+        #[cfg(target_arch = "x86_64")]
+        if simd::has_fma() {
+            // SAFETY: the CPU supports AVX2 and FMA (checked just above).
+            unsafe { self.solve_from_fma(first, x) };
+            return;
+        }
+        self.solve_from_fused(first, x);
+    }
+
+    /// [`Self::solve_from_fused`] compiled with the FMA instructions (a closure through a
+    /// generic dispatch was not inlined: every `mul_add` became a library call).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    fn solve_from_fma(&self, first: usize, x: &mut [f64]) {
+        self.solve_from_fused(first, x);
+    }
+
+    /// `solve_from`'s body: each row's multiply–subtract is one fused operation
+    /// (`f64::mul_add`: one correctly rounded operation on every CPU — without FMA it is the
+    /// library's exact `fma`, only slower — so the results are the same everywhere).
+    #[inline(always)]
+    fn solve_from_fused(&self, first: usize, x: &mut [f64]) {
         assert_eq!(x.len(), self.n);
         debug_assert!(x[..first.min(self.n)].iter().all(|&v| v == 0.0));
         if !self.parts.is_empty() {
@@ -871,8 +909,8 @@ impl BandedCholesky {
                 );
                 match (needs(ba, xa), needs(bb, xb)) {
                     (true, true) => solve_pair::<4, 2>((fa, xa, first_a), (fb, xb, first_b)),
-                    (true, false) => fa.solve_from(first_a, xa),
-                    (false, true) => fb.solve_from(first_b, xb),
+                    (true, false) => fa.solve_leaf(first_a, xa),
+                    (false, true) => fb.solve_leaf(first_b, xb),
                     (false, false) => {}
                 }
                 return;
@@ -885,6 +923,12 @@ impl BandedCholesky {
             }
             return;
         }
+        self.solve_leaf(first, x);
+    }
+
+    /// The substitution of a factor without blocks (`parts` empty).
+    #[inline(always)]
+    fn solve_leaf(&self, first: usize, x: &mut [f64]) {
         match self.bw {
             1 => self.solve_w::<2>(first, x),
             2 => self.solve_w::<3>(first, x),
@@ -988,6 +1032,7 @@ impl BandedCholesky {
 /// but the two dependency chains — every row of a substitution waits on the one before —
 /// overlap instead of following each other. Each `(factor, x, first)` as `solve_from`, with
 /// `x` non-empty. (The pending sums are locals, so they stay in registers.)
+#[inline(always)]
 fn solve_pair<const WA: usize, const WB: usize>(
     a: (&BandedCholesky, &mut [f64], usize),
     b: (&BandedCholesky, &mut [f64], usize),
@@ -1203,9 +1248,9 @@ fn fwd_row<const W: usize>(col: &[f64; W], d: f64, next: f64, pend: &mut [f64; W
     let b = W - 1;
     let c = pend[0];
     for k in 1..b {
-        pend[k - 1] = pend[k] - col[k] * c;
+        pend[k - 1] = (-col[k]).mul_add(c, pend[k]);
     }
-    pend[b - 1] = next - col[b] * c;
+    pend[b - 1] = (-col[b]).mul_add(c, next);
     c * d
 }
 
@@ -1224,9 +1269,9 @@ fn bwd_row<const W: usize>(
     // shifted places (as `fwd_row` does): the same operations, and `pend` stays in registers
     // (shifting it in place after the update made the compiler keep it on the stack, where a
     // wide load of two narrow stores stalls every row).
-    let up = pend[0] - row[1] * cur;
+    let up = (-row[1]).mul_add(cur, pend[0]);
     for k in 0..b - 1 {
-        pend[k] = pend[k + 1] - row[k + 2] * cur;
+        pend[k] = (-row[k + 2]).mul_add(cur, pend[k + 1]);
     }
     pend[b - 1] = next;
     (cur * d, up)
@@ -1473,7 +1518,7 @@ fn add_rows<const M: usize>(out: &mut [f64], a: [f64; M], rows: [&[f64]; M]) {
     for (i, o) in out.iter_mut().enumerate() {
         let mut x = *o;
         for j in 0..M {
-            x += a[j] * rows[j][i];
+            x = a[j].mul_add(rows[j][i], x);
         }
         *o = x;
     }
@@ -1621,6 +1666,72 @@ pub(super) mod tests {
                 for i in 0..n {
                     let s: f64 = (0..n).map(|j| d[i][j] * x[j]).sum();
                     assert!((s - b[i]).abs() < 1e-12, "{n1} + {n2}, row {i}");
+                }
+            }
+        }
+    }
+
+    /// The substitution's fused multiply–adds give the same bits whether they run as FMA
+    /// instructions (`solve_from`'s dispatch, on a CPU that has them) or as the library's
+    /// exact `fma` (the same body called without the target feature): every `mul_add` is one
+    /// correctly rounded operation on both paths. On the bridge's two blocks side by side, on
+    /// one block of each fixed band and on a wide band (the generic loop), from every start row.
+    /// Each also against the unfused generic substitution (the same equations, rounded
+    /// differently: equal to round-off) and against A x = b.
+    #[test]
+    fn fused_solve_is_the_same_on_every_instruction_set() {
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        // (rows, half-bandwidth, rows of a second block at half-bandwidth 1)
+        for (n1, b, n2) in [
+            (40, 3, 25),
+            (23, 1, 0),
+            (19, 2, 0),
+            (31, 3, 0),
+            (17, 5, 0),
+            (12, 7, 0),
+        ] {
+            let n = n1 + n2;
+            let mut a = SymBanded::zeros(n, b);
+            for i in 0..n {
+                a.add(i, i, 9.0 + (i as f64 * 0.7).sin());
+                let bw = if i < n1 { b } else { 1 };
+                for k in 1..=bw {
+                    if i >= k && (i < n1 || i - k >= n1) {
+                        a.add(i, i - k, -1.3 / k as f64 + 0.03 * (i % 5) as f64);
+                    }
+                }
+            }
+            let f = BandedCholesky::factor(&a).unwrap();
+            assert_eq!(f.blocks().len(), if n2 > 0 { 2 } else { 0 }, "{n1} + {n2}");
+            let d = a.to_dense();
+            for first in 0..n {
+                let rhs: Vec<f64> = (0..n)
+                    .map(|i| {
+                        if i < first {
+                            0.0
+                        } else {
+                            (i as f64 * 1.7).cos() - 0.3
+                        }
+                    })
+                    .collect();
+                let (mut x, mut y) = (rhs.clone(), rhs.clone());
+                f.solve_from(first, &mut x);
+                f.solve_from_fused(first, &mut y);
+                assert_eq!(bits(&x), bits(&y), "{n1} + {n2} at band {b}, first {first}");
+                for i in 0..n {
+                    let s: f64 = (0..n).map(|j| d[i][j] * x[j]).sum();
+                    assert!((s - rhs[i]).abs() < 1e-12, "{n1} + {n2}: residual {i}");
+                }
+            }
+            if n2 == 0 {
+                let (mut x, mut y) = (vec![0.0; n], vec![0.0; n]);
+                for i in 0..n {
+                    (x[i], y[i]) = ((i as f64 * 0.4).sin(), (i as f64 * 0.4).sin());
+                }
+                f.solve_in_place(&mut x);
+                f.solve_generic(&mut y);
+                for i in 0..n {
+                    assert!((x[i] - y[i]).abs() < 1e-14, "band {b}, row {i}");
                 }
             }
         }
@@ -2043,7 +2154,7 @@ pub(super) mod tests {
                         let (lo, hi) = inv.span[row.idx[k]];
                         let r = &inv.rows[row.idx[k] * n + lo..row.idx[k] * n + hi];
                         for (o, r) in y[lo..hi].iter_mut().zip(r) {
-                            *o += a * r;
+                            *o = a.mul_add(*r, *o);
                         }
                     }
                     assert_eq!(bits(&x), bits(&y), "{name}: apply_add one pass per entry");
@@ -2070,7 +2181,7 @@ pub(super) mod tests {
                     let (lo, hi) = inv.span[row.idx[k]];
                     let r = &inv.rows[row.idx[k] * n + lo..row.idx[k] * n + hi];
                     for (o, r) in y[lo..hi].iter_mut().zip(r) {
-                        *o += a * r;
+                        *o = a.mul_add(*r, *o);
                     }
                 }
                 assert_eq!(

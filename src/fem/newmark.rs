@@ -411,9 +411,9 @@ impl CoupledStepper {
                     .zip(self.tmp.iter_mut())
                     .zip(self.d.iter().zip(&self.v).zip(&self.a))
                 {
-                    *hm = c.a0 * d + c.a2 * v + c.a3 * a;
-                    *hc = c.a1 * d + c.a4 * v + c.a5 * a;
-                    *tmp = *hm + alpha * *hc;
+                    *hm = c.a3.mul_add(*a, c.a2.mul_add(*v, c.a0 * d));
+                    *hc = c.a5.mul_add(*a, c.a4.mul_add(*v, c.a1 * d));
+                    *tmp = alpha.mul_add(*hc, *hm);
                 }
             },
         );
@@ -734,8 +734,8 @@ impl CoupledStepper {
                     .zip(&self.d)
                     .zip(self.v.iter_mut().zip(self.a.iter_mut()))
                 {
-                    let an = c.a0 * (dn - d) - c.a2 * *v - c.a3 * *a;
-                    *v += c.a6 * *a + c.a7 * an;
+                    let an = (-c.a3).mul_add(*a, (-c.a2).mul_add(*v, c.a0 * (dn - d)));
+                    *v += c.a7.mul_add(an, c.a6 * *a);
                     *a = an;
                 }
             },
