@@ -219,10 +219,9 @@ struct Recovery {
     /// released rotation at a hinge) are computed element by element afterwards (`irregular`).
     rows: [Vec<f64>; 20],
     irregular: Vec<usize>,
-    /// Scratch, per element: the six node values it gives (moment at
-    /// node 1 and node 2, shear right of node 1 and left of node 2, torque right of node 1
-    /// and left of node 2), already weighted.
-    out: [Vec<f64>; 6],
+    /// Scratch, per element: its weighted moments at node 1 and node 2 (summed into the node
+    /// moments afterwards). Its shears and torques are written straight into the nodes'.
+    out: [Vec<f64>; 2],
 }
 
 impl Recovery {
@@ -299,7 +298,7 @@ impl Recovery {
             roll: vec![0.0; nn],
             rows,
             irregular,
-            out: std::array::from_fn(|_| vec![0.0; ne]),
+            out: [vec![0.0; ne], vec![0.0; ne]],
         }
     }
 
@@ -338,7 +337,13 @@ impl Recovery {
             let (p1, p2) = (&self.pitch[..ne], &self.pitch[1..nn]);
             let (r1, r2) = (&self.roll[..ne], &self.roll[1..nn]);
             let c = &self.rows;
-            let [o0, o1, o2, o3, o4, o5] = &mut self.out;
+            let [o0, o1] = &mut self.out;
+            // The element-end values go straight to their nodes (the right end of element e
+            // is node e, the left end node e + 1).
+            let o2 = &mut f.shear_right[..ne];
+            let o3 = &mut f.shear_left[1..nn];
+            let o4 = &mut f.torsion_right[..ne];
+            let o5 = &mut f.torsion_left[1..nn];
             simd::dispatch(
                 #[inline(always)]
                 || {
@@ -352,7 +357,9 @@ impl Recovery {
                 },
             );
         }
-        let [m1, m2, sr, sl, tr, tl] = &mut self.out;
+        let [m1, m2] = &mut self.out;
+        let (sr, sl) = (&mut f.shear_right[..ne], &mut f.shear_left[1..nn]);
+        let (tr, tl) = (&mut f.torsion_right[..ne], &mut f.torsion_left[1..nn]);
         if !self.irregular.is_empty() {
             let x = &self.padded[..];
             let mask = x.len() - 1;
@@ -381,10 +388,6 @@ impl Recovery {
         // Node values: the element ends, and the moments as the weighted ends of the two
         // adjacent elements (the first node's left neighbour contributes an exact 0.0, as the
         // scalar pass's initial carry).
-        f.shear_right[..ne].copy_from_slice(&sr[..ne]);
-        f.shear_left[1..nn].copy_from_slice(&sl[..ne]);
-        f.torsion_right[..ne].copy_from_slice(&tr[..ne]);
-        f.torsion_left[1..nn].copy_from_slice(&tl[..ne]);
         let moment = &mut f.moment[..nn];
         moment[0] = 0.0 + m1[0];
         for (mo, (a, b)) in moment[1..ne]
