@@ -624,6 +624,9 @@ pub struct BandedCholesky {
     /// diagonal matrix is block diagonal with the same bands, so this skips only products
     /// with exact zeros: the same values, up to the sign of a zero.
     parts: Vec<(Block, BandedCholesky)>,
+    /// A long factor of half-bandwidth 1 or 3 ([`HALVES_FROM`] rows on): its substitution in
+    /// two halves side by side.
+    halves: Option<Halves>,
 }
 
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -659,6 +662,7 @@ impl BandedCholesky {
             fwd: Vec::new(),
             bwd: Vec::new(),
             parts,
+            halves: None,
         })
     }
 
@@ -678,9 +682,30 @@ impl BandedCholesky {
             fwd: vec![0.0; n * w],
             bwd: vec![0.0; n * w],
             parts: Vec::new(),
+            halves: None,
         };
         f.fill_scaled(0, n);
+        f.build_halves();
         Ok(f)
+    }
+
+    /// [`Halves`] of an unsplit factor long enough, from its present rows (none otherwise).
+    fn build_halves(&mut self) {
+        let n = self.n;
+        self.halves = match self.bw {
+            _ if n < HALVES_FROM || !self.parts.is_empty() => None,
+            1 => Some(Halves::new::<2>(self.rows::<2>(), n)),
+            3 => Some(Halves::new::<4>(self.rows::<4>(), n)),
+            _ => None,
+        };
+    }
+
+    fn rows<const W: usize>(&self) -> Rows<'_, W> {
+        (
+            self.fwd.as_chunks::<W>().0,
+            self.bwd.as_chunks::<W>().0,
+            &self.dinv,
+        )
     }
 
     /// `dinv`, and `fwd` and `bwd` from it and L, where L's rows `lo..hi` changed.
@@ -843,6 +868,7 @@ impl BandedCholesky {
             }
         }
         self.fill_scaled(first, last + 1);
+        self.build_halves();
         Ok(())
     }
 
@@ -961,70 +987,172 @@ impl BandedCholesky {
     /// Forward and backward substitution for half-bandwidth W−1, both in "axpy" form with the
     /// pending right-hand sides of the next W−1 rows carried in registers: each row costs one
     /// multiply–subtract on the critical path (the factor's columns are pre-divided by their
-    /// pivot, `fwd`/`bwd`), instead of a W−1-term dot product followed by the division.
+    /// pivot, `fwd`/`bwd`), instead of a W−1-term dot product followed by the division. A long
+    /// factor ([`Halves`]) is substituted as its two halves side by side.
     #[inline(always)]
     fn solve_w<const W: usize>(&self, first: usize, x: &mut [f64]) {
-        let b = W - 1;
         let n = self.n;
         if n == 0 {
             return;
         }
         let first = first.min(n - 1);
-        // Forward: L y = r. pend[k] is row i+k's right-hand side less the terms of the rows
-        // solved so far; y[i] = pend[0] / L[i][i].
-        let mut pend = [0.0; W];
-        for k in 0..b {
-            pend[k] = if first + k < n { x[first + k] } else { 0.0 };
+        let (fwd, bwd) = (self.fwd.as_chunks::<W>().0, self.bwd.as_chunks::<W>().0);
+        if let Some(h) = &self.halves {
+            return h.solve::<W>((fwd, bwd, &self.dinv), first, x);
         }
-        // The rows whose window reaches past the end read zeros; they run in a second loop so
-        // the main one has no branch.
-        let head = n.saturating_sub(b);
-        if first < head {
-            // Row i writes x[i] and reads x[i + b]: cells let both run as iterators (no
-            // bounds checks).
-            let cells = std::cell::Cell::from_mut(&mut x[first..]).as_slice_of_cells();
-            let cols = self.fwd[first * W..head * W].as_chunks::<W>().0;
-            for (((out, next), col), &d) in cells
-                .iter()
-                .zip(&cells[b..])
-                .zip(cols)
-                .zip(&self.dinv[first..head])
-            {
-                out.set(fwd_row(col, d, next.get(), &mut pend));
+        fwd_w(fwd, &self.dinv, x, first);
+        bwd_w(bwd, &self.dinv, x);
+    }
+}
+
+/// The factor's arrays a substitution reads: `fwd`, `bwd` (rows of W) and `dinv`.
+type Rows<'a, const W: usize> = (&'a [[f64; W]], &'a [[f64; W]], &'a [f64]);
+
+/// A long factor's substitutions as two chains of half the length, side by side.
+///
+/// A substitution is a chain (each row waits on the one before), so a solve runs at its
+/// length. Split L at row m, L = [L11 0; L21 L22] with L21 non-zero only in its first b rows
+/// and last b columns. Forward, L y = r: y1 = L11⁻¹ r1 (the rows above m, alone) and
+/// y2 = L22⁻¹ r2 + L22⁻¹ d, where d = −L21 y1 is what the first chain leaves pending for rows
+/// m..m+b (it starts them at zero): so the chain L22⁻¹ r2 runs beside the first, and
+/// `g` = L22⁻¹ [e_m … e_{m+b−1}] adds the rest. Backward, Lᵀ x = y: x2 = L22⁻ᵀ y2 alone, and
+/// x1 = L11⁻ᵀ y1 + L11⁻ᵀ e, where e = −L21ᵀ x2 is what the second chain leaves pending for
+/// rows m−1 down to m−b; `h` = L11⁻ᵀ [e_{m−1} … e_{m−b}]. The same equations as one chain,
+/// rounded differently (round-off only); rebuilt whenever the factor changes.
+#[derive(Debug, Clone)]
+struct Halves {
+    m: usize,
+    /// Column k (k < b) at `k·(n−m)`: L22⁻¹ e_{m+k}.
+    g: Vec<f64>,
+    /// Column k at `k·m`: L11⁻ᵀ e_{m−1−k}.
+    h: Vec<f64>,
+}
+
+/// Rows from which a factor of half-bandwidth 1 or 3 is substituted in halves.
+const HALVES_FROM: usize = 96;
+
+impl Halves {
+    fn new<const W: usize>(rows: Rows<'_, W>, n: usize) -> Self {
+        let b = W - 1;
+        let m = n / 2;
+        let (fwd, bwd, dinv) = rows;
+        let mut g = vec![0.0; b * (n - m)];
+        for (k, col) in g.chunks_exact_mut(n - m).enumerate() {
+            col[k] = 1.0;
+            fwd_w(&fwd[m..], &dinv[m..], col, k);
+        }
+        let mut h = vec![0.0; b * m];
+        for (k, col) in h.chunks_exact_mut(m).enumerate() {
+            col[m - 1 - k] = 1.0;
+            bwd_w(&bwd[..m], &dinv[..m], col);
+        }
+        Self { m, g, h }
+    }
+
+    #[inline(always)]
+    fn solve<const W: usize>(&self, rows: Rows<'_, W>, first: usize, x: &mut [f64]) {
+        let b = W - 1;
+        let m = self.m;
+        let (fwd, bwd, dinv) = rows;
+        let (x1, x2) = x.split_at_mut(m);
+        let (d1, d2) = dinv.split_at(m);
+        let nb = x2.len();
+        let (cur, pend) = if first < m {
+            let (d, _) = fwd_pair(
+                (&fwd[..m], d1, &mut *x1, first),
+                (&fwd[m..], d2, &mut *x2, 0),
+            );
+            for (k, col) in self.g.chunks_exact(nb).enumerate().take(b) {
+                let c = d[k];
+                for (y, g) in x2.iter_mut().zip(col) {
+                    *y = c.mul_add(*g, *y);
+                }
             }
-        }
-        for i in head.max(first)..n {
-            let col = self.fwd[i * W..(i + 1) * W].try_into().expect("column");
-            x[i] = fwd_row(col, self.dinv[i], 0.0, &mut pend);
-        }
-        // Backward: Lᵀ x = y. pend[k − 1] is the running value of L[i−k][i−k]·x[i−k]'s
-        // right-hand side (k = 1..=b) and `cur` that of row i.
-        for k in 1..=b {
-            pend[k - 1] = if n > k { x[n - 1 - k] } else { 0.0 };
-        }
-        let mut cur = x[n - 1];
-        let tail = n.min(b + 1);
-        if tail < n {
-            // Row i writes x[i] and reads x[i − 1 − b] (tail = b + 1 here).
-            let cells = std::cell::Cell::from_mut(&mut x[..]).as_slice_of_cells();
-            let rows = self.bwd[tail * W..n * W].as_chunks::<W>().0;
-            for (((out, next), row), &d) in cells[tail..]
-                .iter()
-                .zip(cells)
-                .zip(rows)
-                .zip(&self.dinv[tail..n])
-                .rev()
-            {
-                let x_i;
-                (x_i, cur) = bwd_row(row, d, cur, next.get(), &mut pend);
-                out.set(x_i);
+            bwd_pair((&bwd[..m], d1, &mut *x1), (&bwd[m..], d2, &mut *x2)).1
+        } else {
+            // The rows above m are zero and stay so until x2's terms reach them: x1 is then
+            // h's columns alone.
+            fwd_w(&fwd[m..], d2, x2, first - m);
+            bwd_w(&bwd[m..], d2, x2)
+        };
+        for (k, col) in self.h.chunks_exact(m).enumerate().take(b) {
+            let c = if k == 0 { cur } else { pend[k - 1] };
+            for (y, h) in x1.iter_mut().zip(col) {
+                *y = c.mul_add(*h, *y);
             }
-        }
-        for i in (0..tail).rev() {
-            let row = self.bwd[i * W..(i + 1) * W].try_into().expect("band row");
-            (x[i], cur) = bwd_row(row, self.dinv[i], cur, 0.0, &mut pend);
         }
     }
+}
+
+/// Forward substitution (L y = r, y over r in `x`) of the factor rows `fwd`/`dinv`, from row
+/// `first` (the rows before it are zero); rows past the end read 0. Returns what is left
+/// pending for the b rows past the end (`pend[k]`: row len + k).
+#[inline(always)]
+fn fwd_w<const W: usize>(fwd: &[[f64; W]], dinv: &[f64], x: &mut [f64], first: usize) -> [f64; W] {
+    let b = W - 1;
+    let n = x.len();
+    // pend[k] is row i+k's right-hand side less the terms of the rows solved so far;
+    // y[i] = pend[0] / L[i][i].
+    let mut pend = [0.0; W];
+    for k in 0..b {
+        pend[k] = if first + k < n { x[first + k] } else { 0.0 };
+    }
+    // The rows whose window reaches past the end read zeros; they run in a second loop so
+    // the main one has no branch.
+    let head = n.saturating_sub(b);
+    if first < head {
+        // Row i writes x[i] and reads x[i + b]: cells let both run as iterators (no bounds
+        // checks).
+        let cells = std::cell::Cell::from_mut(&mut x[first..]).as_slice_of_cells();
+        for (((out, next), col), &d) in cells
+            .iter()
+            .zip(&cells[b..])
+            .zip(&fwd[first..head])
+            .zip(&dinv[first..head])
+        {
+            out.set(fwd_row(col, d, next.get(), &mut pend));
+        }
+    }
+    for i in head.max(first)..n {
+        x[i] = fwd_row(&fwd[i], dinv[i], 0.0, &mut pend);
+    }
+    pend
+}
+
+/// Backward substitution (Lᵀ x = y, in place) of the factor rows `bwd`/`dinv`; rows before
+/// the start read 0. Returns what is left pending for the rows before the start: `cur` for
+/// row −1, `pend[k]` for row −2−k.
+#[inline(always)]
+fn bwd_w<const W: usize>(bwd: &[[f64; W]], dinv: &[f64], x: &mut [f64]) -> (f64, [f64; W]) {
+    let b = W - 1;
+    let n = x.len();
+    // pend[k − 1] is the running value of L[i−k][i−k]·x[i−k]'s right-hand side (k = 1..=b)
+    // and `cur` that of row i.
+    let mut pend = [0.0; W];
+    for k in 1..=b {
+        pend[k - 1] = if n > k { x[n - 1 - k] } else { 0.0 };
+    }
+    let mut cur = x[n - 1];
+    let tail = n.min(b + 1);
+    if tail < n {
+        // Row i writes x[i] and reads x[i − 1 − b] (tail = b + 1 here).
+        let cells = std::cell::Cell::from_mut(&mut x[..]).as_slice_of_cells();
+        for (((out, next), row), &d) in cells[tail..]
+            .iter()
+            .zip(cells)
+            .zip(&bwd[tail..n])
+            .zip(&dinv[tail..n])
+            .rev()
+        {
+            let x_i;
+            (x_i, cur) = bwd_row(row, d, cur, next.get(), &mut pend);
+            out.set(x_i);
+        }
+    }
+    for i in (0..tail).rev() {
+        (x[i], cur) = bwd_row(&bwd[i], dinv[i], cur, 0.0, &mut pend);
+    }
+    (cur, pend)
 }
 
 /// Two blocks' solves at once, a row of one and a row of the other in turn: each block's rows
@@ -1041,12 +1169,27 @@ fn solve_pair<const WA: usize, const WB: usize>(
     let (na, nb) = (fa.n, fb.n);
     assert!(fa.bw + 1 == WA && fb.bw + 1 == WB);
     assert!(xa.len() == na && xb.len() == nb && na > 0 && nb > 0);
-    let (ba, bb) = (WA - 1, WB - 1);
     let (fwd_a, bwd_a) = (fa.fwd.as_chunks::<WA>().0, fa.bwd.as_chunks::<WA>().0);
     let (fwd_b, bwd_b) = (fb.fwd.as_chunks::<WB>().0, fb.bwd.as_chunks::<WB>().0);
     let (da, db) = (&fa.dinv[..na], &fb.dinv[..nb]);
-    // Forward, from each block's `first` (as `solve_w`: rows past the end read 0).
     let (first_a, first_b) = (first_a.min(na - 1), first_b.min(nb - 1));
+    fwd_pair(
+        (fwd_a, da, &mut *xa, first_a),
+        (fwd_b, db, &mut *xb, first_b),
+    );
+    bwd_pair((bwd_a, da, xa), (bwd_b, db, xb));
+}
+
+/// [`fwd_w`] of two factors' rows at once, a row of each in turn (each exactly as alone).
+/// Each `(fwd, dinv, x, first)`, `x` non-empty and `first` < its length.
+#[inline(always)]
+fn fwd_pair<const WA: usize, const WB: usize>(
+    a: (&[[f64; WA]], &[f64], &mut [f64], usize),
+    b: (&[[f64; WB]], &[f64], &mut [f64], usize),
+) -> ([f64; WA], [f64; WB]) {
+    let ((fwd_a, da, xa, first_a), (fwd_b, db, xb, first_b)) = (a, b);
+    let (na, nb) = (xa.len(), xb.len());
+    let (ba, bb) = (WA - 1, WB - 1);
     let mut pa = [0.0; WA];
     for k in 0..ba {
         pa[k] = if first_a + k < na {
@@ -1101,7 +1244,22 @@ fn solve_pair<const WA: usize, const WB: usize>(
             ib += 1;
         }
     }
-    // Backward, from each block's last row (rows before the start read 0).
+    (pa, pb)
+}
+
+/// [`bwd_w`] of two factors' rows at once, a row of each in turn (each exactly as alone).
+/// Each `(bwd, dinv, x)`, `x` non-empty.
+#[inline(always)]
+#[allow(clippy::type_complexity)]
+fn bwd_pair<const WA: usize, const WB: usize>(
+    a: (&[[f64; WA]], &[f64], &mut [f64]),
+    b: (&[[f64; WB]], &[f64], &mut [f64]),
+) -> ((f64, [f64; WA]), (f64, [f64; WB])) {
+    let ((bwd_a, da, xa), (bwd_b, db, xb)) = (a, b);
+    let (na, nb) = (xa.len(), xb.len());
+    let (ba, bb) = (WA - 1, WB - 1);
+    let (mut pa, mut pb) = ([0.0; WA], [0.0; WB]);
+    // From each block's last row (rows before the start read 0).
     for k in 1..=ba {
         pa[k - 1] = if na > k { xa[na - 1 - k] } else { 0.0 };
     }
@@ -1153,6 +1311,7 @@ fn solve_pair<const WA: usize, const WB: usize>(
             xb[ib] = x_i;
         }
     }
+    ((cur_a, pa), (cur_b, pb))
 }
 
 /// Row i of L (A = L Lᵀ at half-bandwidth b; `l` holds L's rows of b+1 entries, L[i][i−k] at
@@ -1533,11 +1692,25 @@ pub(super) mod tests {
         let mut v = vec![f.n as u64, f.bw as u64];
         let all = f.l.iter().chain(&f.dinv).chain(&f.fwd).chain(&f.bwd);
         v.extend(all.map(|x| x.to_bits()));
+        if let Some(h) = &f.halves {
+            v.push(h.m as u64);
+            v.extend(h.g.iter().chain(&h.h).map(|x| x.to_bits()));
+        }
         for (bl, p) in &f.parts {
             v.extend([u64::MAX, bl.start as u64, bl.n as u64, bl.bw as u64]);
             v.extend(factor_bits(p));
         }
         v
+    }
+
+    /// `f` with every factor in it substituted as one chain (no [`Halves`]).
+    pub(in crate::fem) fn one_chain(f: &BandedCholesky) -> BandedCholesky {
+        let mut g = f.clone();
+        g.halves = None;
+        for (_, p) in &mut g.parts {
+            *p = one_chain(p);
+        }
+        g
     }
 
     /// The same for a [`FullBand`].
@@ -1734,6 +1907,90 @@ pub(super) mod tests {
                     assert!((x[i] - y[i]).abs() < 1e-14, "band {b}, row {i}");
                 }
             }
+        }
+    }
+
+    /// A long factor substituted in two halves side by side ([`Halves`]) solves the same
+    /// equations as one chain: equal to round-off, and A x = b, from every kind of start row
+    /// (above the middle, at it, below it); at half-bandwidths 3 and 1, alone and as the two
+    /// blocks of the bridge; and after a change of diagonal entries above and below the
+    /// middle, bitwise what a fresh factor gives (its halves included).
+    #[test]
+    fn halves_solve_as_one_chain() {
+        let build = |n1: usize, b: usize, n2: usize| {
+            let n = n1 + n2;
+            let mut a = SymBanded::zeros(n, b.max(1));
+            for i in 0..n {
+                a.add(i, i, 6.0 + 0.1 * (i % 7) as f64 + (i as f64 * 0.3).sin());
+                let bw = if i < n1 { b } else { 1 };
+                for k in 1..=bw {
+                    if i >= k && (i < n1 || i - k >= n1) {
+                        a.add(i, i - k, -0.9 / k as f64 + 0.05 * (i % 4) as f64);
+                    }
+                }
+            }
+            a
+        };
+        for (n1, b, n2) in [
+            (96, 3, 0),
+            (97, 3, 0),
+            (150, 1, 0),
+            (336, 3, 0),
+            (200, 3, 150),
+        ] {
+            let a = build(n1, b, n2);
+            let n = a.n;
+            let f = BandedCholesky::factor(&a).unwrap();
+            let leaves: Vec<&BandedCholesky> = if f.parts.is_empty() {
+                vec![&f]
+            } else {
+                f.parts.iter().map(|p| &p.1).collect()
+            };
+            assert!(leaves.iter().all(|l| l.halves.is_some()), "{n1} + {n2}");
+            let plain = one_chain(&f);
+            let d = a.to_dense();
+            let m = n1 / 2;
+            for first in [0, 1, m - 1, m, m + 1, n1 - 1, n - 1] {
+                let rhs: Vec<f64> = (0..n)
+                    .map(|i| {
+                        if i < first {
+                            0.0
+                        } else {
+                            (i as f64 * 0.61).cos() + 0.2
+                        }
+                    })
+                    .collect();
+                let (mut x, mut y) = (rhs.clone(), rhs.clone());
+                f.solve_from(first, &mut x);
+                plain.solve_from(first, &mut y);
+                let scale = y.iter().fold(0.0_f64, |s, v| s.max(v.abs()));
+                for i in 0..n {
+                    assert!(
+                        (x[i] - y[i]).abs() <= 1e-13 * scale,
+                        "{n1} + {n2} at band {b}, first {first}, row {i}: {} vs {}",
+                        x[i],
+                        y[i]
+                    );
+                    let lo = i.saturating_sub(b.max(1));
+                    let hi = (i + b.max(1) + 1).min(n);
+                    let s: f64 = (lo..hi).map(|j| d[i][j] * x[j]).sum();
+                    assert!((s - rhs[i]).abs() < 1e-12, "{n1} + {n2}: residual {i}");
+                }
+            }
+            // A change of diagonal entries above and below the middle: the updated factor
+            // (its halves rebuilt) is bitwise a fresh one.
+            let rows = [m / 2, m + 3];
+            let mut a2 = a.clone();
+            for &r in &rows {
+                a2.add(r, r, 0.75);
+            }
+            let mut g = f.clone();
+            g.update_diagonal(&a2, &rows).unwrap();
+            assert_eq!(
+                factor_bits(&g),
+                factor_bits(&BandedCholesky::factor(&a2).unwrap()),
+                "{n1} + {n2}: updated halves"
+            );
         }
     }
 
@@ -2086,10 +2343,27 @@ pub(super) mod tests {
                 .map(|i| if roll[i] { 0.0 } else { dense[i] })
                 .collect();
             for rhs in [&dense, &no_roll] {
+                // Bitwise with every factor substituted as one chain; in halves (each block's
+                // own, the whole band's at its own middle) equal to round-off.
                 let (mut x, mut y) = (rhs.clone(), rhs.clone());
-                split.solve_in_place(&mut x);
-                whole.solve_in_place(&mut y);
+                one_chain(&split).solve_in_place(&mut x);
+                one_chain(&whole).solve_in_place(&mut y);
                 assert_eq!(bits(&x), bits(&y), "{name}: split and whole-band solve");
+                let (mut xh, mut yh) = (rhs.clone(), rhs.clone());
+                split.solve_in_place(&mut xh);
+                whole.solve_in_place(&mut yh);
+                let xs = x.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+                for i in 0..n {
+                    assert!(
+                        (xh[i] - x[i]).abs() <= 1e-13 * xs,
+                        "{name}: split in halves {i}"
+                    );
+                    assert!(
+                        (yh[i] - x[i]).abs() <= 1e-13 * xs,
+                        "{name}: whole in halves {i}"
+                    );
+                }
+                let x = xh;
                 let mut r = vec![0.0; n];
                 a0.mul_into(&x, &mut r);
                 let scale = rhs.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
@@ -2111,8 +2385,8 @@ pub(super) mod tests {
             }
             // The explicit inverse on an eccentric axle's row (heave, pitch and roll entries).
             let (si, wi) = (
-                DenseInverse::new(&split).unwrap(),
-                DenseInverse::new(&whole).unwrap(),
+                DenseInverse::new(&one_chain(&split)).unwrap(),
+                DenseInverse::new(&one_chain(&whole)).unwrap(),
             );
             let node = p.model.midspan_node();
             let mut row = SparseRow::default();
