@@ -602,7 +602,7 @@ pub(super) mod simd {
     /// instruction).
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
-    pub fn has_fma() -> bool {
+    fn has_fma() -> bool {
         std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
     }
 }
@@ -887,21 +887,12 @@ impl BandedCholesky {
     /// Solve A x = b in place for a b whose entries before `first` are zero: the forward pass
     /// starts at row `first` (the rows before it would only produce those zeros again).
     pub fn solve_from(&self, first: usize, x: &mut [f64]) {
-        #[cfg(target_arch = "x86_64")]
-        if simd::has_fma() {
-            // SAFETY: the CPU supports AVX2 and FMA (checked just above).
-            unsafe { self.solve_from_fma(first, x) };
-            return;
-        }
-        self.solve_from_fused(first, x);
-    }
-
-    /// [`Self::solve_from_fused`] compiled with the FMA instructions (a closure through a
-    /// generic dispatch was not inlined: every `mul_add` became a library call).
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2,fma")]
-    fn solve_from_fma(&self, first: usize, x: &mut [f64]) {
-        self.solve_from_fused(first, x);
+        // The closure must be `#[inline(always)]`: without it, it was not inlined into the
+        // dispatch and every `mul_add` became a library call.
+        simd::dispatch(
+            #[inline(always)]
+            || self.solve_from_fused(first, x),
+        );
     }
 
     /// `solve_from`'s body: each row's multiply–subtract is one fused operation
