@@ -145,7 +145,7 @@ pub struct CoupledStepper {
     s_mat: Vec<f64>,
     uy0: Vec<f64>,
     /// Uᵀ A0⁻¹ U over this pass's contacts (m × m).
-    nd: Vec<f64>,
+    utz: Vec<f64>,
     /// The contacts of axles not separated, this pass.
     active: Vec<Contact>,
     /// Per axle: its index in this step's contacts, or `OFF_DECK`.
@@ -252,7 +252,7 @@ impl CoupledStepper {
             rhs: vec![0.0; na],
             s_mat: vec![0.0; na * na],
             uy0: vec![0.0; na],
-            nd: vec![0.0; na * na],
+            utz: vec![0.0; na * na],
             active: Vec::with_capacity(na),
             row_of: vec![OFF_DECK; na],
             r_base: vec![0.0; n],
@@ -590,7 +590,7 @@ impl CoupledStepper {
             // P = Uᵀ Z: P_{l,k} = N_l · Z_k = N_l · A0⁻¹ N_k, symmetric because A0⁻¹ is, so
             // each pair is formed once (l ≤ k) and mirrored: half the products, and P exactly
             // symmetric (the two orders differ at round-off only).
-            let p = &mut self.nd[..m * m];
+            let p = &mut self.utz[..m * m];
             for k in 0..m {
                 for l in 0..=k {
                     let v = match &self.eff_inv {
@@ -603,7 +603,7 @@ impl CoupledStepper {
             }
             let small = &mut self.small[..m * m];
             // Column kk of P is its row kk.
-            for (kk, pcol) in self.nd[..m * m].chunks_exact(m).enumerate() {
+            for (kk, pcol) in self.utz[..m * m].chunks_exact(m).enumerate() {
                 for (jj, srow) in s_mat.chunks_exact(m).enumerate() {
                     let mut s = if jj == kk { 1.0 } else { 0.0 };
                     for (a, b) in srow.iter().zip(pcol) {

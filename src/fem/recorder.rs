@@ -318,6 +318,10 @@ impl Recovery {
         self.padded[..self.n].copy_from_slice(u);
         let ne = self.elements.len();
         let nn = ne + 1;
+        // The element-end shears and torques go straight to their nodes (the right end of
+        // element e is node e, the left end node e + 1); the moments are summed from `out`.
+        let (sr, sl) = (&mut f.shear_right[..ne], &mut f.shear_left[1..nn]);
+        let (tr, tl) = (&mut f.torsion_right[..ne], &mut f.torsion_left[1..nn]);
         {
             let x = &self.padded[..];
             let mask = x.len() - 1;
@@ -338,12 +342,7 @@ impl Recovery {
             let (r1, r2) = (&self.roll[..ne], &self.roll[1..nn]);
             let c = &self.rows;
             let [o0, o1] = &mut self.out;
-            // The element-end values go straight to their nodes (the right end of element e
-            // is node e, the left end node e + 1).
-            let o2 = &mut f.shear_right[..ne];
-            let o3 = &mut f.shear_left[1..nn];
-            let o4 = &mut f.torsion_right[..ne];
-            let o5 = &mut f.torsion_left[1..nn];
+            let (o2, o3, o4, o5) = (&mut *sr, &mut *sl, &mut *tr, &mut *tl);
             simd::dispatch(
                 #[inline(always)]
                 || {
@@ -358,8 +357,6 @@ impl Recovery {
             );
         }
         let [m1, m2] = &mut self.out;
-        let (sr, sl) = (&mut f.shear_right[..ne], &mut f.shear_left[1..nn]);
-        let (tr, tl) = (&mut f.torsion_right[..ne], &mut f.torsion_left[1..nn]);
         if !self.irregular.is_empty() {
             let x = &self.padded[..];
             let mask = x.len() - 1;
