@@ -1778,6 +1778,33 @@ pub(super) mod tests {
         }
     }
 
+    /// A symmetric matrix of two uncoupled blocks: rows 0..n1 at half-bandwidth b, then n2
+    /// rows at half-bandwidth 1 (n2 = 0: one block), stored at band max(b, 1); A[i][i] is
+    /// `diag(i)` and A[i][i−k] `off(i, k)`.
+    fn two_blocks(
+        (n1, b, n2): (usize, usize, usize),
+        diag: impl Fn(usize) -> f64,
+        off: impl Fn(usize, usize) -> f64,
+    ) -> SymBanded {
+        let n = n1 + n2;
+        let mut a = SymBanded::zeros(n, b.max(1));
+        for i in 0..n {
+            a.add(i, i, diag(i));
+            let bw = if i < n1 { b } else { 1 };
+            for k in 1..=bw {
+                if i >= k && (i < n1 || i - k >= n1) {
+                    a.add(i, i - k, off(i, k));
+                }
+            }
+        }
+        a
+    }
+
+    /// A right-hand side of n entries: `f(i)` from row `first` on, zero before it.
+    fn from_row(n: usize, first: usize, f: impl Fn(usize) -> f64) -> Vec<f64> {
+        (0..n).map(|i| if i < first { 0.0 } else { f(i) }).collect()
+    }
+
     /// A matrix of the bridge's two blocks (half-bandwidths 3 and 1, uncoupled) solves both
     /// side by side (`solve_pair`): bitwise what each block's own factor gives alone, for
     /// every start row `first` (in the first block, in the second, at the end) and for blocks
@@ -1786,16 +1813,11 @@ pub(super) mod tests {
     fn paired_blocks_solve_as_each_alone() {
         for (n1, n2) in [(17, 9), (5, 12), (4, 2), (6, 3), (30, 30)] {
             let n = n1 + n2;
-            let mut a = SymBanded::zeros(n, 3);
-            for i in 0..n {
-                a.add(i, i, 7.0 + (i as f64 * 0.9).sin());
-                let bw = if i < n1 { 3 } else { 1 };
-                for k in 1..=bw {
-                    if i >= k && (i < n1 || i - k >= n1) {
-                        a.add(i, i - k, -1.1 / k as f64 + 0.02 * i as f64);
-                    }
-                }
-            }
+            let a = two_blocks(
+                (n1, 3, n2),
+                |i| 7.0 + (i as f64 * 0.9).sin(),
+                |i, k| -1.1 / k as f64 + 0.02 * i as f64,
+            );
             let f = BandedCholesky::factor(&a).unwrap();
             assert_eq!(
                 f.blocks()
@@ -1809,15 +1831,7 @@ pub(super) mod tests {
                 BandedCholesky::factor_whole(&a.sub(n1, n2, 1)).unwrap(),
             );
             for first in [0, 1, n1 / 2, n1.saturating_sub(1)] {
-                let b: Vec<f64> = (0..n)
-                    .map(|i| {
-                        if i < first {
-                            0.0
-                        } else {
-                            (i as f64 * 1.3).cos() + 0.1
-                        }
-                    })
-                    .collect();
+                let b = from_row(n, first, |i| (i as f64 * 1.3).cos() + 0.1);
                 let mut x = b.clone();
                 f.solve_from(first, &mut x);
                 let (mut x1, mut x2) = (b[..n1].to_vec(), b[n1..].to_vec());
@@ -1855,29 +1869,16 @@ pub(super) mod tests {
             (12, 7, 0),
         ] {
             let n = n1 + n2;
-            let mut a = SymBanded::zeros(n, b);
-            for i in 0..n {
-                a.add(i, i, 9.0 + (i as f64 * 0.7).sin());
-                let bw = if i < n1 { b } else { 1 };
-                for k in 1..=bw {
-                    if i >= k && (i < n1 || i - k >= n1) {
-                        a.add(i, i - k, -1.3 / k as f64 + 0.03 * (i % 5) as f64);
-                    }
-                }
-            }
+            let a = two_blocks(
+                (n1, b, n2),
+                |i| 9.0 + (i as f64 * 0.7).sin(),
+                |i, k| -1.3 / k as f64 + 0.03 * (i % 5) as f64,
+            );
             let f = BandedCholesky::factor(&a).unwrap();
             assert_eq!(f.blocks().len(), if n2 > 0 { 2 } else { 0 }, "{n1} + {n2}");
             let d = a.to_dense();
             for first in 0..n {
-                let rhs: Vec<f64> = (0..n)
-                    .map(|i| {
-                        if i < first {
-                            0.0
-                        } else {
-                            (i as f64 * 1.7).cos() - 0.3
-                        }
-                    })
-                    .collect();
+                let rhs = from_row(n, first, |i| (i as f64 * 1.7).cos() - 0.3);
                 let (mut x, mut y) = (rhs.clone(), rhs.clone());
                 f.solve_from(first, &mut x);
                 f.solve_from_fused(first, &mut y);
@@ -1888,10 +1889,8 @@ pub(super) mod tests {
                 }
             }
             if n2 == 0 {
-                let (mut x, mut y) = (vec![0.0; n], vec![0.0; n]);
-                for i in 0..n {
-                    (x[i], y[i]) = ((i as f64 * 0.4).sin(), (i as f64 * 0.4).sin());
-                }
+                let mut x = from_row(n, 0, |i| (i as f64 * 0.4).sin());
+                let mut y = x.clone();
                 f.solve_in_place(&mut x);
                 f.solve_generic(&mut y);
                 for i in 0..n {
@@ -1908,20 +1907,6 @@ pub(super) mod tests {
     /// middle, bitwise what a fresh factor gives (its halves included).
     #[test]
     fn halves_solve_as_one_chain() {
-        let build = |n1: usize, b: usize, n2: usize| {
-            let n = n1 + n2;
-            let mut a = SymBanded::zeros(n, b.max(1));
-            for i in 0..n {
-                a.add(i, i, 6.0 + 0.1 * (i % 7) as f64 + (i as f64 * 0.3).sin());
-                let bw = if i < n1 { b } else { 1 };
-                for k in 1..=bw {
-                    if i >= k && (i < n1 || i - k >= n1) {
-                        a.add(i, i - k, -0.9 / k as f64 + 0.05 * (i % 4) as f64);
-                    }
-                }
-            }
-            a
-        };
         for (n1, b, n2) in [
             (96, 3, 0),
             (97, 3, 0),
@@ -1929,7 +1914,11 @@ pub(super) mod tests {
             (336, 3, 0),
             (200, 3, 150),
         ] {
-            let a = build(n1, b, n2);
+            let a = two_blocks(
+                (n1, b, n2),
+                |i| 6.0 + 0.1 * (i % 7) as f64 + (i as f64 * 0.3).sin(),
+                |i, k| -0.9 / k as f64 + 0.05 * (i % 4) as f64,
+            );
             let n = a.n;
             let f = BandedCholesky::factor(&a).unwrap();
             let leaves: Vec<&BandedCholesky> = if f.parts.is_empty() {
@@ -1942,15 +1931,7 @@ pub(super) mod tests {
             let d = a.to_dense();
             let m = n1 / 2;
             for first in [0, 1, m - 1, m, m + 1, n1 - 1, n - 1] {
-                let rhs: Vec<f64> = (0..n)
-                    .map(|i| {
-                        if i < first {
-                            0.0
-                        } else {
-                            (i as f64 * 0.61).cos() + 0.2
-                        }
-                    })
-                    .collect();
+                let rhs = from_row(n, first, |i| (i as f64 * 0.61).cos() + 0.2);
                 let (mut x, mut y) = (rhs.clone(), rhs.clone());
                 f.solve_from(first, &mut x);
                 plain.solve_from(first, &mut y);
