@@ -548,6 +548,10 @@ impl Recorder {
         simd::dispatch(
             #[inline(always)]
             || {
+                // `t` by value: a select between a captured reference and an array entry
+                // compiles to a select of addresses and a load, which neither vectorises nor
+                // predicts well.
+                let t: f64 = t;
                 for ((lo, at), &w) in defl_min.iter_mut().zip(defl_min_time.iter_mut()).zip(heave) {
                     let lower = w < *lo;
                     *lo = if lower { w } else { *lo };
