@@ -213,11 +213,12 @@ struct Recovery {
     heave: Vec<f64>,
     pitch: Vec<f64>,
     roll: Vec<f64>,
-    /// The recovery rows by coefficient: `rows[c][e]` is coefficient c of element e (c = 4q + k:
-    /// [`ElementRecovery::hp`]`[q][k]` for q < 4, over heave 1, pitch 1, heave 2, pitch 2; then
-    /// the two roll rows' two coefficients). Elements whose DOFs are not their nodes' (a
-    /// released rotation at a hinge) are computed element by element afterwards (`irregular`).
-    rows: [Vec<f64>; 20],
+    /// The elements in runs of the same recovery rows (a uniform bridge has three: the two
+    /// shore elements, whose moment is not a mean, and the rest; each hinge adds two), so
+    /// the per-step products broadcast each run's coefficients instead of loading them per
+    /// element. Elements whose DOFs are not their nodes' (a released rotation at a hinge) are
+    /// computed element by element afterwards (`irregular`).
+    runs: Vec<Run>,
     irregular: Vec<usize>,
     /// Scratch, per element: its weighted moments at node 1 and node 2 (summed into the node
     /// moments afterwards). Its shears and torques are written straight into the nodes'.
@@ -275,17 +276,17 @@ impl Recovery {
             .map(|(e, _)| e)
             .collect();
         let ne = elements.len();
-        let mut rows: [Vec<f64>; 20] = std::array::from_fn(|_| vec![0.0; ne]);
+        let mut runs: Vec<Run> = Vec::new();
         for (e, r) in elements.iter().enumerate() {
-            for q in 0..4 {
-                for k in 0..4 {
-                    rows[4 * q + k][e] = r.hp[q][k];
-                }
-            }
-            for q in 0..2 {
-                for k in 0..2 {
-                    rows[16 + 2 * q + k][e] = r.roll[q][k];
-                }
+            let c = Run::coefficients(r);
+            match runs.last_mut() {
+                // The same bits: the products are exactly those of the element's own rows.
+                Some(run) if run.c.map(f64::to_bits) == c.map(f64::to_bits) => run.end = e + 1,
+                _ => runs.push(Run {
+                    start: e,
+                    end: e + 1,
+                    c,
+                }),
             }
         }
         Self {
@@ -296,7 +297,7 @@ impl Recovery {
             heave: vec![0.0; nn],
             pitch: vec![0.0; nn],
             roll: vec![0.0; nn],
-            rows,
+            runs,
             irregular,
             out: [vec![0.0; ne], vec![0.0; ne]],
         }
@@ -340,19 +341,23 @@ impl Recovery {
             let (h1, h2) = (&self.heave[..ne], &self.heave[1..nn]);
             let (p1, p2) = (&self.pitch[..ne], &self.pitch[1..nn]);
             let (r1, r2) = (&self.roll[..ne], &self.roll[1..nn]);
-            let c = &self.rows;
+            let runs = &self.runs;
             let [o0, o1] = &mut self.out;
             let (o2, o3, o4, o5) = (&mut *sr, &mut *sl, &mut *tr, &mut *tl);
             simd::dispatch(
                 #[inline(always)]
                 || {
-                    let x = [h1, p1, h2, p2];
-                    row4(o0, [&c[0], &c[1], &c[2], &c[3]], x);
-                    row4(o1, [&c[4], &c[5], &c[6], &c[7]], x);
-                    row4(o2, [&c[8], &c[9], &c[10], &c[11]], x);
-                    row4(o3, [&c[12], &c[13], &c[14], &c[15]], x);
-                    row2(o4, [&c[16], &c[17]], [r1, r2]);
-                    row2(o5, [&c[18], &c[19]], [r1, r2]);
+                    for run in runs {
+                        let (e, c) = (run.start..run.end, &run.c);
+                        let x = [&h1[e.clone()], &p1[e.clone()], &h2[e.clone()], &p2[e.clone()]];
+                        let xr = [&r1[e.clone()], &r2[e.clone()]];
+                        row4(&mut o0[e.clone()], [c[0], c[1], c[2], c[3]], x);
+                        row4(&mut o1[e.clone()], [c[4], c[5], c[6], c[7]], x);
+                        row4(&mut o2[e.clone()], [c[8], c[9], c[10], c[11]], x);
+                        row4(&mut o3[e.clone()], [c[12], c[13], c[14], c[15]], x);
+                        row2(&mut o4[e.clone()], [c[16], c[17]], xr);
+                        row2(&mut o5[e], [c[18], c[19]], xr);
+                    }
                 },
             );
         }
@@ -737,25 +742,46 @@ impl Recorder {
     }
 }
 
+/// A run of consecutive elements `start..end` with the same recovery rows `c` (c = 4q + k:
+/// [`ElementRecovery::hp`]`[q][k]` for q < 4, over heave 1, pitch 1, heave 2, pitch 2; then the
+/// two roll rows' two coefficients).
+#[derive(Debug, Clone)]
+struct Run {
+    start: usize,
+    end: usize,
+    c: [f64; 20],
+}
+
+impl Run {
+    fn coefficients(r: &ElementRecovery) -> [f64; 20] {
+        let mut c = [0.0; 20];
+        for q in 0..4 {
+            c[4 * q..4 * q + 4].copy_from_slice(&r.hp[q]);
+        }
+        for q in 0..2 {
+            c[16 + 2 * q..18 + 2 * q].copy_from_slice(&r.roll[q]);
+        }
+        c
+    }
+}
+
 /// y = c0·x0 + c1·x1 + c2·x2 + c3·x3 entry by entry (summed left to right).
 #[inline(always)]
-fn row4(y: &mut [f64], c: [&[f64]; 4], x: [&[f64]; 4]) {
+fn row4(y: &mut [f64], c: [f64; 4], x: [&[f64]; 4]) {
     let n = y.len();
-    let (c0, c1, c2, c3) = (&c[0][..n], &c[1][..n], &c[2][..n], &c[3][..n]);
     let (x0, x1, x2, x3) = (&x[0][..n], &x[1][..n], &x[2][..n], &x[3][..n]);
     for i in 0..n {
-        y[i] = c0[i] * x0[i] + c1[i] * x1[i] + c2[i] * x2[i] + c3[i] * x3[i];
+        y[i] = c[0] * x0[i] + c[1] * x1[i] + c[2] * x2[i] + c[3] * x3[i];
     }
 }
 
 /// y = c0·x0 + c1·x1 entry by entry.
 #[inline(always)]
-fn row2(y: &mut [f64], c: [&[f64]; 2], x: [&[f64]; 2]) {
+fn row2(y: &mut [f64], c: [f64; 2], x: [&[f64]; 2]) {
     let n = y.len();
-    let (c0, c1) = (&c[0][..n], &c[1][..n]);
     let (x0, x1) = (&x[0][..n], &x[1][..n]);
     for i in 0..n {
-        y[i] = c0[i] * x0[i] + c1[i] * x1[i];
+        y[i] = c[0] * x0[i] + c[1] * x1[i];
     }
 }
 
