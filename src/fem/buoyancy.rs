@@ -20,7 +20,7 @@
 //! water or the deck went under, and the stretch of bridge ever in that state.
 
 use super::banded::BandedCholesky;
-use super::mesh::BridgeModel;
+use super::mesh::{BridgeModel, GatherRun};
 use super::model::BuoyancyModel;
 
 /// The furthest excursion into one state (hull out of the water, deck under water).
@@ -98,6 +98,8 @@ pub struct LiftOff {
     /// elements): the scan then gathers each node once, not once per element end. Empty
     /// otherwise.
     node_pad: Vec<usize>,
+    /// `node_pad` as runs of nodes with a constant stride (the per-step gather).
+    node_runs: Vec<GatherRun<1>>,
     /// Scratch of the node gather: sw and u at each node's heave.
     node_sw: Vec<f64>,
     node_u: Vec<f64>,
@@ -225,6 +227,7 @@ impl LiftOff {
             node_pad.clear();
         }
         let nn = node_pad.len();
+        let node_runs = GatherRun::runs(&node_pad.iter().map(|&i| [i]).collect::<Vec<_>>(), n);
         Self {
             lifted: vec![false; model.elements.len()],
             submerged: vec![false; model.elements.len()],
@@ -238,6 +241,7 @@ impl LiftOff {
                 && model.bridge.water_density_kg_m3.is_some(),
             heave_pad,
             node_pad,
+            node_runs,
             node_sw: vec![0.0; nn],
             node_u: vec![0.0; nn],
             pad_u: vec![0.0; model.vt.n() + 1],
@@ -303,10 +307,17 @@ impl LiftOff {
             // loops over contiguous arrays that run in vector lanes.
             let nn = self.node_pad.len();
             let (ns, nu) = (&mut self.node_sw[..nn], &mut self.node_u[..nn]);
-            for ((a, b), &i) in ns.iter_mut().zip(nu.iter_mut()).zip(&self.node_pad) {
-                *a = sw.get(i).copied().unwrap_or(0.0);
-                *b = u.get(i).copied().unwrap_or(0.0);
-            }
+            let runs = &self.node_runs;
+            super::banded::simd::dispatch(
+                #[inline(always)]
+                || {
+                    for run in runs {
+                        let nodes = run.start..run.start + run.len;
+                        run.copy(0, sw, &mut ns[nodes.clone()]);
+                        run.copy(0, u, &mut nu[nodes]);
+                    }
+                },
+            );
             let ne = nn - 1;
             let (s1, s2, u1, u2) = (&ns[..ne], &ns[1..], &nu[..ne], &nu[1..]);
             let (up, lifted, submerged) = (

@@ -393,9 +393,120 @@ impl BridgeModel {
     }
 }
 
+/// Nodes `start..start + len` whose K entries' indices into a DOF vector each advance by a
+/// constant stride from node to node (the VT block keeps heave–pitch interleaved, stride 2,
+/// and roll apart, stride 1), so a per-step gather is K strided copies instead of K indexed
+/// reads per node.
+#[derive(Debug, Clone)]
+pub struct GatherRun<const K: usize> {
+    pub start: usize,
+    pub len: usize,
+    pub first: [usize; K],
+    pub stride: [usize; K],
+}
+
+impl<const K: usize> GatherRun<K> {
+    /// The maximal runs covering every node in order. An index ≥ `n` (a constrained DOF) reads
+    /// as 0; its node is a run of its own.
+    pub fn runs(idx: &[[usize; K]], n: usize) -> Vec<Self> {
+        let mut runs: Vec<Self> = Vec::new();
+        for (i, id) in idx.iter().enumerate() {
+            let free = id.iter().all(|&j| j < n);
+            if let Some(r) = runs
+                .last_mut()
+                .filter(|r| free && r.first.iter().all(|&j| j < n))
+            {
+                if r.len == 1 && (0..K).all(|k| id[k] > r.first[k]) {
+                    r.stride = std::array::from_fn(|k| id[k] - r.first[k]);
+                    r.len = 2;
+                    continue;
+                }
+                if r.len > 1 && (0..K).all(|k| id[k] == r.first[k] + r.len * r.stride[k]) {
+                    r.len += 1;
+                    continue;
+                }
+            }
+            runs.push(Self {
+                start: i,
+                len: 1,
+                first: *id,
+                stride: [0; K],
+            });
+        }
+        runs
+    }
+
+    /// `out[j] = x[first[k] + j·stride[k]]` over the run's nodes (`out` is theirs).
+    #[inline(always)]
+    pub fn copy(&self, k: usize, x: &[f64], out: &mut [f64]) {
+        let (b, s, n) = (self.first[k], self.stride[k], self.len);
+        if n == 1 {
+            out[0] = x.get(b).copied().unwrap_or(0.0);
+            return;
+        }
+        let (out, x) = (&mut out[..n], &x[b..=b + (n - 1) * s]);
+        match s {
+            1 => out.copy_from_slice(x),
+            // The VT block's heave or pitch alone: a constant stride, so no check per entry.
+            2 => {
+                // Pairs, then the last entry alone: the pairs' loop runs in vector lanes.
+                let (body, last) = (&x[..2 * (n - 1)], x[2 * (n - 1)]);
+                for (o, p) in out[..n - 1].iter_mut().zip(body.chunks_exact(2)) {
+                    *o = p[0];
+                }
+                out[n - 1] = last;
+            }
+            _ => {
+                for j in 0..n {
+                    out[j] = x[j * s];
+                }
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The strided runs gather what indexing each node's entries gathers, on a pattern with
+    /// every kind of break: constrained entries (index ≥ n, read as 0), interleaved
+    /// heave–pitch (stride 2), stride 3, a node alone, and a stride change.
+    #[test]
+    fn gather_runs_gather_the_indexed_entries() {
+        let n = 40;
+        let idx: Vec<[usize; 3]> = vec![
+            [n, 0, n],
+            [1, 2, 20],
+            [3, 4, 21],
+            [5, 6, 22],
+            [7, 9, 23],
+            [10, 12, 26],
+            [13, 15, 29],
+            [usize::MAX, 16, n],
+            [17, 18, 30],
+        ];
+        let x: Vec<f64> = (0..n).map(|i| i as f64 + 0.5).collect();
+        let runs = GatherRun::runs(&idx, n);
+        assert!(runs.len() < idx.len(), "some nodes must share a run");
+        let mut got = vec![[f64::NAN; 3]; idx.len()];
+        for run in &runs {
+            for k in 0..3 {
+                let mut out = vec![f64::NAN; run.len];
+                run.copy(k, &x, &mut out);
+                for (j, v) in out.into_iter().enumerate() {
+                    got[run.start + j][k] = v;
+                }
+            }
+        }
+        for (i, id) in idx.iter().enumerate() {
+            assert_eq!(
+                got[i],
+                id.map(|j| x.get(j).copied().unwrap_or(0.0)),
+                "node {i}"
+            );
+        }
+    }
     use crate::scenario::ScenarioRequest;
 
     fn model(preset: &str) -> BridgeModel {

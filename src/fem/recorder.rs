@@ -8,7 +8,7 @@
 
 use super::banded::simd;
 use super::element::{Vec12, dof};
-use super::mesh::{Block, BridgeModel, VT_LOCAL};
+use super::mesh::{Block, BridgeModel, GatherRun, VT_LOCAL};
 use super::result::Envelope;
 
 /// A downward point force acting on one element this step.
@@ -206,9 +206,9 @@ struct Recovery {
     padded: Vec<f64>,
     /// The length of `u`.
     n: usize,
-    /// Per node, the indices into `padded` of its heave, pitch and roll (constrained: the
-    /// trailing zero), as runs of nodes with constant strides.
-    gather: Vec<GatherRun>,
+    /// Per node, the indices into `u` of its heave, pitch and roll (constrained: `n`, read
+    /// as 0), as runs of nodes with constant strides.
+    gather: Vec<GatherRun<3>>,
     /// Per node (scratch): heave, pitch and roll gathered from `padded`.
     heave: Vec<f64>,
     pitch: Vec<f64>,
@@ -266,7 +266,7 @@ impl Recovery {
             .iter()
             .map(|d| [dof::UY, dof::RZ, dof::RX].map(|k| d[k].unwrap_or(n)))
             .collect();
-        let gather = GatherRun::runs(&node_pad);
+        let gather = GatherRun::runs(&node_pad, n);
         let irregular = elements
             .iter()
             .enumerate()
@@ -763,66 +763,6 @@ impl Recorder {
     }
 }
 
-/// Nodes `start..start + len` whose heave, pitch and roll indices each advance by a constant
-/// stride from node to node (the VT block keeps heave–pitch interleaved, stride 2, and roll
-/// apart, stride 1), so the gather is three strided copies.
-#[derive(Debug, Clone)]
-struct GatherRun {
-    start: usize,
-    len: usize,
-    first: [usize; 3],
-    stride: [usize; 3],
-}
-
-impl GatherRun {
-    /// The maximal runs covering every node in order (a constrained DOF's index, the padding,
-    /// ends a run like any other break of stride).
-    fn runs(node_pad: &[[usize; 3]]) -> Vec<Self> {
-        let mut runs: Vec<Self> = Vec::new();
-        for (i, idx) in node_pad.iter().enumerate() {
-            if let Some(r) = runs.last_mut() {
-                let next = |k: usize| r.first[k] + r.len * r.stride[k];
-                if r.len == 1 && (0..3).all(|k| idx[k] > r.first[k]) {
-                    r.stride = std::array::from_fn(|k| idx[k] - r.first[k]);
-                    r.len = 2;
-                    continue;
-                }
-                if r.len > 1 && (0..3).all(|k| idx[k] == next(k)) {
-                    r.len += 1;
-                    continue;
-                }
-            }
-            runs.push(Self {
-                start: i,
-                len: 1,
-                first: *idx,
-                stride: [0; 3],
-            });
-        }
-        runs
-    }
-
-    /// `out[j] = x[first[k] + j·stride[k]]` for the run's nodes.
-    #[inline(always)]
-    fn copy(&self, k: usize, x: &[f64], out: &mut [f64]) {
-        let (b, s) = (self.first[k], self.stride[k]);
-        if self.len == 1 {
-            out[0] = x[b];
-            return;
-        }
-        let n = self.len;
-        let (out, x) = (&mut out[..n], &x[b..=b + (n - 1) * s]);
-        match s {
-            1 => out.copy_from_slice(x),
-            _ => {
-                for j in 0..n {
-                    out[j] = x[j * s];
-                }
-            }
-        }
-    }
-}
-
 /// A run of consecutive elements `start..end` with the same recovery rows `c` (c = 4q + k:
 /// [`ElementRecovery::hp`]`[q][k]` for q < 4, over heave 1, pitch 1, heave 2, pitch 2; then the
 /// two roll rows' two coefficients).
@@ -1035,43 +975,6 @@ mod tests {
         }
         p.k_factor.solve_in_place(&mut u);
         (loads, u)
-    }
-
-    /// The strided runs gather what indexing each node's entries gathers, on a pattern with
-    /// every kind of break: a padded (constrained) entry, interleaved heave–pitch (stride 2),
-    /// stride 3, a node alone, and a stride change.
-    #[test]
-    fn gather_runs_gather_the_indexed_entries() {
-        let pad = 40;
-        let idx: Vec<[usize; 3]> = vec![
-            [pad, 0, pad],
-            [1, 2, 20],
-            [3, 4, 21],
-            [5, 6, 22],
-            [7, 9, 23],
-            [10, 12, 26],
-            [13, 15, 29],
-            [pad, 16, pad],
-            [17, 18, 30],
-        ];
-        let x: Vec<f64> = (0..=pad)
-            .map(|i| if i == pad { 0.0 } else { i as f64 + 0.5 })
-            .collect();
-        let runs = GatherRun::runs(&idx);
-        assert!(runs.len() < idx.len(), "some nodes must share a run");
-        let mut got = vec![[f64::NAN; 3]; idx.len()];
-        for run in &runs {
-            for k in 0..3 {
-                let mut out = vec![f64::NAN; run.len];
-                run.copy(k, &x, &mut out);
-                for (j, v) in out.into_iter().enumerate() {
-                    got[run.start + j][k] = v;
-                }
-            }
-        }
-        for (i, id) in idx.iter().enumerate() {
-            assert_eq!(got[i], id.map(|j| x[j]), "node {i}");
-        }
     }
 
     /// The one-pass recovery (precomputed rows, padded gather, loads and torque added
