@@ -177,8 +177,8 @@ pub struct Recorder {
     recovery: Recovery,
 }
 
-/// One element's force recovery, precomputed: its six VT indices into the padded displacement
-/// vector (constrained or released DOFs read the trailing zero) and the rows of k_vt that give
+/// One element's force recovery, precomputed: its six VT indices into the displacement vector
+/// (a constrained or released DOF has index n, read as 0) and the rows of k_vt that give
 /// the node values it contributes, already carrying the sign and the ½ of the nodal mean.
 #[derive(Debug, Clone)]
 struct ElementRecovery {
@@ -200,16 +200,10 @@ struct ElementRecovery {
 #[derive(Debug, Clone)]
 struct Recovery {
     elements: Vec<ElementRecovery>,
-    /// `u` copied with trailing zeros (scratch), padded to a power-of-two length so that a
-    /// gather index masked with `len − 1` (a no-op: every index is at most `u.len()`) needs
-    /// no bounds check.
-    padded: Vec<f64>,
-    /// The length of `u`.
-    n: usize,
     /// Per node, the indices into `u` of its heave, pitch and roll (constrained: `n`, read
     /// as 0), as runs of nodes with constant strides.
     gather: Vec<GatherRun<3>>,
-    /// Per node (scratch): heave, pitch and roll gathered from `padded`.
+    /// Per node (scratch): heave, pitch and roll gathered from `u`.
     heave: Vec<f64>,
     pitch: Vec<f64>,
     roll: Vec<f64>,
@@ -292,8 +286,6 @@ impl Recovery {
         }
         Self {
             elements,
-            padded: vec![0.0; (n + 1).next_power_of_two()],
-            n,
             gather,
             heave: vec![0.0; nn],
             pitch: vec![0.0; nn],
@@ -317,7 +309,6 @@ impl Recovery {
         loads: &[ElementLoad],
         torque: Option<&[f64]>,
     ) {
-        self.padded[..self.n].copy_from_slice(u);
         let ne = self.elements.len();
         let nn = ne + 1;
         // The element-end shears and torques go straight to their nodes (the right end of
@@ -325,7 +316,7 @@ impl Recovery {
         let (sr, sl) = (&mut f.shear_right[..ne], &mut f.shear_left[1..nn]);
         let (tr, tl) = (&mut f.torsion_right[..ne], &mut f.torsion_left[1..nn]);
         {
-            let (x, runs) = (&self.padded[..], &self.gather);
+            let (x, runs) = (u, &self.gather);
             let (h, p, r) = (&mut self.heave, &mut self.pitch, &mut self.roll);
             simd::dispatch(
                 #[inline(always)]
@@ -384,11 +375,10 @@ impl Recovery {
         }
         let [m1, m2] = &mut self.out;
         if !self.irregular.is_empty() {
-            let x = &self.padded[..];
-            let mask = x.len() - 1;
             for &e in &self.irregular {
                 let r = &self.elements[e];
-                let g = |k: usize| x[r.idx[k] & mask];
+                // A constrained or released DOF (index n) reads 0.
+                let g = |k: usize| u.get(r.idx[k]).copied().unwrap_or(0.0);
                 let d = [g(0), g(1), g(2), g(3), g(4), g(5)];
                 let hp =
                     |row: &[f64; 4]| row[0] * d[0] + row[1] * d[1] + row[2] * d[3] + row[3] * d[4];
@@ -452,8 +442,9 @@ impl Recovery {
         loads: &[ElementLoad],
         torque: Option<&[f64]>,
     ) {
-        self.padded[..self.n].copy_from_slice(u);
-        let x = &self.padded[..];
+        let mut padded = vec![0.0; (u.len() + 1).next_power_of_two()];
+        padded[..u.len()].copy_from_slice(u);
+        let x = &padded[..];
         let mask = x.len() - 1;
         let ne = self.elements.len();
         let nn = ne + 1;
