@@ -668,6 +668,15 @@ impl BandedCholesky {
 
     /// Factor A over its whole band, unsplit (the general path; the reference for the split).
     pub fn factor_whole(m: &SymBanded) -> Result<Self, NotPositiveDefinite> {
+        let mut f = Self::factor_one_chain(m)?;
+        f.build_halves();
+        Ok(f)
+    }
+
+    /// [`Self::factor_whole`] without [`Halves`]: every solve is one chain. For a factor used
+    /// for a few solves only (the quasi-static twin's active sets), where building the halves'
+    /// columns costs more than they save.
+    pub fn factor_one_chain(m: &SymBanded) -> Result<Self, NotPositiveDefinite> {
         let (n, b) = (m.n, m.bw);
         let w = b + 1;
         let mut l = m.a.clone();
@@ -685,7 +694,6 @@ impl BandedCholesky {
             halves: None,
         };
         f.fill_scaled(0, n);
-        f.build_halves();
         Ok(f)
     }
 

@@ -451,8 +451,9 @@ impl LiftOff {
                             }
                         }
                     }
-                    // The whole band: a block split costs more than it saves here.
-                    let Ok(f) = BandedCholesky::factor_whole(&km) else {
+                    // The whole band, substituted as one chain: a block split or the halves'
+                    // columns cost more than they save on a factor used for a few rounds.
+                    let Ok(f) = BandedCholesky::factor_one_chain(&km) else {
                         // A part floats free of both shores and the water: keep the linear
                         // answer, which the lift warning then flags.
                         return round;
