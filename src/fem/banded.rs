@@ -698,14 +698,23 @@ impl BandedCholesky {
     }
 
     /// [`Halves`] of an unsplit factor long enough, from its present rows (none otherwise).
+    /// A factor that had halves refills their storage.
     fn build_halves(&mut self) {
         let n = self.n;
-        self.halves = match self.bw {
-            _ if n < HALVES_FROM || !self.parts.is_empty() => None,
-            1 => Some(Halves::new::<2>(self.rows::<2>(), n)),
-            3 => Some(Halves::new::<4>(self.rows::<4>(), n)),
-            _ => None,
-        };
+        if n < HALVES_FROM || !self.parts.is_empty() || !matches!(self.bw, 1 | 3) {
+            self.halves = None;
+            return;
+        }
+        let mut h = self.halves.take().unwrap_or(Halves {
+            m: 0,
+            g: Vec::new(),
+            h: Vec::new(),
+        });
+        match self.bw {
+            1 => h.fill::<2>(self.rows::<2>(), n),
+            _ => h.fill::<4>(self.rows::<4>(), n),
+        }
+        self.halves = Some(h);
     }
 
     fn rows<const W: usize>(&self) -> Rows<'_, W> {
@@ -1031,21 +1040,25 @@ struct Halves {
 const HALVES_FROM: usize = 96;
 
 impl Halves {
-    fn new<const W: usize>(rows: Rows<'_, W>, n: usize) -> Self {
+    /// The columns of an n-row factor's `rows`, in this value's own storage (a refactor of the
+    /// same size, `refactor_rows`, allocates nothing).
+    fn fill<const W: usize>(&mut self, rows: Rows<'_, W>, n: usize) {
         let b = W - 1;
         let m = n / 2;
         let (fwd, bwd, dinv) = rows;
-        let mut g = vec![0.0; b * (n - m)];
-        for (k, col) in g.chunks_exact_mut(n - m).enumerate() {
+        self.m = m;
+        self.g.clear();
+        self.g.resize(b * (n - m), 0.0);
+        for (k, col) in self.g.chunks_exact_mut(n - m).enumerate() {
             col[k] = 1.0;
             fwd_w(&fwd[m..], &dinv[m..], col, k);
         }
-        let mut h = vec![0.0; b * m];
-        for (k, col) in h.chunks_exact_mut(m).enumerate() {
+        self.h.clear();
+        self.h.resize(b * m, 0.0);
+        for (k, col) in self.h.chunks_exact_mut(m).enumerate() {
             col[m - 1 - k] = 1.0;
             bwd_w(&bwd[..m], &dinv[..m], col);
         }
-        Self { m, g, h }
     }
 
     #[inline(always)]
@@ -1698,6 +1711,24 @@ pub(super) mod tests {
         for (bl, p) in &f.parts {
             v.extend([u64::MAX, bl.start as u64, bl.n as u64, bl.bw as u64]);
             v.extend(factor_bits(p));
+        }
+        v
+    }
+
+    /// Where `f`'s buffers live (L, the pivots, the scaled copies, the halves' columns, and
+    /// the same for each part): a change made in place leaves them all where they were.
+    pub(in crate::fem) fn storage(f: &BandedCholesky) -> Vec<*const f64> {
+        let mut v = vec![
+            f.l.as_ptr(),
+            f.dinv.as_ptr(),
+            f.fwd.as_ptr(),
+            f.bwd.as_ptr(),
+        ];
+        if let Some(h) = &f.halves {
+            v.extend([h.g.as_ptr(), h.h.as_ptr()]);
+        }
+        for (_, p) in &f.parts {
+            v.extend(storage(p));
         }
         v
     }

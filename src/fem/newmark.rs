@@ -1009,7 +1009,7 @@ mod tests {
     /// leaves the stepper as it was.
     #[test]
     fn change_of_mass_equals_a_fresh_stepper_on_every_preset() {
-        use crate::fem::banded::tests::{band_bits, factor_bits, sym_bits};
+        use crate::fem::banded::tests::{band_bits, factor_bits, storage, sym_bits};
         let state = |s: &CoupledStepper| {
             [
                 factor_bits(&s.eff),
@@ -1044,8 +1044,11 @@ mod tests {
             let zero = vec![0.0; vt.n()];
             for lifted in [dry(ne / 4..ne / 4 + 5), dry(ne / 4 + 3..ne / 2), dry(0..0)] {
                 assert!(wm.follow(&lifted));
+                let at = storage(&s.eff);
                 s.change_mass(&wm.m, &wm.arrived).unwrap();
                 assert_eq!(state(&s), state(&fresh(&wm.m)), "{name}");
+                // The diagonal path refactors in the factor's own storage, halves included.
+                assert_eq!(storage(&s.eff), at, "{name}");
             }
             // An off-diagonal change (heave–pitch coupling of the first node), then back on the
             // diagonal path.
