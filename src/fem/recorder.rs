@@ -8,7 +8,7 @@
 
 use super::banded::simd;
 use super::element::{Vec12, dof};
-use super::mesh::{Block, BridgeModel, GatherRun, VT_LOCAL};
+use super::mesh::{BridgeModel, GatherRun, VT_LOCAL};
 use super::result::Envelope;
 
 /// A downward point force acting on one element this step.
@@ -816,15 +816,30 @@ pub fn element_load(
 /// Map a condensed local shape row of element `e` onto VT block DOFs.
 pub fn block_row(model: &BridgeModel, e: usize, shape: &Vec12) -> super::newmark::SparseRow {
     let mut row = super::newmark::SparseRow::default();
+    fill_block_row(model, e, shape, &mut row);
+    row
+}
+
+/// The entries of [`VT_LOCAL`] in the order of the element's local DOFs (uy, rx, rz of node
+/// 1, then of node 2), the order a block row lists them in.
+const VT_ROW_ORDER: [usize; 6] = [0, 2, 1, 3, 5, 4];
+
+/// [`block_row`] into `row`'s own storage: the element's VT DOFs in local order, each with its
+/// shape value, exact zeros left out.
+pub fn fill_block_row(
+    model: &BridgeModel,
+    e: usize,
+    shape: &Vec12,
+    row: &mut super::newmark::SparseRow,
+) {
     let el = &model.elements[e];
-    for (k, slot) in el.map.iter().enumerate() {
-        if let Some(i) = slot
-            && super::mesh::block_of(k) == Block::VerticalTorsional
-        {
-            row.push(*i, shape[k]);
+    row.len = 0;
+    for a in VT_ROW_ORDER {
+        let i = el.vt_idx[a];
+        if i != usize::MAX {
+            row.push(i, shape[VT_LOCAL[a]]);
         }
     }
-    row
 }
 
 /// Lateral internal forces and envelopes (the current's and the boats' response).
@@ -951,6 +966,48 @@ impl LateralRecorder {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A block row lists an element's VT DOFs as its local DOFs come, read here slot by slot
+    /// from the element's DOF map (the definition `fill_block_row`'s precomputed order must
+    /// agree with), with exact zeros left out; on every element of every preset, at
+    /// eccentricity 0 (the torsion entries are -0.0, left out) and 0.4 m, and written over a
+    /// row that held another element's entries.
+    #[test]
+    fn block_rows_list_the_vt_dofs_in_local_order() {
+        for name in crate::presets::names() {
+            let req = format!(
+                r#"{{"bridge": "{name}", "vehicles": [{{"mass_t": 50}}], "speed_kmh": 15}}"#
+            );
+            let s = crate::scenario::parse_request(&req)
+                .unwrap()
+                .validate()
+                .unwrap();
+            let p = crate::fem::prepare(&s.bridge, &s.analysis).unwrap();
+            let model = &p.model;
+            let mut reused = block_row(model, 0, &[1.0; 12]);
+            for (e, el) in model.elements.iter().enumerate() {
+                for ecc in [0.0, 0.4] {
+                    let shape = el.shape(0.3, ecc);
+                    let mut expect = Vec::new();
+                    for (k, slot) in el.map.iter().enumerate() {
+                        if let Some(i) = slot
+                            && super::super::mesh::block_of(k)
+                                == super::super::mesh::Block::VerticalTorsional
+                            && shape[k] != 0.0
+                        {
+                            expect.push((*i, shape[k].to_bits()));
+                        }
+                    }
+                    let entries = |r: &crate::fem::newmark::SparseRow| -> Vec<(usize, u64)> {
+                        (0..r.len).map(|j| (r.idx[j], r.val[j].to_bits())).collect()
+                    };
+                    assert_eq!(entries(&block_row(model, e, &shape)), expect, "{name} {e}");
+                    fill_block_row(model, e, &shape, &mut reused);
+                    assert_eq!(entries(&reused), expect, "{name} {e}");
+                }
+            }
+        }
+    }
 
     /// The loads of an axle pair (240 and 250 kN, 6 m apart, 0.4 m off the centre line) whose
     /// front axle is at `x`, and the static displacement they cause.

@@ -24,17 +24,28 @@ impl Loads {
         }
     }
     /// Place the column with its leading axle at `x_lead`: contacts and static element loads.
+    /// The rows are written over the previous step's where there are some (no copies of
+    /// whole rows through the stack).
     pub fn place(&mut self, model: &BridgeModel, column: &Column, x_lead: f64, ecc: f64) {
-        self.contacts.clear();
-        self.static_loads.clear();
+        let mut k = 0;
         for (j, ax) in column.axles.iter().enumerate() {
             let x = x_lead - ax.behind_lead_m;
             if let Some(l) = recorder::element_load(model, x, ecc, ax.p_static) {
-                let row = recorder::block_row(model, l.element, &l.shape);
-                self.contacts.push(Contact { axle: j, row });
-                self.static_loads.push(l);
+                if k < self.contacts.len() {
+                    let ct = &mut self.contacts[k];
+                    ct.axle = j;
+                    recorder::fill_block_row(model, l.element, &l.shape, &mut ct.row);
+                    self.static_loads[k] = l;
+                } else {
+                    let row = recorder::block_row(model, l.element, &l.shape);
+                    self.contacts.push(Contact { axle: j, row });
+                    self.static_loads.push(l);
+                }
+                k += 1;
             }
         }
+        self.contacts.truncate(k);
+        self.static_loads.truncate(k);
     }
 
     /// The static response with lift-off and saturation: the linear answer of
