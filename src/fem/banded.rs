@@ -705,11 +705,7 @@ impl BandedCholesky {
             self.halves = None;
             return;
         }
-        let mut h = self.halves.take().unwrap_or(Halves {
-            m: 0,
-            g: Vec::new(),
-            h: Vec::new(),
-        });
+        let mut h = self.halves.take().unwrap_or_default();
         match self.bw {
             1 => h.fill::<2>(self.rows::<2>(), n),
             _ => h.fill::<4>(self.rows::<4>(), n),
@@ -1027,7 +1023,7 @@ type Rows<'a, const W: usize> = (&'a [[f64; W]], &'a [[f64; W]], &'a [f64]);
 /// x1 = L11⁻ᵀ y1 + L11⁻ᵀ e, where e = −L21ᵀ x2 is what the second chain leaves pending for
 /// rows m−1 down to m−b; `h` = L11⁻ᵀ [e_{m−1} … e_{m−b}]. The same equations as one chain,
 /// rounded differently (round-off only); rebuilt whenever the factor changes.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Default)]
 struct Halves {
     m: usize,
     /// Column k (k < b) at `k·(n−m)`: L22⁻¹ e_{m+k}.
@@ -2308,11 +2304,7 @@ pub(super) mod tests {
                 "axle_spacing_m": 6}}], "speed_kmh": 15,
                 "analysis": {{"element_length_m": 0.5, "time_step_s": 0.005}}}}"#
             );
-            let s = crate::scenario::parse_request(&req)
-                .unwrap()
-                .validate()
-                .unwrap();
-            let p = crate::fem::prepare(&s.bridge, &s.analysis).unwrap();
+            let p = crate::fem::prepared_from_request(&req);
             let vt = &p.model.vt;
             let n = vt.n();
             let roll: Vec<bool> = vt.dofs.iter().map(|d| d.local == dof::RX).collect();
@@ -2649,11 +2641,7 @@ pub(super) mod tests {
                 r#"{{"bridge": "{name}", "vehicles": [{{"mass_t": 50, "axle_count": 2,
                 "axle_spacing_m": 6}}], "speed_kmh": 15}}"#
             );
-            let s = crate::scenario::parse_request(&req)
-                .unwrap()
-                .validate()
-                .unwrap();
-            let p = crate::fem::prepare(&s.bridge, &s.analysis).unwrap();
+            let p = crate::fem::prepared_from_request(&req);
             let vt = &p.model.vt;
             let c = crate::fem::newmark::Constants::average_acceleration(0.01);
             let (alpha, beta) = (p.damping.alpha_m, p.damping.beta_k);

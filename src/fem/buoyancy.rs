@@ -528,11 +528,7 @@ mod tests {
                 r#"{{"bridge": "{bridge}", "vehicles": [{{"mass_t": 50}}], "speed_kmh": 10,
                     "analysis": {{"element_length_m": 1.0}}}}"#
             );
-            let s = crate::scenario::parse_request(&req)
-                .unwrap()
-                .validate()
-                .unwrap();
-            let p = crate::fem::prepare(&s.bridge, &s.analysis).unwrap();
+            let p = crate::fem::prepared_from_request(&req);
             let model = &p.model;
             let mut fast = LiftOff::new(model, BuoyancyModel::LiftOff);
             assert!(!fast.node_pad.is_empty(), "{bridge}: a chain of elements");

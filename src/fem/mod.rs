@@ -55,6 +55,16 @@ pub use analysis::{PreparedBridge, assess, assess_prepared, prepare};
 pub use model::Scenario;
 pub use result::{Outcome, Verdict};
 
+/// Test helper: the bridge a crossing request (JSON) names, prepared as a solve prepares it.
+#[cfg(test)]
+pub(crate) fn prepared_from_request(req: &str) -> PreparedBridge {
+    let s = crate::scenario::parse_request(req)
+        .unwrap()
+        .validate()
+        .unwrap();
+    prepare(&s.bridge, &s.analysis).unwrap()
+}
+
 use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Progress and cancellation hooks for a running solve.

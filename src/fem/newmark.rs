@@ -1025,11 +1025,7 @@ mod tests {
                 r#"{{"bridge": "{name}", "vehicles": [{{"vehicle_class": "MLC70T"}}],
                 "speed_kmh": 10}}"#
             );
-            let sc = crate::scenario::parse_request(&req)
-                .unwrap()
-                .validate()
-                .unwrap();
-            let p = crate::fem::prepare(&sc.bridge, &sc.analysis).unwrap();
+            let p = crate::fem::prepared_from_request(&req);
             let (vt, h) = (&p.model.vt, 0.01);
             let (alpha, beta) = (p.damping.alpha_m, p.damping.beta_k);
             let fresh = |m: &SymBanded| {

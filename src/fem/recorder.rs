@@ -978,11 +978,7 @@ mod tests {
             let req = format!(
                 r#"{{"bridge": "{name}", "vehicles": [{{"mass_t": 50}}], "speed_kmh": 15}}"#
             );
-            let s = crate::scenario::parse_request(&req)
-                .unwrap()
-                .validate()
-                .unwrap();
-            let p = crate::fem::prepare(&s.bridge, &s.analysis).unwrap();
+            let p = crate::fem::prepared_from_request(&req);
             let model = &p.model;
             let mut reused = block_row(model, 0, &[1.0; 12]);
             for (e, el) in model.elements.iter().enumerate() {
@@ -1108,11 +1104,7 @@ mod tests {
                 "vehicles": [{{"mass_t": 50, "axle_count": 2, "axle_spacing_m": 6}}],
                 "speed_kmh": 15, "eccentricity_m": 0.4, "analysis": {{"element_length_m": {le}}}}}"#
             );
-            let s = crate::scenario::parse_request(&req)
-                .unwrap()
-                .validate()
-                .unwrap();
-            let p = crate::fem::prepare(&s.bridge, &s.analysis).unwrap();
+            let p = crate::fem::prepared_from_request(&req);
             let model = &p.model;
             let (mut fast, mut slow) = (Recorder::new(model), Recorder::new(model));
             assert_eq!(
