@@ -53,7 +53,7 @@ mod water;
 
 pub use analysis::{PreparedBridge, assess, assess_prepared, prepare};
 pub use model::Scenario;
-pub use result::{Outcome, Verdict};
+pub use result::{Outcome, OutcomeDetail, Verdict};
 
 /// Test helper: the bridge a crossing request (JSON) names, prepared as a solve prepares it.
 #[cfg(test)]

@@ -220,6 +220,47 @@ pub struct Outcome {
     pub warnings: Vec<String>,
 }
 
+/// The per-node and per-instant parts of an [`Outcome`]: its envelopes, the self-weight
+/// deflection line, the mid-span histories, the placements and the lateral envelope — nearly
+/// all of its size (about 0.17 MB of JSON on the hinged bridge, against a few kB for the rest).
+/// The outcome cache stores them apart (`jobs::cache`), so a reader that needs only the verdict,
+/// the scalars, the warnings and the echoes (a capacity study) neither writes nor parses them.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct OutcomeDetail {
+    pub envelope: Envelope,
+    pub static_envelope: Envelope,
+    pub self_weight_deflection_m: Vec<f64>,
+    pub histories: Histories,
+    #[serde(default)]
+    pub placements: Vec<Placement>,
+    #[serde(default)]
+    pub lateral_envelope: Option<LateralEnvelope>,
+}
+
+impl Outcome {
+    /// Move the detail out, leaving those fields empty.
+    pub fn take_detail(&mut self) -> OutcomeDetail {
+        OutcomeDetail {
+            envelope: std::mem::take(&mut self.envelope),
+            static_envelope: std::mem::take(&mut self.static_envelope),
+            self_weight_deflection_m: std::mem::take(&mut self.self_weight_deflection_m),
+            histories: std::mem::take(&mut self.histories),
+            placements: std::mem::take(&mut self.placements),
+            lateral_envelope: self.lateral_envelope.take(),
+        }
+    }
+
+    /// Put a detail taken by [`Outcome::take_detail`] back.
+    pub fn restore_detail(&mut self, d: OutcomeDetail) {
+        self.envelope = d.envelope;
+        self.static_envelope = d.static_envelope;
+        self.self_weight_deflection_m = d.self_weight_deflection_m;
+        self.histories = d.histories;
+        self.placements = d.placements;
+        self.lateral_envelope = d.lateral_envelope;
+    }
+}
+
 /// One flight of an axle's unsprung mass off the deck (fem/wheels.rs; docs/scenario.md).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct AxleSeparation {

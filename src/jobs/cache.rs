@@ -3,7 +3,9 @@
 //! not solved again. The key is the SHA-256 of the solver build's id and the scenario's JSON;
 //! the value is the `Outcome` JSON, kept in memory (`pontoon card` without a database) or in
 //! the store (the service and `pontoon card --database`: reused across studies, assessments
-//! and restarts).
+//! and restarts). The outcome's detail (`fem::OutcomeDetail`: envelopes, histories — nearly
+//! all of its size) is kept apart, written and read only for readers that ask for it
+//! ([`Detail::Full`], assessments); a study stores and reads the rest ([`Detail::Summary`]).
 //!
 //! The solver build's id is the crate version with the executable's length and modification
 //! time: any rebuild of the binary starts a fresh cache, so an outcome is never reused by a
@@ -96,10 +98,25 @@ pub fn plan_key(request: &ScenarioRequest, p: &Plan) -> String {
     h.finalize().iter().map(|b| format!("{b:02x}")).collect()
 }
 
+/// How much of an outcome a caller of [`Cache::solve`] reads.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Detail {
+    /// The whole outcome: an assessment stores each case's outcome with its envelopes and
+    /// histories.
+    Full,
+    /// The outcome without its [`fem::OutcomeDetail`] (those fields empty, whether it was read or
+    /// solved): the verdict, the scalars, the warnings and the echoes, all a capacity study
+    /// reads. Stored so, an entry is a few kB instead of about 0.17 MB.
+    Summary,
+}
+
+/// A stored outcome: its JSON without the detail, and the detail's JSON when stored.
+type Entry = (String, Option<String>);
+
 enum Backend {
     /// Outcomes, then memoised summaries.
     Memory(
-        Mutex<HashMap<String, String>>,
+        Mutex<HashMap<String, Entry>>,
         Mutex<HashMap<String, String>>,
     ),
     Store(Arc<dyn Store>, tokio::runtime::Handle),
@@ -113,25 +130,10 @@ enum Table {
 }
 
 impl Table {
-    fn pick<'m, T>(self, outcomes: &'m T, summaries: &'m T) -> &'m T {
-        match self {
-            Table::Outcomes => outcomes,
-            Table::Summaries => summaries,
-        }
-    }
-
     fn name(self) -> &'static str {
         match self {
             Table::Outcomes => "outcome cache",
             Table::Summaries => "summary memo",
-        }
-    }
-
-    /// What happens on a failed lookup.
-    fn fallback(self) -> &'static str {
-        match self {
-            Table::Outcomes => "solving",
-            Table::Summaries => "executing the plan",
         }
     }
 }
@@ -169,82 +171,122 @@ impl Cache {
         }
     }
 
-    /// The text stored under `k` in `table` (a failed lookup is logged and is a miss).
-    fn read(&self, table: Table, k: &str) -> Option<String> {
+    /// A store call's value; a failed one is logged and is `None` (a lookup's miss, a write's
+    /// lost entry).
+    fn logged<T>(table: Table, what: &str, r: crate::store::StoreResult<T>) -> Option<T> {
+        r.map_err(|e| tracing::warn!(error = %e, "{} {what}", table.name()))
+            .ok()
+    }
+
+    /// The entry stored under `k`, with its detail only when `with_detail`.
+    fn read_outcome(&self, k: &str, with_detail: bool) -> Option<Entry> {
         match &self.backend {
-            Backend::Memory(outcomes, summaries) => table
-                .pick(outcomes, summaries)
-                .lock()
-                .expect("cache")
-                .get(k)
-                .cloned(),
-            Backend::Store(s, rt) => rt
-                .block_on(async {
-                    match table {
-                        Table::Outcomes => s.get_outcome(k).await,
-                        Table::Summaries => s.get_summary_memo(k).await,
-                    }
-                })
-                .unwrap_or_else(|e| {
-                    tracing::warn!(error = %e, "{} lookup failed; {}", table.name(), table.fallback());
-                    None
-                }),
+            Backend::Memory(outcomes, _) => {
+                let m = outcomes.lock().expect("cache");
+                let (o, d) = m.get(k)?;
+                Some((o.clone(), d.as_ref().filter(|_| with_detail).cloned()))
+            }
+            Backend::Store(s, rt) => {
+                let r = rt.block_on(s.get_outcome(k, with_detail));
+                Self::logged(Table::Outcomes, "lookup failed; solving", r).flatten()
+            }
         }
     }
 
-    /// Store `text` under `k` in `table` (a failed write is logged: the entry is only lost).
-    fn write(&self, table: Table, k: String, text: String) {
+    /// Store an outcome under `k`: a second store of a key keeps the first outcome and only
+    /// adds a detail the entry lacked.
+    fn write_outcome(&self, k: String, outcome: String, detail: Option<String>) {
         match &self.backend {
-            Backend::Memory(outcomes, summaries) => {
-                table
-                    .pick(outcomes, summaries)
-                    .lock()
-                    .expect("cache")
-                    .insert(k, text);
+            Backend::Memory(outcomes, _) => {
+                let mut m = outcomes.lock().expect("cache");
+                let e = m.entry(k).or_insert((outcome, None));
+                if e.1.is_none() {
+                    e.1 = detail;
+                }
             }
             Backend::Store(s, rt) => {
                 let now = timestamp(chrono::Utc::now());
-                let r = rt.block_on(async {
-                    match table {
-                        Table::Outcomes => s.put_outcome(&k, &text, &now).await,
-                        Table::Summaries => s.put_summary_memo(&k, &text, &now).await,
-                    }
-                });
-                if let Err(e) = r {
-                    tracing::warn!(error = %e, "storing in the {} failed", table.name());
-                }
+                let r = rt.block_on(s.put_outcome(&k, &outcome, detail.as_deref(), &now));
+                Self::logged(Table::Outcomes, "write failed; the entry is lost", r);
             }
         }
     }
 
-    fn get(&self, k: &str) -> Option<Outcome> {
+    /// The summary memoised under `k` (a failed lookup is logged and is a miss).
+    fn read_summary(&self, k: &str) -> Option<String> {
+        match &self.backend {
+            Backend::Memory(_, summaries) => summaries.lock().expect("cache").get(k).cloned(),
+            Backend::Store(s, rt) => {
+                let r = rt.block_on(s.get_summary_memo(k));
+                Self::logged(Table::Summaries, "lookup failed; executing the plan", r).flatten()
+            }
+        }
+    }
+
+    /// Memoise `text` under `k` (a failed write is logged: the entry is only lost).
+    fn write_summary(&self, k: String, text: String) {
+        match &self.backend {
+            Backend::Memory(_, summaries) => {
+                summaries.lock().expect("cache").entry(k).or_insert(text);
+            }
+            Backend::Store(s, rt) => {
+                let now = timestamp(chrono::Utc::now());
+                let r = rt.block_on(s.put_summary_memo(&k, &text, &now));
+                Self::logged(Table::Summaries, "write failed; the entry is lost", r);
+            }
+        }
+    }
+
+    fn get(&self, k: &str, detail: Detail) -> Option<Outcome> {
+        let full = detail == Detail::Full;
+        let (text, detail_text) = self.read_outcome(k, full)?;
         // An unreadable entry (e.g. a non-finite number) is a miss: the crossing is solved.
-        serde_json::from_str(&self.read(Table::Outcomes, k)?).ok()
+        let mut o: Outcome = serde_json::from_str(&text).ok()?;
+        if full {
+            // An entry a study stored has no detail: for a full read it is a miss (the
+            // crossing is solved, and its detail added to the entry).
+            o.restore_detail(serde_json::from_str(&detail_text?).ok()?);
+        } else {
+            // An entry stored whole, before the detail had a column of its own.
+            o.take_detail();
+        }
+        Some(o)
     }
 
-    fn put(&self, k: String, o: &Outcome) {
-        let text = serde_json::to_string(o).expect("outcome serialises");
-        self.write(Table::Outcomes, k, text);
+    fn put(&self, k: String, o: &mut Outcome, detail: Detail) {
+        let d = o.take_detail();
+        let text = serde_json::to_string(&*o).expect("outcome serialises");
+        let detail_text = match detail {
+            Detail::Full => {
+                let t = serde_json::to_string(&d).expect("outcome detail serialises");
+                o.restore_detail(d);
+                Some(t)
+            }
+            Detail::Summary => None,
+        };
+        self.write_outcome(k, text, detail_text);
     }
 
-    /// The outcome of `s` on `prepared`: from the cache, or solved and stored. Blocking.
+    /// The outcome of `s` on `prepared`, with as much of it as `detail` asks for: from the
+    /// cache, or solved and stored (with its detail only for [`Detail::Full`]). Blocking.
     pub fn solve(
         &self,
         prepared: &PreparedBridge,
         s: &Scenario,
         ctl: &Control,
+        detail: Detail,
     ) -> Result<Outcome, SolveError> {
         let k = key(s);
-        if let Some(mut o) = self.get(&k) {
+        if let Some(mut o) = self.get(&k, detail) {
             // The one field a key may leave out (a lone vehicle's gap) is an echo.
             o.spacing_m = s.spacing_m;
             self.reused.fetch_add(1, Ordering::Relaxed);
             ctl.report(1.0);
             return Ok(o);
         }
-        let o = fem::assess_prepared(prepared, s, ctl)?;
+        let mut o = fem::assess_prepared(prepared, s, ctl)?;
         self.solved.fetch_add(1, Ordering::Relaxed);
-        self.put(k, &o);
+        self.put(k, &mut o, detail);
         Ok(o)
     }
 
@@ -259,7 +301,7 @@ impl Cache {
 
 impl crate::study::SummaryMemo for Cache {
     fn get(&self, request: &ScenarioRequest, plan: &Plan) -> Option<Summary> {
-        let text = self.read(Table::Summaries, &plan_key(request, plan))?;
+        let text = self.read_summary(&plan_key(request, plan))?;
         // An unreadable entry is a miss: the plan is executed.
         let summary: Summary = serde_json::from_str(&text).ok()?;
         let crossings = summary.cases.len() + summary.refined_cases.len();
@@ -276,7 +318,7 @@ impl crate::study::SummaryMemo for Cache {
             .count();
         self.reused.fetch_add(mirrored as u64, Ordering::Relaxed);
         let text = serde_json::to_string(summary).expect("summary serialises");
-        self.write(Table::Summaries, plan_key(request, plan), text);
+        self.write_summary(plan_key(request, plan), text);
     }
 }
 
@@ -318,14 +360,59 @@ mod tests {
         );
         // Through the cache: the second is reused, with its own gap echoed.
         let cache = Cache::memory();
-        let first = cache.solve(&p, &a, &Control::default()).unwrap();
-        let second = cache.solve(&p, &b, &Control::default()).unwrap();
+        let first = cache
+            .solve(&p, &a, &Control::default(), Detail::Full)
+            .unwrap();
+        let second = cache
+            .solve(&p, &b, &Control::default(), Detail::Full)
+            .unwrap();
         assert_eq!(cache.counts(), (1, 1));
         assert_eq!((first.spacing_m, second.spacing_m), (45.7, 30.5));
         // Two vehicles: the gap places the second one, so it is part of the key.
         assert_ne!(
             key(&scenario(&body(45.7, 2))),
             key(&scenario(&body(30.5, 2)))
+        );
+    }
+
+    /// What a study stores serves a study, not an assessment. The expected outcomes are the
+    /// solver's own, solved directly: a study's (`Detail::Summary`) is the full outcome with
+    /// its detail taken out, solved or read; an assessment's (`Detail::Full`) read of an entry
+    /// a study left without its detail solves the crossing again and gives the full outcome,
+    /// and from then on the entry serves both whole.
+    #[test]
+    fn a_studys_entry_has_no_detail_and_an_assessment_fills_it_in() {
+        let s = scenario(
+            r#"{"bridge": "ribbon-84-hinged-steel", "vehicles": [{"vehicle_class": "MLC30T"}],
+                "speed_kmh": 20, "analysis": {"element_length_m": 1.0, "time_step_s": 0.01}}"#,
+        );
+        let p = fem::prepare(&s.bridge, &s.analysis).unwrap();
+        let full = fem::assess_prepared(&p, &s, &Control::default()).unwrap();
+        let mut light = full.clone();
+        let detail = light.take_detail();
+        assert!(!detail.envelope.x_m.is_empty() && !detail.histories.t_s.is_empty());
+        assert!(light.envelope.x_m.is_empty() && light.histories.t_s.is_empty());
+        let json = |o: &Outcome| serde_json::to_value(o).unwrap();
+        let cache = Cache::memory();
+        let solve = |d| cache.solve(&p, &s, &Control::default(), d).unwrap();
+        assert_eq!(json(&solve(Detail::Summary)), json(&light));
+        assert_eq!(cache.counts(), (1, 0));
+        assert_eq!(json(&solve(Detail::Summary)), json(&light));
+        assert_eq!(cache.counts(), (1, 1));
+        assert_eq!(json(&solve(Detail::Full)), json(&full));
+        assert_eq!(cache.counts(), (2, 1));
+        assert_eq!(json(&solve(Detail::Full)), json(&full));
+        assert_eq!(json(&solve(Detail::Summary)), json(&light));
+        assert_eq!(cache.counts(), (2, 3));
+        // The stored parts are the outcome without its detail and the detail.
+        let (o, d) = cache.read_outcome(&key(&s), true).unwrap();
+        assert_eq!(
+            serde_json::from_str::<serde_json::Value>(&o).unwrap(),
+            json(&light)
+        );
+        assert_eq!(
+            serde_json::from_str::<serde_json::Value>(&d.unwrap()).unwrap(),
+            serde_json::to_value(&detail).unwrap()
         );
     }
 }

@@ -465,7 +465,9 @@ pub fn solve(
     };
     let first = plan.requested();
     let prepared = crate::fem::prepare(&first.bridge, &first.analysis)?;
-    crate::plan::execute_with(plan, &ctl, &mut |s, c| cache.solve(&prepared, s, c))
+    crate::plan::execute_with(plan, &ctl, &mut |s, c| {
+        cache.solve(&prepared, s, c, cache::Detail::Full)
+    })
 }
 
 #[allow(clippy::too_many_arguments)]

@@ -12,7 +12,7 @@ use std::sync::{Arc, Mutex};
 use chrono::{DateTime, Utc};
 use tracing::{Instrument, error, info, info_span, warn};
 
-use super::cache::Cache;
+use super::cache::{Cache, Detail};
 use super::{Worker, heed, lease_until};
 use crate::fem::model::Scenario;
 use crate::fem::{self, Control, PreparedBridge, SolveError};
@@ -194,7 +194,7 @@ impl Worker {
                 };
                 let r = study::run_line(&study, &line, &mut |req| {
                     study::assess(req, &lookup, &ctl, &*cache, &mut |s, c| {
-                        cache.solve(&*prepared.get(s)?, s, c)
+                        cache.solve(&*prepared.get(s)?, s, c, Detail::Summary)
                     })
                 });
                 (r, cache.counts())
@@ -403,7 +403,7 @@ pub fn run_local(
                     }
                     let r = study::run_line(study, line, &mut |req| {
                         study::assess(req, lookup, &ctl, cache, &mut |s, c| {
-                            cache.solve(&*prepared.get(s)?, s, c)
+                            cache.solve(&*prepared.get(s)?, s, c, Detail::Summary)
                         })
                     });
                     match r {

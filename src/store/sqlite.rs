@@ -1244,4 +1244,39 @@ mod tests {
         );
         assert!(s.get_assessment("b").await.unwrap().is_none());
     }
+
+    /// The outcome cache's two columns: an entry stored without a detail (a study's) reads
+    /// with none; a later store with a detail (an assessment's) adds it and keeps the first
+    /// outcome; a third store changes nothing; a read without the detail never returns it.
+    #[tokio::test]
+    async fn an_outcome_entry_gains_its_detail_once() {
+        let (_d, s) = store().await;
+        let t = "2025-01-01T00:00:00.000000Z";
+        let some = |o: &str, d: Option<&str>| Some((o.to_string(), d.map(str::to_string)));
+        assert_eq!(s.get_outcome("k", true).await.unwrap(), None);
+        s.put_outcome("k", "{\"a\":1}", None, t).await.unwrap();
+        assert_eq!(
+            s.get_outcome("k", true).await.unwrap(),
+            some("{\"a\":1}", None)
+        );
+        s.put_outcome("k", "{\"a\":2}", Some("[1]"), t)
+            .await
+            .unwrap();
+        assert_eq!(
+            s.get_outcome("k", true).await.unwrap(),
+            some("{\"a\":1}", Some("[1]"))
+        );
+        s.put_outcome("k", "{\"a\":3}", Some("[2]"), t)
+            .await
+            .unwrap();
+        s.put_outcome("k", "{\"a\":4}", None, t).await.unwrap();
+        assert_eq!(
+            s.get_outcome("k", true).await.unwrap(),
+            some("{\"a\":1}", Some("[1]"))
+        );
+        assert_eq!(
+            s.get_outcome("k", false).await.unwrap(),
+            some("{\"a\":1}", None)
+        );
+    }
 }

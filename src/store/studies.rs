@@ -98,9 +98,23 @@ pub enum StudyCancel {
 #[async_trait]
 pub trait StudyStore: Send + Sync + 'static {
     // --- the outcome cache ---------------------------------------------------------------
-    async fn get_outcome(&self, key: &str) -> StoreResult<Option<String>>;
-    /// Insert (a second insert of one key keeps the first: both are the same outcome).
-    async fn put_outcome(&self, key: &str, outcome_json: &str, now: &str) -> StoreResult<()>;
+    /// The outcome stored under `key` without its detail, and with it the detail's JSON when
+    /// `with_detail` and the entry has one (`fem::OutcomeDetail`; `jobs::cache`).
+    async fn get_outcome(
+        &self,
+        key: &str,
+        with_detail: bool,
+    ) -> StoreResult<Option<(String, Option<String>)>>;
+    /// Insert the outcome without its detail and, when given, the detail. A second insert of
+    /// one key keeps the first outcome (both are the same) and only adds a detail the entry
+    /// lacked.
+    async fn put_outcome(
+        &self,
+        key: &str,
+        outcome_json: &str,
+        detail_json: Option<&str>,
+        now: &str,
+    ) -> StoreResult<()>;
     /// The planner summary memoised for a study assessment's plan key (`jobs::cache`).
     async fn get_summary_memo(&self, key: &str) -> StoreResult<Option<String>>;
     /// Insert (a second insert of one key keeps the first: both are the same summary).

@@ -23,22 +23,40 @@ fn study_select(tail: &'static str) -> sqlx::AssertSqlSafe<String> {
 
 #[async_trait]
 impl StudyStore for SqliteStore {
-    async fn get_outcome(&self, key: &str) -> StoreResult<Option<String>> {
-        Ok(
-            sqlx::query_scalar("SELECT outcome_json FROM outcome_cache WHERE key = ?")
-                .bind(key)
-                .fetch_optional(&self.readers)
-                .await?,
-        )
+    async fn get_outcome(
+        &self,
+        key: &str,
+        with_detail: bool,
+    ) -> StoreResult<Option<(String, Option<String>)>> {
+        // SQLite decodes a row's columns in order and stops at the last one asked for: the
+        // detail, the row's last column and most of its size, is not read without it.
+        let q = if with_detail {
+            "SELECT outcome_json, detail_json FROM outcome_cache WHERE key = ?"
+        } else {
+            "SELECT outcome_json, NULL FROM outcome_cache WHERE key = ?"
+        };
+        Ok(sqlx::query_as(q)
+            .bind(key)
+            .fetch_optional(&self.readers)
+            .await?)
     }
 
-    async fn put_outcome(&self, key: &str, outcome_json: &str, now: &str) -> StoreResult<()> {
+    async fn put_outcome(
+        &self,
+        key: &str,
+        outcome_json: &str,
+        detail_json: Option<&str>,
+        now: &str,
+    ) -> StoreResult<()> {
         sqlx::query(
-            "INSERT INTO outcome_cache (key, outcome_json, created_at) VALUES (?, ?, ?) \
-             ON CONFLICT (key) DO NOTHING",
+            "INSERT INTO outcome_cache (key, outcome_json, detail_json, created_at) \
+             VALUES (?, ?, ?, ?) \
+             ON CONFLICT (key) DO UPDATE SET detail_json = excluded.detail_json \
+             WHERE outcome_cache.detail_json IS NULL AND excluded.detail_json IS NOT NULL",
         )
         .bind(key)
         .bind(outcome_json)
+        .bind(detail_json)
         .bind(now)
         .execute(&self.writer)
         .await?;
