@@ -706,10 +706,16 @@ impl BandedCholesky {
             return;
         }
         let mut h = self.halves.take().unwrap_or_default();
-        match self.bw {
-            1 => h.fill::<2>(self.rows::<2>(), n),
-            _ => h.fill::<4>(self.rows::<4>(), n),
-        }
+        // Under the dispatch, like the substitutions the columns come from: outside it every
+        // `mul_add` of `fwd_w`/`bwd_w` was a call to the library's `fma` (2.4 % of a card-like
+        // crossing's time, in its changes of mass). The same operations either way.
+        simd::dispatch(
+            #[inline(always)]
+            || match self.bw {
+                1 => h.fill::<2>(self.rows::<2>(), n),
+                _ => h.fill::<4>(self.rows::<4>(), n),
+            },
+        );
         self.halves = Some(h);
     }
 
@@ -1038,6 +1044,7 @@ const HALVES_FROM: usize = 96;
 impl Halves {
     /// The columns of an n-row factor's `rows`, in this value's own storage (a refactor of the
     /// same size, `refactor_rows`, allocates nothing).
+    #[inline(always)]
     fn fill<const W: usize>(&mut self, rows: Rows<'_, W>, n: usize) {
         let b = W - 1;
         let m = n / 2;
