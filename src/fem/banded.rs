@@ -20,6 +20,12 @@ pub struct SymBanded {
 }
 
 impl SymBanded {
+    /// Become a copy of `other`, in this matrix's storage when it is large enough.
+    pub fn copy_from(&mut self, other: &SymBanded) {
+        (self.n, self.bw) = (other.n, other.bw);
+        self.a.clone_from(&other.a);
+    }
+
     pub fn zeros(n: usize, bw: usize) -> Self {
         Self {
             n,
@@ -677,24 +683,47 @@ impl BandedCholesky {
     /// for a few solves only (the quasi-static twin's active sets), where building the halves'
     /// columns costs more than they save.
     pub fn factor_one_chain(m: &SymBanded) -> Result<Self, NotPositiveDefinite> {
-        let (n, b) = (m.n, m.bw);
-        let w = b + 1;
-        let mut l = m.a.clone();
-        for (i, a) in m.a.chunks_exact(w).enumerate() {
-            factor_row(&mut l, a, i, b)?;
-        }
         let mut f = Self {
-            n,
-            bw: b,
-            l,
-            dinv: vec![0.0; n],
-            fwd: vec![0.0; n * w],
-            bwd: vec![0.0; n * w],
+            n: 0,
+            bw: 0,
+            l: Vec::new(),
+            dinv: Vec::new(),
+            fwd: Vec::new(),
+            bwd: Vec::new(),
             parts: Vec::new(),
             halves: None,
         };
-        f.fill_scaled(0, n);
+        f.refill_one_chain(m)?;
         Ok(f)
+    }
+
+    /// [`Self::factor_one_chain`] of `m` in this factor's storage, which allocates nothing when
+    /// the factor is unsplit and of m's size already (the quasi-static twin refills the factor
+    /// its cache evicts). The same values: the entries of `fwd` and `bwd` that no row fills
+    /// (k = 0, and the columns past the end) keep the zeros they were allocated with, as in a
+    /// fresh factor. On an error the factor is garbage (to be dropped or refilled).
+    pub fn refill_one_chain(&mut self, m: &SymBanded) -> Result<(), NotPositiveDefinite> {
+        let (n, b) = (m.n, m.bw);
+        let w = b + 1;
+        if (self.n, self.bw) != (n, b) || !self.parts.is_empty() || self.l.len() != n * w {
+            *self = Self {
+                n,
+                bw: b,
+                l: vec![0.0; n * w],
+                dinv: vec![0.0; n],
+                fwd: vec![0.0; n * w],
+                bwd: vec![0.0; n * w],
+                parts: Vec::new(),
+                halves: None,
+            };
+        }
+        self.halves = None;
+        self.l.copy_from_slice(&m.a);
+        for (i, a) in m.a.chunks_exact(w).enumerate() {
+            factor_row(&mut self.l, a, i, b)?;
+        }
+        self.fill_scaled(0, n);
+        Ok(())
     }
 
     /// [`Halves`] of an unsplit factor long enough, from its present rows (none otherwise).
@@ -1761,6 +1790,51 @@ pub(super) mod tests {
         let mut v = vec![m.n as u64, m.bw as u64];
         v.extend(m.a.iter().map(|x| x.to_bits()));
         v
+    }
+
+    /// A refilled factor is a fresh factor, bitwise, and stays in its storage when the sizes
+    /// agree: refilled from another matrix of the same size, after a refill that failed (a
+    /// matrix that is not positive definite leaves garbage behind), and from a factor of
+    /// another size (new storage). Each also solves its matrix: the residual of A x = r is
+    /// at round-off (diagonally dominant matrices, so well conditioned).
+    #[test]
+    fn a_refilled_factor_is_a_fresh_one() {
+        let spd = |n: usize, shift: f64| {
+            let mut a = SymBanded::zeros(n, 3);
+            for i in 0..n {
+                a.add(i, i, 4.0 + shift + (i % 5) as f64);
+                for d in 1..=3.min(i) {
+                    a.add(i, i - d, -0.5 / d as f64 + 0.01 * shift);
+                }
+            }
+            a
+        };
+        let solves = |f: &BandedCholesky, a: &SymBanded| {
+            let r: Vec<f64> = (0..a.n).map(|i| (i as f64 * 0.7).sin()).collect();
+            let mut x = r.clone();
+            f.solve_in_place(&mut x);
+            let mut res = r.clone();
+            a.mul_add(-1.0, &x, &mut res);
+            res.iter().all(|e| e.abs() < 1e-12)
+        };
+        let fresh = |a: &SymBanded| factor_bits(&BandedCholesky::factor_one_chain(a).unwrap());
+        let (a, b, c) = (spd(40, 0.0), spd(40, 1.5), spd(25, 0.7));
+        let mut f = BandedCholesky::factor_one_chain(&a).unwrap();
+        let at = storage(&f);
+        f.refill_one_chain(&b).unwrap();
+        assert_eq!(factor_bits(&f), fresh(&b));
+        assert_eq!(storage(&f), at);
+        assert!(solves(&f, &b));
+        let mut bad = spd(40, 0.0);
+        bad.add(20, 20, -1000.0);
+        assert!(f.refill_one_chain(&bad).is_err());
+        f.refill_one_chain(&a).unwrap();
+        assert_eq!(factor_bits(&f), fresh(&a));
+        assert_eq!(storage(&f), at);
+        assert!(solves(&f, &a));
+        f.refill_one_chain(&c).unwrap();
+        assert_eq!(factor_bits(&f), fresh(&c));
+        assert!(solves(&f, &c));
     }
 
     /// A tridiagonal SPD matrix (the 1-D Laplacian plus identity) against a dense solve.

@@ -19,7 +19,7 @@
 //! Both states are tracked ([`Excursion`]): how far, where and when the hull rose out of the
 //! water or the deck went under, and the stretch of bridge ever in that state.
 
-use super::banded::BandedCholesky;
+use super::banded::{BandedCholesky, SymBanded};
 use super::mesh::{BridgeModel, GatherRun};
 use super::model::BuoyancyModel;
 
@@ -114,6 +114,8 @@ pub struct LiftOff {
     key: Vec<u64>,
     /// The factors of K − Σ_S Kf_e for the last few sets S ([`FactorCache`]).
     factors: FactorCache,
+    /// Scratch of a factor-cache miss: K − Σ_S Kf_e.
+    twin_k: SymBanded,
 }
 
 /// How many factorisations [`LiftOff::static_solve`] keeps at most (the most recently used
@@ -186,23 +188,34 @@ impl FactorCache {
         Some(&self.entries[0].1)
     }
 
-    /// Keep `factor` for `key` at the front (dropping the least recently used past capacity)
-    /// and return it.
-    fn insert(&mut self, key: &[u64], factor: BandedCholesky) -> &BandedCholesky {
-        if self.capacity == 0 {
-            // Uncached: hold the one factor only while it is used.
-            self.entries.clear();
-            self.entries.push((key.to_vec(), factor));
-            return &self.entries[0].1;
-        }
-        if self.entries.len() < self.capacity {
-            self.entries.push((key.to_vec(), factor));
+    /// Make room for a new entry: when the cache is full, the least recently used entry is
+    /// taken out (uncached: the one factor held), so that the miss refills its buffers
+    /// instead of allocating new ones.
+    fn evict(&mut self) -> Option<(Vec<u64>, BandedCholesky)> {
+        if self.entries.len() >= self.capacity.max(1) {
+            self.entries.pop()
         } else {
-            // Reuse the evicted entry's key buffer.
-            let last = self.entries.len() - 1;
-            self.entries[last].0.copy_from_slice(key);
-            self.entries[last].1 = factor;
+            None
         }
+    }
+
+    /// Keep `factor` for `key` at the front, in `spare`'s key buffer if given ([`Self::evict`]
+    /// made the room), and return it.
+    fn insert(
+        &mut self,
+        key: &[u64],
+        spare: Option<Vec<u64>>,
+        factor: BandedCholesky,
+    ) -> &BandedCholesky {
+        let k = match spare {
+            Some(mut k) => {
+                k.clear();
+                k.extend_from_slice(key);
+                k
+            }
+            None => key.to_vec(),
+        };
+        self.entries.push((k, factor));
         self.entries.rotate_right(1);
         &self.entries[0].1
     }
@@ -251,6 +264,7 @@ impl LiftOff {
             prev_submerged: vec![false; model.elements.len()],
             key: vec![0; model.elements.len().div_ceil(64)],
             factors: FactorCache::new(Self::cache_capacity(model)),
+            twin_k: model.vt.k.clone(),
         }
     }
 
@@ -435,7 +449,8 @@ impl LiftOff {
             let f = match self.factors.get(&self.key) {
                 Some(f) => f,
                 None => {
-                    let mut km = model.vt.k.clone();
+                    let km = &mut self.twin_k;
+                    km.copy_from(&model.vt.k);
                     for (e, el) in model.elements.iter().enumerate() {
                         if !self.lifted[e] && !self.submerged[e] {
                             continue;
@@ -452,13 +467,19 @@ impl LiftOff {
                         }
                     }
                     // The whole band, substituted as one chain: a block split or the halves'
-                    // columns cost more than they save on a factor used for a few rounds.
-                    let Ok(f) = BandedCholesky::factor_one_chain(&km) else {
+                    // columns cost more than they save on a factor used for a few rounds. In
+                    // the evicted entry's storage once the cache is full.
+                    let (spare_key, f) = match self.factors.evict() {
+                        Some((k, mut f)) => (Some(k), f.refill_one_chain(km).map(|()| f)),
+                        None => (None, BandedCholesky::factor_one_chain(km)),
+                    };
+                    let Ok(f) = f else {
                         // A part floats free of both shores and the water: keep the linear
-                        // answer, which the lift warning then flags.
+                        // answer, which the lift warning then flags. (The evicted entry is
+                        // gone: the cache only saves work, it never changes a factor.)
                         return round;
                     };
-                    self.factors.insert(&self.key, f)
+                    self.factors.insert(&self.key, spare_key, f)
                 }
             };
             // The load, built in u in the same order as ever: f, then each element's term.
@@ -572,23 +593,31 @@ mod tests {
         }
     }
 
-    /// Least recently used out first, a hit moves to the front, capacity 0 never hits, and a
-    /// clone starts empty.
+    /// Least recently used out first (handed back for its storage), a hit moves to the front,
+    /// capacity 0 never hits, and a clone starts empty.
     #[test]
     fn factor_cache_keeps_the_most_recently_used_sets() {
         let mut c = FactorCache::new(2);
-        c.insert(&[1], factor_of(1.0));
-        c.insert(&[2], factor_of(4.0));
+        assert!(c.evict().is_none());
+        c.insert(&[1], None, factor_of(1.0));
+        assert!(c.evict().is_none());
+        c.insert(&[2], None, factor_of(4.0));
         assert_eq!(c.get(&[1]).map(pivot), Some(1.0)); // [1] is now the most recent
-        c.insert(&[3], factor_of(9.0)); // evicts [2]
+        let (k, f) = c.evict().unwrap(); // full: [2] goes
+        assert_eq!((k.as_slice(), pivot(&f)), (&[2][..], 4.0));
+        c.insert(&[3], Some(k), factor_of(9.0));
         assert!(c.get(&[2]).is_none());
         assert_eq!(c.get(&[1]).map(pivot), Some(1.0));
         assert_eq!(c.get(&[3]).map(pivot), Some(9.0));
         assert_eq!(c.entries.len(), 2);
         assert!(c.clone().get(&[3]).is_none());
         let mut none = FactorCache::new(0);
-        none.insert(&[1], factor_of(1.0));
+        none.insert(&[1], None, factor_of(1.0));
         assert!(none.get(&[1]).is_none());
+        assert_eq!(
+            none.evict().map(|(k, f)| (k, pivot(&f))),
+            Some((vec![1], 1.0))
+        );
     }
 
     /// 32 sets for the 84 m bridges' few hundred rows; fewer, never none, for long ones: the
