@@ -264,7 +264,8 @@ impl LiftOff {
             prev_submerged: vec![false; model.elements.len()],
             key: vec![0; model.elements.len().div_ceil(64)],
             factors: FactorCache::new(Self::cache_capacity(model)),
-            twin_k: model.vt.k.clone(),
+            // Sized on the first miss (a crossing without lift-off never has one).
+            twin_k: SymBanded::zeros(0, 0),
         }
     }
 

@@ -122,22 +122,6 @@ enum Backend {
     Store(Arc<dyn Store>, tokio::runtime::Handle),
 }
 
-/// The two keyed tables of a backend: crossing outcomes and memoised assessment summaries.
-#[derive(Clone, Copy)]
-enum Table {
-    Outcomes,
-    Summaries,
-}
-
-impl Table {
-    fn name(self) -> &'static str {
-        match self {
-            Table::Outcomes => "outcome cache",
-            Table::Summaries => "summary memo",
-        }
-    }
-}
-
 /// The cache with its counters.
 pub struct Cache {
     backend: Backend,
@@ -173,9 +157,8 @@ impl Cache {
 
     /// A store call's value; a failed one is logged and is `None` (a lookup's miss, a write's
     /// lost entry).
-    fn logged<T>(table: Table, what: &str, r: crate::store::StoreResult<T>) -> Option<T> {
-        r.map_err(|e| tracing::warn!(error = %e, "{} {what}", table.name()))
-            .ok()
+    fn logged<T>(what: &str, r: crate::store::StoreResult<T>) -> Option<T> {
+        r.map_err(|e| tracing::warn!(error = %e, "{what}")).ok()
     }
 
     /// The entry stored under `k`, with its detail only when `with_detail`.
@@ -188,7 +171,7 @@ impl Cache {
             }
             Backend::Store(s, rt) => {
                 let r = rt.block_on(s.get_outcome(k, with_detail));
-                Self::logged(Table::Outcomes, "lookup failed; solving", r).flatten()
+                Self::logged("outcome cache lookup failed; solving", r).flatten()
             }
         }
     }
@@ -207,7 +190,7 @@ impl Cache {
             Backend::Store(s, rt) => {
                 let now = timestamp(chrono::Utc::now());
                 let r = rt.block_on(s.put_outcome(&k, &outcome, detail.as_deref(), &now));
-                Self::logged(Table::Outcomes, "write failed; the entry is lost", r);
+                Self::logged("outcome cache write failed; the entry is lost", r);
             }
         }
     }
@@ -218,7 +201,7 @@ impl Cache {
             Backend::Memory(_, summaries) => summaries.lock().expect("cache").get(k).cloned(),
             Backend::Store(s, rt) => {
                 let r = rt.block_on(s.get_summary_memo(k));
-                Self::logged(Table::Summaries, "lookup failed; executing the plan", r).flatten()
+                Self::logged("summary memo lookup failed; executing the plan", r).flatten()
             }
         }
     }
@@ -232,7 +215,7 @@ impl Cache {
             Backend::Store(s, rt) => {
                 let now = timestamp(chrono::Utc::now());
                 let r = rt.block_on(s.put_summary_memo(&k, &text, &now));
-                Self::logged(Table::Summaries, "write failed; the entry is lost", r);
+                Self::logged("summary memo write failed; the entry is lost", r);
             }
         }
     }
@@ -240,12 +223,15 @@ impl Cache {
     fn get(&self, k: &str, detail: Detail) -> Option<Outcome> {
         let full = detail == Detail::Full;
         let (text, detail_text) = self.read_outcome(k, full)?;
+        // An entry a study stored has no detail: for a full read it is a miss (the crossing
+        // is solved, and its detail added to the entry).
+        if full && detail_text.is_none() {
+            return None;
+        }
         // An unreadable entry (e.g. a non-finite number) is a miss: the crossing is solved.
         let mut o: Outcome = serde_json::from_str(&text).ok()?;
-        if full {
-            // An entry a study stored has no detail: for a full read it is a miss (the
-            // crossing is solved, and its detail added to the entry).
-            o.restore_detail(serde_json::from_str(&detail_text?).ok()?);
+        if let Some(d) = detail_text {
+            o.restore_detail(serde_json::from_str(&d).ok()?);
         } else {
             // An entry stored whole, before the detail had a column of its own.
             o.take_detail();
