@@ -5,7 +5,10 @@
 # target/ (once), starts `pontoon serve` on a free loopback port with a fresh database, runs a
 # bounded pass (FUZZ_MAX_TIME seconds, default 120; FUZZ_MAX_EXAMPLES per operation, default
 # 25) and exits non-zero on any 5xx, any response outside the documented schema, status code
-# or content type. Requests carry `Authorization: Bearer $FUZZ_API_KEY`; without FUZZ_API_KEY
+# or content type, and on any body schemathesis labels schema-violating that the server
+# accepts (for a case negative in its body alone, once scripts/fuzz_hooks.py has confirmed
+# that the body violates the published document).
+# Requests carry `Authorization: Bearer $FUZZ_API_KEY`; without FUZZ_API_KEY
 # the script creates an approver key in the fresh database (`pontoon keys create`).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -60,11 +63,23 @@ done
 AUTH=()
 if [ -n "$API_KEY" ]; then AUTH=(-H "Authorization: Bearer $API_KEY"); fi
 
+# The document as the server publishes it, for the hooks' own validation of bodies labelled
+# negative (scripts/fuzz_hooks.py explains the false positive it screens out).
+python3 - "$BASE/v1/openapi.json" "$WORK/openapi.json" "$API_KEY" <<'PY'
+import sys, urllib.request
+req = urllib.request.Request(sys.argv[1])
+if sys.argv[3]:
+    req.add_header("Authorization", "Bearer " + sys.argv[3])
+with urllib.request.urlopen(req, timeout=10) as r, open(sys.argv[2], "wb") as out:
+    out.write(r.read())
+PY
+
 echo "== schemathesis (at most ${MAX_TIME}s, ${MAX_EXAMPLES} examples per operation)"
 status=0
+PYTHONPATH="$PWD/scripts${PYTHONPATH:+:$PYTHONPATH}" SCHEMATHESIS_HOOKS=fuzz_hooks PONTOON_OPENAPI_JSON="$WORK/openapi.json" \
 timeout $((MAX_TIME + 120)) "$VENV/bin/schemathesis" run "$BASE/v1/openapi.json" \
   --url "$BASE" "${AUTH[@]}" \
-  --checks "${FUZZ_CHECKS:-not_a_server_error,status_code_conformance,content_type_conformance,response_schema_conformance,negative_data_rejection}" \
+  --checks "${FUZZ_CHECKS:-not_a_server_error,status_code_conformance,content_type_conformance,response_schema_conformance,negative_data_rejection_revalidated}" \
   --phases examples,coverage,fuzzing \
   --max-examples "$MAX_EXAMPLES" --max-time "$MAX_TIME" --workers 1 \
   --request-timeout 30 --seed 8 --no-color --suppress-health-check all || status=$?
