@@ -866,8 +866,9 @@ components:
               message: {type: string, example: 'must be >= 1 and <= 120, got 300'}
     ScenarioRequest:
       type: object
-      description: The crossing request (see docs/scenario.md for every field and its range).
+      description: The crossing request (see docs/scenario.md for every field and its range). An unknown field is a 422, here and in every object below.
       required: [bridge, vehicles]
+      additionalProperties: false
       properties:
         bridge:
           oneOf:
@@ -878,9 +879,10 @@ components:
           description: In driving order. Each is a model (force, sprung, rigid), a mass-only description, or {vehicle_class} (e.g. MLC70T, or {mlc, kind}). At most 100 vehicles and 500 axles in the whole column (vehicles × convoy.count).
           maxItems: 20
           items: {type: object}
-        condition: {type: string, enum: [normal, caution, risk], description: Crossing condition; fills and checks speed, spacing and lateral placement.}
+        condition: {type: string, enum: [normal, caution, risk], description: "Crossing condition; fills and checks speed, spacing and lateral placement."}
         convoy:
           type: object
+          additionalProperties: false
           properties:
             count: {type: integer, minimum: 1, maximum: 50}
             spacing_m: {type: number, minimum: 0, maximum: 1000}
@@ -890,6 +892,7 @@ components:
         vehicle_positions_m: {type: array, minItems: 1, maxItems: 1000, items: {type: number}}
         analysis:
           type: object
+          additionalProperties: false
           description: The job's cost (cases × time steps × DOFs) is also bounded as a whole; see the operation's description.
           properties:
             element_length_m: {type: number, minimum: 0.01, maximum: 10, default: 0.5, description: 'Must divide the pontoon length; 4 to 20,000 elements.'}
@@ -901,10 +904,11 @@ components:
             buoyancy: {type: string, enum: [lift-off, linear], default: lift-off, description: '"linear" (the thesis water) never yields a permit.'}
             added_mass_when_dry: {type: string, enum: [removed, kept], description: 'Unset: both are solved and the worse governs; pinned, no permit.'}
             wheel_contact: {type: string, enum: [unilateral, bilateral], default: unilateral, description: '"bilateral" (the thesis tyre that never leaves the deck) is for comparison and never yields a permit.'}
-        limits: {type: object, properties: {freeboard_fraction: {type: number, exclusiveMinimum: 0, maximum: 1}}}
+        limits: {type: object, additionalProperties: false, properties: {freeboard_fraction: {type: number, exclusiveMinimum: 0, maximum: 1}}}
         current:
           type: object
           required: [velocity_ms]
+          additionalProperties: false
           properties:
             velocity_ms: {type: number, exclusiveMinimum: 0, maximum: 5}
             profile: {type: string, enum: [turbulent, laminar, uniform], default: turbulent}
@@ -917,6 +921,7 @@ components:
           items:
             type: object
             required: [position_m]
+            additionalProperties: false
             properties:
               position_m: {type: number}
               force_kn: {type: number, minimum: 0, maximum: 1000}
@@ -925,6 +930,7 @@ components:
     BridgeSpec:
       type: object
       required: [width_m, depth_m, section, material]
+      additionalProperties: false
       properties:
         name: {type: string}
         pontoon_count: {type: integer}
@@ -936,6 +942,7 @@ components:
         depth_m: {type: number}
         section:
           type: object
+          additionalProperties: false
           properties:
             area_m2: {type: number}
             iz_m4: {type: number}
@@ -1021,9 +1028,9 @@ components:
         daf_moment: {type: [number, 'null']}
         governing_position_m: {type: number}
         governing_time_s: {type: [number, 'null']}
-        warnings: {type: array, items: {type: string}, description: The condition's warnings first, then the governing case's, then the other bounding cases'.}
+        warnings: {type: array, items: {type: string}, description: "The condition's warnings first, then the governing case's, then the other bounding cases'."}
         governing_case: {$ref: '#/components/schemas/CaseSummary'}
-        cases: {type: array, items: {$ref: '#/components/schemas/CaseSummary'}, description: The bounding cases (case_count of them), in plan order.}
+        cases: {type: array, items: {$ref: '#/components/schemas/CaseSummary'}, description: "The bounding cases (case_count of them), in plan order."}
         refined_cases:
           type: array
           items: {$ref: '#/components/schemas/CaseSummary'}
@@ -1107,7 +1114,7 @@ components:
       properties:
         vehicle: {type: integer, description: Index of the vehicle in the column (convoy copies counted).}
         axle: {type: integer, description: Index of the axle in its vehicle.}
-        position_m: {type: number, description: Where the axle lifted off, from the bridge's start.}
+        position_m: {type: number, description: "Where the axle lifted off, from the bridge's start."}
         start_s: {type: number}
         duration_s: {type: number}
         max_gap_m: {type: number}
@@ -1146,7 +1153,7 @@ components:
         assessment_id: {type: string}
         issued_at: {type: string, format: date-time}
         valid_until: {type: string, format: date-time}
-        valid_now: {type: boolean, description: Issued, not expired and not revoked.}
+        valid_now: {type: boolean, description: "Issued, not expired and not revoked."}
         revoked_at: {type: [string, 'null'], format: date-time}
         revocation_reason: {type: [string, 'null']}
         solver_version: {type: [string, 'null']}
@@ -1206,7 +1213,7 @@ components:
       required: [bridge]
       additionalProperties: false
       properties:
-        bridge: {description: A preset name, a registered bridge id, or an inline bridge.}
+        bridge: {description: 'A preset name, a registered bridge id, or an inline bridge.'}
         vehicle_classes: {type: array, items: {type: string}, minItems: 1, maxItems: 64, description: Catalogue class ids (default the whole catalogue).}
         conditions: {type: array, items: {type: string, enum: [normal, caution, risk]}, description: Default all three.}
         currents_ms: {type: array, items: {type: number, minimum: 0, maximum: 5}, maxItems: 4, description: 'Default [0].'}
@@ -1227,7 +1234,7 @@ components:
         daf_deflection: {type: [number, 'null']}
         governing_case: {type: string}
         reason: {type: string}
-        nogo_speed_kmh: {type: [number, 'null'], description: The next grid speed, solved NO-GO.}
+        nogo_speed_kmh: {type: [number, 'null'], description: "The next grid speed, solved NO-GO."}
         nogo_utilisation: {type: [number, 'null']}
         min_spacing_m: {type: [number, 'null']}
         vehicles_per_hour: {type: [number, 'null']}

@@ -139,11 +139,37 @@ pub struct BoatSpec {
 }
 
 /// A bridge given by name (preset or registered id) or inline.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(untagged)]
 pub enum BridgeRef {
     Named(String),
     Inline(Box<BridgeSpec>),
+}
+
+/// A string is a name and an object an inline [`BridgeSpec`], whose own error (an unknown or
+/// missing field, a wrong type) is reported as it is. Derived `untagged` would answer every
+/// mistake in an inline bridge with "data did not match any variant".
+impl<'de> Deserialize<'de> for BridgeRef {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Either;
+        impl<'de> serde::de::Visitor<'de> for Either {
+            type Value = BridgeRef;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a bridge name (preset or registered id) or an inline bridge object")
+            }
+            fn visit_str<E: serde::de::Error>(self, s: &str) -> Result<BridgeRef, E> {
+                Ok(BridgeRef::Named(s.to_owned()))
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(
+                self,
+                map: A,
+            ) -> Result<BridgeRef, A::Error> {
+                BridgeSpec::deserialize(serde::de::value::MapAccessDeserializer::new(map))
+                    .map(|b| BridgeRef::Inline(Box::new(b)))
+            }
+        }
+        d.deserialize_any(Either)
+    }
 }
 
 /// An inline bridge description.

@@ -88,3 +88,123 @@ async fn the_live_server_serves_the_document() {
     }
     s.stop().await;
 }
+
+/// A comma in an unquoted YAML flow-mapping description (`{description: a, b}`) silently
+/// splits it into keys with null values; no value of the document is null.
+#[test]
+fn no_description_is_split_into_keys() {
+    fn nulls(v: &Value, path: &str, out: &mut Vec<String>) {
+        match v {
+            Value::Null => out.push(path.to_string()),
+            Value::Object(m) => m
+                .iter()
+                .for_each(|(k, v)| nulls(v, &format!("{path}/{k}"), out)),
+            Value::Array(a) => a
+                .iter()
+                .enumerate()
+                .for_each(|(i, v)| nulls(v, &format!("{path}[{i}]"), out)),
+            _ => {}
+        }
+    }
+    let doc = pontoon::api::openapi::document().unwrap();
+    let mut found = Vec::new();
+    nulls(&doc, "", &mut found);
+    assert!(
+        found.is_empty(),
+        "null values (split descriptions?): {found:?}"
+    );
+}
+
+/// Every object of the assessment request that the document closes (`additionalProperties:
+/// false`) is closed on the server too: an unknown field in it is a 422 naming the field. The
+/// objects are read from the document, so a newly closed one is tested without editing this.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn closed_request_objects_refuse_unknown_fields() {
+    let doc = pontoon::api::openapi::document().unwrap();
+    let schemas = &doc["components"]["schemas"];
+    let resolve = |s: &Value| -> Value {
+        match s["$ref"].as_str() {
+            Some(r) => schemas[r.rsplit('/').next().unwrap()].clone(),
+            None => s.clone(),
+        }
+    };
+    // The closed objects under ScenarioRequest, as (JSON path, schema); arrays take item 0,
+    // a oneOf its object branches.
+    fn closed(s: &Value, path: String, resolve: &dyn Fn(&Value) -> Value, out: &mut Vec<String>) {
+        let s = resolve(s);
+        if s["additionalProperties"] == Value::Bool(false) {
+            out.push(path.clone());
+        }
+        for (k, p) in s["properties"].as_object().into_iter().flatten() {
+            let sub = if path.is_empty() {
+                k.clone()
+            } else {
+                format!("{path}.{k}")
+            };
+            closed(p, sub.clone(), resolve, out);
+            if let Some(items) = p.get("items") {
+                closed(items, format!("{sub}[0]"), resolve, out);
+            }
+            for branch in p["oneOf"].as_array().into_iter().flatten() {
+                closed(branch, sub.clone(), resolve, out);
+            }
+        }
+    }
+    let mut paths = Vec::new();
+    closed(
+        &schemas["ScenarioRequest"],
+        String::new(),
+        &resolve,
+        &mut paths,
+    );
+    for expected in [
+        "",
+        "current",
+        "analysis",
+        "bridge",
+        "bridge.section",
+        "boats[0]",
+    ] {
+        assert!(
+            paths.iter().any(|p| p == expected),
+            "{expected} not closed: {paths:?}"
+        );
+    }
+
+    // A valid request that holds every closed object (the inline bridge is the preset's own
+    // spec); each case adds one unknown field at one of them.
+    let bridge =
+        serde_json::to_value(pontoon::presets::bridge("ribbon-84-hinged-steel").unwrap()).unwrap();
+    let base = serde_json::json!({
+        "bridge": bridge,
+        "vehicles": [{"axle_count": 2, "axle_spacing_m": 4, "mass_t": 40}],
+        "speed_kmh": 10,
+        "convoy": {"count": 1},
+        "analysis": {},
+        "limits": {},
+        "current": {"velocity_ms": 1.0},
+        "boats": [{"position_m": 42.0, "force_kn": 1.0}],
+    });
+    let mut s = start(1).await;
+    let (st, v, _) = s.post("/v1/assessments", &base).await;
+    assert_eq!(st, 202, "the base request is valid: {v}");
+    for path in &paths {
+        let mut body = base.clone();
+        let mut at = &mut body;
+        for part in path.split('.').filter(|p| !p.is_empty()) {
+            at = match part.strip_suffix("[0]") {
+                Some(name) => &mut at[name][0],
+                None => &mut at[part],
+            };
+        }
+        at["not_a_field"] = serde_json::json!(1);
+        let (st, v, _) = s.post("/v1/assessments", &body).await;
+        assert_eq!(st, 422, "{path}: an unknown field was accepted: {v}");
+        let text = v["errors"].to_string();
+        assert!(
+            text.contains("not_a_field"),
+            "{path}: the error does not name the field: {v}"
+        );
+    }
+    s.stop().await;
+}
