@@ -146,29 +146,44 @@ pub enum BridgeRef {
     Inline(Box<BridgeSpec>),
 }
 
-/// A string is a name and an object an inline [`BridgeSpec`], whose own error (an unknown or
-/// missing field, a wrong type) is reported as it is. Derived `untagged` would answer every
-/// mistake in an inline bridge with "data did not match any variant".
 impl<'de> Deserialize<'de> for BridgeRef {
     fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        struct Either;
-        impl<'de> serde::de::Visitor<'de> for Either {
-            type Value = BridgeRef;
+        Ok(match NameOr::<BridgeSpec>::deserialize(d)? {
+            NameOr::Name(n) => BridgeRef::Named(n),
+            NameOr::Object(b) => BridgeRef::Inline(Box::new(b)),
+        })
+    }
+}
+
+/// A field that is either a name (a string) or an object `T`. Unlike a derived `untagged`
+/// enum, which answers every mistake in the object with "data did not match any variant", the
+/// object's own error (an unknown or missing field, a wrong type) is reported as it is, with
+/// its path.
+enum NameOr<T> {
+    Name(String),
+    Object(T),
+}
+
+impl<'de, T: Deserialize<'de>> Deserialize<'de> for NameOr<T> {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Either<T>(std::marker::PhantomData<T>);
+        impl<'de, T: Deserialize<'de>> serde::de::Visitor<'de> for Either<T> {
+            type Value = NameOr<T>;
             fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
-                f.write_str("a bridge name (preset or registered id) or an inline bridge object")
+                f.write_str("a name (a string) or an object")
             }
-            fn visit_str<E: serde::de::Error>(self, s: &str) -> Result<BridgeRef, E> {
-                Ok(BridgeRef::Named(s.to_owned()))
+            fn visit_str<E: serde::de::Error>(self, s: &str) -> Result<NameOr<T>, E> {
+                Ok(NameOr::Name(s.to_owned()))
             }
             fn visit_map<A: serde::de::MapAccess<'de>>(
                 self,
                 map: A,
-            ) -> Result<BridgeRef, A::Error> {
-                BridgeSpec::deserialize(serde::de::value::MapAccessDeserializer::new(map))
-                    .map(|b| BridgeRef::Inline(Box::new(b)))
+            ) -> Result<NameOr<T>, A::Error> {
+                T::deserialize(serde::de::value::MapAccessDeserializer::new(map))
+                    .map(NameOr::Object)
             }
         }
-        d.deserialize_any(Either)
+        d.deserialize_any(Either(std::marker::PhantomData))
     }
 }
 
@@ -217,7 +232,7 @@ pub struct SectionSpec {
     pub j_m4: f64,
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(untagged)]
 pub enum MaterialSpec {
     Named(String),
@@ -228,15 +243,53 @@ pub enum MaterialSpec {
     },
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CustomMaterial {
+    e_pa: f64,
+    g_pa: f64,
+    density_kg_m3: f64,
+}
+
+impl<'de> Deserialize<'de> for MaterialSpec {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        Ok(match NameOr::<CustomMaterial>::deserialize(d)? {
+            NameOr::Name(n) => MaterialSpec::Named(n),
+            NameOr::Object(m) => MaterialSpec::Custom {
+                e_pa: m.e_pa,
+                g_pa: m.g_pa,
+                density_kg_m3: m.density_kg_m3,
+            },
+        })
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(untagged)]
 pub enum WaterSpec {
     /// `"none"`: no buoyancy and no added mass (non-floating verification examples).
     Named(String),
     Props {
-        #[serde(default = "default_water_density")]
         density_kg_m3: f64,
     },
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct WaterProps {
+    #[serde(default = "default_water_density")]
+    density_kg_m3: f64,
+}
+
+impl<'de> Deserialize<'de> for WaterSpec {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        Ok(match NameOr::<WaterProps>::deserialize(d)? {
+            NameOr::Name(n) => WaterSpec::Named(n),
+            NameOr::Object(w) => WaterSpec::Props {
+                density_kg_m3: w.density_kg_m3,
+            },
+        })
+    }
 }
 
 fn default_water_density() -> f64 {
@@ -356,4 +409,84 @@ pub struct AnalysisSpec {
 pub struct LimitsSpec {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub freeboard_fraction: Option<f64>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A mistake inside an object that may also be a name (an inline bridge, its material, its
+    /// water) is reported at its own path with its own message, from text and from a value.
+    #[test]
+    fn a_name_or_object_field_reports_the_objects_own_error() {
+        let body = |bridge: serde_json::Value| serde_json::json!({"bridge": bridge, "vehicles": [{"mass_t": 40}]});
+        let section = serde_json::json!({"area_m2": 1, "iz_m4": 1, "iy_m4": 1, "j_m4": 1});
+        let inline = |material: serde_json::Value, water: serde_json::Value| {
+            serde_json::json!({"length_m": 20, "width_m": 4, "depth_m": 0.7, "section": section,
+                "material": material, "water": water})
+        };
+        let steel = serde_json::json!("steel");
+        let water = serde_json::json!({"density_kg_m3": 1000});
+        let cases = [
+            (
+                serde_json::json!({"width_m": 4, "typo": 1}),
+                "bridge",
+                "typo",
+            ),
+            (
+                serde_json::json!({"width_m": 4}),
+                "bridge",
+                "missing field `depth_m`",
+            ),
+            (
+                serde_json::json!(5),
+                "bridge",
+                "a name (a string) or an object",
+            ),
+            (
+                inline(
+                    serde_json::json!({"e_pa": 2e11, "g_pa": 8e10, "density_kg_m3": 7850, "nu": 0.3}),
+                    water.clone(),
+                ),
+                "bridge.material",
+                "unknown field `nu`",
+            ),
+            (
+                inline(serde_json::json!({"e_pa": 2e11}), water.clone()),
+                "bridge.material",
+                "missing field `g_pa`",
+            ),
+            (
+                inline(steel.clone(), serde_json::json!({"salinity": 1})),
+                "bridge.water",
+                "unknown field `salinity`",
+            ),
+        ];
+        for (bridge, path, message) in cases {
+            let b = body(bridge);
+            for errs in [
+                parse_request(&b.to_string()).unwrap_err(),
+                request_from_value(b.clone()).unwrap_err(),
+            ] {
+                let e = &errs.errors[0];
+                assert!(e.field.starts_with(path), "{b}: {e:?}");
+                assert!(e.message.contains(message), "{b}: {e:?}");
+            }
+        }
+        // The good forms still parse: a name, an inline bridge, a custom material, default water.
+        for bridge in [
+            serde_json::json!("ribbon-84-hinged-steel"),
+            inline(
+                serde_json::json!({"e_pa": 2e11, "g_pa": 8e10, "density_kg_m3": 7850}),
+                water,
+            ),
+            inline(steel, serde_json::json!({})),
+        ] {
+            let r = parse_request(&body(bridge.clone()).to_string()).unwrap();
+            assert_eq!(
+                serde_json::to_value(&r.bridge).unwrap()["material"].is_null(),
+                bridge.is_string()
+            );
+        }
+    }
 }
