@@ -948,10 +948,26 @@ components:
             iz_m4: {type: number}
             iy_m4: {type: number}
             j_m4: {type: number}
-        material: {}
+        material:
+          oneOf:
+            - {type: string, enum: [steel, aluminium, aluminum]}
+            - type: object
+              required: [e_pa, g_pa, density_kg_m3]
+              additionalProperties: false
+              properties:
+                e_pa: {type: number, exclusiveMinimum: 0}
+                g_pa: {type: number, exclusiveMinimum: 0}
+                density_kg_m3: {type: number, exclusiveMinimum: 0}
         mass_per_length_kg_m: {type: number}
         roadway_width_m: {type: number, description: Width vehicles may use (default the deck width; presets 4.09 m).}
-        water: {}
+        water:
+          description: '"none": no buoyancy and no added mass (non-floating verification models).'
+          oneOf:
+            - {type: string, enum: [none]}
+            - type: object
+              additionalProperties: false
+              properties:
+                density_kg_m3: {type: number, minimum: 500, maximum: 1500, default: 1000}
     VehicleClass:
       type: object
       description: A STANAG 2021 hypothetical vehicle resolved into the solver's rigid-body model (docs/vehicles.md).

@@ -172,9 +172,13 @@ async fn closed_request_objects_refuse_unknown_fields() {
     }
 
     // A valid request that holds every closed object (the inline bridge is the preset's own
-    // spec); each case adds one unknown field at one of them.
-    let bridge =
+    // spec, with its material and water as objects); each case adds one unknown field at one
+    // of them.
+    let mut bridge =
         serde_json::to_value(pontoon::presets::bridge("ribbon-84-hinged-steel").unwrap()).unwrap();
+    bridge["material"] =
+        serde_json::json!({"e_pa": 2.0e11, "g_pa": 0.793e11, "density_kg_m3": 7850.0});
+    bridge["water"] = serde_json::json!({"density_kg_m3": 1000.0});
     let base = serde_json::json!({
         "bridge": bridge,
         "vehicles": [{"axle_count": 2, "axle_spacing_m": 4, "mass_t": 40}],
