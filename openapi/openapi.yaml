@@ -933,21 +933,22 @@ components:
       additionalProperties: false
       properties:
         name: {type: string}
-        pontoon_count: {type: integer}
-        pontoon_length_m: {type: number}
-        length_m: {type: number}
-        hinge_every: {type: integer}
-        hinge_positions_m: {type: array, items: {type: number}}
-        width_m: {type: number}
-        depth_m: {type: number}
+        pontoon_count: {type: integer, minimum: 1, maximum: 500, description: With pontoon_length_m; or length_m alone for a plain beam.}
+        pontoon_length_m: {type: number, minimum: 0.5, maximum: 200}
+        length_m: {type: number, minimum: 1, maximum: 5000, description: A plain beam of this length (instead of pontoons).}
+        hinge_every: {type: integer, minimum: 1, description: 'Hinges between bays of this many pontoons (at most pontoon_count); not with hinge_positions_m.'}
+        hinge_positions_m: {type: array, items: {type: number, exclusiveMinimum: 0}, description: Inside the bridge (below its length).}
+        width_m: {type: number, minimum: 0.1, maximum: 100}
+        depth_m: {type: number, minimum: 0.05, maximum: 50}
         section:
           type: object
+          required: [area_m2, iz_m4, iy_m4, j_m4]
           additionalProperties: false
           properties:
-            area_m2: {type: number}
-            iz_m4: {type: number}
-            iy_m4: {type: number}
-            j_m4: {type: number}
+            area_m2: {type: number, exclusiveMinimum: 0}
+            iz_m4: {type: number, exclusiveMinimum: 0, description: Vertical bending (about z).}
+            iy_m4: {type: number, exclusiveMinimum: 0, description: Lateral bending (about y).}
+            j_m4: {type: number, exclusiveMinimum: 0}
         material:
           oneOf:
             - {type: string, enum: [steel, aluminium, aluminum]}
@@ -958,8 +959,8 @@ components:
                 e_pa: {type: number, exclusiveMinimum: 0}
                 g_pa: {type: number, exclusiveMinimum: 0}
                 density_kg_m3: {type: number, exclusiveMinimum: 0}
-        mass_per_length_kg_m: {type: number}
-        roadway_width_m: {type: number, description: Width vehicles may use (default the deck width; presets 4.09 m).}
+        mass_per_length_kg_m: {type: number, exclusiveMinimum: 0, description: Default density × area.}
+        roadway_width_m: {type: number, exclusiveMinimum: 0, description: Width vehicles may use (at most the deck width; default the deck width; presets 4.09 m).}
         water:
           description: '"none": no buoyancy and no added mass (non-floating verification models).'
           oneOf:
