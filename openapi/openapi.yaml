@@ -876,9 +876,9 @@ components:
             - {$ref: '#/components/schemas/BridgeSpec'}
         vehicles:
           type: array
-          description: In driving order. Each is a model (force, sprung, rigid), a mass-only description, or {vehicle_class} (e.g. MLC70T, or {mlc, kind}). At most 100 vehicles and 500 axles in the whole column (vehicles × convoy.count).
+          description: In driving order. Each is a model (force, sprung, rigid), a mass-only description, or {vehicle_class} (e.g. MLC70T, or {mlc, kind}). At least one (none only for a static current-only study); at most 100 vehicles and 500 axles in the whole column (vehicles × convoy.count).
           maxItems: 20
-          items: {type: object}
+          items: {$ref: '#/components/schemas/VehicleSpec'}
         condition: {type: string, enum: [normal, caution, risk], description: "Crossing condition; fills and checks speed, spacing and lateral placement."}
         convoy:
           type: object
@@ -927,6 +927,47 @@ components:
               force_kn: {type: number, minimum: 0, maximum: 1000}
         optimise_boat_forces: {type: boolean, default: false}
         verify_envelope: {type: boolean, default: true}
+    VehicleSpec:
+      type: object
+      additionalProperties: false
+      description: 'One of: a catalogue class (vehicle_class, with at most name, mass_t to scale it, body_frequency_hz, suspension_damping_ratio and width_m beside it); model "force" (mass_t); model "sprung" (sprung_mass_t, unsprung_mass_t, stiffness_kn_m, damping_kns_m); model "rigid" (body_mass_t, pitch_inertia_tm2, axles); or no model (mass_t, axle_count, axle_spacing_m, body_frequency_hz, suspension_damping_ratio). A field the chosen form does not use is a 422.'
+      properties:
+        vehicle_class:
+          oneOf:
+            - {type: string, description: 'A catalogue id, e.g. MLC70T (GET /v1/vehicle-classes).'}
+            - type: object
+              required: [mlc, kind]
+              additionalProperties: false
+              properties:
+                mlc: {type: integer, minimum: 0}
+                kind: {type: string, enum: [tracked, wheeled]}
+        width_m: {type: number, exclusiveMinimum: 0, maximum: 20}
+        model: {type: string, enum: [force, sprung, rigid, generic]}
+        name: {type: string}
+        mass_t: {type: number, exclusiveMinimum: 0, maximum: 1000}
+        sprung_mass_t: {type: number, exclusiveMinimum: 0, maximum: 1000}
+        unsprung_mass_t: {type: number, minimum: 0, maximum: 1000}
+        stiffness_kn_m: {type: number, exclusiveMinimum: 0, maximum: 10000000}
+        damping_kns_m: {type: number, minimum: 0, maximum: 1000000}
+        body_mass_t: {type: number, exclusiveMinimum: 0, maximum: 1000}
+        pitch_inertia_tm2: {type: number, exclusiveMinimum: 0, maximum: 1000000}
+        axles:
+          type: array
+          minItems: 1
+          maxItems: 20
+          items:
+            type: object
+            required: [offset_m, stiffness_kn_m]
+            additionalProperties: false
+            properties:
+              offset_m: {type: number, minimum: -50, maximum: 50, description: "From the centre of mass, positive forward."}
+              unsprung_mass_t: {type: number, minimum: 0, maximum: 1000, default: 0}
+              stiffness_kn_m: {type: number, exclusiveMinimum: 0, maximum: 10000000}
+              damping_kns_m: {type: number, minimum: 0, maximum: 1000000, default: 0}
+        axle_count: {type: integer, minimum: 1, maximum: 20}
+        axle_spacing_m: {type: number, minimum: 0.1, maximum: 30}
+        body_frequency_hz: {type: number, minimum: 0.2, maximum: 20}
+        suspension_damping_ratio: {type: number, minimum: 0, maximum: 2}
     BridgeSpec:
       type: object
       required: [width_m, depth_m, section, material]

@@ -79,6 +79,7 @@ use std::sync::OnceLock;
 use serde::{Deserialize, Serialize};
 
 use crate::fem::model::{Axle, Body, G, Vehicle, distribute_static_loads};
+use crate::forms::NameOr;
 
 /// One short ton (2000 lb) in tonnes.
 pub const SHORT_TON_T: f64 = 0.907_184_74;
@@ -155,22 +156,13 @@ impl<'de> Deserialize<'de> for ClassRef {
             mlc: u32,
             kind: Kind,
         }
-        #[derive(Deserialize)]
-        #[serde(untagged)]
-        enum Raw {
-            Id(String),
-            Parts(Parts),
-        }
-        match Raw::deserialize(d) {
-            Ok(Raw::Id(s)) => Ok(ClassRef::Id(s)),
-            Ok(Raw::Parts(p)) => Ok(ClassRef::Parts {
+        Ok(match NameOr::<Parts>::deserialize(d)? {
+            NameOr::Name(s) => ClassRef::Id(s),
+            NameOr::Object(p) => ClassRef::Parts {
                 mlc: p.mlc,
                 kind: p.kind,
-            }),
-            Err(_) => Err(serde::de::Error::custom(
-                "expected a class id such as \"MLC70T\" or \"MLC70W\", or {\"mlc\": 70, \"kind\": \"tracked\" | \"wheeled\"}",
-            )),
-        }
+            },
+        })
     }
 }
 

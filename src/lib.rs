@@ -6,6 +6,7 @@
 //!   model (SI).
 //! - [`presets`]: built-in bridges (thesis Table 4.1).
 //! - [`catalogue`]: the STANAG 2021 hypothetical vehicles (MLC classes) as solver vehicles.
+//! - `forms`: field shapes shared by request types (a name or an object).
 //! - [`conditions`]: crossing conditions (normal, caution, risk): the rules.
 //! - [`plan`]: the one planner — bounding cases, refinement between grid speeds, the governing
 //!   case, the summary — for the CLI, the service and capacity studies.
@@ -36,6 +37,7 @@ pub mod conditions;
 pub mod config;
 pub mod cost;
 pub mod fem;
+mod forms;
 pub mod jobs;
 pub mod limits;
 pub mod permit;

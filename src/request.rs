@@ -10,6 +10,7 @@ use serde::{Deserialize, Serialize};
 use crate::catalogue::ClassRef;
 use crate::conditions::Condition;
 use crate::fem::model::{BuoyancyModel, DryAddedMass, Mode, Profile, WheelContact};
+use crate::forms::NameOr;
 
 pub use crate::conditions::DEFAULT_SPACING_M;
 /// Largest accepted speed [km/h].
@@ -152,38 +153,6 @@ impl<'de> Deserialize<'de> for BridgeRef {
             NameOr::Name(n) => BridgeRef::Named(n),
             NameOr::Object(b) => BridgeRef::Inline(Box::new(b)),
         })
-    }
-}
-
-/// A field that is either a name (a string) or an object `T`. Unlike a derived `untagged`
-/// enum, which answers every mistake in the object with "data did not match any variant", the
-/// object's own error (an unknown or missing field, a wrong type) is reported as it is, with
-/// its path.
-enum NameOr<T> {
-    Name(String),
-    Object(T),
-}
-
-impl<'de, T: Deserialize<'de>> Deserialize<'de> for NameOr<T> {
-    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        struct Either<T>(std::marker::PhantomData<T>);
-        impl<'de, T: Deserialize<'de>> serde::de::Visitor<'de> for Either<T> {
-            type Value = NameOr<T>;
-            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
-                f.write_str("a name (a string) or an object")
-            }
-            fn visit_str<E: serde::de::Error>(self, s: &str) -> Result<NameOr<T>, E> {
-                Ok(NameOr::Name(s.to_owned()))
-            }
-            fn visit_map<A: serde::de::MapAccess<'de>>(
-                self,
-                map: A,
-            ) -> Result<NameOr<T>, A::Error> {
-                T::deserialize(serde::de::value::MapAccessDeserializer::new(map))
-                    .map(NameOr::Object)
-            }
-        }
-        d.deserialize_any(Either(std::marker::PhantomData))
     }
 }
 

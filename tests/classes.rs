@@ -213,10 +213,11 @@ fn unknown_classes_and_foreign_fields_are_field_errors() {
         .validate()
         .unwrap_err();
     assert_eq!(e.errors[0].field, "vehicles[0].axle_count");
-    // A malformed class is a parse error at its path.
+    // A malformed class is a parse error at the path of what is wrong in it.
     let e = req(json!({"bridge": "ribbon-84-hinged-steel", "vehicles": [{"vehicle_class": {"mlc": 70, "kind": "hover"}}]}))
         .unwrap_err();
-    assert_eq!(e.errors[0].field, "vehicles[0].vehicle_class");
+    assert_eq!(e.errors[0].field, "vehicles[0].vehicle_class.kind");
+    assert!(e.errors[0].message.contains("hover"), "{:?}", e.errors[0]);
 }
 
 /// Peak static moment and deflection over a sweep of placements on the hinged bridge.

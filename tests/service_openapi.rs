@@ -189,11 +189,39 @@ async fn closed_request_objects_refuse_unknown_fields() {
         "current": {"velocity_ms": 1.0},
         "boats": [{"position_m": 42.0, "force_kn": 1.0}],
     });
+    // A vehicle's closed objects are each in one of its forms: a class given by its parts, and
+    // a rigid model's axles.
+    let class = serde_json::json!([{"vehicle_class": {"mlc": 70, "kind": "tracked"}}]);
+    let rigid = serde_json::json!([{"model": "rigid", "body_mass_t": 40, "pitch_inertia_tm2": 100,
+        "axles": [{"offset_m": -2, "stiffness_kn_m": 1000}, {"offset_m": 2, "stiffness_kn_m": 1000}]}]);
+    let base_for = |path: &str| {
+        let mut b = base.clone();
+        if path.starts_with("vehicles[0].vehicle_class") {
+            b["vehicles"] = class.clone();
+        } else if path.starts_with("vehicles[0].axles") {
+            b["vehicles"] = rigid.clone();
+        }
+        b
+    };
     let mut s = start(1).await;
-    let (st, v, _) = s.post("/v1/assessments", &base).await;
-    assert_eq!(st, 202, "the base request is valid: {v}");
+    for vehicles in [&base["vehicles"], &class, &rigid] {
+        let mut b = base.clone();
+        b["vehicles"] = vehicles.clone();
+        let (st, v, _) = s.post("/v1/assessments", &b).await;
+        assert_eq!(st, 202, "the base request is valid: {v}");
+    }
+    for expected in [
+        "vehicles[0]",
+        "vehicles[0].vehicle_class",
+        "vehicles[0].axles[0]",
+    ] {
+        assert!(
+            paths.iter().any(|p| p == expected),
+            "{expected} not closed: {paths:?}"
+        );
+    }
     for path in &paths {
-        let mut body = base.clone();
+        let mut body = base_for(path);
         let mut at = &mut body;
         for part in path.split('.').filter(|p| !p.is_empty()) {
             at = match part.strip_suffix("[0]") {
