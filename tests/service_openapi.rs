@@ -163,7 +163,12 @@ async fn closed_request_objects_refuse_unknown_fields() {
         "analysis",
         "bridge",
         "bridge.section",
+        "bridge.material",
+        "bridge.water",
         "boats[0]",
+        "vehicles[0]",
+        "vehicles[0].vehicle_class",
+        "vehicles[0].axles[0]",
     ] {
         assert!(
             paths.iter().any(|p| p == expected),
@@ -209,16 +214,6 @@ async fn closed_request_objects_refuse_unknown_fields() {
         b["vehicles"] = vehicles.clone();
         let (st, v, _) = s.post("/v1/assessments", &b).await;
         assert_eq!(st, 202, "the base request is valid: {v}");
-    }
-    for expected in [
-        "vehicles[0]",
-        "vehicles[0].vehicle_class",
-        "vehicles[0].axles[0]",
-    ] {
-        assert!(
-            paths.iter().any(|p| p == expected),
-            "{expected} not closed: {paths:?}"
-        );
     }
     for path in &paths {
         let mut body = base_for(path);
