@@ -6,9 +6,9 @@ question asked first: does the body that was sent really violate the published s
 Schemathesis 4.32.5's coverage phase can label a body negative that is not. For an object
 such as our `current` (with or without `additionalProperties: false`), it adds a made-up
 property to the object's `required` list, fills it in, and then emits "Missing required
-property: <made-up name>" by taking that property out again. What is sent is a valid request, every property in
-range, and a 202 is the right answer (reproduced with `--phases coverage --include-path
-/v1/assessments`). The check here validates such a body against the document the server
+property: <made-up name>" by taking that property out again. What is sent is a valid
+request, every property in range, and a 202 is the right answer (reproduced with `--phases
+coverage --include-path /v1/assessments`). The check here validates such a body against the document the server
 published (PONTOON_OPENAPI_JSON, fetched by the script before the run, not schemathesis's
 copy) and passes it only when it conforms there. Every other negative case, and every case
 whose query, path or headers are negative too, goes to the upstream check unchanged.

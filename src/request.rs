@@ -205,30 +205,23 @@ pub struct SectionSpec {
 #[serde(untagged)]
 pub enum MaterialSpec {
     Named(String),
-    Custom {
-        e_pa: f64,
-        g_pa: f64,
-        density_kg_m3: f64,
-    },
+    Custom(CustomMaterial),
 }
 
-#[derive(Deserialize)]
+/// A material given by its constants (closed: an unknown field is an error, not dropped).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct CustomMaterial {
-    e_pa: f64,
-    g_pa: f64,
-    density_kg_m3: f64,
+pub struct CustomMaterial {
+    pub e_pa: f64,
+    pub g_pa: f64,
+    pub density_kg_m3: f64,
 }
 
 impl<'de> Deserialize<'de> for MaterialSpec {
     fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        Ok(match NameOr::<CustomMaterial>::deserialize(d)? {
+        Ok(match NameOr::deserialize(d)? {
             NameOr::Name(n) => MaterialSpec::Named(n),
-            NameOr::Object(m) => MaterialSpec::Custom {
-                e_pa: m.e_pa,
-                g_pa: m.g_pa,
-                density_kg_m3: m.density_kg_m3,
-            },
+            NameOr::Object(m) => MaterialSpec::Custom(m),
         })
     }
 }
@@ -238,25 +231,22 @@ impl<'de> Deserialize<'de> for MaterialSpec {
 pub enum WaterSpec {
     /// `"none"`: no buoyancy and no added mass (non-floating verification examples).
     Named(String),
-    Props {
-        density_kg_m3: f64,
-    },
+    Props(WaterProps),
 }
 
-#[derive(Deserialize)]
+/// Water given by its properties (closed, like [`CustomMaterial`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct WaterProps {
+pub struct WaterProps {
     #[serde(default = "default_water_density")]
-    density_kg_m3: f64,
+    pub density_kg_m3: f64,
 }
 
 impl<'de> Deserialize<'de> for WaterSpec {
     fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        Ok(match NameOr::<WaterProps>::deserialize(d)? {
+        Ok(match NameOr::deserialize(d)? {
             NameOr::Name(n) => WaterSpec::Named(n),
-            NameOr::Object(w) => WaterSpec::Props {
-                density_kg_m3: w.density_kg_m3,
-            },
+            NameOr::Object(w) => WaterSpec::Props(w),
         })
     }
 }
@@ -267,9 +257,9 @@ fn default_water_density() -> f64 {
 
 impl Default for WaterSpec {
     fn default() -> Self {
-        WaterSpec::Props {
+        WaterSpec::Props(WaterProps {
             density_kg_m3: default_water_density(),
-        }
+        })
     }
 }
 

@@ -19,8 +19,8 @@ use crate::fem::model::{
 };
 use crate::limits;
 use crate::request::{
-    BridgeRef, BridgeSpec, FieldError, MAX_SPEED_KMH, MaterialSpec, ScenarioRequest,
-    ValidationErrors, VehicleSpec, WaterSpec,
+    BridgeRef, BridgeSpec, CustomMaterial, FieldError, MAX_SPEED_KMH, MaterialSpec,
+    ScenarioRequest, ValidationErrors, VehicleSpec, WaterProps, WaterSpec,
 };
 
 /// A validated request: the scenario and every lateral position its crossing condition must be
@@ -562,11 +562,11 @@ fn resolve_bridge(spec: &BridgeSpec, path: &str, c: &mut Checker) -> Option<Brid
                 (1.0, 1.0, 1.0)
             }
         },
-        MaterialSpec::Custom {
+        MaterialSpec::Custom(CustomMaterial {
             e_pa,
             g_pa,
             density_kg_m3,
-        } => {
+        }) => {
             c.positive(&p("material.e_pa"), *e_pa);
             c.positive(&p("material.g_pa"), *g_pa);
             c.positive(&p("material.density_kg_m3"), *density_kg_m3);
@@ -584,7 +584,7 @@ fn resolve_bridge(spec: &BridgeSpec, path: &str, c: &mut Checker) -> Option<Brid
             );
             None
         }
-        WaterSpec::Props { density_kg_m3 } => {
+        WaterSpec::Props(WaterProps { density_kg_m3 }) => {
             c.range(
                 &p("water.density_kg_m3"),
                 *density_kg_m3,
