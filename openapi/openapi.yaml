@@ -1096,7 +1096,7 @@ components:
         refinement:
           type: object
           properties:
-            tolerance_kmh: {type: number}
+            tolerance_kmh: {type: number, description: "The widest interval either side of a refined peak speed when its search stopped: the reported speed is within this of the true maximiser."}
             solves: {type: integer}
             max_solves: {type: integer, description: The bound known before solving.}
         permit_id: {type: [string, 'null']}

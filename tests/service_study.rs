@@ -100,13 +100,14 @@ async fn studies_agree_with_assessments_and_issue_permits() {
             // Progress counts crossings, so it moves before the one line is done. The
             // expected count, by hand: the line's speeds are 5 and 10 km/h; the planner
             // assesses each on its own 2.5 km/h grid ([2.5, 5] and [2.5, 5, 7.5, 10]) at ±e
-            // (2 lateral positions) and refines the top 2.5 km/h bracket of each position by
-            // golden section to 0.1 km/h: 1 + ⌈ln(2.5 / 0.1) / ln φ⌉ = 1 + ⌈6.69⌉ = 8 solves.
-            // 2·(2 + 8) + 2·(4 + 8) = 44.
-            assert_eq!(v["cases_expected"], 44, "{v}");
+            // (2 lateral positions) and refines the top 2.5 km/h bracket of each position from
+            // its top speed, one solve per halving of 2.5 km/h down to 0.1 km/h for a rising
+            // response: 2.5 / 2^5 = 0.078 ≤ 0.1 < 2.5 / 2^4, so 5 solves.
+            // 2·(2 + 5) + 2·(4 + 5) = 32.
+            assert_eq!(v["cases_expected"], 32, "{v}");
             let p = v["progress"].as_f64().unwrap();
             assert!(p > 0.0 && p < 1.0, "{v}");
-            assert_eq!(p, live.min(44) as f64 / 44.0, "{v}");
+            assert_eq!(p, live.min(32) as f64 / 32.0, "{v}");
             break;
         }
         assert_eq!(

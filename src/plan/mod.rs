@@ -158,11 +158,11 @@ impl Plan {
         lines(self)
             .iter()
             .map(|l| {
-                let s = |i: usize| self.cases[i].0.speed_kmh.unwrap_or(0.0);
-                (
-                    l[0],
-                    refine::max_solves(l.len(), s(l[l.len() - 1]) - s(l[0])),
-                )
+                let speeds: Vec<f64> = l
+                    .iter()
+                    .map(|&i| self.cases[i].0.speed_kmh.unwrap_or(0.0))
+                    .collect();
+                (l[0], refine::max_solves(&speeds))
             })
             .collect()
     }
@@ -337,8 +337,9 @@ pub fn execute_with(
     }
     let bounding = out.len();
 
-    // Refinement along the speed axis, line by line.
-    let planned: Vec<(usize, (f64, f64))> = lines
+    // Refinement along the speed axis, line by line: each bracket with the line's solved
+    // points inside it (its ends included), where its search starts.
+    let planned: Vec<(usize, Vec<(f64, f64)>)> = lines
         .iter()
         .enumerate()
         .flat_map(|(li, l)| {
@@ -351,16 +352,25 @@ pub fn execute_with(
                     )
                 })
                 .collect();
-            refine::brackets(&points).into_iter().map(move |b| (li, b))
+            refine::brackets(&points).into_iter().map(move |(lo, hi)| {
+                let known = points
+                    .iter()
+                    .copied()
+                    .filter(|p| p.0 >= lo && p.0 <= hi)
+                    .collect();
+                (li, known)
+            })
         })
         .collect();
     let expected: usize = planned
         .iter()
-        .map(|(_, (lo, hi))| refine::evaluations(hi - lo, refine::SPEED_TOLERANCE_KMH))
+        .map(|(_, known)| {
+            refine::max_evaluations(known.iter().map(|p| p.0), refine::SPEED_TOLERANCE_KMH)
+        })
         .sum::<usize>()
         .max(1);
     let max_refinement_solves = plan.max_refinement_solves();
-    for (li, (lo, hi)) in planned {
+    for (li, known) in planned {
         let template = lines[li][0];
         let (tcase, tscen) = &plan.cases[template];
         let mut suffix = Vec::new();
@@ -373,7 +383,7 @@ pub fn execute_with(
         if !tcase.with_current && plan.cases[0].0.with_current {
             suffix.push("still water".to_string());
         }
-        refine::golden_max(lo, hi, refine::SPEED_TOLERANCE_KMH, |v| {
+        refine::search(&known, refine::SPEED_TOLERANCE_KMH, |v| {
             if ctl.cancelled() {
                 return Err(SolveError::Cancelled);
             }
@@ -447,11 +457,10 @@ mod tests {
         assert!((speeds[0] - 12.9).abs() < 1e-9);
         assert_eq!(&speeds[1..], &[2.5, 5.0, 7.5, 10.0, 12.5]);
         assert!(p.cases.iter().all(|c| c.0.eccentricity_m == 0.0));
-        // One line of 6 speeds over 2.5–12.9 km/h: ⌈6/2⌉ maxima × evaluations(10.4 km/h).
-        assert_eq!(
-            p.max_refinement_solves(),
-            3 * refine::evaluations(12.9 - 2.5, refine::SPEED_TOLERANCE_KMH)
-        );
+        // One line of 6 speeds over 2.5–12.9 km/h: ⌈6/2⌉ maxima × (2 solves per halving of
+        // its widest interval, 2.5 km/h, to 0.1 km/h — 5 halvings: 2.5 / 2^5 = 0.078 — and
+        // the parabola's vertex).
+        assert_eq!(p.max_refinement_solves(), 3 * (2 * 5 + 1));
         assert_eq!(p.max_solves(), 6 + p.max_refinement_solves());
         // The bound is priced at the line's slowest case (2.5 km/h, index 1).
         assert_eq!(p.refinement_bound(), vec![(1, p.max_refinement_solves())]);
@@ -464,7 +473,8 @@ mod tests {
         assert_eq!(b.len(), 4);
         for (i, n) in b {
             assert_eq!(c.cases[i].0.speed_kmh, Some(2.5));
-            assert_eq!(n, 2 * refine::evaluations(4.5, refine::SPEED_TOLERANCE_KMH));
+            // Speeds 2.5, 5, 7: ⌈3/2⌉ maxima × (2 × 5 halvings of 2.5 km/h + the vertex).
+            assert_eq!(n, 2 * (2 * 5 + 1));
         }
         let one = plan(&req(r#", "speed_kmh": 10, "verify_envelope": false"#)).unwrap();
         assert_eq!((one.cases.len(), one.max_refinement_solves()), (1, 0));

@@ -54,7 +54,7 @@ impl CaseSummary {
 /// How the speed axis was refined between grid points.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Refinement {
-    /// Bracket width the search stops at [km/h].
+    /// The widest interval either side of a refined peak speed when its search stops [km/h].
     pub tolerance_kmh: f64,
     /// Refinement solves made.
     pub solves: usize,

@@ -902,10 +902,11 @@ pub fn admit(
 
 /// The crossings (solved or reused) a line's speed grid is expected to take: every grid
 /// speed's assessment GO, each solving its bounding cases and refining one bracket per line of
-/// its plan — its top interval, where a response that rises with speed peaks. `p` is the plan
-/// of the line's top speed. An estimate, the denominator of a study's progress: a line that
-/// stops at a NO-GO takes fewer, one whose response peaks inside its grid more, and its convoy
-/// assessments come on top.
+/// its plan — its top interval, where a response that rises with speed peaks, at most one
+/// solve per level of it (`plan::refine::search` from the top speed, `plan::refine::depth`).
+/// `p` is the plan of the line's top speed. An estimate, the denominator of a study's
+/// progress: a line that stops at a NO-GO takes fewer, one whose response peaks inside its
+/// grid more, and its convoy assessments come on top.
 pub fn expected_cases(line: &Line, p: &plan::Plan) -> u64 {
     let lines = p.refinement_bound().len().max(1) as u64;
     line.speeds_kmh
@@ -914,10 +915,7 @@ pub fn expected_cases(line: &Line, p: &plan::Plan) -> u64 {
             let grid = plan::cases::speed_grid_kmh(v);
             let n = grid.len();
             let refined = if n >= 2 {
-                plan::refine::evaluations(
-                    grid[n - 1] - grid[n - 2],
-                    plan::refine::SPEED_TOLERANCE_KMH,
-                )
+                plan::refine::depth(grid[n - 2], grid[n - 1], plan::refine::SPEED_TOLERANCE_KMH)
             } else {
                 0
             };
