@@ -187,8 +187,9 @@ pub fn new_assessment(
         vehicle_class: p.vehicle.class.clone(),
         convoy_count: req.convoy.map_or(1, |c| c.count.max(1)) as i64,
         spacing_m: requested.spacing_m,
+        // The requested case's speed as given (or as its condition filled it), not m/s · 3.6.
         speed_kmh: (requested.mode == crate::fem::model::Mode::Dynamic)
-            .then_some(requested.speed_ms * 3.6),
+            .then(|| p.cases[0].0.speed_kmh.unwrap_or(requested.speed_ms * 3.6)),
         eccentricity_m: requested.eccentricity_m,
         current_ms: permit::current_ms(req),
         verify_envelope: permit::verifies_envelope(req),

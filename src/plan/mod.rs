@@ -103,9 +103,16 @@ pub fn explicit_request(
         .iter()
         .copied()
         .fold(0.0, |m: f64, x| if x.abs() > m.abs() { x } else { m });
+    // The speed the condition used, in km/h as given or filled (`s.speed_ms · 3.6` would turn
+    // 7.5 km/h into 7.500000000000001 km/h; both give the same m/s).
+    let speed_kmh = resolved
+        .applied
+        .as_ref()
+        .and_then(|a| a.speed_kmh)
+        .unwrap_or(s.speed_ms * 3.6);
     ScenarioRequest {
         condition: None,
-        speed_kmh: (s.mode == Mode::Dynamic).then_some(s.speed_ms * 3.6),
+        speed_kmh: (s.mode == Mode::Dynamic).then_some(speed_kmh),
         eccentricity_m: Some(e),
         convoy: Some(ConvoySpec {
             count: convoy_count(req),
@@ -483,6 +490,21 @@ mod tests {
                 r#", "condition": "caution", "verify_envelope": false"#
             ))
             .is_err()
+        );
+    }
+
+    /// A condition's explicit speed stays the number given: 7.5 km/h through m/s and back is
+    /// 7.500000000000001 km/h, which the labels and the job's speed used to show. The scenario
+    /// (m/s) is the same either way, so no outcome's content hash moves.
+    #[test]
+    fn a_conditions_speed_keeps_its_decimal() {
+        let p = plan(&req(r#", "condition": "normal", "speed_kmh": 7.5"#)).unwrap();
+        assert_eq!(p.cases[0].0.speed_kmh, Some(7.5));
+        assert_eq!(p.requested().speed_ms, 7.5 / 3.6);
+        assert!(
+            p.cases.iter().all(|c| !c.0.label.contains("0000")),
+            "{:?}",
+            p.cases.iter().map(|c| &c.0.label).collect::<Vec<_>>()
         );
     }
 
