@@ -76,6 +76,11 @@ paths:
           content:
             application/json:
               schema: {$ref: '#/components/schemas/Assessment'}
+          links:
+            GetAssessment: {operationId: getAssessment, parameters: {id: '$response.body#/id'}}
+            GetAssessmentResult: {operationId: getAssessmentResult, parameters: {id: '$response.body#/id'}}
+            GetAssessmentReport: {operationId: getAssessmentReport, parameters: {id: '$response.body#/id'}}
+            CancelAssessment: {operationId: cancelAssessment, parameters: {id: '$response.body#/id'}}
         '400': {$ref: '#/components/responses/Problem'}
         '408': {$ref: '#/components/responses/Problem'}
         '409': {$ref: '#/components/responses/Problem'}
@@ -255,6 +260,10 @@ paths:
           content:
             application/json:
               schema: {$ref: '#/components/schemas/Study'}
+          links:
+            GetCapacityStudy: {operationId: getCapacityStudy, parameters: {id: '$response.body#/id'}}
+            GetCapacityStudyReport: {operationId: getCapacityStudyReport, parameters: {id: '$response.body#/id'}}
+            CancelCapacityStudy: {operationId: cancelCapacityStudy, parameters: {id: '$response.body#/id'}}
         '400': {$ref: '#/components/responses/Problem'}
         '408': {$ref: '#/components/responses/Problem'}
         '409': {$ref: '#/components/responses/Problem'}
@@ -413,6 +422,9 @@ paths:
           content:
             application/json:
               schema: {$ref: '#/components/schemas/Bridge'}
+          links:
+            GetBridge: {operationId: getBridge, parameters: {id: '$response.body#/id'}}
+            GetBridgeCard: {operationId: getBridgeCard, parameters: {id: '$response.body#/id'}}
         '400': {$ref: '#/components/responses/Problem'}
         '409': {$ref: '#/components/responses/Problem'}
         '408': {$ref: '#/components/responses/Problem'}
@@ -700,6 +712,8 @@ paths:
                     required: [token]
                     properties:
                       token: {type: string, example: 'pnt_…'}
+          links:
+            RevokeKey: {operationId: revokeKey, parameters: {id: '$response.body#/id'}}
         '400': {$ref: '#/components/responses/Problem'}
         '415': {$ref: '#/components/responses/Problem'}
         '422': {$ref: '#/components/responses/Problem'}

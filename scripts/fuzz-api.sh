@@ -80,7 +80,7 @@ PYTHONPATH="$PWD/scripts${PYTHONPATH:+:$PYTHONPATH}" SCHEMATHESIS_HOOKS=fuzz_hoo
 timeout $((MAX_TIME + 120)) "$VENV/bin/schemathesis" run "$BASE/v1/openapi.json" \
   --url "$BASE" "${AUTH[@]}" \
   --checks "${FUZZ_CHECKS:-not_a_server_error,status_code_conformance,content_type_conformance,response_schema_conformance,negative_data_rejection_revalidated}" \
-  --phases examples,coverage,fuzzing \
+  --phases examples,coverage,fuzzing,stateful \
   --max-examples "$MAX_EXAMPLES" --max-time "$MAX_TIME" --workers 1 \
   --request-timeout 30 --seed 8 --no-color --suppress-health-check all || status=$?
 
