@@ -808,8 +808,12 @@ pub fn result(
 /// Plan every line's most demanding assessments — the top speed alone and, under the normal
 /// condition, its convoy at the smallest spacing — so a study that cannot be solved is refused
 /// before it is queued, and bound the study's work: every assessment of a line solves a subset
-/// of its top assessment's bounding cases plus at most its refinement bound, so the line
-/// costs at most the top's bounding cases plus (assessments × the top's refinement).
+/// of its top assessment's bounding cases plus at most its own refinement bound, so the line
+/// costs at most the top's bounding cases plus, on each of the top's plan lines, Σ over the
+/// line's speeds v of [`plan::line_refinement_bound`]`(v)` (every plan line of an assessment at
+/// v has v's grid), and its convoy assessments (at the top speed) the spacings' count × the
+/// top convoy's refinement bound. Each refinement solve is priced at the top plan's slowest
+/// case of its line, the longest crossing of any assessment's line.
 pub fn admit(
     study: &Study,
     lookup: &dyn Fn(&str) -> Option<BridgeSpec>,
@@ -817,36 +821,43 @@ pub fn admit(
     let mut work = 0.0;
     let mut expected = vec![0u64; study.lines.len()];
     let mut length: Option<f64> = None;
-    let mut check =
-        |req: &ScenarioRequest, n: usize, what: &str| -> Result<plan::Plan, ValidationErrors> {
-            let p = plan::plan_with(req, lookup).map_err(|e| prefix(e, what))?;
-            let scaled: Vec<(usize, usize)> = p
-                .refinement_bound()
-                .into_iter()
-                .map(|(i, s)| (i, s.saturating_mul(n)))
-                .collect();
-            let exceeded = crate::cost::check_with_refinement(
-                p.cases.iter().map(|(_, s)| s),
-                &p.refinement_bound(),
-            );
-            if !exceeded.is_empty() {
-                return Err(prefix(
-                    ValidationErrors {
-                        errors: exceeded
-                            .into_iter()
-                            .map(|x| FieldError {
-                                field: x.field,
-                                message: x.message,
-                            })
-                            .collect(),
-                    },
-                    what,
-                ));
-            }
-            work += crate::cost::estimate_with_refinement(p.cases.iter().map(|(_, s)| s), &scaled)
-                .work_units;
-            Ok(p)
-        };
+    // `copies` of the plan's bounding cases, and `scale`: the plan's refinement bound of one of
+    // its lines → the study line's.
+    let mut check = |req: &ScenarioRequest,
+                     copies: usize,
+                     scale: &dyn Fn(usize) -> usize,
+                     what: &str|
+     -> Result<plan::Plan, ValidationErrors> {
+        let p = plan::plan_with(req, lookup).map_err(|e| prefix(e, what))?;
+        let scaled: Vec<(usize, usize)> = p
+            .refinement_bound()
+            .into_iter()
+            .map(|(i, s)| (i, scale(s)))
+            .collect();
+        let exceeded = crate::cost::check_with_refinement(
+            p.cases.iter().map(|(_, s)| s),
+            &p.refinement_bound(),
+        );
+        if !exceeded.is_empty() {
+            return Err(prefix(
+                ValidationErrors {
+                    errors: exceeded
+                        .into_iter()
+                        .map(|x| FieldError {
+                            field: x.field,
+                            message: x.message,
+                        })
+                        .collect(),
+                },
+                what,
+            ));
+        }
+        let cases = || p.cases.iter().map(|(_, s)| s);
+        let bounding = crate::cost::estimate_with_refinement(cases(), &[]).work_units;
+        let all = crate::cost::estimate_with_refinement(cases(), &scaled).work_units;
+        work += all + copies.saturating_sub(1) as f64 * bounding;
+        Ok(p)
+    };
     // A line whose class the condition refuses (too wide for the roadway, say) is reported
     // "not permitted" with the reason, not refused as a study, as long as some line plans:
     // a study every line of which is refused has a bridge or analysis at fault.
@@ -870,15 +881,22 @@ pub fn admit(
             continue;
         }
         planned += 1;
-        let p = check(&req, line.speeds_kmh.len(), &what)?;
+        let speeds_solves = line
+            .speeds_kmh
+            .iter()
+            .map(|&v| plan::line_refinement_bound(v))
+            .fold(0usize, usize::saturating_add);
+        let p = check(&req, 1, &|_| speeds_solves, &what)?;
         expected[li] = expected_cases(line, &p);
         let l = *length.get_or_insert(p.requested().bridge.length_m);
         if line.condition == Condition::Normal
             && let Some(&s) = study.spacings_m.first()
         {
+            let n = study.spacings_m.len();
             check(
                 &convoy_request(&p.request, l, s),
-                study.spacings_m.len(),
+                n,
+                &|solves| solves.saturating_mul(n),
                 &format!("{what}, convoy at {s} m"),
             )?;
         }
@@ -1030,6 +1048,29 @@ mod tests {
         assert_eq!(r.speed_kmh, Some(7.5));
         assert_eq!(r.condition, Some(Condition::Normal));
         assert!(r.current.is_none());
+    }
+
+    /// The issue's `pontoon card --bridge ribbon-84-hinged-steel --current 1.5` (the default
+    /// card, 32 classes × 3 conditions, in a 1.5 m/s current) is admitted under the study
+    /// limit, and the same card in four currents is not (the limit still bounds a study). Each
+    /// assessment's refinement is priced from its own grid: the 18-speed normal line's bound is
+    /// Σ over k = 2..18 of ⌈k/2⌉ × 11 solves per plan line (⌈k/2⌉ maxima, each 2·5 halvings of
+    /// 2.5 km/h to 0.1 km/h and the vertex; one speed alone has no bracket) = 89 × 11, not
+    /// 18 × the top's 9 × 11.
+    #[test]
+    fn the_default_card_in_a_current_is_admitted() {
+        let lookup = |n: &str| crate::presets::bridge(n);
+        assert!(admit(&study(r#", "currents_ms": [1.5]"#), &lookup).is_ok());
+        let four = admit(&study(r#", "currents_ms": [0.5, 1, 1.5, 2]"#), &lookup).unwrap_err();
+        assert!(
+            four.errors[0].message.contains("max_work_units_per_study"),
+            "{four:?}"
+        );
+        let normal: usize = (2..=18).map(|k: usize| k.div_ceil(2) * 11).sum();
+        assert_eq!(normal, 89 * 11);
+        let speeds: Vec<f64> = (1..=18).map(|k| 2.5 * k as f64).collect();
+        let sum: usize = speeds.iter().map(|&v| plan::line_refinement_bound(v)).sum();
+        assert_eq!(sum, normal);
     }
 
     /// MLC 120 tracked is 4.27 m wide, wider than the SRB's 4.09 m roadway (catalogue and
