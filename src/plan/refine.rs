@@ -141,6 +141,20 @@ fn depth_within(a: f64, b: f64, tol: f64, levels: usize) -> usize {
     1 + depth_within(a, p, tol, levels - 1).max(depth_within(p, b, tol, levels - 1))
 }
 
+/// The solves [`search`] makes on `(a, b)` when `b` stays the best (a response that rises with
+/// speed): each split keeps the part next to `b`, until it is within `tol`, and there is no
+/// vertex at an end. At most [`depth`]; fewer on an interval ending off the lattice (a
+/// condition's cap). What a study's progress expects of a line's top interval.
+pub fn rising(a: f64, b: f64, tol: f64) -> usize {
+    let (mut a, mut k) = (a, 0);
+    // A NaN width has nothing to split; 64 splits take any finite interval below `tol`.
+    while b - a > tol + SLACK_KMH && k < 64 {
+        a = split(a, b);
+        k += 1;
+    }
+    k
+}
+
 /// The most solves [`search`] makes on a bracket whose solved speeds are `speeds` (ascending):
 /// two per level of its deepest interval ([`depth`]), and the parabola's vertex.
 pub fn max_evaluations(speeds: impl IntoIterator<Item = f64>, tol: f64) -> usize {
@@ -426,6 +440,16 @@ mod tests {
         // is a lattice interval (2 halvings) and 12.8125–12.9 is within the tolerance.
         assert_eq!(split(12.5, 12.9), 12.8125);
         assert_eq!(depth(12.5, 12.9, 0.1), 3);
+        // From 12.9 km/h on a rising response: one split (12.8125; 12.8125–12.9 is 0.0875 km/h),
+        // and on a grid interval the 5 halvings; a search on a rising line makes exactly these.
+        assert_eq!(super::rising(12.5, 12.9, 0.1), 1);
+        assert_eq!(super::rising(10.0, 12.5, 0.1), 5);
+        for (a, b) in [(12.5, 12.9), (10.0, 12.5), (2.5, 4.8)] {
+            let up = |v: f64| Ok::<_, ()>(v);
+            let evals = search(&[(a, a), (b, b)], 0.1, up).unwrap();
+            assert_eq!(evals.len(), super::rising(a, b, 0.1), "{a}–{b}: {evals:?}");
+            assert!(super::rising(a, b, 0.1) <= depth(a, b, 0.1));
+        }
         // An end a hair off the lattice (7.5 km/h through m/s and back) is not split at.
         assert_eq!(split(5.0, 7.5 / 3.6 * 3.6 + 1e-15), 6.25);
         // A plateau of two speeds (strictly unimodal: the peak is between them) is searched

@@ -920,8 +920,8 @@ pub fn admit(
 
 /// The crossings (solved or reused) a line's speed grid is expected to take: every grid
 /// speed's assessment GO, each solving its bounding cases and refining one bracket per line of
-/// its plan — its top interval, where a response that rises with speed peaks, at most one
-/// solve per level of it (`plan::refine::search` from the top speed, `plan::refine::depth`).
+/// its plan — its top interval, where a response that rises with speed peaks, searched from
+/// the top speed (`plan::refine::rising`).
 /// `p` is the plan of the line's top speed. An estimate, the denominator of a study's
 /// progress: a line that stops at a NO-GO takes fewer, one whose response peaks inside its
 /// grid more, and its convoy assessments come on top.
@@ -933,7 +933,7 @@ pub fn expected_cases(line: &Line, p: &plan::Plan) -> u64 {
             let grid = plan::cases::speed_grid_kmh(v);
             let n = grid.len();
             let refined = if n >= 2 {
-                plan::refine::depth(grid[n - 2], grid[n - 1], plan::refine::SPEED_TOLERANCE_KMH)
+                plan::refine::rising(grid[n - 2], grid[n - 1], plan::refine::SPEED_TOLERANCE_KMH)
             } else {
                 0
             };
