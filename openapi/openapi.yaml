@@ -228,7 +228,7 @@ paths:
 
         Every line's most demanding assessments are planned and priced before the study is
         queued: at most 64 classes, 4 currents (0–5 m/s), 12 spacings (1–1000 m), 400 lines,
-        20,000 assessments and 2·10¹² work units per study; speed_step_kmh 0.5–10,
+        20,000 assessments and 2·10¹² work units per study; speed_step_kmh 1–10,
         max_speed_kmh up to 120 (docs/service.md, "Capacity studies").
       parameters:
         - name: Idempotency-Key
@@ -1289,7 +1289,7 @@ components:
         vehicle_classes: {type: array, items: {type: string}, minItems: 1, maxItems: 64, description: Catalogue class ids (default the whole catalogue).}
         conditions: {type: array, items: {type: string, enum: [normal, caution, risk]}, description: Default all three.}
         currents_ms: {type: array, items: {type: number, minimum: 0, maximum: 5}, maxItems: 4, description: 'Default [0].'}
-        speed_step_kmh: {type: number, minimum: 0.5, maximum: 10, default: 2.5}
+        speed_step_kmh: {type: number, minimum: 1, maximum: 10, default: 2.5}
         max_speed_kmh: {type: number, maximum: 120, default: 45}
         spacings_m: {type: array, items: {type: number, minimum: 1, maximum: 1000}, maxItems: 12, description: Convoy gaps (normal condition).}
         analysis: {type: object, description: As in an assessment request.}

@@ -61,7 +61,7 @@ pub fn estimate<'a>(cases: impl IntoIterator<Item = &'a Scenario>) -> Estimate {
 
 /// The estimate with the planner's refinement solves: `refinement` lists (case index, most
 /// solves) per line of speeds (`plan::Plan::refinement_bound`); each such solve is priced at
-/// that case's cost, the line's slowest.
+/// that case's cost, the costlier of the line's slowest and fastest.
 pub fn estimate_with_refinement<'a>(
     cases: impl IntoIterator<Item = &'a Scenario>,
     refinement: &[(usize, usize)],

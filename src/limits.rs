@@ -60,7 +60,9 @@ pub const MAX_STUDY_SPACINGS: usize = 12;
 pub const MIN_STUDY_SPACING_M: f64 = 1.0;
 pub const MAX_STUDY_SPACING_M: f64 = 1000.0;
 /// Range of a study's speed step [km/h].
-pub const MIN_STUDY_SPEED_STEP_KMH: f64 = 0.5;
+/// At least [`MIN_SPEED_KMH`]: the step is the grid's first speed, which must be one an
+/// assessment accepts (at 0.5 km/h every line was refused at its first speed).
+pub const MIN_STUDY_SPEED_STEP_KMH: f64 = MIN_SPEED_KMH;
 pub const MAX_STUDY_SPEED_STEP_KMH: f64 = 10.0;
 /// Class × condition × current lines of one study (the whole catalogue × 3 conditions × 4
 /// currents is 384).

@@ -128,8 +128,16 @@ async fn submission(ctx: &ApiContext, body: &Value, owner: &Principal) -> Result
         .map_err(|e| Error::Validation(name_root_field(e.errors)))?;
     let snapshot = bridge_snapshot(ctx, &req.bridge).await?;
     let lookup = |name: &str| crate::presets::bridge(name).or_else(|| snapshot.clone());
-    let (study, expected) =
-        crate::jobs::study::admit(&req, &lookup).map_err(|e| Error::Validation(e.errors))?;
+    // Admission plans every assessment of every line (up to the study's assessment limit, well
+    // under a second), so it runs off the async runtime.
+    let (req_, snap) = (req.clone(), snapshot.clone());
+    let (study, expected) = tokio::task::spawn_blocking(move || {
+        let lookup = |name: &str| crate::presets::bridge(name).or_else(|| snap.clone());
+        crate::jobs::study::admit(&req_, &lookup)
+    })
+    .await
+    .map_err(|e| Error::Internal(format!("study admission: {e}")))?
+    .map_err(|e| Error::Validation(e.errors))?;
     // The bridge's key as permits name it, from the first line's assessment.
     let first = &study.lines[0];
     let p = crate::jobs::plan::plan(&study.request(first, first.speeds_kmh[0]), &lookup)

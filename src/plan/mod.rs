@@ -151,23 +151,19 @@ fn lines(plan: &Plan) -> Vec<Vec<usize>> {
     out
 }
 
-/// The most refinement solves one line of an assessment at `speed_kmh` can need: every line
-/// of its plan has the speeds of its grid ([`cases::speed_grid_kmh`]), searched by [`refine`].
-/// [`Plan::refinement_bound`] gives the same from a plan's own lines.
-pub fn line_refinement_bound(speed_kmh: f64) -> usize {
-    refine::max_solves(&cases::speed_grid_kmh(speed_kmh))
-}
-
 impl Plan {
     /// The requested crossing's scenario.
     pub fn requested(&self) -> &Scenario {
         &self.cases[0].1
     }
 
-    /// Per line of speeds: the index (into `cases`) of its slowest bounding case and the most
-    /// refinement solves the line can need. Every refinement solve of a line is at a speed
-    /// between its grid speeds, so it costs at most what the slowest case costs (its crossing
-    /// takes longest): a job's work is bounded before it is queued by Σ cost(case) · solves.
+    /// Per line of speeds: the index (into `cases`) of its costliest end, the slowest or the
+    /// fastest bounding case, and the most refinement solves the line can need. Every
+    /// refinement solve of a line is at a speed between its grid speeds, and a case's steps
+    /// are convex in speed (`cost::case_steps`: the larger of (length / v + tail) / h and
+    /// (length + tail · v) / element length when the element bounds the step), so it costs at
+    /// most what that end costs: a job's work is bounded before it is queued by
+    /// Σ cost(case) · solves.
     pub fn refinement_bound(&self) -> Vec<(usize, usize)> {
         lines(self)
             .iter()
@@ -176,7 +172,14 @@ impl Plan {
                     .iter()
                     .map(|&i| self.cases[i].0.speed_kmh.unwrap_or(0.0))
                     .collect();
-                (l[0], refine::max_solves(&speeds))
+                let (slow, fast) = (l[0], l[l.len() - 1]);
+                let steps = |i: usize| crate::cost::case_steps(&self.cases[i].1);
+                let end = if steps(fast) > steps(slow) {
+                    fast
+                } else {
+                    slow
+                };
+                (end, refine::max_solves(&speeds))
             })
             .collect()
     }
@@ -498,27 +501,6 @@ mod tests {
             ))
             .is_err()
         );
-    }
-
-    /// `line_refinement_bound(v)` (what a study prices an assessment's lines at) is what the
-    /// plan of an assessment at v bounds each of its own lines by, with and without a current,
-    /// eccentricity and convoy, on and off the 2.5 km/h lattice.
-    #[test]
-    fn a_lines_refinement_bound_is_the_plans_own() {
-        for extra in [
-            "",
-            r#", "eccentricity_m": 0.3"#,
-            r#", "current": {"velocity_ms": 1.5}, "convoy": {"count": 3, "spacing_m": 40}"#,
-        ] {
-            for v in [2.5, 4.8, 7.5, 12.9, 45.0] {
-                let p = plan(&req(&format!(r#", "speed_kmh": {v}{extra}"#))).unwrap();
-                let b = p.refinement_bound();
-                assert!(v == 2.5 || !b.is_empty(), "{v} {extra}");
-                for (_, solves) in b {
-                    assert_eq!(solves, line_refinement_bound(v), "{v} {extra}");
-                }
-            }
-        }
     }
 
     /// A condition's explicit speed stays the number given: 7.5 km/h through m/s and back is

@@ -805,58 +805,74 @@ pub fn result(
     }
 }
 
-/// Plan every line's most demanding assessments — the top speed alone and, under the normal
-/// condition, its convoy at the smallest spacing — so a study that cannot be solved is refused
-/// before it is queued, and bound the study's work: every assessment of a line solves a subset
-/// of its top assessment's bounding cases plus at most its own refinement bound, so the line
-/// costs at most the top's bounding cases plus, on each of the top's plan lines, Σ over the
-/// line's speeds v of [`plan::line_refinement_bound`]`(v)` (every plan line of an assessment at
-/// v has v's grid), and its convoy assessments (at the top speed) the spacings' count × the
-/// top convoy's refinement bound. Each refinement solve is priced at the top plan's slowest
-/// case of its line, the longest crossing of any assessment's line.
+/// Plan every line's assessments so a study that cannot be solved is refused before it is
+/// queued, and bound the study's work by what those plans can cost (each with its refinement
+/// bound, `cost::estimate_with_refinement`), counting no case twice only where it is the same
+/// plan: no reuse from the outcome cache is assumed.
+///
+/// - Each speed of a line: the assessment at it, as the line will make it. The top speed's
+///   must also pass the per-job limits (a lower one that does not is refused when the line
+///   reaches it, which ends the line like a NO-GO).
+/// - Under `normal`, the convoys: the line makes them at its highest permitted speed, one per
+///   spacing, each planned here at the top speed (and checked against the per-job limits).
+///   A convoy at a lower permitted speed v solves, per plan line, the top's lattice speeds
+///   below v (a subset of the top's), one case at v and at most as many refinement solves;
+///   the case at v costs at most the line's slowest or fastest case (a case's steps are convex
+///   in speed, `cost::case_steps`), so each spacing is priced at the top's plan, plus its
+///   bounding cases once more, plus the plan of the same convoy at the line's slowest speed.
 pub fn admit(
     study: &Study,
     lookup: &dyn Fn(&str) -> Option<BridgeSpec>,
 ) -> Result<Vec<u64>, ValidationErrors> {
+    let (expected, work) = priced(study, lookup)?;
+    if work > limits::MAX_WORK_UNITS_PER_STUDY {
+        return Err(ValidationErrors::single(
+            "vehicle_classes",
+            format!(
+                "the study can cost up to {work:.3e} work units; at most {:.1e} per study (limit `max_work_units_per_study`): fewer classes, conditions, currents or spacings, a lower max_speed_kmh or a coarser speed_step_kmh",
+                limits::MAX_WORK_UNITS_PER_STUDY
+            ),
+        ));
+    }
+    Ok(expected)
+}
+
+/// [`admit`]'s plans: each line's expected crossings and the study's work bound.
+fn priced(
+    study: &Study,
+    lookup: &dyn Fn(&str) -> Option<BridgeSpec>,
+) -> Result<(Vec<u64>, f64), ValidationErrors> {
     let mut work = 0.0;
     let mut expected = vec![0u64; study.lines.len()];
     let mut length: Option<f64> = None;
-    // `copies` of the plan's bounding cases, and `scale`: the plan's refinement bound of one of
-    // its lines → the study line's.
-    let mut check = |req: &ScenarioRequest,
-                     copies: usize,
-                     scale: &dyn Fn(usize) -> usize,
-                     what: &str|
-     -> Result<plan::Plan, ValidationErrors> {
-        let p = plan::plan_with(req, lookup).map_err(|e| prefix(e, what))?;
-        let scaled: Vec<(usize, usize)> = p
-            .refinement_bound()
-            .into_iter()
-            .map(|(i, s)| (i, scale(s)))
-            .collect();
+    let price = |p: &plan::Plan, refinement: bool| {
+        let bound = if refinement {
+            p.refinement_bound()
+        } else {
+            Vec::new()
+        };
+        crate::cost::estimate_with_refinement(p.cases.iter().map(|(_, s)| s), &bound).work_units
+    };
+    let limits_of = |p: &plan::Plan, what: &str| -> Result<(), ValidationErrors> {
         let exceeded = crate::cost::check_with_refinement(
             p.cases.iter().map(|(_, s)| s),
             &p.refinement_bound(),
         );
-        if !exceeded.is_empty() {
-            return Err(prefix(
-                ValidationErrors {
-                    errors: exceeded
-                        .into_iter()
-                        .map(|x| FieldError {
-                            field: x.field,
-                            message: x.message,
-                        })
-                        .collect(),
-                },
-                what,
-            ));
+        if exceeded.is_empty() {
+            return Ok(());
         }
-        let cases = || p.cases.iter().map(|(_, s)| s);
-        let bounding = crate::cost::estimate_with_refinement(cases(), &[]).work_units;
-        let all = crate::cost::estimate_with_refinement(cases(), &scaled).work_units;
-        work += all + copies.saturating_sub(1) as f64 * bounding;
-        Ok(p)
+        Err(prefix(
+            ValidationErrors {
+                errors: exceeded
+                    .into_iter()
+                    .map(|x| FieldError {
+                        field: x.field,
+                        message: x.message,
+                    })
+                    .collect(),
+            },
+            what,
+        ))
     };
     // A line whose class the condition refuses (too wide for the roadway, say) is reported
     // "not permitted" with the reason, not refused as a study, as long as some line plans:
@@ -875,30 +891,38 @@ pub fn admit(
                 String::new()
             }
         );
-        let req = study.request(line, top);
-        if let Err(e) = plan::plan_with(&req, lookup) {
-            first_refusal.get_or_insert(prefix(e, &what));
-            continue;
-        }
+        let p = match plan::plan_with(&study.request(line, top), lookup) {
+            Ok(p) => p,
+            Err(e) => {
+                first_refusal.get_or_insert(prefix(e, &what));
+                continue;
+            }
+        };
         planned += 1;
-        let speeds_solves = line
-            .speeds_kmh
-            .iter()
-            .map(|&v| plan::line_refinement_bound(v))
-            .fold(0usize, usize::saturating_add);
-        let p = check(&req, 1, &|_| speeds_solves, &what)?;
+        limits_of(&p, &what)?;
         expected[li] = expected_cases(line, &p);
+        let n = line.speeds_kmh.len();
+        work += price(&p, true);
+        for &v in &line.speeds_kmh[..n - 1] {
+            if let Ok(q) = plan::plan_with(&study.request(line, v), lookup) {
+                work += price(&q, true);
+            }
+        }
         let l = *length.get_or_insert(p.requested().bridge.length_m);
-        if line.condition == Condition::Normal
-            && let Some(&s) = study.spacings_m.first()
-        {
-            let n = study.spacings_m.len();
-            check(
-                &convoy_request(&p.request, l, s),
-                n,
-                &|solves| solves.saturating_mul(n),
-                &format!("{what}, convoy at {s} m"),
-            )?;
+        if line.condition == Condition::Normal && !study.spacings_m.is_empty() {
+            let slowest = plan::plan_with(&study.request(line, line.speeds_kmh[0]), lookup).ok();
+            for &s in &study.spacings_m {
+                let what = format!("{what}, convoy at {s} m");
+                let c = plan::plan_with(&convoy_request(&p.request, l, s), lookup)
+                    .map_err(|e| prefix(e, &what))?;
+                limits_of(&c, &what)?;
+                work += price(&c, true) + price(&c, false);
+                if let Some(q) = &slowest
+                    && let Ok(c) = plan::plan_with(&convoy_request(&q.request, l, s), lookup)
+                {
+                    work += price(&c, true);
+                }
+            }
         }
     }
     if planned == 0
@@ -906,16 +930,7 @@ pub fn admit(
     {
         return Err(e);
     }
-    if work > limits::MAX_WORK_UNITS_PER_STUDY {
-        return Err(ValidationErrors::single(
-            "vehicle_classes",
-            format!(
-                "the study can cost up to {work:.3e} work units; at most {:.1e} per study (limit `max_work_units_per_study`): fewer classes, conditions, currents or spacings, a lower max_speed_kmh or a coarser speed_step_kmh",
-                limits::MAX_WORK_UNITS_PER_STUDY
-            ),
-        ));
-    }
-    Ok(expected)
+    Ok((expected, work))
 }
 
 /// The crossings (solved or reused) a line's speed grid is expected to take: every grid
@@ -1053,7 +1068,7 @@ mod tests {
     /// The issue's `pontoon card --bridge ribbon-84-hinged-steel --current 1.5` (the default
     /// card, 32 classes × 3 conditions, in a 1.5 m/s current) is admitted under the study
     /// limit, and the same card in four currents is not (the limit still bounds a study). Each
-    /// assessment's refinement is priced from its own grid: the 18-speed normal line's bound is
+    /// assessment is priced from its own plan: the 18-speed normal line's refinement bound is
     /// Σ over k = 2..18 of ⌈k/2⌉ × 11 solves per plan line (⌈k/2⌉ maxima, each 2·5 halvings of
     /// 2.5 km/h to 0.1 km/h and the vertex; one speed alone has no bracket) = 89 × 11, not
     /// 18 × the top's 9 × 11.
@@ -1068,9 +1083,63 @@ mod tests {
         );
         let normal: usize = (2..=18).map(|k: usize| k.div_ceil(2) * 11).sum();
         assert_eq!(normal, 89 * 11);
-        let speeds: Vec<f64> = (1..=18).map(|k| 2.5 * k as f64).collect();
-        let sum: usize = speeds.iter().map(|&v| plan::line_refinement_bound(v)).sum();
-        assert_eq!(sum, normal);
+        let s = study(r#", "vehicle_classes": ["MLC30T"], "conditions": ["normal"]"#);
+        let line = &s.lines[0];
+        let sum: usize = line
+            .speeds_kmh
+            .iter()
+            .map(|&v| {
+                plan::plan(&s.request(line, v))
+                    .unwrap()
+                    .max_refinement_solves()
+            })
+            .sum();
+        // Per plan line: the normal condition's two lateral positions (±e) are two.
+        assert_eq!(sum, 2 * normal);
+    }
+
+    /// The work bound covers every assessment a line can make, priced here independently
+    /// (each assessment's own plan and `cost::estimate_with_refinement`, no reuse assumed):
+    /// speeds off the 2.5 km/h lattice and below it (1 and 2 km/h: neither is a case of the
+    /// top's plan but the 2 km/h one), and convoys at every spacing, the largest (1,000 m: the
+    /// longest column) and at the line's slowest permitted speed as well as its top.
+    #[test]
+    fn the_work_bound_covers_every_assessment() {
+        let lookup = |n: &str| crate::presets::bridge(n);
+        let cost = |r: &ScenarioRequest| {
+            let p = plan::plan_with(r, &lookup).unwrap();
+            crate::cost::estimate_with_refinement(
+                p.cases.iter().map(|(_, s)| s),
+                &p.refinement_bound(),
+            )
+            .work_units
+        };
+        let s = study(
+            r#", "vehicle_classes": ["MLC30T"], "conditions": ["normal"], "max_speed_kmh": 2, "speed_step_kmh": 1, "spacings_m": [30.5, 1000]"#,
+        );
+        let line = &s.lines[0];
+        assert_eq!(line.speeds_kmh, vec![1.0, 2.0]);
+        let (_, work) = priced(&s, &lookup).unwrap();
+        let speeds: f64 = [1.0, 2.0].iter().map(|&v| cost(&s.request(line, v))).sum();
+        // Convoys at whichever speed is the highest permitted, at each spacing.
+        let l = 84.0;
+        let convoys = [1.0, 2.0]
+            .iter()
+            .map(|&v| {
+                let explicit = plan::plan_with(&s.request(line, v), &lookup)
+                    .unwrap()
+                    .request;
+                s.spacings_m
+                    .iter()
+                    .map(|&g| cost(&convoy_request(&explicit, l, g)))
+                    .sum::<f64>()
+            })
+            .fold(0.0, f64::max);
+        assert!(speeds > 0.0 && convoys > 0.0);
+        assert!(
+            work >= speeds + convoys,
+            "{work:e} < {speeds:e} + {convoys:e}"
+        );
     }
 
     /// MLC 120 tracked is 4.27 m wide, wider than the SRB's 4.09 m roadway (catalogue and
@@ -1119,6 +1188,8 @@ mod tests {
         );
         assert_eq!(bad(r#""currents_ms": [0, 9]"#), "currents_ms[1]");
         assert_eq!(bad(r#""speed_step_kmh": 0.01"#), "speed_step_kmh");
+        // The grid's first speed is the step: below 1 km/h no assessment would accept it.
+        assert_eq!(bad(r#""speed_step_kmh": 0.5"#), "speed_step_kmh");
         assert_eq!(bad(r#""max_speed_kmh": 500"#), "max_speed_kmh");
         assert_eq!(bad(r#""spacings_m": [-1]"#), "spacings_m[0]");
         assert_eq!(
