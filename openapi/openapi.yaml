@@ -1043,6 +1043,7 @@ components:
       additionalProperties: true
     Bridge:
       type: object
+      required: [id]
       properties:
         id: {type: string}
         source: {type: string, enum: [preset, registered]}
@@ -1117,6 +1118,7 @@ components:
         no_permit_reason: {type: [string, 'null']}
     Assessment:
       type: object
+      required: [id]
       properties:
         id: {type: string}
         status: {type: string, enum: [queued, running, succeeded, failed, cancelled]}
@@ -1258,6 +1260,7 @@ components:
                 signature: {type: [string, 'null']}
     Key:
       type: object
+      required: [id]
       properties:
         id: {type: string, example: key-3f9a1c0d2b7e}
         name: {type: string}
@@ -1338,6 +1341,7 @@ components:
             - {type: object, properties: {vehicle_class: {type: string}, mlc: {type: integer}, max_speed_kmh: {type: number}}}
     Study:
       type: object
+      required: [id]
       properties:
         id: {type: string}
         status: {type: string, enum: [queued, running, succeeded, failed, cancelled]}
