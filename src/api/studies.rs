@@ -128,8 +128,8 @@ async fn submission(ctx: &ApiContext, body: &Value, owner: &Principal) -> Result
         .map_err(|e| Error::Validation(name_root_field(e.errors)))?;
     let snapshot = bridge_snapshot(ctx, &req.bridge).await?;
     let lookup = |name: &str| crate::presets::bridge(name).or_else(|| snapshot.clone());
-    // Admission plans every assessment of every line (up to the study's assessment limit, well
-    // under a second), so it runs off the async runtime.
+    // Admission plans every assessment of every line (up to the study's assessment limit:
+    // seconds at the extreme, `study::admit`), so it runs off the async runtime.
     let (req_, snap) = (req.clone(), snapshot.clone());
     let (study, expected) = tokio::task::spawn_blocking(move || {
         let lookup = |name: &str| crate::presets::bridge(name).or_else(|| snap.clone());

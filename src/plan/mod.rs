@@ -479,7 +479,8 @@ mod tests {
         // the parabola's vertex).
         assert_eq!(p.max_refinement_solves(), 3 * (2 * 5 + 1));
         assert_eq!(p.max_solves(), 6 + p.max_refinement_solves());
-        // The bound is priced at the line's slowest case (2.5 km/h, index 1).
+        // The bound is priced at the line's costlier end: here its slowest case (2.5 km/h,
+        // index 1; 12.9 km/h takes fewer steps).
         assert_eq!(p.refinement_bound(), vec![(1, p.max_refinement_solves())]);
         // A convoy off the centre line: 4 lines (±e × convoy/single), each its own bound.
         let c = plan(&req(

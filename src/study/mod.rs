@@ -807,12 +807,11 @@ pub fn result(
 
 /// Plan every line's assessments so a study that cannot be solved is refused before it is
 /// queued, and bound the study's work by what those plans can cost (each with its refinement
-/// bound, `cost::estimate_with_refinement`), counting no case twice only where it is the same
-/// plan: no reuse from the outcome cache is assumed.
+/// bound, `cost::estimate_with_refinement`). No reuse from the outcome cache is assumed: a
+/// case two assessments share is priced in each.
 ///
-/// - Each speed of a line: the assessment at it, as the line will make it. The top speed's
-///   must also pass the per-job limits (a lower one that does not is refused when the line
-///   reaches it, which ends the line like a NO-GO).
+/// - Each speed of a line: the assessment at it, as the line will make it, which must also
+///   pass the per-job limits (a line's assessment that failed them would fail the study).
 /// - Under `normal`, the convoys: the line makes them at its highest permitted speed, one per
 ///   spacing, each planned here at the top speed (and checked against the per-job limits).
 ///   A convoy at a lower permitted speed v solves, per plan line, the top's lattice speeds
@@ -820,6 +819,9 @@ pub fn result(
 ///   the case at v costs at most the line's slowest or fastest case (a case's steps are convex
 ///   in speed, `cost::case_steps`), so each spacing is priced at the top's plan, plus its
 ///   bounding cases once more, plus the plan of the same convoy at the line's slowest speed.
+///
+/// Planning stops once the bound passes the study limit (the largest study the assessment
+/// limit lets through takes about 4 s of planning to the end, 2026-12-22).
 pub fn admit(
     study: &Study,
     lookup: &dyn Fn(&str) -> Option<BridgeSpec>,
@@ -904,7 +906,13 @@ fn priced(
         let n = line.speeds_kmh.len();
         work += price(&p, true);
         for &v in &line.speeds_kmh[..n - 1] {
+            // A speed the top plans at is valid at every lower speed of the grid (1 km/h and
+            // up), so a plan refused here is refused for the same reason as the top's.
             if let Ok(q) = plan::plan_with(&study.request(line, v), lookup) {
+                limits_of(
+                    &q,
+                    &what.replace(&format!(" at {top} km/h"), &format!(" at {v} km/h")),
+                )?;
                 work += price(&q, true);
             }
         }
@@ -920,9 +928,13 @@ fn priced(
                 if let Some(q) = &slowest
                     && let Ok(c) = plan::plan_with(&convoy_request(&q.request, l, s), lookup)
                 {
+                    limits_of(&c, &what)?;
                     work += price(&c, true);
                 }
             }
+        }
+        if work > limits::MAX_WORK_UNITS_PER_STUDY {
+            break;
         }
     }
     if planned == 0
@@ -1140,6 +1152,24 @@ mod tests {
             work >= speeds + convoys,
             "{work:e} < {speeds:e} + {convoys:e}"
         );
+    }
+
+    /// Every assessment a line makes passes the per-job limits before the study is queued,
+    /// not only the top's: at a 5·10⁻⁵ s step the 84 m crossing at 2 km/h is about 3.4 M steps
+    /// (under the 5 M per case), at 1 km/h about 6.8 M (over), so the study is refused, naming
+    /// the 1 km/h assessment, instead of failing when its line reaches it.
+    #[test]
+    fn a_lower_speed_over_the_job_limits_refuses_the_study() {
+        let lookup = |n: &str| crate::presets::bridge(n);
+        let top = study(
+            r#", "vehicle_classes": ["MLC30T"], "conditions": ["normal"], "max_speed_kmh": 2, "speed_step_kmh": 2, "analysis": {"time_step_s": 5e-5}"#,
+        );
+        assert!(admit(&top, &lookup).is_ok());
+        let s = study(
+            r#", "vehicle_classes": ["MLC30T"], "conditions": ["normal"], "max_speed_kmh": 2, "speed_step_kmh": 1, "analysis": {"time_step_s": 5e-5}"#,
+        );
+        let e = admit(&s, &lookup).unwrap_err();
+        assert!(e.errors[0].message.contains("at 1 km/h"), "{e:?}");
     }
 
     /// MLC 120 tracked is 4.27 m wide, wider than the SRB's 4.09 m roadway (catalogue and
