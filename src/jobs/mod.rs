@@ -420,19 +420,7 @@ pub fn admit(
     lookup: &dyn Fn(&str) -> Option<BridgeSpec>,
 ) -> Result<plan::Plan, crate::scenario::ValidationErrors> {
     let p = plan::plan(request, lookup)?;
-    let exceeded =
-        crate::cost::check_with_refinement(p.cases.iter().map(|(_, s)| s), &p.refinement_bound());
-    if !exceeded.is_empty() {
-        return Err(crate::scenario::ValidationErrors {
-            errors: exceeded
-                .into_iter()
-                .map(|x| crate::scenario::FieldError {
-                    field: x.field,
-                    message: x.message,
-                })
-                .collect(),
-        });
-    }
+    p.within_limits()?;
     Ok(p)
 }
 

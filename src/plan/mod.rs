@@ -194,6 +194,27 @@ impl Plan {
     pub fn max_solves(&self) -> usize {
         self.cases.len() + self.max_refinement_solves()
     }
+
+    /// Every per-job limit ([`crate::limits`]) the plan's cases and refinement exceed, each a
+    /// field error naming the request field to change; `Ok` when it is within them all.
+    pub fn within_limits(&self) -> Result<(), ValidationErrors> {
+        let exceeded = crate::cost::check_with_refinement(
+            self.cases.iter().map(|(_, s)| s),
+            &self.refinement_bound(),
+        );
+        if exceeded.is_empty() {
+            return Ok(());
+        }
+        Err(ValidationErrors {
+            errors: exceeded
+                .into_iter()
+                .map(|x| FieldError {
+                    field: x.field,
+                    message: x.message,
+                })
+                .collect(),
+        })
+    }
 }
 
 /// Relative cost of a case (simulated seconds ∝ 1 / speed), for progress weighting.

@@ -855,27 +855,7 @@ fn priced(
         };
         crate::cost::estimate_with_refinement(p.cases.iter().map(|(_, s)| s), &bound).work_units
     };
-    let limits_of = |p: &plan::Plan, what: &str| -> Result<(), ValidationErrors> {
-        let exceeded = crate::cost::check_with_refinement(
-            p.cases.iter().map(|(_, s)| s),
-            &p.refinement_bound(),
-        );
-        if exceeded.is_empty() {
-            return Ok(());
-        }
-        Err(prefix(
-            ValidationErrors {
-                errors: exceeded
-                    .into_iter()
-                    .map(|x| FieldError {
-                        field: x.field,
-                        message: x.message,
-                    })
-                    .collect(),
-            },
-            what,
-        ))
-    };
+    let limits_of = |p: &plan::Plan, what: &str| p.within_limits().map_err(|e| prefix(e, what));
     // A line whose class the condition refuses (too wide for the roadway, say) is reported
     // "not permitted" with the reason, not refused as a study, as long as some line plans:
     // a study every line of which is refused has a bridge or analysis at fault.
@@ -883,16 +863,19 @@ fn priced(
     let mut planned = 0usize;
     for (li, line) in study.lines.iter().enumerate() {
         let top = *line.speeds_kmh.last().expect("a grid has its cap");
-        let what = format!(
-            "{} {} at {top} km/h{}",
-            line.vehicle_class,
-            line.condition.as_str(),
-            if line.current_ms > 0.0 {
-                format!(" in a {} m/s current", line.current_ms)
-            } else {
-                String::new()
-            }
-        );
+        let what_at = |v: f64| {
+            format!(
+                "{} {} at {v} km/h{}",
+                line.vehicle_class,
+                line.condition.as_str(),
+                if line.current_ms > 0.0 {
+                    format!(" in a {} m/s current", line.current_ms)
+                } else {
+                    String::new()
+                }
+            )
+        };
+        let what = what_at(top);
         let p = match plan::plan_with(&study.request(line, top), lookup) {
             Ok(p) => p,
             Err(e) => {
@@ -905,20 +888,22 @@ fn priced(
         expected[li] = expected_cases(line, &p);
         let n = line.speeds_kmh.len();
         work += price(&p, true);
+        // The line's slowest assessment's plan (the top's when it is the only speed), for the
+        // convoys below.
+        let mut slowest = (n == 1).then(|| p.clone());
         for &v in &line.speeds_kmh[..n - 1] {
             // A speed the top plans at is valid at every lower speed of the grid (1 km/h and
             // up), so a plan refused here is refused for the same reason as the top's.
             if let Ok(q) = plan::plan_with(&study.request(line, v), lookup) {
-                limits_of(
-                    &q,
-                    &what.replace(&format!(" at {top} km/h"), &format!(" at {v} km/h")),
-                )?;
+                limits_of(&q, &what_at(v))?;
                 work += price(&q, true);
+                if v == line.speeds_kmh[0] {
+                    slowest = Some(q);
+                }
             }
         }
         let l = *length.get_or_insert(p.requested().bridge.length_m);
         if line.condition == Condition::Normal && !study.spacings_m.is_empty() {
-            let slowest = plan::plan_with(&study.request(line, line.speeds_kmh[0]), lookup).ok();
             for &s in &study.spacings_m {
                 let what = format!("{what}, convoy at {s} m");
                 let c = plan::plan_with(&convoy_request(&p.request, l, s), lookup)
