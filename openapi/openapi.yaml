@@ -54,6 +54,8 @@ paths:
           required: false
           description: Same key and same body replay the first response; same key and a
             different body are a 422; a retry while the first request is processed is a 409.
+            At most 255 characters as sent, visible ASCII, optionally in double quotes (the
+            structured-header string form); anything else is a 400.
           schema: {type: string, minLength: 1, maxLength: 255}
       requestBody:
         required: true
@@ -236,6 +238,8 @@ paths:
           required: false
           description: Same key and same body replay the first response; same key and a
             different body are a 422; a retry while the first request is processed is a 409.
+            At most 255 characters as sent, visible ASCII, optionally in double quotes (the
+            structured-header string form); anything else is a 400.
           schema: {type: string, minLength: 1, maxLength: 255}
       requestBody:
         required: true

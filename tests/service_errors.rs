@@ -148,7 +148,7 @@ async fn every_client_error_is_a_problem_naming_the_field() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn idempotency_keys() {
     let mut s = start(1).await;
-    let post = |key: &'static str, body: Value| {
+    let post = |key: &str, body: Value| {
         let r = s
             .client
             .post(s.url("/v1/assessments"))
@@ -194,6 +194,41 @@ async fn idempotency_keys() {
         .await
         .unwrap();
     assert_eq!(n, 2, "one job per accepted key");
+    // The length limit is the one the served document publishes (minLength/maxLength of the
+    // header parameter), and it holds for the value as sent: quotes do not make a value over
+    // the limit acceptable (schemathesis' fuzzing phase found a 257-character `"…"` accepted
+    // as the 255 characters inside it).
+    let (_, doc, _) = s.get("/v1/openapi.json").await;
+    let param = doc["paths"]["/v1/assessments"]["post"]["parameters"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|p| p["name"] == "Idempotency-Key")
+        .unwrap();
+    let max = param["schema"]["maxLength"].as_u64().unwrap() as usize;
+    assert_eq!(param["schema"]["minLength"], 1);
+    for over in [
+        format!("\"{}\"", "q".repeat(max - 1)),
+        format!("\"{}\"", "q".repeat(max - 1)).replace('q', "\""),
+        "r".repeat(max + 1),
+    ] {
+        let (st, v, h) = post(&over, beam_request(9.0)).await;
+        assert_problem(st, 400, &v, &h, "Idempotency-Key");
+    }
+    let (st, _, _) = post(&format!("\"{}\"", "q".repeat(max - 2)), beam_request(9.0)).await;
+    assert_eq!(st, 202, "a quoted key of exactly the limit is accepted");
+    // Whitespace around a field value is not part of it (RFC 9110 section 5.5; hyper drops
+    // it before the handler runs): a key and the key with a trailing space are one key.
+    let (st, _, _) = post(&format!("{} ", "t".repeat(max)), beam_request(10.0)).await;
+    assert_eq!(st, 202);
+    let (st, _, h) = post(&"t".repeat(max), beam_request(10.0)).await;
+    assert_eq!(st, 202);
+    assert_eq!(h["idempotent-replayed"], "true");
+    let n: i64 = sqlx::query_scalar("SELECT COUNT(*) FROM assessments")
+        .fetch_one(&db)
+        .await
+        .unwrap();
+    assert_eq!(n, 4, "no job for a key over the limit");
     s.stop().await;
 }
 

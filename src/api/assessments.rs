@@ -181,6 +181,10 @@ pub(super) fn name_root_field(mut errs: Vec<FieldError>) -> Vec<FieldError> {
     errs
 }
 
+/// The longest `Idempotency-Key` header value accepted, in bytes as sent (openapi.yaml's
+/// `maxLength`).
+const MAX_IDEMPOTENCY_KEY_LEN: usize = 255;
+
 pub(super) fn idempotency_key(headers: &HeaderMap) -> Result<Option<String>, Error> {
     let Some(v) = headers.get("idempotency-key") else {
         return Ok(None);
@@ -188,13 +192,19 @@ pub(super) fn idempotency_key(headers: &HeaderMap) -> Result<Option<String>, Err
     let bad = || {
         Error::bad_param(
             "Idempotency-Key",
-            "must be 1 to 255 visible ASCII characters",
+            "must be 1 to 255 characters as sent: visible ASCII, optionally in double quotes",
         )
     };
     let s = v.to_str().map_err(|_| bad())?;
+    // The published limit (openapi.yaml: minLength 1, maxLength 255) is on the value as sent,
+    // so it is checked before anything is taken off: a 257-character `"…"` or a 256-character
+    // value ending in a space is refused, not accepted as the 255 characters inside it.
+    if s.is_empty() || s.len() > MAX_IDEMPOTENCY_KEY_LEN {
+        return Err(bad());
+    }
     // Structured-header form `"key"` or a bare token; both accepted.
     let s = s.trim().trim_matches('"');
-    if s.is_empty() || s.len() > 255 || !s.bytes().all(|b| b.is_ascii_graphic()) {
+    if s.is_empty() || !s.bytes().all(|b| b.is_ascii_graphic()) {
         return Err(bad());
     }
     Ok(Some(s.to_string()))
