@@ -4,10 +4,11 @@
 # Builds the binary (unless PONTOON_BIN names one), installs schemathesis into a venv under
 # target/ (once), starts `pontoon serve` on a free loopback port with a fresh database, runs a
 # bounded pass (FUZZ_MAX_TIME seconds, default 120; FUZZ_MAX_EXAMPLES per operation, default
-# 25) and exits non-zero on any 5xx, any response outside the documented schema, status code
-# or content type, and on any body schemathesis labels schema-violating that the server
-# accepts (for a case negative in its body alone, once scripts/fuzz_hooks.py has confirmed
-# that the body violates the published document).
+# 25; FUZZ_SEED, default 8) and exits non-zero on any 5xx, any response outside the documented
+# schema, status code or content type, and on any request schemathesis labels
+# schema-violating that the server accepts (for a case negative in its body or headers alone,
+# once scripts/fuzz_hooks.py has confirmed that what the server received violates the
+# published document).
 # Requests carry `Authorization: Bearer $FUZZ_API_KEY`; without FUZZ_API_KEY
 # the script creates an approver key in the fresh database (`pontoon keys create`).
 set -euo pipefail
@@ -82,7 +83,7 @@ timeout $((MAX_TIME + 120)) "$VENV/bin/schemathesis" run "$BASE/v1/openapi.json"
   --checks "${FUZZ_CHECKS:-not_a_server_error,status_code_conformance,content_type_conformance,response_schema_conformance,negative_data_rejection_revalidated}" \
   --phases examples,coverage,fuzzing,stateful \
   --max-examples "$MAX_EXAMPLES" --max-time "$MAX_TIME" --workers 1 \
-  --request-timeout 30 --seed 8 --no-color --suppress-health-check all || status=$?
+  --request-timeout 30 --seed "${FUZZ_SEED:-8}" --no-color --suppress-health-check all || status=$?
 
 if ! kill -0 "$SERVER_PID" 2>/dev/null; then
   echo "the server died during the fuzz run:"; tail -50 "$WORK/server.log"; exit 1
