@@ -139,17 +139,45 @@ pub fn check_with_refinement<'a>(
             format!(
                 "the request has analysis.time_step_s {h} s, analysis.tail_s {} s and speed_kmh {}: a longer time step, a shorter tail or a higher speed",
                 a.tail_s,
-                first.speed_ms * 3.6
+                crate::resolve::fmt_num(first.speed_ms * 3.6)
             ),
         ),
         (Mode::Dynamic, None) => (
             "speed_kmh",
             format!(
                 "the request has speed_kmh {} and analysis.tail_s {} s: a higher speed, a shorter tail or fewer vehicles",
-                first.speed_ms * 3.6,
+                crate::resolve::fmt_num(first.speed_ms * 3.6),
                 a.tail_s
             ),
         ),
     };
     e.exceeded(field, &hint)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A refusal names the speed as the request gave it: 30 km/h, not the
+    /// 30 / 3.6 · 3.6 = 30.000000000000004 its m/s turns back into (IEEE 754 arithmetic).
+    #[test]
+    fn a_refusal_shows_the_speed_as_given() {
+        assert_ne!(30.0 / 3.6 * 3.6, 30.0, "the value this test is about");
+        let req = crate::request::parse_request(
+            r#"{"bridge": "ribbon-84-hinged-steel", "speed_kmh": 30,
+                "vehicles": [{"vehicle_class": "MLC70T"}],
+                "analysis": {"time_step_s": 0.00001}}"#,
+        )
+        .unwrap();
+        let p = crate::plan::plan(&req).unwrap();
+        let over = check_with_refinement(p.cases.iter().map(|c| &c.1), &p.refinement_bound());
+        assert!(
+            !over.is_empty(),
+            "10 µs steps over 84 m and a tail exceed the step limit"
+        );
+        assert!(
+            over.iter().all(|e| e.message.contains("speed_kmh 30:")),
+            "{over:?}"
+        );
+    }
 }

@@ -845,7 +845,9 @@ pub(crate) fn resolve_vehicle(v: &VehicleSpec, path: &str, c: &mut Checker) -> O
     }
 }
 
-fn fmt_num(x: f64) -> String {
+/// `x` with at most 4 decimals and no trailing zeros (12.9, 30, 0.0001): how a message shows a
+/// value that went through unit arithmetic (30 km/h → m/s → km/h is 30.000000000000004).
+pub(crate) fn fmt_num(x: f64) -> String {
     let s = format!("{x:.4}");
     let s = s.trim_end_matches('0').trim_end_matches('.');
     s.to_string()
