@@ -904,7 +904,12 @@ components:
           properties:
             count: {type: integer, minimum: 1, maximum: 50}
             spacing_m: {type: number, minimum: 0, maximum: 1000}
-        speed_kmh: {type: number, minimum: 1, maximum: 120}
+        speed_kmh:
+          type: number
+          minimum: 1
+          maximum: 120
+          description: Required in dynamic mode unless a condition fills it; unused in static
+            mode, but held to this range there too when given.
         eccentricity_m: {type: number, description: Within half the deck width.}
         mode: {type: string, enum: [dynamic, static]}
         vehicle_positions_m: {type: array, minItems: 1, maxItems: 1000, items: {type: number}}

@@ -278,29 +278,37 @@ impl ScenarioRequest {
                     ),
                 ),
             },
-            Mode::Static => match &self.vehicle_positions_m {
-                None if current_only => {}
-                Some(p) if current_only && !p.is_empty() => c.fail(
-                    "vehicle_positions_m",
-                    "a current-only study has no vehicle to place: omit it",
-                ),
-                Some(p) if !p.is_empty() && p.len() <= 1000 => {
-                    for (i, x) in p.iter().enumerate() {
-                        if x.is_finite() {
-                            positions.push(*x);
-                        } else {
-                            c.fail(
-                                format!("vehicle_positions_m[{i}]"),
-                                "must be a finite number",
-                            );
+            Mode::Static => {
+                // Not used in static mode, but a value given is held to the published range
+                // all the same (openapi.yaml has one schema for both modes): speed_kmh 0 is
+                // refused here too, not stored and echoed.
+                if let Some(s) = self.speed_kmh {
+                    c.range("speed_kmh", s, limits::MIN_SPEED_KMH, false, MAX_SPEED_KMH);
+                }
+                match &self.vehicle_positions_m {
+                    None if current_only => {}
+                    Some(p) if current_only && !p.is_empty() => c.fail(
+                        "vehicle_positions_m",
+                        "a current-only study has no vehicle to place: omit it",
+                    ),
+                    Some(p) if !p.is_empty() && p.len() <= 1000 => {
+                        for (i, x) in p.iter().enumerate() {
+                            if x.is_finite() {
+                                positions.push(*x);
+                            } else {
+                                c.fail(
+                                    format!("vehicle_positions_m[{i}]"),
+                                    "must be a finite number",
+                                );
+                            }
                         }
                     }
+                    _ => c.fail(
+                        "vehicle_positions_m",
+                        "static mode needs 1 to 1000 positions of the leading axle [m]",
+                    ),
                 }
-                _ => c.fail(
-                    "vehicle_positions_m",
-                    "static mode needs 1 to 1000 positions of the leading axle [m]",
-                ),
-            },
+            }
         }
         if self.mode == Mode::Dynamic && self.vehicle_positions_m.is_some() {
             c.fail(
@@ -1151,6 +1159,26 @@ mod tests {
     fn has(errs: &[FieldError], field: &str, needle: &str) -> bool {
         errs.iter()
             .any(|e| e.field == field && e.message.contains(needle))
+    }
+
+    /// Static mode does not use `speed_kmh`, but a value outside the published range (the one
+    /// schema of openapi.yaml, 1–120 km/h) is refused there too: the fuzzer's case, speed 0
+    /// with `"mode": "static"`, was stored and echoed against the schema.
+    #[test]
+    fn a_static_request_holds_a_given_speed_to_its_range() {
+        let base = json!({
+            "bridge": "ribbon-84-rigid-steel", "mode": "static",
+            "vehicle_positions_m": [0.0], "vehicles": [{"model": "force", "mass_t": 40}]
+        });
+        assert!(errors(base.clone()).is_empty());
+        for bad in [0.0, 0.5, 121.0] {
+            let mut r = base.clone();
+            r["speed_kmh"] = json!(bad);
+            assert!(has(&errors(r), "speed_kmh", ">= 1 and <= 120"), "{bad}");
+        }
+        let mut r = base;
+        r["speed_kmh"] = json!(10);
+        assert!(errors(r).is_empty(), "a speed in range is allowed and unused");
     }
 
     #[test]
