@@ -1178,7 +1178,10 @@ mod tests {
         }
         let mut r = base;
         r["speed_kmh"] = json!(10);
-        assert!(errors(r).is_empty(), "a speed in range is allowed and unused");
+        assert!(
+            errors(r).is_empty(),
+            "a speed in range is allowed and unused"
+        );
     }
 
     #[test]
