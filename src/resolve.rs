@@ -258,13 +258,18 @@ impl ScenarioRequest {
             c.fail("eccentricity_m", "must be a finite number");
         }
 
-        // Speed and positions by mode.
+        // Speed and positions by mode. A speed given is held to its published range in either
+        // mode (openapi.yaml has one schema for both): static mode does not use it, but
+        // speed_kmh 0 there was stored and echoed against the schema.
+        let speed_in_range = self
+            .speed_kmh
+            .map(|s| c.range("speed_kmh", s, limits::MIN_SPEED_KMH, false, MAX_SPEED_KMH));
         let mut speed_ms = 0.0;
         let mut positions = Vec::new();
         match self.mode {
             Mode::Dynamic => match self.speed_kmh {
                 Some(s) => {
-                    if c.range("speed_kmh", s, limits::MIN_SPEED_KMH, false, MAX_SPEED_KMH) {
+                    if speed_in_range == Some(true) {
                         speed_ms = s / 3.6;
                     }
                 }
@@ -278,37 +283,29 @@ impl ScenarioRequest {
                     ),
                 ),
             },
-            Mode::Static => {
-                // Not used in static mode, but a value given is held to the published range
-                // all the same (openapi.yaml has one schema for both modes): speed_kmh 0 is
-                // refused here too, not stored and echoed.
-                if let Some(s) = self.speed_kmh {
-                    c.range("speed_kmh", s, limits::MIN_SPEED_KMH, false, MAX_SPEED_KMH);
-                }
-                match &self.vehicle_positions_m {
-                    None if current_only => {}
-                    Some(p) if current_only && !p.is_empty() => c.fail(
-                        "vehicle_positions_m",
-                        "a current-only study has no vehicle to place: omit it",
-                    ),
-                    Some(p) if !p.is_empty() && p.len() <= 1000 => {
-                        for (i, x) in p.iter().enumerate() {
-                            if x.is_finite() {
-                                positions.push(*x);
-                            } else {
-                                c.fail(
-                                    format!("vehicle_positions_m[{i}]"),
-                                    "must be a finite number",
-                                );
-                            }
+            Mode::Static => match &self.vehicle_positions_m {
+                None if current_only => {}
+                Some(p) if current_only && !p.is_empty() => c.fail(
+                    "vehicle_positions_m",
+                    "a current-only study has no vehicle to place: omit it",
+                ),
+                Some(p) if !p.is_empty() && p.len() <= 1000 => {
+                    for (i, x) in p.iter().enumerate() {
+                        if x.is_finite() {
+                            positions.push(*x);
+                        } else {
+                            c.fail(
+                                format!("vehicle_positions_m[{i}]"),
+                                "must be a finite number",
+                            );
                         }
                     }
-                    _ => c.fail(
-                        "vehicle_positions_m",
-                        "static mode needs 1 to 1000 positions of the leading axle [m]",
-                    ),
                 }
-            }
+                _ => c.fail(
+                    "vehicle_positions_m",
+                    "static mode needs 1 to 1000 positions of the leading axle [m]",
+                ),
+            },
         }
         if self.mode == Mode::Dynamic && self.vehicle_positions_m.is_some() {
             c.fail(
