@@ -85,12 +85,19 @@ pub fn brackets(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
     out
 }
 
+/// Whether an interval of `width` is still wider than `tol` (by more than the slack): the one
+/// stopping test of [`halvings`], [`depth`] and [`rising`], and so of [`search`]. False for a
+/// NaN width.
+fn wider_than(width: f64, tol: f64) -> bool {
+    width > tol + SLACK_KMH
+}
+
 /// Halvings that take an interval of `width` to at most `tol` (0 when it already is).
 pub fn halvings(width: f64, tol: f64) -> usize {
     let mut k = 0;
     let mut w = width;
     // Finite widths only; 64 halvings take any finite f64 width below a positive tolerance.
-    while w.is_finite() && tol > 0.0 && w > tol + SLACK_KMH && k < 64 {
+    while w.is_finite() && tol > 0.0 && wider_than(w, tol) && k < 64 {
         w /= 2.0;
         k += 1;
     }
@@ -129,9 +136,8 @@ pub fn depth(a: f64, b: f64, tol: f64) -> usize {
 }
 
 fn depth_within(a: f64, b: f64, tol: f64, levels: usize) -> usize {
-    let w = b - a;
     // A NaN width has nothing to split.
-    if levels == 0 || w.is_nan() || w <= tol + SLACK_KMH {
+    if levels == 0 || !wider_than(b - a, tol) {
         return 0;
     }
     if aligned(a, b) {
@@ -148,7 +154,7 @@ fn depth_within(a: f64, b: f64, tol: f64, levels: usize) -> usize {
 pub fn rising(a: f64, b: f64, tol: f64) -> usize {
     let (mut a, mut k) = (a, 0);
     // A NaN width has nothing to split; 64 splits take any finite interval below `tol`.
-    while b - a > tol + SLACK_KMH && k < 64 {
+    while wider_than(b - a, tol) && k < 64 {
         a = split(a, b);
         k += 1;
     }
