@@ -192,13 +192,16 @@ pub(super) fn idempotency_key(headers: &HeaderMap) -> Result<Option<String>, Err
     let bad = || {
         Error::bad_param(
             "Idempotency-Key",
-            "must be 1 to 255 characters as sent: visible ASCII, optionally in double quotes",
+            format!(
+                "must be 1 to {MAX_IDEMPOTENCY_KEY_LEN} characters as sent: visible ASCII, optionally in double quotes"
+            ),
         )
     };
     let s = v.to_str().map_err(|_| bad())?;
-    // The published limit (openapi.yaml: minLength 1, maxLength 255) is on the value as sent,
-    // so it is checked before anything is taken off: a 257-character `"…"` or a 256-character
-    // value ending in a space is refused, not accepted as the 255 characters inside it.
+    // The published limit (openapi.yaml: minLength 1, maxLength 255) is on the value as
+    // received, so it is checked before the quotes come off: a 257-character `"…"` is refused,
+    // not accepted as the 255 characters inside it. (Whitespace around the value is not part
+    // of it, RFC 9110 section 5.5; hyper has already dropped it.)
     if s.is_empty() || s.len() > MAX_IDEMPOTENCY_KEY_LEN {
         return Err(bad());
     }
