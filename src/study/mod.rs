@@ -903,7 +903,7 @@ fn priced(
             }
         }
         let l = *length.get_or_insert(p.requested().bridge.length_m);
-        if line.condition == Condition::Normal && !study.spacings_m.is_empty() {
+        if line.condition == Condition::Normal {
             for &s in &study.spacings_m {
                 let what = format!("{what}, convoy at {s} m");
                 let c = plan::plan_with(&convoy_request(&p.request, l, s), lookup)
