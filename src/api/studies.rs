@@ -127,28 +127,27 @@ async fn submission(ctx: &ApiContext, body: &Value, owner: &Principal) -> Result
     let req = crate::study::parse_study(&body.to_string())
         .map_err(|e| Error::Validation(name_root_field(e.errors)))?;
     let snapshot = bridge_snapshot(ctx, &req.bridge).await?;
-    let lookup = |name: &str| crate::presets::bridge(name).or_else(|| snapshot.clone());
     // Admission plans every assessment of every line (up to the study's assessment limit:
-    // seconds at the extreme, `study::admit`), so it runs off the async runtime.
-    let (req_, snap) = (req.clone(), snapshot.clone());
-    let (study, expected) = tokio::task::spawn_blocking(move || {
+    // seconds at the extreme, `study::admit`), so it runs off the async runtime, with the
+    // first line's plan for the bridge's key as permits name it.
+    let snap = snapshot.clone();
+    let (study, expected, bridge_key) = tokio::task::spawn_blocking(move || {
         let lookup = |name: &str| crate::presets::bridge(name).or_else(|| snap.clone());
-        crate::jobs::study::admit(&req_, &lookup)
+        let (study, expected) = crate::jobs::study::admit(&req, &lookup)?;
+        let first = &study.lines[0];
+        let p = crate::jobs::plan::plan(&study.request(first, first.speeds_kmh[0]), &lookup)?;
+        Ok::<_, crate::scenario::ValidationErrors>((study, expected, p.bridge_key))
     })
     .await
     .map_err(|e| Error::Internal(format!("study admission: {e}")))?
     .map_err(|e| Error::Validation(e.errors))?;
-    // The bridge's key as permits name it, from the first line's assessment.
-    let first = &study.lines[0];
-    let p = crate::jobs::plan::plan(&study.request(first, first.speeds_kmh[0]), &lookup)
-        .map_err(|e| Error::Validation(e.errors))?;
     Ok(NewStudy {
         id: uuid::Uuid::new_v4().to_string(),
         request_json: body.to_string(),
         bridge_spec_json: snapshot
             .as_ref()
             .map(|s| serde_json::to_string(s).expect("spec serialises")),
-        bridge_key: p.bridge_key.clone(),
+        bridge_key,
         line_count: study.lines.len() as i64,
         line_case_estimates: expected,
         created_at: timestamp(Utc::now()),
