@@ -1,5 +1,5 @@
-//! Assesses heavy crossings of the hinged bridges whose hull lifts out of the water (each is
-//! solved with the dry hull's added mass removed and kept, `fem::contact`), for profilers:
+//! Assesses heavy crossings of the hinged bridges whose hull lifts out of the water (the dry
+//! hull's added mass leaving and re-joining the structure, `fem::wetted`), for profilers:
 //! `valgrind --tool=callgrind target/release/examples/dry_hull 0` runs the first case alone;
 //! no argument runs them all. Prints each case's steps, verdict and wall time.
 const CASES: [&str; 4] = [
@@ -27,11 +27,11 @@ fn main() {
         let out = pontoon::fem::assess(&s, &Default::default()).unwrap();
         let d = out.added_mass_when_dry.as_ref();
         println!(
-            "case {k}: {} steps, hull dry {}, mass changes {}, governing {:?}, utilisation {:.4}, {:.1} ms",
+            "case {k}: {} steps, hull dry {}, mass changes {}, largest rise {:.3} m, utilisation {:.4}, {:.1} ms",
             out.steps,
             d.is_some_and(|d| d.hull_dry),
             d.map_or(0, |d| d.mass_changes),
-            d.and_then(|d| d.governing.clone()),
+            out.max_hull_rise_m,
             out.freeboard_utilisation,
             t.elapsed().as_secs_f64() * 1e3
         );

@@ -56,18 +56,23 @@ pub fn case_steps(s: &Scenario) -> u64 {
 
 /// The estimate over every case a job solves (`cases` in job order).
 pub fn estimate<'a>(cases: impl IntoIterator<Item = &'a Scenario>) -> Estimate {
-    estimate_with_refinement(cases, &[])
+    estimate_with_refinement(cases, &[], (0, 0))
 }
 
 /// The estimate with the planner's refinement solves: `refinement` lists (case index, most
 /// solves) per line of speeds (`plan::Plan::refinement_bound`); each such solve is priced at
-/// that case's cost, the costlier of the line's slowest and fastest.
+/// that case's cost, the costlier of the line's slowest and fastest. `robust` is the robust
+/// search's bound (`plan::robust::bound`): the whole plan solved again `rounds` times, and
+/// `single` single cases more, each priced at the plan's costliest case (a point of the box
+/// changes masses and damping, not the steps a case takes).
 pub fn estimate_with_refinement<'a>(
     cases: impl IntoIterator<Item = &'a Scenario>,
     refinement: &[(usize, usize)],
+    (rounds, single): (usize, usize),
 ) -> Estimate {
     let cases: Vec<&Scenario> = cases.into_iter().collect();
     let mut e = bounding_estimate(cases.iter().copied());
+    let costliest = cases.iter().map(|s| case_work(s)).fold(0.0, f64::max);
     for &(i, solves) in refinement {
         if let Some(s) = cases.get(i) {
             let axles: usize = s.vehicles.iter().map(|v| v.axles.len()).sum();
@@ -78,7 +83,17 @@ pub fn estimate_with_refinement<'a>(
             e.refinement_solves += solves;
         }
     }
+    e.work_units = e.work_units * (1 + rounds) as f64 + single as f64 * costliest;
+    e.robust_solves = rounds * (e.cases + e.refinement_solves) + single;
     e
+}
+
+/// Steps × (stepped DOFs + axles²) of one case.
+fn case_work(s: &Scenario) -> f64 {
+    let nodes = elements(s).saturating_add(1);
+    let stepped = nodes.saturating_mul(if s.current.is_some() { 5 } else { 3 });
+    let axles: usize = s.vehicles.iter().map(|v| v.axles.len()).sum();
+    case_steps(s) as f64 * (stepped as f64 + (axles as f64).powi(2))
 }
 
 fn bounding_estimate<'a>(cases: impl IntoIterator<Item = &'a Scenario>) -> Estimate {
@@ -116,15 +131,17 @@ fn bounding_estimate<'a>(cases: impl IntoIterator<Item = &'a Scenario>) -> Estim
 
 /// Every limit the job's cases exceed, with the request field to change and its value.
 pub fn check<'a>(cases: impl IntoIterator<Item = &'a Scenario> + Clone) -> Vec<Exceeded> {
-    check_with_refinement(cases, &[])
+    check_with_refinement(cases, &[], (0, 0))
 }
 
-/// [`check`] with the planner's refinement solves priced in ([`estimate_with_refinement`]).
+/// [`check`] with the planner's refinement and robust-search solves priced in
+/// ([`estimate_with_refinement`]).
 pub fn check_with_refinement<'a>(
     cases: impl IntoIterator<Item = &'a Scenario> + Clone,
     refinement: &[(usize, usize)],
+    robust: (usize, usize),
 ) -> Vec<Exceeded> {
-    let e = estimate_with_refinement(cases.clone(), refinement);
+    let e = estimate_with_refinement(cases.clone(), refinement, robust);
     let Some(first) = cases.into_iter().next() else {
         return Vec::new();
     };
@@ -170,7 +187,11 @@ mod tests {
         )
         .unwrap();
         let p = crate::plan::plan(&req).unwrap();
-        let over = check_with_refinement(p.cases.iter().map(|c| &c.1), &p.refinement_bound());
+        let over = check_with_refinement(
+            p.cases.iter().map(|c| &c.1),
+            &p.refinement_bound(),
+            p.robust_bound(),
+        );
         assert!(
             !over.is_empty(),
             "10 µs steps over 84 m and a tail exceed the step limit"

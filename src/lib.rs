@@ -24,6 +24,8 @@
 //! - [`validate`]: the validation report against thesis Chapter 4 (`pontoon validate`).
 //! - [`study`]: capacity studies — the crossing card on top of the planner (pure).
 //! - [`limits`]: every limit on the work one request can cause; [`cost`]: a job's cost estimate.
+//! - [`uncertainty`]: the inputs nobody measures (added mass, damping, water density, bridge and
+//!   vehicle mass, drag), their ranges and sources; the box a robust verdict holds across.
 //!
 //! Data flows one way: request JSON → [`request::ScenarioRequest`] → [`resolve`] →
 //! [`fem::model::Scenario`] → [`plan`] (cases) → [`fem`] (solve, one crossing's verdict) →
@@ -50,4 +52,5 @@ pub mod scenario;
 pub mod signing;
 pub mod store;
 pub mod study;
+pub mod uncertainty;
 pub mod validate;

@@ -69,8 +69,10 @@ pub const MAX_STUDY_SPEED_STEP_KMH: f64 = 10.0;
 pub const MAX_STUDY_LINES: usize = 400;
 /// Assessments one study can make (every line's grid speeds and its convoy spacings).
 pub const MAX_STUDY_ASSESSMENTS: usize = 20_000;
-/// Work units of one study (`study::admit`'s bound): about 40 times the per-job limit.
-pub const MAX_WORK_UNITS_PER_STUDY: f64 = 2.0e12;
+/// Work units of one study (`study::admit`'s bound): about 160 times the per-job limit, which
+/// the robust search's bound (the plan again twice and single solves: `plan::robust::bound`)
+/// needs for the ordinary card that 40 times admitted at the nominal inputs alone.
+pub const MAX_WORK_UNITS_PER_STUDY: f64 = 8.0e12;
 
 /// Default per-job wall-time limit (`PONTOON_JOB_TIMEOUT`).
 pub const DEFAULT_JOB_TIMEOUT_S: u64 = 3600;
@@ -98,6 +100,8 @@ pub struct Estimate {
     pub work_units: f64,
     /// The most refinement solves the planner can add (priced in `work_units`).
     pub refinement_solves: usize,
+    /// The most solves the robust search can add (priced in `work_units`).
+    pub robust_solves: usize,
     pub axles: usize,
     pub stepped_dofs: u64,
     /// Axles × vertical–torsional DOFs (the stepper's contact vectors).

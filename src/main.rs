@@ -689,9 +689,20 @@ fn assess(path: &str, summary: bool, report: Option<&std::path::Path>) -> ExitCo
         Ok(solved) => {
             let s = pontoon::plan::summarise(&plan, &solved);
             if summary {
+                let robust = s.robust.as_ref().map_or(String::new(), |r| {
+                    format!(
+                        "robust {} {:.3} ({}, {} box solves; worst: {}); nominal ",
+                        r.verdict.as_str(),
+                        r.freeboard_utilisation,
+                        if r.screened { "screened" } else { "searched" },
+                        r.solves,
+                        pontoon::plan::robust::describe_point(&r.worst)
+                    )
+                });
                 eprintln!(
-                    "{} utilisation {:.3} (limit {:.2}) governing case \"{}\" of {} solved; max deflection {:.3} m DAF {} max moment {:.0} kN·m",
+                    "{} {robust}{} utilisation {:.3} (limit {:.2}) governing case \"{}\" of {} solved; max deflection {:.3} m DAF {} max moment {:.0} kN·m",
                     s.verdict.as_str(),
+                    s.nominal_verdict.as_str(),
                     s.freeboard_utilisation,
                     s.freeboard_limit,
                     s.governing_case.label,

@@ -41,6 +41,36 @@ pub struct Coverage {
     /// [`bridge_hash`] of the bridge as assessed.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub bridge_hash: Option<String>,
+    /// The robust verdict the permit rests on: the box of uncertain inputs it was verified
+    /// over and the robust utilisation. A permit without it was issued on the nominal inputs
+    /// alone, before robust verdicts, and [`Coverage::check`] refuses it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robust: Option<RobustCoverage>,
+}
+
+/// What a permit records of the robust verdict it rests on (signed with the coverage).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RobustCoverage {
+    /// The worst point's utilisation, or the screen's bound (`screened`).
+    pub freeboard_utilisation: f64,
+    pub nominal_utilisation: f64,
+    pub screened: bool,
+    /// Every uncertain input's range as verified.
+    #[serde(rename = "box")]
+    pub uncertainty: Vec<crate::uncertainty::InputRange>,
+}
+
+impl RobustCoverage {
+    /// The robust part of a permit for `summary`: `None` unless its robust verdict is GO.
+    pub fn of(summary: &crate::plan::Summary) -> Option<Self> {
+        let r = summary.robust.as_ref()?;
+        (r.verdict == crate::plan::robust::RobustVerdict::Go).then(|| RobustCoverage {
+            freeboard_utilisation: r.freeboard_utilisation,
+            nominal_utilisation: r.nominal_utilisation,
+            screened: r.screened,
+            uncertainty: r.uncertainty.clone(),
+        })
+    }
 }
 
 /// Why an assessment cannot issue a permit even when every case is GO.
@@ -89,9 +119,9 @@ pub fn permit_obstacle(req: &ScenarioRequest) -> Option<String> {
             "the request chose the two-sided tyre (analysis.wheel_contact \"bilateral\"), which holds an axle on the deck; permits come only from the one-sided contact".into(),
         );
     }
-    if a.added_mass_when_dry.is_some() {
+    if a.added_mass_when_dry == Some(crate::fem::model::DryAddedMass::Kept) {
         return Some(
-            "the request pinned analysis.added_mass_when_dry; a permit needs both choices solved and GO, so only requests that leave it unset get one".into(),
+            "the request kept the added mass on hull out of the water (analysis.added_mass_when_dry \"kept\"), which the evidence excludes (docs/scenario.md, Water contact); permits come only from the added mass leaving with the water".into(),
         );
     }
     if req.analysis.damping_ratio.is_some_and(|z| z > 0.05) {
@@ -102,6 +132,11 @@ pub fn permit_obstacle(req: &ScenarioRequest) -> Option<String> {
     }
     if req.limits.freeboard_fraction.is_some_and(|f| f > 0.8) {
         return Some("the request relaxed the freeboard limit above the 80 % permit limit".into());
+    }
+    if req.uncertainty.and_then(|u| u.nominal_only) == Some(true) {
+        return Some(
+            "the request asked for the nominal inputs only (uncertainty.nominal_only); a permit needs the robust verdict over the uncertain inputs".into(),
+        );
     }
     None
 }
@@ -142,6 +177,7 @@ pub fn coverage(req: &ScenarioRequest) -> Option<Coverage> {
         vehicles_per_unit: req.vehicles.len(),
         condition: None,
         bridge_hash: None,
+        robust: None,
     })
 }
 
@@ -166,6 +202,11 @@ impl Coverage {
     pub fn check(&self, c: &Crossing) -> Vec<String> {
         let t = TOLERANCE;
         let mut why = Vec::new();
+        if self.robust.is_none() {
+            why.push(
+                "issued on the nominal inputs alone, before robust verdicts: its GO was never checked across the inputs nobody measures (damping, added mass, water density, bridge and vehicle mass); assess the crossing again".into(),
+            );
+        }
         if !(c.speed_kmh >= self.min_speed_kmh - t && c.speed_kmh <= self.max_speed_kmh + t) {
             why.push(if self.speed_grid_kmh.is_some() {
                 format!(
@@ -301,6 +342,43 @@ mod tests {
     use crate::plan::governing;
     use crate::request::parse_request;
 
+    /// A coverage as a robust GO leaves it (the box is what `check` reads only for presence).
+    fn robust(c: Option<Coverage>) -> Coverage {
+        Coverage {
+            robust: Some(RobustCoverage {
+                freeboard_utilisation: 0.5,
+                nominal_utilisation: 0.45,
+                screened: true,
+                uncertainty: Vec::new(),
+            }),
+            ..c.unwrap()
+        }
+    }
+
+    /// A permit issued before robust verdicts (its coverage has no robust part) is refused,
+    /// saying why, whatever the crossing.
+    #[test]
+    fn a_nominal_only_permit_is_refused() {
+        let r = req(r#", "speed_kmh": 10"#);
+        let q = Crossing {
+            speed_kmh: 10.0,
+            eccentricity_m: 0.0,
+            current_ms: 0.0,
+            vehicle_count: 1,
+            spacing_m: None,
+            condition: None,
+        };
+        assert!(robust(coverage(&r)).check(&q).is_empty());
+        let why = coverage(&r).unwrap().check(&q);
+        assert_eq!(why.len(), 1);
+        assert!(
+            why[0].starts_with("issued on the nominal inputs alone"),
+            "{why:?}"
+        );
+        let nominal = req(r#", "speed_kmh": 10, "uncertainty": {"nominal_only": true}"#);
+        assert!(permit_obstacle(&nominal).unwrap().contains("nominal_only"));
+    }
+
     fn req(extra: &str) -> ScenarioRequest {
         let body = format!(
             r#"{{"bridge": "ribbon-84-hinged-steel", "vehicles": [{{"mass_t": 40}}] {extra}}}"#
@@ -317,7 +395,6 @@ mod tests {
             r#", "speed_kmh": 8, "analysis": {"element_length_m": 7}"#,
             r#", "speed_kmh": 8, "analysis": {"buoyancy": "linear"}"#,
             r#", "speed_kmh": 8, "analysis": {"wheel_contact": "bilateral"}"#,
-            r#", "speed_kmh": 8, "analysis": {"added_mass_when_dry": "removed"}"#,
             r#", "speed_kmh": 8, "analysis": {"added_mass_when_dry": "kept"}"#,
             r#", "speed_kmh": 8, "analysis": {"tail_s": 0}"#,
             r#", "speed_kmh": 8, "analysis": {"added_mass_coefficient": 0.5}"#,
@@ -332,6 +409,7 @@ mod tests {
             r#", "speed_kmh": 8, "current": {"velocity_ms": 2}"#,
             r#", "speed_kmh": 8, "analysis": {"buoyancy": "lift-off"}"#,
             r#", "speed_kmh": 8, "analysis": {"wheel_contact": "unilateral"}"#,
+            r#", "speed_kmh": 8, "analysis": {"added_mass_when_dry": "removed"}"#,
         ] {
             assert!(permit_obstacle(&req(extra)).is_none(), "{extra}");
         }
@@ -379,10 +457,9 @@ mod tests {
             r#", "speed_kmh": 20, "eccentricity_m": 1, "verify_envelope": false"#,
         ));
         assert_eq!(cs.len(), 1);
-        let cov = coverage(&req(
+        let cov = robust(coverage(&req(
             r#", "speed_kmh": 20, "eccentricity_m": 1, "verify_envelope": false"#,
-        ))
-        .unwrap();
+        )));
         assert_eq!((cov.min_speed_kmh, cov.max_speed_kmh), (20.0, 20.0));
         assert_eq!(cov.speed_grid_kmh, None);
         assert_eq!((cov.min_eccentricity_m, cov.max_eccentricity_m), (1.0, 1.0));
@@ -441,7 +518,7 @@ mod tests {
             r#", "speed_kmh": 12, "eccentricity_m": -0.5, "convoy": {"count": 2, "spacing_m": 30}"#,
         );
         let cs = cases(&r);
-        let cov = coverage(&r).unwrap();
+        let cov = robust(coverage(&r));
         for s in [cov.min_speed_kmh, cov.max_speed_kmh] {
             for e in [cov.min_eccentricity_m, cov.max_eccentricity_m] {
                 for &n in &cov.vehicle_counts {
@@ -468,7 +545,7 @@ mod tests {
                 .iter()
                 .all(|c| c.request.current.is_none() && c.current_ms == 0.0)
         );
-        let cov = coverage(&r).unwrap();
+        let cov = robust(coverage(&r));
         assert_eq!((cov.min_current_ms, cov.max_current_ms), (0.0, 1.5));
         let q = |current_ms| Crossing {
             speed_kmh: 5.0,
@@ -482,7 +559,7 @@ mod tests {
         assert_eq!(cov.check(&q(1.6)).len(), 1);
         let exact =
             req(r#", "speed_kmh": 5, "current": {"velocity_ms": 1.5}, "verify_envelope": false"#);
-        let cov = coverage(&exact).unwrap();
+        let cov = robust(coverage(&exact));
         assert_eq!((cov.min_current_ms, cov.max_current_ms), (1.5, 1.5));
         // Boats, tuned drag coefficients and extra damping make the result unpromisable.
         let boats = req(
@@ -518,7 +595,7 @@ mod tests {
         let r = req(
             r#", "speed_kmh": 10, "eccentricity_m": 1, "convoy": {"count": 4, "spacing_m": 35}"#,
         );
-        let cov = coverage(&r).unwrap();
+        let cov = robust(coverage(&r));
         assert_eq!((cov.min_speed_kmh, cov.max_speed_kmh), (2.5, 10.0));
         assert_eq!(cov.vehicle_counts, vec![1, 4]);
         let q = |speed_kmh, eccentricity_m, vehicle_count, spacing_m| Crossing {

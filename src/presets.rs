@@ -62,5 +62,8 @@ fn ribbon_84(name: &str, hinged: bool, aluminium: bool) -> BridgeSpec {
         water: WaterSpec::default(),
         // The Standard Ribbon Bridge's roadway (mlc-vehicles.md, "Ribbon bridge facts").
         roadway_width_m: Some(crate::conditions::SRB_ROADWAY_WIDTH_M),
+        // The default box (`crate::uncertainty`): the presets' data are the thesis', with the
+        // same allowances as any bridge.
+        uncertainty: None,
     }
 }

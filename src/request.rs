@@ -109,6 +109,46 @@ pub struct ScenarioRequest {
     /// Service only: also solve the cases that bound the permit (default true).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub verify_envelope: Option<bool>,
+    /// The inputs nobody measured on the day, as ranges the verdict must hold across
+    /// (the `uncertainty` module); unset ranges take the bridge's own, then the defaults.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub uncertainty: Option<UncertaintySpec>,
+}
+
+/// Ranges of the uncertain inputs (the `uncertainty` module gives each one's default, its bounds
+/// and their sources). Each range must contain the input's nominal value.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct UncertaintySpec {
+    /// Heave added-mass coefficient c_m (the roll added inertia follows it in proportion).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub added_mass_coefficient: Option<RangeSpec>,
+    /// Rayleigh damping ratio of the bridge's first two vertical modes.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub damping_ratio: Option<RangeSpec>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub water_density_kg_m3: Option<RangeSpec>,
+    /// The bridge's mass per length as a factor of its stated value.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bridge_mass_scale: Option<RangeSpec>,
+    /// The current's form drag coefficient (only with a current).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub drag_coefficient: Option<RangeSpec>,
+    /// Every vehicle's mass (body, unsprung masses, axle loads) as a factor of its stated
+    /// value; at most 1 for a catalogued class (its vehicle is the class's upper bound).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vehicle_mass_scale: Option<RangeSpec>,
+    /// Solve the nominal inputs only (no robust verdict, so never a permit).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub nominal_only: Option<bool>,
+}
+
+/// A closed range `min ≤ x ≤ max`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RangeSpec {
+    pub min: f64,
+    pub max: f64,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -187,6 +227,9 @@ pub struct BridgeSpec {
     /// off-centre driving under crossing conditions.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub roadway_width_m: Option<f64>,
+    /// This bridge's own ranges of the uncertain inputs (a request's ranges take precedence).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub uncertainty: Option<UncertaintySpec>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -353,8 +396,8 @@ pub struct AnalysisSpec {
     /// `"lift-off"` (default) or `"linear"` (the thesis' water; never a permit).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub buoyancy: Option<BuoyancyModel>,
-    /// `"removed"` or `"kept"`: pins the added mass of hull out of the water (never a permit);
-    /// unset, the verdict takes the worse of both (docs/scenario.md).
+    /// `"removed"` (the default) or `"kept"` (the thesis' model, excluded by evidence:
+    /// docs/scenario.md, *Water contact*; for comparison, never a permit).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub added_mass_when_dry: Option<DryAddedMass>,
     /// `"unilateral"` (default: an axle may leave the deck) or `"bilateral"` (the thesis' tyre

@@ -303,6 +303,7 @@ fn a_normal_crossing_is_assessed_at_both_roadway_edges_and_reports_the_worse() {
             spacing_m: s.spacing_m,
             outcome: pontoon::fem::assess(s, &Default::default()).unwrap(),
             mirror_of: None,
+            scenario: s.clone(),
         })
         .collect();
     assert_eq!(cases.len(), 2);
@@ -313,6 +314,7 @@ fn a_normal_crossing_is_assessed_at_both_roadway_edges_and_reports_the_worse() {
         bounding: 2,
         max_refinement_solves: 0,
         cases,
+        robust: None,
     };
     let a = plan::summarise(&planned, &solved);
     let worst = solved

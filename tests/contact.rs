@@ -61,7 +61,7 @@ fn dry_hull_case(case: Value, kept_m: f64, removed_m: f64) -> (Outcome, Outcome)
 }
 
 #[test]
-fn mlc70_tracked_dry_hull_added_mass_and_the_worse_governs() {
+fn mlc70_tracked_dry_hull_added_mass_leaves_with_the_water() {
     let case = json!({"bridge": "ribbon-84-hinged-steel", "vehicles": [{"vehicle_class": "MLC70T"}], "speed_kmh": 16});
     let (kept, removed) = dry_hull_case(case.clone(), 0.83, 0.70);
     assert_eq!(kept.verdict, Verdict::NoGo);
@@ -71,19 +71,13 @@ fn mlc70_tracked_dry_hull_added_mass_and_the_worse_governs() {
         kept.freeboard_utilisation
     );
     assert_eq!(removed.verdict, Verdict::Go, "{}", removed.verdict_reason);
-    // Unpinned: both are solved and the worse ("kept", NO-GO) governs, and says so.
-    let both = run(case);
-    assert_eq!(both.verdict, Verdict::NoGo);
-    assert_eq!(both.freeboard_utilisation, kept.freeboard_utilisation);
-    let d = both.added_mass_when_dry.as_ref().unwrap();
-    assert_eq!(d.governing.as_deref(), Some("kept"));
-    assert_eq!(d.removed_utilisation, Some(removed.freeboard_utilisation));
-    assert_eq!(d.kept_utilisation, Some(kept.freeboard_utilisation));
-    assert!(
-        both.verdict_reason.contains("\"kept\" governs"),
-        "{}",
-        both.verdict_reason
-    );
+    // Unpinned: the added mass leaves with the water (the thesis' "kept" is excluded by the
+    // evidence of tests/dry_hull.rs), one solve, the same as the pinned "removed" one.
+    let default = run(case);
+    assert_eq!(default.max_deflection_m, removed.max_deflection_m);
+    let d = default.added_mass_when_dry.as_ref().unwrap();
+    assert!(d.used == "removed" && !d.pinned && d.hull_dry, "{d:?}");
+    assert!(default.max_hull_rise_m > 0.0);
 }
 
 #[test]
@@ -94,7 +88,7 @@ fn two_axle_dry_hull_added_mass_converges() {
 }
 
 /// Where no hull lifts out (the rigid bridge at 15 km/h, reference case R1) the choice is moot:
-/// one solve, marked so, and identical to a pinned "kept" solve.
+/// marked so, and identical to a pinned "kept" solve.
 #[test]
 fn no_second_solve_where_no_hull_lifts() {
     let case = json!({"bridge": "ribbon-84-rigid-steel",
@@ -102,7 +96,7 @@ fn no_second_solve_where_no_hull_lifts() {
     let o = run(case.clone());
     let d = o.added_mass_when_dry.as_ref().unwrap();
     assert!(
-        !d.hull_dry && d.governing.is_none() && d.mass_changes == 0,
+        !d.hull_dry && d.mass_changes == 0 && o.max_hull_rise_m == 0.0,
         "{d:?}"
     );
     let kept = run(with_analysis(case, json!({"added_mass_when_dry": "kept"})));

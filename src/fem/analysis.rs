@@ -39,6 +39,50 @@ pub struct PreparedBridge {
     pub warnings: Vec<String>,
 }
 
+/// Bridges prepared for the scenarios a solver meets, by bridge and analysis: a plan's cases
+/// share one, the points of a robust search's box (other masses, water, damping) each have
+/// their own. Holds the [`Self::CAPACITY`] most recently used; shared by a worker's threads.
+#[derive(Default)]
+pub struct PreparedBridges(std::sync::Mutex<Vec<(String, std::sync::Arc<PreparedBridge>)>>);
+
+impl PreparedBridges {
+    pub const CAPACITY: usize = 8;
+
+    /// The prepared bridge of `s` (prepared now if it is not held).
+    pub fn get(&self, s: &Scenario) -> Result<std::sync::Arc<PreparedBridge>, SolveError> {
+        let key = serde_json::to_string(&(&s.bridge, &s.analysis)).expect("bridge serialises");
+        {
+            let mut held = self.0.lock().expect("prepared bridges");
+            if let Some(i) = held.iter().position(|(k, _)| *k == key) {
+                let e = held.remove(i);
+                let p = e.1.clone();
+                held.push(e);
+                return Ok(p);
+            }
+        }
+        // Prepared outside the lock: another thread may prepare another bridge meanwhile.
+        let p = std::sync::Arc::new(prepare(&s.bridge, &s.analysis)?);
+        let mut held = self.0.lock().expect("prepared bridges");
+        if held.len() >= Self::CAPACITY {
+            held.remove(0);
+        }
+        held.push((key, p.clone()));
+        Ok(p)
+    }
+}
+
+impl PreparedBridge {
+    /// The first vertical bending mode's frequency [Hz] (the lowest mode if none is labelled
+    /// vertical): what a crossing's peak speed scales with.
+    pub fn first_vertical_hz(&self) -> f64 {
+        self.vt_modes
+            .iter()
+            .find(|m| m.1 == "vertical")
+            .or(self.vt_modes.first())
+            .map_or(0.0, |m| hz(m.0.omega))
+    }
+}
+
 pub(super) fn numerical(e: impl std::fmt::Display) -> SolveError {
     SolveError::Numerical(e.to_string())
 }
@@ -211,88 +255,29 @@ pub fn default_time_step(p: &PreparedBridge, column: &Column, speed_ms: f64) -> 
     h
 }
 
-/// Run a scenario on a prepared bridge. Unless the request pins `added_mass_when_dry` (or
-/// chose the linear water), a crossing in which some hull lifted out of the water is solved
-/// with the added mass of dry hull both removed and kept, and the worse governs
-/// ([`super::contact::assess_both`]).
+/// Run a scenario on a prepared bridge. Where hull rises out of the water, its added mass
+/// leaves with the water and is brought up to speed again on re-entry (`fem/wetted.rs`), unless
+/// the request pins `analysis.added_mass_when_dry: "kept"` (the thesis' model, for comparison
+/// only: docs/scenario.md, *Water contact*, gives the evidence against it).
 pub fn assess_prepared(
     p: &PreparedBridge,
     s: &Scenario,
     ctl: &Control,
 ) -> Result<super::Outcome, SolveError> {
-    super::contact::assess_both(p, s, ctl)
+    let dry = s
+        .analysis
+        .added_mass_when_dry
+        .unwrap_or(DryAddedMass::Removed);
+    assess_with(p, s, ctl, dry)
 }
 
-/// The state of a crossing solved with the dry hull's added mass removed, taken just before
-/// its first change of mass: up to there the run is step for step the one with the added mass
-/// kept (which never changes mass), so [`finish_fork`] completes the "kept" run from here
-/// instead of solving it again from t = 0 ([`super::contact::assess_both`]).
-///
-/// The quasi-static twin (static solves at the same positions, `Crossing::end`) reads nothing
-/// of the dynamic state, so it is the same in both runs to the end: the "kept" run does not
-/// solve it again but takes the "removed" run's ([`StaticTwin`]).
-pub(super) struct Fork {
-    kept: Box<Crossing>,
-    twin: StaticTwin,
-}
-
-/// What the quasi-static twin leaves behind at the end of a run: its lift-off (excursions),
-/// its recorder, and the current's static loads and scratch, which it alone writes last.
-struct StaticTwin {
-    lift: LiftOff,
-    static_rec: Recorder,
-    water: Option<WaterStatics>,
-}
-
-/// The parts of [`Water`] that the static twin writes (`Water::static_response`).
-struct WaterStatics {
-    statics: super::current::CurrentLoads,
-    f_lat: Vec<f64>,
-    f_tor: Vec<f64>,
-    u_lat: Vec<f64>,
-}
-
-impl StaticTwin {
-    fn of(c: &Crossing) -> Self {
-        Self {
-            lift: c.lift.clone(),
-            static_rec: c.static_rec.clone(),
-            water: c.water.as_ref().map(|w| WaterStatics {
-                statics: w.statics.clone(),
-                f_lat: w.f_lat.clone(),
-                f_tor: w.f_tor.clone(),
-                u_lat: w.u_lat.clone(),
-            }),
-        }
-    }
-
-    fn restore_into(self, c: &mut Crossing) {
-        c.lift = self.lift;
-        c.static_rec = self.static_rec;
-        if let (Some(w), Some(s)) = (c.water.as_mut(), self.water) {
-            (w.statics, w.f_lat, w.f_tor, w.u_lat) = (s.statics, s.f_lat, s.f_tor, s.u_lat);
-        }
-    }
-}
-
-impl Fork {
-    /// The step the fork resumes in (1-based; begun, not finished) and the run's steps.
-    #[cfg(test)]
-    pub fn resumes_at(&self) -> (usize, usize) {
-        (self.kept.next, self.kept.nsteps)
-    }
-}
-
-/// One crossing with the given treatment of the added mass of dry hull. With `want_fork`, a
-/// dynamic run that removes the dry hull's added mass also returns its [`Fork`] if its mass
-/// changed (`None` otherwise, and always for a static run or a "kept" one).
-pub(super) fn assess_with(
+/// One crossing with the given treatment of the added mass of dry hull.
+fn assess_with(
     p: &PreparedBridge,
     s: &Scenario,
     ctl: &Control,
     dry: DryAddedMass,
-    want_fork: bool,
-) -> Result<(super::Outcome, Option<Fork>), SolveError> {
+) -> Result<super::Outcome, SolveError> {
     let model = &p.model;
     let axles: usize = s.vehicles.iter().map(|v| v.axles.len()).sum();
     if axles > crate::limits::MAX_COLUMN_AXLES {
@@ -328,43 +313,16 @@ pub(super) fn assess_with(
     });
     if s.mode == RunMode::Static {
         let r = solve_static(p, s, ctl, &column, water)?;
-        return Ok((outcome(p, s, dry, r), None));
+        return Ok(outcome(p, s, dry, r));
     }
     let mut c = Crossing::new(p, s, column, water)?;
     // Added mass follows the wetted hull (fem/wetted.rs).
     let mut wetted = (dry == DryAddedMass::Removed
         && s.analysis.buoyancy == BuoyancyModel::LiftOff)
         .then(|| WettedMass::new(model));
-    let mut fork = None;
-    c.run(
-        p,
-        s,
-        ctl,
-        wetted.as_mut(),
-        (want_fork && dry == DryAddedMass::Removed).then_some(&mut fork),
-    )?;
-    let fork = fork.map(|kept| Fork {
-        kept,
-        twin: StaticTwin::of(&c),
-    });
+    c.run(p, s, ctl, wetted.as_mut())?;
     let r = c.finish(ctl, wetted.as_ref().map_or(0, |w| w.changes))?;
-    Ok((outcome(p, s, dry, r), fork))
-}
-
-/// Complete the run with the dry hull's added mass kept from a [`Fork`] of the same scenario's
-/// "removed" run; the outcome is the one `assess_with(p, s, ctl, Kept, _)` gives.
-pub(super) fn finish_fork(
-    p: &PreparedBridge,
-    s: &Scenario,
-    ctl: &Control,
-    fork: Fork,
-) -> Result<super::Outcome, SolveError> {
-    let mut c = *fork.kept;
-    c.static_twin = false;
-    c.run(p, s, ctl, None, None)?;
-    fork.twin.restore_into(&mut c);
-    let r = c.finish(ctl, 0)?;
-    Ok(outcome(p, s, DryAddedMass::Kept, r))
+    Ok(outcome(p, s, dry, r))
 }
 
 /// What the verdict and the report read of a finished run, static or dynamic.
@@ -462,10 +420,8 @@ fn solve_static(
 }
 
 /// A dynamic crossing: its constants and the whole state of its time loop. Step `i` reads
-/// nothing else (but the prepared bridge and the scenario), so a clone taken between steps, or
-/// inside one, continues exactly as the original would ([`Fork`]). The added mass that follows
-/// the wetted hull is kept outside (`run`'s `wetted`): a run without it never changes mass.
-#[derive(Clone)]
+/// nothing else (but the prepared bridge and the scenario). The added mass that follows the
+/// wetted hull is kept outside (`run`'s `wetted`): a run without it never changes mass.
 struct Crossing {
     column: Column,
     v: f64,
@@ -484,9 +440,6 @@ struct Crossing {
     begun: bool,
     /// Whether some hull is out of the water at the start of step `next` (when begun).
     lifted_now: bool,
-    /// Whether this run solves its quasi-static twin (not when it is taken from the run it
-    /// forked from, [`Fork`]).
-    static_twin: bool,
     ever_lifted: bool,
     loads: Loads,
     /// The static twin's lift-off.
@@ -584,7 +537,6 @@ impl Crossing {
             next: 1,
             begun: false,
             lifted_now: false,
-            static_twin: true,
             ever_lifted: false,
             loads: Loads::new(column.axles.len()),
             lift: LiftOff::new(model, s.analysis.buoyancy),
@@ -605,15 +557,13 @@ impl Crossing {
         })
     }
 
-    /// Step to the end. With `wetted`, the added mass follows the wetted hull; with `fork`,
-    /// the state just before the first change of mass is cloned into it (if it is empty).
+    /// Step to the end. With `wetted`, the added mass follows the wetted hull.
     fn run(
         &mut self,
         p: &PreparedBridge,
         s: &Scenario,
         ctl: &Control,
         mut wetted: Option<&mut WettedMass>,
-        mut fork: Option<&mut Option<Box<Crossing>>>,
     ) -> Result<(), SolveError> {
         loop {
             if !self.begun {
@@ -626,11 +576,6 @@ impl Crossing {
                     && (self.dyn_lift.any_lifted() || wm.any_dry())
                     && wm.follow(self.dyn_lift.lifted())
                 {
-                    if let Some(f) = fork.as_deref_mut()
-                        && f.is_none()
-                    {
-                        *f = Some(Box::new(self.clone()));
-                    }
                     self.stepper
                         .change_mass(&wm.m, &wm.arrived)
                         .map_err(numerical)?;
@@ -687,7 +632,7 @@ impl Crossing {
         // placed loads and its own state only (never the dynamic state), and writes nothing the
         // dynamic step reads: the current's `f_lat` and `f_tor` are overwritten by
         // `dynamic.assemble` before use.
-        if self.static_twin && (i % self.static_stride == 0 || i == nsteps) {
+        if i % self.static_stride == 0 || i == nsteps {
             self.lift.set_time(t);
             loads.solve_static_lifting(
                 p,
@@ -909,9 +854,6 @@ fn outcome(p: &PreparedBridge, s: &Scenario, dry: DryAddedMass, r: Responses) ->
             pinned: s.analysis.added_mass_when_dry.is_some(),
             hull_dry: ever_lifted,
             mass_changes,
-            governing: None,
-            removed_utilisation: None,
-            kept_utilisation: None,
         }),
         hull_lifted_out,
         deck_submerged,

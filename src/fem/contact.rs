@@ -1,109 +1,15 @@
-//! One-sided water contact as a model uncertainty: the added mass of hull out of the water.
+//! One-sided water contact: the range of validity of the water model.
 //!
-//! Whether the water that moves with a hull leaves it when the hull rises clear (`"removed"`,
-//! the physical default, `fem/wetted.rs`) or stays (`"kept"`, the thesis' and earlier Pontoon's
-//! model) is not validated against measurements, and on the hinged bridge it moves verdicts
-//! both ways. Until a robust verdict treats it as an uncertainty, a crossing in which some hull
-//! lifted out is solved with both choices and the worse one governs: its result is returned,
-//! marked with which choice governed and both utilisations. A request that pins the choice
-//! (`analysis.added_mass_when_dry`) or chose the linear water gets that solve alone, and
-//! `permit::permit_obstacle` withholds the permit.
+//! Where hull rises out of the water the solver removes its buoyancy (`fem/buoyancy.rs`) and
+//! its added mass (`fem/wetted.rs`, brought up to speed again on re-entry: von Kármán's
+//! momentum theory of water entry). The thesis' alternative — added mass kept on a hull in the
+//! air — is excluded by evidence (docs/scenario.md, *Water contact*; `tests/dry_hull.rs`) and
+//! stays available only pinned, for comparison (`analysis.added_mass_when_dry: "kept"`, never a
+//! permit). This module says where the model stops being valid.
 
-use super::analysis::{self, PreparedBridge};
 use super::buoyancy::Excursion;
 use super::mesh::BridgeModel;
-use super::model::{DryAddedMass, Scenario};
-use super::result::{Outcome, Verdict, WaterState};
-use super::{Control, SolveError};
-
-/// The worse of two outcomes for the verdict: NO-GO before GO, then the higher utilisation
-/// (a non-finite utilisation is the worst). `true` if `b` is worse than `a`.
-pub fn worse_of(a: &Outcome, b: &Outcome) -> bool {
-    let bad = |o: &Outcome| {
-        (
-            o.verdict == Verdict::NoGo,
-            !o.freeboard_utilisation.is_finite(),
-        )
-    };
-    match bad(b).cmp(&bad(a)) {
-        std::cmp::Ordering::Greater => true,
-        std::cmp::Ordering::Less => false,
-        std::cmp::Ordering::Equal => b.freeboard_utilisation > a.freeboard_utilisation,
-    }
-}
-
-/// Solve `s` as [`assess_prepared`](super::assess_prepared) documents.
-///
-/// The "kept" solve is not started again from t = 0: up to the "removed" run's first change of
-/// mass the two runs are the same step for step (the "kept" run never changes mass), so the
-/// "removed" run hands back its state from just before that change ([`analysis::Fork`]) and
-/// the "kept" run is finished from there, without the quasi-static twin (it does not depend on
-/// the added mass: the "removed" run's is taken). Its outcome is bitwise the one of a solve
-/// from scratch (`tests::forked_kept_solve_is_the_solve_from_scratch`). Where the "removed" run
-/// took no fork (its mass never changed; a static run has no dry hull to decide on), the
-/// "kept" crossing is solved in full, as before.
-pub fn assess_both(p: &PreparedBridge, s: &Scenario, ctl: &Control) -> Result<Outcome, SolveError> {
-    let first_choice = s
-        .analysis
-        .added_mass_when_dry
-        .unwrap_or(DryAddedMass::Removed);
-    let unpinned = s.analysis.added_mass_when_dry.is_none();
-    let (first, fork) = analysis::assess_with(p, s, ctl, first_choice, unpinned)?;
-    let needs_second = unpinned
-        && first
-            .added_mass_when_dry
-            .as_ref()
-            .is_some_and(|d| d.hull_dry);
-    if !needs_second {
-        return Ok(first);
-    }
-    // The second solve reports no progress (the first already ran to 1.0) but can be cancelled.
-    let quiet = Control {
-        progress: None,
-        cancel: ctl.cancel,
-    };
-    let second = match fork {
-        Some(fork) => analysis::finish_fork(p, s, &quiet, fork)?,
-        None => analysis::assess_with(p, s, &quiet, DryAddedMass::Kept, false)?.0,
-    };
-    Ok(governing(first, second))
-}
-
-/// The outcome that governs of the "removed" (`first`) and the "kept" (`second`) solves of
-/// one crossing, marked with which governs and both utilisations.
-pub(super) fn governing(first: Outcome, second: Outcome) -> Outcome {
-    let (u_removed, u_kept) = (first.freeboard_utilisation, second.freeboard_utilisation);
-    let (mut gov, other) = if worse_of(&first, &second) {
-        (second, first)
-    } else {
-        (first, second)
-    };
-    let used = gov
-        .added_mass_when_dry
-        .as_ref()
-        .map_or(
-            "removed",
-            |d| if d.used == "kept" { "kept" } else { "removed" },
-        )
-        .to_string();
-    if let Some(d) = gov.added_mass_when_dry.as_mut() {
-        d.governing = Some(used.clone());
-        d.removed_utilisation = Some(u_removed);
-        d.kept_utilisation = Some(u_kept);
-    }
-    gov.verdict_reason = format!(
-        "{}; hull lifted out of the water: solved with its added mass removed ({:.1}%) and kept ({:.1}%), \"{used}\" governs",
-        gov.verdict_reason,
-        u_removed * 100.0,
-        u_kept * 100.0
-    );
-    for w in other.warnings {
-        if !gov.warnings.contains(&w) {
-            gov.warnings.push(w);
-        }
-    }
-    gov
-}
+use super::result::WaterState;
 
 /// The range of validity of the water model (issue 10, part 2). Beyond it the reported
 /// deflections are not physical and the verdict is NO-GO:
@@ -163,11 +69,10 @@ pub fn water_states(
 
 #[cfg(test)]
 mod tests {
-    use super::*;
-    use crate::fem::analysis::{assess_with, finish_fork, prepare};
+    use crate::fem::analysis::prepare;
+    use crate::fem::model::Scenario;
+    use crate::fem::{Control, Outcome, assess_prepared};
     use serde_json::{Value, json};
-    use std::sync::Mutex;
-    use std::sync::atomic::AtomicBool;
 
     fn scenario(v: Value) -> Scenario {
         crate::scenario::request_from_value(v)
@@ -228,66 +133,15 @@ mod tests {
         ]
     }
 
-    /// The "kept" run finished from the "removed" run's fork is the "kept" run solved from
-    /// t = 0 (and, but for `pinned`, a request pinning "kept"), every field of the outcome
-    /// bitwise; the forking run is the run without a fork;
-    /// and `assess_both` gives what it gave before forks (both solved from scratch, the worse
-    /// governs). Each fork skips a part of the crossing (it resumes after step 1).
-    #[test]
-    fn forked_kept_solve_is_the_solve_from_scratch() {
-        let ctl = Control::default();
-        for case in dry_hull_cases() {
-            let s = scenario(case.clone());
-            let p = prepare(&s.bridge, &s.analysis).unwrap();
-            let (removed, fork) = assess_with(&p, &s, &ctl, DryAddedMass::Removed, true).unwrap();
-            let d = removed.added_mass_when_dry.as_ref().unwrap();
-            assert!(d.hull_dry && d.mass_changes > 0, "{case}: {d:?}");
-            let fork = fork.unwrap_or_else(|| panic!("{case}: no fork"));
-            let (at, steps) = fork.resumes_at();
-            assert!(1 < at && at <= steps, "{case}: resumes at {at} of {steps}");
-            eprintln!(
-                "{case}: the kept run resumes at step {at} of {steps} ({:.1} % skipped)",
-                100.0 * (at - 1) as f64 / steps as f64
-            );
-            let forked = finish_fork(&p, &s, &ctl, fork).unwrap();
-            let (scratch, none) = assess_with(&p, &s, &ctl, DryAddedMass::Kept, true).unwrap();
-            assert!(none.is_none(), "a kept run never forks");
-            same(
-                &forked,
-                &scratch,
-                &format!("{case}: forked vs from scratch"),
-            );
-            // The request that pins "kept" is solved from scratch alone, and says it was pinned.
-            let mut pinned_case = case.clone();
-            pinned_case["analysis"] = json!({"added_mass_when_dry": "kept"});
-            let pinned = super::super::assess_prepared(&p, &scenario(pinned_case), &ctl).unwrap();
-            let mut forked_pinned = forked.clone();
-            forked_pinned.added_mass_when_dry.as_mut().unwrap().pinned = true;
-            same(
-                &forked_pinned,
-                &pinned,
-                &format!("{case}: forked vs pinned"),
-            );
-            let (plain, _) = assess_with(&p, &s, &ctl, DryAddedMass::Removed, false).unwrap();
-            same(&removed, &plain, &format!("{case}: forking run vs plain"));
-            let both = assess_both(&p, &s, &ctl).unwrap();
-            same(
-                &both,
-                &governing(plain, scratch),
-                &format!("{case}: assess_both vs both from scratch"),
-            );
-        }
-    }
-
     /// The quasi-static twin's factor cache (`buoyancy::FactorCache`) changes no result: each
-    /// lift-off crossing's whole outcome (both added-mass solves, the fork, the twin's
-    /// envelopes and excursions, the verdict) with the cache is the one with a cache of
-    /// capacity 0, which factors every round afresh as before. The reference is the uncached
-    /// solve in the same test, not a stored number. The crossings: the dry-hull cases
-    /// (hinged steel and aluminium, a 1 m/s current) and the rigid aluminium bridge under an
-    /// eccentric 150 t (GO) and 300 t (NO-GO) two-axle vehicle; the rigid steel bridge lifts
-    /// under none of these loads (not even 300 t), so it never reaches the active set. Each
-    /// case must reach it and reuse factors (hits counted), or the comparison proves nothing.
+    /// lift-off crossing's whole outcome (the dynamic run with its changes of wetted mass, the
+    /// twin's envelopes and excursions, the verdict) with the cache is the one with a cache of
+    /// capacity 0, which factors every round afresh. The reference is the uncached solve in
+    /// the same test, not a stored number. The crossings: the dry-hull cases (hinged steel and
+    /// aluminium, a 1 m/s current) and the rigid aluminium bridge under an eccentric 150 t (GO)
+    /// and 300 t (NO-GO) two-axle vehicle; the rigid steel bridge lifts under none of these
+    /// loads (not even 300 t), so it never reaches the active set. Each case must reach it and
+    /// reuse factors (hits counted), or the comparison proves nothing.
     #[test]
     fn twin_factor_cache_changes_no_outcome() {
         use crate::fem::buoyancy::{FACTOR_CACHE_CAPACITY, FACTOR_CACHE_STATS};
@@ -306,7 +160,7 @@ mod tests {
             let run = |capacity: Option<usize>| {
                 FACTOR_CACHE_CAPACITY.with(|c| c.set(capacity));
                 FACTOR_CACHE_STATS.with(|c| c.set([0; 2]));
-                let o = assess_both(&p, &s, &ctl).unwrap();
+                let o = assess_prepared(&p, &s, &ctl).unwrap();
                 FACTOR_CACHE_CAPACITY.with(|c| c.set(None));
                 (o, FACTOR_CACHE_STATS.with(|c| c.get()))
             };
@@ -329,47 +183,32 @@ mod tests {
         }
     }
 
-    /// Where no hull lifts (the rigid bridge under R1's vehicle) the run takes no fork: there
-    /// is nothing to decide and one solve.
+    /// Every dry-hull case lifts its hull out and reports the largest rise; a crossing of the
+    /// rigid steel bridge under R1's vehicle never lifts it (rise 0, no dry set).
     #[test]
-    fn no_fork_where_no_hull_lifts() {
+    fn the_largest_hull_rise_is_reported() {
+        let ctl = Control::default();
+        for case in dry_hull_cases() {
+            let s = scenario(case.clone());
+            let p = prepare(&s.bridge, &s.analysis).unwrap();
+            let o = assess_prepared(&p, &s, &ctl).unwrap();
+            let d = o.added_mass_when_dry.as_ref().unwrap();
+            assert!(
+                d.hull_dry && d.mass_changes > 0 && d.used == "removed",
+                "{case}: {d:?}"
+            );
+            let w = o.hull_lifted_out.as_ref().unwrap();
+            assert!(
+                o.max_hull_rise_m > 0.0 && o.max_hull_rise_m == w.max_m,
+                "{case}"
+            );
+        }
         let s = scenario(json!({"bridge": "ribbon-84-rigid-steel",
             "vehicles": [{"mass_t": 50, "axle_count": 2, "axle_spacing_m": 6}], "speed_kmh": 15}));
         let p = prepare(&s.bridge, &s.analysis).unwrap();
-        let (o, fork) =
-            assess_with(&p, &s, &Control::default(), DryAddedMass::Removed, true).unwrap();
+        let o = assess_prepared(&p, &s, &ctl).unwrap();
         assert!(!o.added_mass_when_dry.as_ref().unwrap().hull_dry);
-        assert!(fork.is_none());
-    }
-
-    /// Progress runs once from 0 to 1 (the finished fork reports none), and a cancelled solve
-    /// stops in the forked part too.
-    #[test]
-    fn forked_solve_keeps_progress_and_cancellation() {
-        let s = scenario(dry_hull_cases().swap_remove(1));
-        let p = prepare(&s.bridge, &s.analysis).unwrap();
-        let seen = Mutex::new(Vec::new());
-        let report = |f: f64| seen.lock().unwrap().push(f);
-        let ctl = Control {
-            progress: Some(&report),
-            cancel: None,
-        };
-        assess_both(&p, &s, &ctl).unwrap();
-        let seen = seen.into_inner().unwrap();
-        assert!(seen.windows(2).all(|w| w[0] <= w[1]), "{seen:?}");
-        assert_eq!(seen.last(), Some(&1.0));
-        assert!(seen.len() >= 100, "{}", seen.len());
-
-        let (_, fork) =
-            assess_with(&p, &s, &Control::default(), DryAddedMass::Removed, true).unwrap();
-        let stop = AtomicBool::new(true);
-        let ctl = Control {
-            progress: None,
-            cancel: Some(&stop),
-        };
-        assert!(matches!(
-            finish_fork(&p, &s, &ctl, fork.unwrap()),
-            Err(SolveError::Cancelled)
-        ));
+        assert_eq!(o.max_hull_rise_m, 0.0);
+        assert!(o.hull_lifted_out.is_none());
     }
 }

@@ -129,7 +129,7 @@ mod tests {
                 );
             }
         }
-        // The set covers the dry-hull path (both added-mass choices solved).
+        // The set covers the dry-hull path (added mass leaving and re-joining the structure).
         assert!(dry > 0, "no run lifted the hull out");
     }
 

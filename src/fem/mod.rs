@@ -51,7 +51,7 @@ mod statics;
 pub mod verdict;
 mod water;
 
-pub use analysis::{PreparedBridge, assess, assess_prepared, prepare};
+pub use analysis::{PreparedBridge, PreparedBridges, assess, assess_prepared, prepare};
 pub use model::Scenario;
 pub use result::{Outcome, OutcomeDetail, Verdict};
 

@@ -107,6 +107,8 @@ pub struct CoupledStepper {
     alpha: f64,
     beta: f64,
     eff: BandedCholesky,
+    /// M's factor, for the acceleration consistent with a new mass ([`Self::change_mass`]).
+    m_fac: BandedCholesky,
     /// A0 in symmetric storage (what `eff` factors), and the rows a change of mass changed.
     eff_sym: SymBanded,
     changed_rows: Vec<usize>,
@@ -178,6 +180,7 @@ impl CoupledStepper {
         let (ck, cm) = c.effective_coefficients(alpha, beta);
         let eff_m = k.combine(ck, m, cm);
         let eff = BandedCholesky::factor(&eff_m)?;
+        let m_fac = BandedCholesky::factor(m)?;
         // Rows of A0⁻¹ are filled as contacts first read them (`solve_pass`).
         let eff_inv = if column.axles.is_empty() {
             None
@@ -225,6 +228,7 @@ impl CoupledStepper {
             alpha,
             beta,
             eff,
+            m_fac,
             eff_sym: eff_m,
             changed_rows: Vec::new(),
             eff_inv,
@@ -273,11 +277,16 @@ impl CoupledStepper {
     /// −arrived·v / h over the next step (which the average-acceleration rule integrates to
     /// exactly the impulse) rather than as a velocity jump, which would leave v and a
     /// inconsistent and, through the stiffness-proportional damping, excite the element's
-    /// highest modes. Refactors A0 (banded; cheap): when only diagonal entries of M change
-    /// (the added mass of hull going dry or wet), only the rows of A0's factor and the entries
-    /// of M's bands that this can change, bitwise what factoring and storing afresh give
-    /// (`tests::change_of_mass_equals_a_fresh_stepper_on_every_preset`). On an error the
-    /// stepper is as it was.
+    /// highest modes. The acceleration is made consistent with the new mass: the forces on the
+    /// structure at this instant are what they were (the load, K d; the damping's α M v part
+    /// follows M), so M_new a_new = M_old a_old − α (M_new − M_old) v. Left as it was, a
+    /// section that leaves the water would start its flight with the wet acceleration, a
+    /// velocity error of h/2 · g in its first step (`tests/dry_hull.rs` measures the flight and
+    /// the re-entry against their closed forms). Refactors A0 and M (banded; cheap): when only
+    /// diagonal entries of M change (the added mass of hull going dry or wet), only the rows of
+    /// the factors and the entries of M's bands that this can change, bitwise what factoring
+    /// and storing afresh give (`tests::change_of_mass_equals_a_fresh_stepper_on_every_preset`).
+    /// On an error the stepper is as it was.
     pub fn change_mass(
         &mut self,
         m_new: &SymBanded,
@@ -285,25 +294,49 @@ impl CoupledStepper {
     ) -> Result<(), NotPositiveDefinite> {
         let c = self.c;
         let (ck, cm) = c.effective_coefficients(self.alpha, self.beta);
+        // M_old a − α M_old v, before M changes (α M_new v is added below).
+        let mut rhs = std::mem::take(&mut self.tmp);
+        self.m_sym.mul_into(&self.a, &mut rhs);
+        self.m_sym.mul_add(self.alpha, &self.v, &mut rhs);
         if self.m_sym.diagonal_changes(m_new, &mut self.changed_rows) {
             let rows = &self.changed_rows;
             self.eff_sym
                 .recombine_diagonal(&self.k_sym, ck, m_new, cm, rows);
-            if let Err(e) = self.eff.update_diagonal(&self.eff_sym, rows) {
+            if let Err(e) = self
+                .eff
+                .update_diagonal(&self.eff_sym, rows)
+                .and_then(|_| self.m_fac.update_diagonal(m_new, rows))
+            {
                 self.eff_sym
                     .recombine_diagonal(&self.k_sym, ck, &self.m_sym, cm, rows);
                 self.eff.revert_diagonal(&self.eff_sym, rows);
+                self.m_fac.revert_diagonal(&self.m_sym, rows);
+                self.tmp = rhs;
                 return Err(e);
             }
             self.m.set_diagonal(m_new, rows);
             self.m_sym.copy_diagonal(m_new, rows);
         } else {
             let eff_m = self.k_sym.combine(ck, m_new, cm);
-            self.eff = BandedCholesky::factor(&eff_m)?;
+            let eff = BandedCholesky::factor(&eff_m);
+            let m_fac = BandedCholesky::factor(m_new);
+            let (eff, m_fac) = match (eff, m_fac) {
+                (Ok(e), Ok(f)) => (e, f),
+                (Err(e), _) | (_, Err(e)) => {
+                    self.tmp = rhs;
+                    return Err(e);
+                }
+            };
+            self.eff = eff;
+            self.m_fac = m_fac;
             self.eff_sym = eff_m;
             self.m = FullBand::repair(m_new, &self.k_sym, &mut self.k);
             self.m_sym.clone_from(m_new);
         }
+        self.m_sym.mul_add(-self.alpha, &self.v, &mut rhs);
+        self.m_fac.solve_in_place(&mut rhs);
+        std::mem::swap(&mut self.a, &mut rhs);
+        self.tmp = rhs;
         // The explicit inverse's rows are stale; each is solved again from the new factor
         // when a contact first reads it (`solve_pass`), which is the rows under the column,
         // not all n.
@@ -1013,6 +1046,7 @@ mod tests {
         let state = |s: &CoupledStepper| {
             [
                 factor_bits(&s.eff),
+                factor_bits(&s.m_fac),
                 sym_bits(&s.eff_sym),
                 band_bits(&s.m),
                 band_bits(&s.k),
@@ -1040,11 +1074,11 @@ mod tests {
             let zero = vec![0.0; vt.n()];
             for lifted in [dry(ne / 4..ne / 4 + 5), dry(ne / 4 + 3..ne / 2), dry(0..0)] {
                 assert!(wm.follow(&lifted));
-                let at = storage(&s.eff);
+                let at = (storage(&s.eff), storage(&s.m_fac));
                 s.change_mass(&wm.m, &wm.arrived).unwrap();
                 assert_eq!(state(&s), state(&fresh(&wm.m)), "{name}");
-                // The diagonal path refactors in the factor's own storage, halves included.
-                assert_eq!(storage(&s.eff), at, "{name}");
+                // The diagonal path refactors in the factors' own storage, halves included.
+                assert_eq!((storage(&s.eff), storage(&s.m_fac)), at, "{name}");
             }
             // An off-diagonal change (heave–pitch coupling of the first node), then back on the
             // diagonal path.

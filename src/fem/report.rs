@@ -114,6 +114,7 @@ pub(super) fn outcome(
         histories: run.histories,
         placements: run.placements,
         added_mass_when_dry: None,
+        max_hull_rise_m: 0.0,
         hull_lifted_out: None,
         deck_submerged: None,
         axle_separations_truncated: run.separations.as_ref().is_some_and(|s| s.truncated),

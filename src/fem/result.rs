@@ -205,6 +205,11 @@ pub struct Outcome {
     /// lift-off buoyancy; `None` otherwise).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub added_mass_when_dry: Option<DryHullEcho>,
+    /// The hull's largest rise above the still waterline over the crossing, dynamic or
+    /// quasi-static (element mean, hull bottom above the water) [m]; 0 where it never left the
+    /// water (and with the linear water, which never lets it).
+    #[serde(default)]
+    pub max_hull_rise_m: f64,
     /// Where the hull rose out of the water (lift-off buoyancy only), if it did.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub hull_lifted_out: Option<WaterState>,
@@ -304,6 +309,7 @@ impl Outcome {
         deck_submerged: Option<WaterState>,
     ) -> Self {
         self.added_mass_when_dry = dry;
+        self.max_hull_rise_m = hull_lifted_out.as_ref().map_or(0.0, |w| w.max_m);
         self.hull_lifted_out = hull_lifted_out;
         self.deck_submerged = deck_submerged;
         self
@@ -315,18 +321,10 @@ impl Outcome {
 pub struct DryHullEcho {
     /// The choice this result was solved with: `"removed"` or `"kept"`.
     pub used: String,
-    /// Whether the request pinned the choice (then only it was solved, and no permit follows).
+    /// Whether the request pinned the choice (`"kept"` is for comparison only: no permit follows).
     pub pinned: bool,
     /// Whether any hull was out of the water during the crossing (otherwise the choice is moot).
     pub hull_dry: bool,
     /// Changes of the dry set (each a re-factorisation and a momentum balance).
     pub mass_changes: usize,
-    /// When both were solved: the choice that governs (the worse verdict, then the higher
-    /// utilisation) and both utilisations.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub governing: Option<String>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub removed_utilisation: Option<f64>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub kept_utilisation: Option<f64>,
 }

@@ -197,7 +197,7 @@ fn lease_until(config: &Config) -> String {
 
 /// How a solve ended, seen from the worker.
 enum Ending {
-    Solved(Solved),
+    Solved(Box<Solved>),
     Cancelled,
     Failed(String),
 }
@@ -322,7 +322,7 @@ impl Worker {
             .remove(&job.id);
 
         let ending = match joined {
-            Ok(Ok(Ok(solved))) => Ending::Solved(solved),
+            Ok(Ok(Ok(solved))) => Ending::Solved(Box::new(solved)),
             Ok(Ok(Err(SolveError::Cancelled))) if timed_out.load(Ordering::SeqCst) => {
                 Ending::Failed(format!(
                     "the job exceeded the per-job wall-time limit of {} s (PONTOON_JOB_TIMEOUT); not retried",
@@ -438,8 +438,9 @@ fn parse_plan(job: &ClaimedJob) -> Result<plan::Plan, String> {
     admit(&req, &lookup).map_err(|e| e.to_string())
 }
 
-/// Solve a plan (the planner's bounding cases and refinement on one prepared bridge), every
-/// crossing through the outcome cache ([`cache`]). Blocking: call on a blocking thread.
+/// Solve a plan (the planner's bounding cases, refinement and robust search, each crossing on
+/// its bridge prepared once), every crossing through the outcome cache ([`cache`]). Blocking:
+/// call on a blocking thread.
 pub fn solve(
     plan: &plan::Plan,
     cancel: &AtomicBool,
@@ -451,10 +452,9 @@ pub fn solve(
         progress: Some(&report),
         cancel: Some(cancel),
     };
-    let first = plan.requested();
-    let prepared = crate::fem::prepare(&first.bridge, &first.analysis)?;
+    let prepared = crate::fem::PreparedBridges::default();
     crate::plan::execute_with(plan, &ctl, &mut |s, c| {
-        cache.solve(&prepared, s, c, cache::Detail::Full)
+        cache.solve(&*prepared.get(s)?, s, c, cache::Detail::Full)
     })
 }
 

@@ -59,16 +59,17 @@ pub fn completion(
     let coverage = permit::coverage(&plan.request).map(|c| permit::Coverage {
         condition: plan.condition.map(|c| c.as_str().to_string()),
         bridge_hash: Some(plan.bridge_hash.clone()),
+        robust: permit::RobustCoverage::of(&summary),
         ..c
     });
-    let (permit, no_permit_reason) = if gov.verdict == Verdict::NoGo {
-        let reason = if g == 0 {
-            format!("NO-GO: {}", gov.verdict_reason)
-        } else {
-            format!(
+    let (permit, no_permit_reason) = if summary.verdict == Verdict::NoGo {
+        let reason = match &solved.robust {
+            Some(r) if gov.verdict == Verdict::Go => r.reason.clone(),
+            _ if g == 0 => format!("NO-GO: {}", gov.verdict_reason),
+            _ => format!(
                 "NO-GO in bounding case \"{}\": {}",
                 solved.cases[g].case.label, gov.verdict_reason
-            )
+            ),
         };
         (None, Some(reason))
     } else {
@@ -80,11 +81,15 @@ pub fn completion(
                         .unwrap_or_else(|| "the request cannot be covered by a permit".into()),
                 ),
             ),
+            Some(cov) if cov.robust.is_none() => (
+                None,
+                Some("the verdict was not checked across the uncertain inputs (no input of the box varies), so no permit can rest on it".into()),
+            ),
             Some(cov) => (
                 Some(permit_record(
                     plan,
                     cov,
-                    (gov.freeboard_utilisation, gov.freeboard_limit),
+                    (summary.robust_utilisation(), gov.freeboard_limit),
                     assessment_id,
                     permit_id,
                     now,

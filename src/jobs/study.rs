@@ -14,31 +14,13 @@ use tracing::{Instrument, error, info, info_span, warn};
 
 use super::cache::{Cache, Detail};
 use super::{Worker, heed, lease_until};
-use crate::fem::model::Scenario;
-use crate::fem::{self, Control, PreparedBridge, SolveError};
+use crate::fem::{self, Control, SolveError};
 use crate::request::{BridgeSpec, ValidationErrors};
 use crate::store::{ClaimedLine, LineFinished, NewAssessment, StudyPermitRow, timestamp};
 use crate::study::{self, LineResult, Study, StudyRequest};
 
-/// A worker's prepared bridge, keyed by the bridge and analysis it was prepared for.
-#[derive(Default)]
-pub struct PreparedSlot(Mutex<Option<(String, Arc<PreparedBridge>)>>);
-
-impl PreparedSlot {
-    /// The prepared bridge of `s` (prepared now if the slot holds another one).
-    pub fn get(&self, s: &Scenario) -> Result<Arc<PreparedBridge>, SolveError> {
-        let key = serde_json::to_string(&(&s.bridge, &s.analysis)).expect("bridge serialises");
-        let mut slot = self.0.lock().expect("prepared slot");
-        if let Some((k, p)) = slot.as_ref()
-            && *k == key
-        {
-            return Ok(p.clone());
-        }
-        let p = Arc::new(fem::prepare(&s.bridge, &s.analysis)?);
-        *slot = Some((key, p.clone()));
-        Ok(p)
-    }
-}
+/// A worker's prepared bridges (`fem::PreparedBridges`: by bridge and analysis).
+pub type PreparedSlot = fem::PreparedBridges;
 
 /// Named bridges: presets, else the snapshot stored with the study.
 fn lookup(snapshot: Option<BridgeSpec>) -> impl Fn(&str) -> Option<BridgeSpec> + Send + Sync {
@@ -337,7 +319,7 @@ impl Worker {
                     bridge_hash: Some(jp.bridge_hash.clone()),
                     ..p.coverage.clone()
                 },
-                (p.summary.freeboard_utilisation, p.summary.freeboard_limit),
+                (p.summary.robust_utilisation(), p.summary.freeboard_limit),
                 &assessment_id,
                 format!("pmt-{}", uuid::Uuid::new_v4().simple()),
                 now,

@@ -1,29 +1,30 @@
 //! The planner: the one place that decides which crossings a verdict solves and which of them
-//! governs. `pontoon assess`, the job service (`POST /v1/assessments`) and the coming capacity
-//! studies all call it, so a request gets the same cases, the same governing case, the same
-//! verdict and the same warnings whichever way it comes in.
+//! governs. `pontoon assess`, the job service (`POST /v1/assessments`) and capacity studies all
+//! call it, so a request gets the same cases, the same governing case, the same verdict and the
+//! same warnings whichever way it comes in.
 //!
 //! Data flows one way: request → [`plan`] (validation and the crossing condition's rules via
-//! `resolve`, then the bounding cases of [`cases`]) → [`execute`] (solve the bounding cases on
-//! one prepared bridge, then [`refine`] around every local maximum along the speed axis) →
+//! `resolve`, the bounding cases of [`cases`], the uncertain inputs' box) → [`execute`] (solve
+//! the bounding cases, then [`refine`] around every local maximum along the speed axis, then
+//! the [`robust`] search of the box, which solves the plan again at its worst corners) →
 //! [`governing`] (the single worst-case rule) → [`summary`] (the stored and printed shape).
-//!
-//! Hooks for what comes next: a capacity study plans many requests on one bridge, bounds its cost
-//! with [`Plan::max_solves`] and reuses [`execute_prepared`]; a model-uncertainty choice (issue
-//! 10: added mass kept or removed on a dry hull) becomes one more attribute of [`cases::Case`]
-//! and one more line of cases — [`governing`] already makes any NO-GO govern (so a permit needs
-//! every choice GO), and the summary's `governing_case` names the choice that governed.
+//! A capacity study plans many requests on one bridge and bounds its cost with
+//! [`Plan::max_solves`].
 
 pub mod cases;
 pub mod refine;
+pub mod robust;
 pub mod summary;
 
 use serde::Serialize;
 
 use crate::conditions::{Applied, Condition};
 use crate::fem::model::{Mode, Scenario};
-use crate::fem::{self, Control, Outcome, PreparedBridge, SolveError, Verdict};
-use crate::request::{BridgeSpec, ConvoySpec, FieldError, ScenarioRequest, ValidationErrors};
+use crate::fem::{self, Control, Outcome, SolveError, Verdict};
+use crate::request::{
+    BridgeRef, BridgeSpec, ConvoySpec, FieldError, ScenarioRequest, ValidationErrors,
+};
+use crate::uncertainty::{self, UncertaintyBox};
 use cases::{Case, TOLERANCE, bounding_cases, convoy_count};
 
 pub use summary::{CaseSummary, Summary, summarise};
@@ -37,8 +38,15 @@ pub struct Plan {
     pub condition: Option<Condition>,
     /// What the condition filled in and its warnings (`None` without a condition).
     pub applied: Option<Applied>,
-    /// The bounding cases, the requested crossing first, each with its resolved scenario.
+    /// The bounding cases, the requested crossing first, each with its resolved scenario (at
+    /// the nominal inputs).
     pub cases: Vec<(Case, Scenario)>,
+    /// The uncertain inputs' box the verdict must hold across (`crate::uncertainty`).
+    pub uncertainty: UncertaintyBox,
+    /// `None`: the plan at the nominal inputs. `Some(p)`: the same plan at point `p` of the box
+    /// (the robust search's corners, [`robust::plan_at`]); each case's scenario is moved there
+    /// when it is solved.
+    pub point: Option<Vec<f64>>,
 }
 
 /// Validate `request` against the built-in presets and plan its cases.
@@ -78,11 +86,27 @@ pub fn plan_with(
             })?;
         cases.push((case, s));
     }
+    let bridge_box = match &request.bridge {
+        BridgeRef::Inline(b) => b.uncertainty,
+        BridgeRef::Named(n) => lookup(n).and_then(|b| b.uncertainty),
+    };
+    let requested = &cases[0].1;
+    let class_vehicle =
+        !requested.vehicles.is_empty() && requested.vehicles.iter().all(|v| v.class_id.is_some());
+    let uncertainty = uncertainty::resolve(
+        request.uncertainty.as_ref(),
+        bridge_box.as_ref(),
+        requested,
+        class_vehicle,
+    )
+    .map_err(|errors| ValidationErrors { errors })?;
     Ok(Plan {
         request: explicit,
         condition: resolved.condition,
         applied: resolved.applied,
         cases,
+        uncertainty,
+        point: None,
     })
 }
 
@@ -190,9 +214,24 @@ impl Plan {
         self.refinement_bound().iter().map(|b| b.1).sum()
     }
 
-    /// Bounding cases plus the most refinement solves: every solve this plan can cost.
-    pub fn max_solves(&self) -> usize {
+    /// Bounding cases plus the most refinement solves: every solve the nominal plan can cost.
+    pub fn max_nominal_solves(&self) -> usize {
         self.cases.len() + self.max_refinement_solves()
+    }
+
+    /// Every solve this plan can cost: the nominal plan's, then the robust search's
+    /// ([`robust::bound`]: the plan again at most `rounds` times, and single solves).
+    pub fn max_solves(&self) -> usize {
+        let (rounds, single) = self.robust_bound();
+        self.max_nominal_solves() * (1 + rounds) + single
+    }
+
+    /// [`robust::bound`] of this plan's box (nothing for a plan already at a point).
+    pub fn robust_bound(&self) -> (usize, usize) {
+        if self.point.is_some() {
+            return (0, 0);
+        }
+        robust::bound(&self.uncertainty)
     }
 
     /// Every per-job limit ([`crate::limits`]) the plan's cases and refinement exceed, each a
@@ -201,6 +240,7 @@ impl Plan {
         let exceeded = crate::cost::check_with_refinement(
             self.cases.iter().map(|(_, s)| s),
             &self.refinement_bound(),
+            self.robust_bound(),
         );
         if exceeded.is_empty() {
             return Ok(());
@@ -266,6 +306,9 @@ pub struct SolvedCase {
     /// The earlier case (index into [`Solved::cases`]) whose mirror image this case is: its
     /// outcome is that case's, mirrored ([`fem::mirror`]), not a solve of its own.
     pub mirror_of: Option<usize>,
+    /// The case's scenario at the nominal inputs (the plan's, or a refinement speed of it).
+    #[serde(skip)]
+    pub scenario: Scenario,
 }
 
 /// Every case a plan solved: the bounding cases (in plan order), then the refinement solves.
@@ -278,6 +321,9 @@ pub struct Solved {
     pub governing: usize,
     /// The bound the refinement stayed within ([`Plan::max_refinement_solves`]).
     pub max_refinement_solves: usize,
+    /// The robust verdict over the plan's box ([`robust::search`]); `None` when the box is not
+    /// searched (and for a plan solved at a point of it).
+    pub robust: Option<robust::Robust>,
 }
 
 impl Solved {
@@ -286,11 +332,13 @@ impl Solved {
     }
 }
 
-/// Prepare the bridge once and solve the plan.
+/// Solve the plan, each bridge (the plan's, and those of the robust search's points) prepared
+/// once.
 pub fn execute(plan: &Plan, ctl: &Control) -> Result<Solved, SolveError> {
-    let first = plan.requested();
-    let prepared = fem::prepare(&first.bridge, &first.analysis)?;
-    execute_prepared(plan, &prepared, ctl)
+    let prepared = fem::PreparedBridges::default();
+    execute_with(plan, ctl, &mut |s, c| {
+        fem::assess_prepared(&*prepared.get(s)?, s, c)
+    })
 }
 
 /// The outcome of `scenario`: the mirror image of an earlier case's (`solved`, whose
@@ -316,28 +364,44 @@ fn solve_or_mirror(
 /// Share of the progress bar the bounding cases take; refinement fills the rest.
 const BOUNDING_PROGRESS: f64 = 0.85;
 
-/// Solve the bounding cases on a prepared bridge, then refine every line of speeds around its
-/// local maxima ([`refine`]), and pick the governing case. Blocking.
-pub fn execute_prepared(
-    plan: &Plan,
-    prepared: &PreparedBridge,
-    ctl: &Control,
-) -> Result<Solved, SolveError> {
-    execute_with(plan, ctl, &mut |s, c| fem::assess_prepared(prepared, s, c))
-}
-
 /// One crossing's solve as the planner calls it: a scenario of the plan (or a refinement speed
-/// of one) in, its outcome out. [`execute_prepared`] passes the solver itself; the service
+/// of one, or a point of its box) in, its outcome out. [`execute`] passes the solver itself
+/// (each bridge prepared once: a point of the box is another bridge); the service
 /// passes the solver behind its outcome cache (a case with the same content hash is not
 /// solved twice), so the cases, the refinement and the governing case stay the planner's.
 pub type SolveCase<'s> = dyn FnMut(&Scenario, &Control) -> Result<Outcome, SolveError> + 's;
 
-/// [`execute_prepared`] with the crossing solve supplied by the caller ([`SolveCase`]).
+/// [`execute`] with the crossing solve supplied by the caller ([`SolveCase`]): the
+/// plan at its nominal inputs, then the robust search over its box ([`robust::search`]).
 pub fn execute_with(
     plan: &Plan,
     ctl: &Control,
     solve: &mut SolveCase<'_>,
 ) -> Result<Solved, SolveError> {
+    if plan.point.is_some() || !plan.uncertainty.searched() {
+        return execute_nominal(plan, ctl, solve);
+    }
+    let report = |f: f64| ctl.report(robust::NOMINAL_PROGRESS * f);
+    let sub = ctl.with_progress(&report);
+    let mut solved = execute_nominal(plan, &sub, solve)?;
+    solved.robust = robust::search(plan, &solved, ctl, solve, &execute_nominal)?;
+    Ok(solved)
+}
+
+/// The plan's bounding cases and refinement at its point of the box (the nominal inputs, or
+/// [`Plan::point`]), and the governing case.
+fn execute_nominal(
+    plan: &Plan,
+    ctl: &Control,
+    outer: &mut SolveCase<'_>,
+) -> Result<Solved, SolveError> {
+    // At a point of the box every scenario is moved there as it is solved; the cases, their
+    // labels, the mirror pairs and the refinement are the nominal plan's.
+    let mut moved = |s: &Scenario, c: &Control| match &plan.point {
+        Some(p) => outer(&crate::uncertainty::apply(s, &plan.uncertainty, p), c),
+        None => outer(s, c),
+    };
+    let solve: &mut SolveCase<'_> = &mut moved;
     // Progress follows each case's time steps (crate::cost), so progress and ETA are honest.
     let weights: Vec<f64> = plan
         .cases
@@ -352,9 +416,9 @@ pub fn execute_with(
         BOUNDING_PROGRESS
     };
     let mut done = 0.0;
-    let mut out: Vec<SolvedCase> = Vec::with_capacity(plan.max_solves());
+    let mut out: Vec<SolvedCase> = Vec::with_capacity(plan.max_nominal_solves());
     // The scenario of each entry of `out`, to find mirror twins.
-    let mut scenarios: Vec<Scenario> = Vec::with_capacity(plan.max_solves());
+    let mut scenarios: Vec<Scenario> = Vec::with_capacity(plan.max_nominal_solves());
     for (i, (case, scenario)) in plan.cases.iter().enumerate() {
         debug_assert_eq!(scenario.bridge, plan.requested().bridge);
         let w = weights[i];
@@ -369,6 +433,7 @@ pub fn execute_with(
             spacing_m: scenario.spacing_m,
             outcome,
             mirror_of,
+            scenario: scenario.clone(),
         });
         scenarios.push(scenario.clone());
         done += w;
@@ -457,6 +522,7 @@ pub fn execute_with(
                 spacing_m: scenario.spacing_m,
                 outcome,
                 mirror_of,
+                scenario: scenario.clone(),
             });
             scenarios.push(scenario);
             Ok(u)
@@ -470,6 +536,7 @@ pub fn execute_with(
         bounding,
         governing,
         max_refinement_solves,
+        robust: None,
     })
 }
 
@@ -499,7 +566,7 @@ mod tests {
         // its widest interval, 2.5 km/h, to 0.1 km/h — 5 halvings: 2.5 / 2^5 = 0.078 — and
         // the parabola's vertex).
         assert_eq!(p.max_refinement_solves(), 3 * (2 * 5 + 1));
-        assert_eq!(p.max_solves(), 6 + p.max_refinement_solves());
+        assert_eq!(p.max_nominal_solves(), 6 + p.max_refinement_solves());
         // The bound is priced at the line's costlier end: here its slowest case (2.5 km/h,
         // index 1; 12.9 km/h takes fewer steps).
         assert_eq!(p.refinement_bound(), vec![(1, p.max_refinement_solves())]);
@@ -546,7 +613,7 @@ mod tests {
     #[test]
     fn mirror_pairs_are_solved_once() {
         let p = plan(&req(
-            r#", "condition": "normal", "speed_kmh": 7.5, "analysis": {"element_length_m": 1.0}"#,
+            r#", "condition": "normal", "speed_kmh": 7.5, "analysis": {"element_length_m": 1.0}, "uncertainty": {"nominal_only": true}"#,
         ))
         .unwrap();
         assert!(p.cases.iter().any(|c| c.0.eccentricity_m < 0.0));

@@ -64,10 +64,22 @@ pub struct Refinement {
 
 /// The verdict of a planned request: the governing case's numbers, the case that governs,
 /// every case solved, and (service only) the permit or why there is none.
+///
+/// `verdict` and `verdict_reason` are the final verdict: the robust one where the box was
+/// searched (`robust`), else the nominal one. The numbers beside them (utilisation,
+/// deflections, DAFs, the governing case) are the nominal plan's governing case; the robust
+/// search's worst point and utilisation are in `robust`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Summary {
     pub verdict: Verdict,
     pub verdict_reason: String,
+    /// The verdict at the nominal inputs (the governing case's).
+    #[serde(default = "go")]
+    pub nominal_verdict: Verdict,
+    /// The robust verdict over the uncertain inputs' box; `None` when it was not searched
+    /// (`uncertainty.nominal_only`, or a stored summary from before robust verdicts).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robust: Option<super::robust::Robust>,
     /// The crossing condition (normal, caution, risk) the request was assessed under.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub condition: Option<String>,
@@ -102,6 +114,20 @@ pub struct Summary {
     pub no_permit_reason: Option<String>,
 }
 
+fn go() -> Verdict {
+    Verdict::Go
+}
+
+impl Summary {
+    /// The utilisation the verdict rests on: the robust one where the box was searched, else
+    /// the nominal governing case's.
+    pub fn robust_utilisation(&self) -> f64 {
+        self.robust
+            .as_ref()
+            .map_or(self.freeboard_utilisation, |r| r.freeboard_utilisation)
+    }
+}
+
 /// The summary of a solved plan (no permit: the service adds it).
 pub fn summarise(plan: &Plan, solved: &Solved) -> Summary {
     let g = solved.governing;
@@ -134,9 +160,18 @@ pub fn summarise(plan: &Plan, solved: &Solved) -> Summary {
             solved.cases[g].case.label
         );
     }
+    let verdict = match &solved.robust {
+        Some(r) => {
+            verdict_reason = format!("{}; at the nominal inputs: {verdict_reason}", r.reason);
+            r.verdict.verdict()
+        }
+        None => gov.verdict,
+    };
     Summary {
-        verdict: gov.verdict,
+        verdict,
         verdict_reason,
+        nominal_verdict: gov.verdict,
+        robust: solved.robust.clone(),
         condition,
         condition_applied: plan.applied.clone(),
         freeboard_utilisation: gov.freeboard_utilisation,

@@ -72,6 +72,9 @@ pub struct StudyRequest {
     /// Analysis settings of every assessment (as in an assessment request).
     #[serde(default, skip_serializing_if = "is_default")]
     pub analysis: AnalysisSpec,
+    /// The uncertain inputs' ranges of every assessment (as in an assessment request).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub uncertainty: Option<crate::request::UncertaintySpec>,
 }
 
 fn is_default(a: &AnalysisSpec) -> bool {
@@ -301,6 +304,9 @@ impl Study {
         if !is_default(&self.request.analysis) {
             v["analysis"] = serde_json::to_value(self.request.analysis).expect("analysis");
         }
+        if let Some(u) = &self.request.uncertainty {
+            v["uncertainty"] = serde_json::to_value(u).expect("uncertainty");
+        }
         serde_json::from_value(v).expect("a study's request is well-formed")
     }
 }
@@ -511,7 +517,7 @@ fn step_of(a: &Assessed, speed_kmh: f64, spacing_m: Option<f64>) -> Step {
         speed_kmh,
         spacing_m,
         go: s.verdict == Verdict::Go,
-        utilisation: Some(s.freeboard_utilisation).filter(|u| u.is_finite()),
+        utilisation: Some(s.robust_utilisation()).filter(|u| u.is_finite()),
         daf_deflection: s.daf_deflection,
         governing_case: s.governing_case.label.clone(),
         reason: s.verdict_reason.clone(),
@@ -523,10 +529,12 @@ fn permit_of(a: &Assessed, condition: Condition) -> Option<StudyPermit> {
         return None;
     }
     let coverage = permit::coverage(&a.explicit)?;
+    permit::RobustCoverage::of(&a.summary)?;
     Some(StudyPermit {
         request: a.request.clone(),
         coverage: Coverage {
             condition: Some(condition.as_str().to_string()),
+            robust: permit::RobustCoverage::of(&a.summary),
             ..coverage
         },
         summary: a.summary.clone(),
@@ -853,7 +861,12 @@ fn priced(
         } else {
             Vec::new()
         };
-        crate::cost::estimate_with_refinement(p.cases.iter().map(|(_, s)| s), &bound).work_units
+        crate::cost::estimate_with_refinement(
+            p.cases.iter().map(|(_, s)| s),
+            &bound,
+            p.robust_bound(),
+        )
+        .work_units
     };
     let limits_of = |p: &plan::Plan, what: &str| p.within_limits().map_err(|e| prefix(e, what));
     // A line whose class the condition refuses (too wide for the roadway, say) is reported
@@ -1108,6 +1121,7 @@ mod tests {
             crate::cost::estimate_with_refinement(
                 p.cases.iter().map(|(_, s)| s),
                 &p.refinement_bound(),
+                p.robust_bound(),
             )
             .work_units
         };
@@ -1142,16 +1156,18 @@ mod tests {
     /// Every assessment a line makes passes the per-job limits before the study is queued,
     /// not only the top's: at a 5·10⁻⁵ s step the 84 m crossing at 2 km/h is about 3.4 M steps
     /// (under the 5 M per case), at 1 km/h about 6.8 M (over), so the study is refused, naming
-    /// the 1 km/h assessment, instead of failing when its line reaches it.
+    /// the 1 km/h assessment, instead of failing when its line reaches it. (Nominal inputs
+    /// only: the robust search's solves would take the 2 km/h assessment over the work limit
+    /// on their own.)
     #[test]
     fn a_lower_speed_over_the_job_limits_refuses_the_study() {
         let lookup = |n: &str| crate::presets::bridge(n);
         let top = study(
-            r#", "vehicle_classes": ["MLC30T"], "conditions": ["normal"], "max_speed_kmh": 2, "speed_step_kmh": 2, "analysis": {"time_step_s": 5e-5}"#,
+            r#", "vehicle_classes": ["MLC30T"], "conditions": ["normal"], "max_speed_kmh": 2, "speed_step_kmh": 2, "analysis": {"time_step_s": 5e-5}, "uncertainty": {"nominal_only": true}"#,
         );
         assert!(admit(&top, &lookup).is_ok());
         let s = study(
-            r#", "vehicle_classes": ["MLC30T"], "conditions": ["normal"], "max_speed_kmh": 2, "speed_step_kmh": 1, "analysis": {"time_step_s": 5e-5}"#,
+            r#", "vehicle_classes": ["MLC30T"], "conditions": ["normal"], "max_speed_kmh": 2, "speed_step_kmh": 1, "analysis": {"time_step_s": 5e-5}, "uncertainty": {"nominal_only": true}"#,
         );
         let e = admit(&s, &lookup).unwrap_err();
         assert!(e.errors[0].message.contains("at 1 km/h"), "{e:?}");
