@@ -119,6 +119,11 @@ pub fn permit_obstacle(req: &ScenarioRequest) -> Option<String> {
             "the request chose the two-sided tyre (analysis.wheel_contact \"bilateral\"), which holds an axle on the deck; permits come only from the one-sided contact".into(),
         );
     }
+    if a.tyre == Some(crate::fem::model::Tyre::Rigid) {
+        return Some(
+            "the request chose the thesis' rigid tyre (analysis.tyre \"rigid\"), whose landing force does not converge; permits come only from the compliant tyre".into(),
+        );
+    }
     if a.added_mass_when_dry == Some(crate::fem::model::DryAddedMass::Kept) {
         return Some(
             "the request kept the added mass on hull out of the water (analysis.added_mass_when_dry \"kept\"), which the evidence excludes (docs/scenario.md, Water contact); permits come only from the added mass leaving with the water".into(),

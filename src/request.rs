@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::catalogue::ClassRef;
 use crate::conditions::Condition;
-use crate::fem::model::{BuoyancyModel, DryAddedMass, Mode, Profile, WheelContact};
+use crate::fem::model::{BuoyancyModel, DryAddedMass, Mode, Profile, Tyre, WheelContact};
 use crate::forms::NameOr;
 
 pub use crate::conditions::DEFAULT_SPACING_M;
@@ -404,6 +404,10 @@ pub struct AnalysisSpec {
     /// that never leaves it; for comparison, never a permit).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub wheel_contact: Option<WheelContact>,
+    /// `"compliant"` (default: a tyre spring between each axle's unsprung mass and the deck)
+    /// or `"rigid"` (the thesis' tyre; for comparison, never a permit).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tyre: Option<Tyre>,
 }
 
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]

@@ -432,6 +432,7 @@ impl ScenarioRequest {
                 buoyancy: a.buoyancy.unwrap_or_default(),
                 added_mass_when_dry: a.added_mass_when_dry,
                 wheel_contact: a.wheel_contact.unwrap_or_default(),
+                tyre: a.tyre.unwrap_or_default(),
             },
             freeboard_fraction,
             current,

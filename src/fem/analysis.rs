@@ -297,7 +297,7 @@ fn assess_with(
             crate::limits::MAX_OUTPUT_POINTS_PER_CASE
         )));
     }
-    let column = Column::new(&s.vehicles, s.spacing_m);
+    let column = Column::with_tyres(&s.vehicles, s.spacing_m, s.analysis.tyre);
     let water = s.current.as_ref().map(|c| {
         let boats: Vec<Boat> = if s.optimise_boat_forces {
             let f = optimise_boat_forces(p, c, &s.boats);
@@ -627,7 +627,8 @@ impl Crossing {
                 }
             }
         }
-        self.seps.observe(t, self.v * t, stepper.wheels());
+        self.seps
+            .observe(t, self.v * t, stepper.wheels(), &stepper.contact_force);
         // Quasi-static twin at the same positions, every `static_stride` steps. It reads the
         // placed loads and its own state only (never the dynamic state), and writes nothing the
         // dynamic step reads: the current's `f_lat` and `f_tor` are overwritten by
@@ -724,7 +725,7 @@ impl Crossing {
         }
         ctl.report(1.0);
         let duration = self.nsteps as f64 * self.h;
-        self.seps.finish(duration);
+        self.seps.finish(duration, self.v * duration);
         Ok(Responses {
             unsettled_steps: stepper.unsettled_steps(),
             lift: self.lift,

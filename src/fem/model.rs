@@ -120,6 +120,31 @@ pub struct Analysis {
     /// `None`: not pinned — where some hull lifts out the solver solves both and keeps the worse.
     pub added_mass_when_dry: Option<DryAddedMass>,
     pub wheel_contact: WheelContact,
+    pub tyre: Tyre,
+}
+
+/// Static deflection of a compliant tyre under its axle's static load [m]: each axle's tyres
+/// together get the radial stiffness k_t = P / δ. Heavy truck tyres deflect 20–40 mm at their
+/// rated load (a 14.00R20 military tyre about 40 mm; a 315/80R22.5 road tyre about 25 mm at
+/// about 1 MN/m); 25 mm is a documented middle value (docs/scenario.md, *Wheels that leave the
+/// deck*). Tracked vehicles' road wheels and rubber track pads take the same value.
+pub const TYRE_STATIC_DEFLECTION_M: f64 = 0.025;
+/// Damping of a compliant tyre as a fraction of critical for its unsprung mass, c_t =
+/// 2·ζ·√(k_t·μ) (rubber tyres damp a few per cent of critical).
+pub const TYRE_DAMPING_RATIO: f64 = 0.05;
+
+/// How a tyre meets the deck radially.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Tyre {
+    /// A spring and damper between the unsprung mass and the deck point
+    /// ([`TYRE_STATIC_DEFLECTION_M`], [`TYRE_DAMPING_RATIO`]): a landing compresses it, so its
+    /// force converges with the time step.
+    #[default]
+    Compliant,
+    /// The thesis' tyre: the unsprung mass rides the deck point; a landing is an impulse
+    /// whose force does not converge. For comparison only.
+    Rigid,
 }
 
 /// How a tyre meets the deck.

@@ -208,15 +208,10 @@ impl CoupledStepper {
             }
             avv.push(a);
         }
-        let avv_inv = column
-            .vehicle_dofs
-            .iter()
-            .zip(&avv)
-            .map(|(&(_, ndof), a)| invert_body_block(*a, ndof))
-            .collect();
+        let avv_inv = vec![[0.0; 4]; avv.len()];
         let contact_force = column.axles.iter().map(|a| a.p_static).collect();
         let (m_full, k_full) = FullBand::pair(m, k);
-        Ok(Self {
+        let mut stepper = Self {
             c,
             bilateral: false,
             m: m_full,
@@ -262,7 +257,10 @@ impl CoupledStepper {
             r_base: vec![0.0; n],
             y_next: vec![0.0; nb],
             column,
-        })
+        };
+        // Compliant wheels on their tyres are eliminated into the body blocks from the start.
+        stepper.refresh_body_blocks();
+        Ok(stepper)
     }
 
     pub fn column(&self) -> &Column {
@@ -396,25 +394,52 @@ impl CoupledStepper {
         self.unsettled_steps
     }
 
-    /// Recompute each vehicle's body block inverse with its separated axles' unsprung masses
-    /// eliminated into it: a free wheel (mass μ, spring α = k + a1 c to the body) adds
-    /// α g gᵀ − α² g gᵀ / (a0 μ + α) instead of α g gᵀ.
+    /// Recompute each vehicle's body block inverse with its wheels eliminated into it: a free
+    /// wheel (mass μ, suspension α = k + a1 c to the body) adds α g gᵀ − α² g gᵀ / (a0 μ + α)
+    /// instead of α g gᵀ; a wheel on a compliant tyre (α_t = k_t + a1 c_t to the deck point)
+    /// α g gᵀ − α² g gᵀ / (a0 μ + α + α_t); a wheel on a rigid tyre in contact rides the deck
+    /// point and adds α g gᵀ.
     fn refresh_body_blocks(&mut self) {
         let c = self.c;
         for (vi, &(d0, ndof)) in self.column.vehicle_dofs.iter().enumerate() {
             let mut a = self.avv[vi];
             for (ax, wh) in self.column.axles.iter().zip(&self.wheels) {
-                if wh.separated && ax.dof0 == d0 && ax.ndof == ndof && ndof > 0 {
-                    let al = ax.k + c.a1 * ax.c;
-                    let s = al * al / (c.a0 * ax.mu + al);
-                    for i in 0..ndof {
-                        for j in 0..ndof {
-                            a[i * 2 + j] -= s * ax.g[i] * ax.g[j];
-                        }
+                if ax.dof0 != d0 || ax.ndof != ndof || ndof == 0 {
+                    continue;
+                }
+                let al = ax.k + c.a1 * ax.c;
+                let b = if wh.separated {
+                    c.a0 * ax.mu + al
+                } else if ax.compliant() {
+                    c.a0 * ax.mu + al + ax.kt + c.a1 * ax.ct
+                } else {
+                    continue;
+                };
+                let s = al * al / b;
+                for i in 0..ndof {
+                    for j in 0..ndof {
+                        a[i * 2 + j] -= s * ax.g[i] * ax.g[j];
                     }
                 }
             }
             self.avv_inv[vi] = invert_body_block(a, ndof);
+        }
+    }
+
+    /// An axle in contact's coefficients in the deck's equations once its wheel and body are
+    /// eliminated: `(e, κ)`, the deck point's own stiffness e N Nᵀ and the coupling −κ N gᵀ to
+    /// its body. A rigid tyre: e = a0 μ + α, κ = α (the unsprung mass moves with the deck
+    /// point); a compliant one: e = α_t (a0 μ + α) / b, κ = α_t α / b, b = a0 μ + α + α_t (its
+    /// limit for α_t → ∞ is the rigid tyre's).
+    fn coupling(&self, ax: &super::vehicle::AxleRt) -> (f64, f64) {
+        let c = self.c;
+        let al = ax.k + c.a1 * ax.c;
+        if ax.compliant() {
+            let at = ax.kt + c.a1 * ax.ct;
+            let b = c.a0 * ax.mu + al + at;
+            (at * (c.a0 * ax.mu + al) / b, at * al / b)
+        } else {
+            (ax.mu * c.a0 + al, al)
         }
     }
 
@@ -500,7 +525,7 @@ impl CoupledStepper {
     }
 
     /// One solve of the step with the present active set: d_{n+1} into `r`, the bodies into
-    /// `y_next`, each separated wheel into its `w_next`.
+    /// `y_next`, each free or tyre-borne wheel into its `w_next`.
     fn solve_pass(&mut self, contacts: &[Contact]) {
         let c = self.c;
         let mut active = std::mem::take(&mut self.active);
@@ -512,7 +537,8 @@ impl CoupledStepper {
                 .copied(),
         );
         self.r.copy_from_slice(&self.r_base);
-        // r_v = M_v hm_y + Σ_j g_j c_j (g_j·hc_y − N_j·hc_d)  (N_j·hc_d = 0 off the deck).
+        // r_v = M_v hm_y + Σ_j g_j c_j (g_j·hc_y − hc_w,j), hc_w the wheel's own history (the
+        // deck point's under a rigid tyre, 0 on the ground).
         for i in 0..self.y.len() {
             self.rv[i] = self.column.body_mass[i] * self.hmy[i];
         }
@@ -527,6 +553,9 @@ impl CoupledStepper {
         }
         for ct in &active {
             let ax = self.column.axles[ct.axle];
+            if ax.compliant() {
+                continue;
+            }
             let nhc = ct.row.dot(&self.hc);
             if ax.ndof > 0 && ax.c != 0.0 {
                 for i in 0..ax.ndof {
@@ -541,17 +570,40 @@ impl CoupledStepper {
             }
             ct.row.axpy(-load, &mut self.r);
         }
-        // Separated wheels: (a0 μ + α) w − α g·y = R_w, R_w = −P + μ hm_w + c (hc_w − g·hc_y),
-        // eliminated into the body block (refresh_body_blocks) and its load.
-        for (ax, wh) in self.column.axles.iter().zip(self.wheels.iter_mut()) {
-            if !wh.separated {
+        // Wheels with their own DOF, eliminated into the body block (refresh_body_blocks) and
+        // its load:
+        // - free: (a0 μ + α) w − α g·y = R_w, R_w = −P + μ hm_w + c (hc_w − g·hc_y);
+        // - on a compliant tyre: (a0 μ + α + α_t) w − α g·y − α_t s = R_w, R_w = μ hm_w +
+        //   c (hc_w − g·hc_y) + c_t (hc_w − N·hc) (s the deck point, N·hc its history; 0 on the
+        //   ground), whose deck part loads the deck with −N (P + c_t (hc_w − N·hc) − α_t R_w / b).
+        for j in 0..self.column.axles.len() {
+            let ax = self.column.axles[j];
+            let (separated, row) = (self.wheels[j].separated, self.row_of[j]);
+            if !separated && !ax.compliant() {
                 continue;
             }
+            let wh = &mut self.wheels[j];
             let hm_w = c.a0 * wh.w + c.a2 * wh.wv + c.a3 * wh.wa;
             let hc_w = c.a1 * wh.w + c.a4 * wh.wv + c.a5 * wh.wa;
-            wh.rhs = -ax.p_static + ax.mu * hm_w + ax.c * (hc_w - ax.body_disp(&self.hcy));
             let al = ax.k + c.a1 * ax.c;
-            let b = c.a0 * ax.mu + al;
+            let suspension = ax.mu * hm_w + ax.c * (hc_w - ax.body_disp(&self.hcy));
+            let b = if separated {
+                wh.rhs = -ax.p_static + suspension;
+                c.a0 * ax.mu + al
+            } else {
+                let at = ax.kt + c.a1 * ax.ct;
+                let s_hc = match row {
+                    OFF_DECK => 0.0,
+                    i => contacts[i].row.dot(&self.hc),
+                };
+                wh.rhs = suspension + ax.ct * (hc_w - s_hc);
+                let b = c.a0 * ax.mu + al + at;
+                if row != OFF_DECK {
+                    let load = ax.p_static + ax.ct * (hc_w - s_hc) - at * wh.rhs / b;
+                    contacts[row].row.axpy(-load, &mut self.r);
+                }
+                b
+            };
             for i in 0..ax.ndof {
                 self.rv[ax.dof0 + i] += ax.g[i] * (al * wh.rhs / b - ax.c * hc_w);
             }
@@ -561,8 +613,8 @@ impl CoupledStepper {
         for ct in &active {
             let ax = self.column.axles[ct.axle];
             if ax.ndof > 0 {
-                let al = ax.k + c.a1 * ax.c;
-                ct.row.axpy(al * ax.body_disp(&wv), &mut self.r);
+                let (_, kappa) = self.coupling(&ax);
+                ct.row.axpy(kappa * ax.body_disp(&wv), &mut self.r);
             }
         }
         // y0 = A0⁻¹ r.
@@ -571,8 +623,8 @@ impl CoupledStepper {
         // Point forces alone (no unsprung mass, no suspension: `"model": "force"`) make S zero,
         // so the correction below is exactly zero: skip it (and the inverse's rows).
         let coupled = active.iter().any(|ct| {
-            let ax = &self.column.axles[ct.axle];
-            ax.mu != 0.0 || ax.k + c.a1 * ax.c != 0.0
+            let (e, kappa) = self.coupling(&self.column.axles[ct.axle]);
+            e != 0.0 || kappa != 0.0
         });
         let m = if coupled { active.len() } else { 0 };
         if let Some(inv) = self.eff_inv.as_mut().filter(|_| coupled) {
@@ -595,14 +647,12 @@ impl CoupledStepper {
             }
             // S over contacts.
             for (jj, cj) in active.iter().enumerate() {
-                let aj = self.column.axles[cj.axle];
-                let alj = aj.k + c.a1 * aj.c;
+                let (ej, kj) = self.coupling(&self.column.axles[cj.axle]);
                 for (kk, ck) in active.iter().enumerate() {
-                    let ak = self.column.axles[ck.axle];
-                    let alk = ak.k + c.a1 * ak.c;
-                    let mut s = -alj * alk * self.q(cj.axle, ck.axle);
+                    let (_, kk_) = self.coupling(&self.column.axles[ck.axle]);
+                    let mut s = -kj * kk_ * self.q(cj.axle, ck.axle);
                     if jj == kk {
-                        s += aj.mu * c.a0 + alj;
+                        s += ej;
                     }
                     self.s_mat[jj * m + kk] = s;
                 }
@@ -660,7 +710,7 @@ impl CoupledStepper {
                 }
             }
         }
-        // y0 now holds d_{n+1}. Bodies: y = w_v + A_vv⁻¹ Σ α_j g_j (N_j·d).
+        // y0 now holds d_{n+1}. Bodies: y = w_v + A_vv⁻¹ Σ κ_j g_j (N_j·d).
         for i in 0..self.rv.len() {
             self.rv[i] = 0.0;
         }
@@ -668,9 +718,9 @@ impl CoupledStepper {
             let ax = self.column.axles[ct.axle];
             if ax.ndof > 0 {
                 let nd = ct.row.dot(&y0);
-                let al = ax.k + c.a1 * ax.c;
+                let (_, kappa) = self.coupling(&ax);
                 for i in 0..ax.ndof {
-                    self.rv[ax.dof0 + i] += al * ax.g[i] * nd;
+                    self.rv[ax.dof0 + i] += kappa * ax.g[i] * nd;
                 }
             }
         }
@@ -679,10 +729,19 @@ impl CoupledStepper {
         for i in 0..ynew.len() {
             ynew[i] += wv[i];
         }
-        for (ax, wh) in self.column.axles.iter().zip(self.wheels.iter_mut()) {
+        for j in 0..self.column.axles.len() {
+            let ax = self.column.axles[j];
+            let wh = &mut self.wheels[j];
+            let al = ax.k + c.a1 * ax.c;
             if wh.separated {
-                let al = ax.k + c.a1 * ax.c;
                 wh.w_next = (wh.rhs + al * ax.body_disp(&ynew)) / (c.a0 * ax.mu + al);
+            } else if ax.compliant() {
+                let at = ax.kt + c.a1 * ax.ct;
+                let s = match self.row_of[j] {
+                    OFF_DECK => 0.0,
+                    i => contacts[i].row.dot(&y0),
+                };
+                wh.w_next = (wh.rhs + al * ax.body_disp(&ynew) + at * s) / (c.a0 * ax.mu + al + at);
             }
         }
         self.y_next = ynew;
@@ -694,6 +753,13 @@ impl CoupledStepper {
     /// Check the last solve against the unilateral contact: each axle's contact force (in
     /// contact) or gap (separated) at the end of the step, kept for the commit. Returns whether
     /// some axle not yet changed in this step wants to change; with `apply`, changes it.
+    ///
+    /// On a rigid tyre the contact force is P + μ·s̈ − k·Δ − c·Δ̇ (the unsprung mass moving
+    /// with the deck point s, Δ the suspension's stretch), and a landing is an inelastic impact
+    /// whose momentum μ·(closing speed) goes to the deck. On a compliant tyre it is the tyre's
+    /// force P + k_t·(s − w) + c_t·(ṡ − ẇ); the wheel leaves the deck when it would pull and
+    /// lands when its bottom reaches the deck again, w < s + P/k_t, with no impulse: the tyre
+    /// compresses from nothing.
     fn active_set_changes(&mut self, contacts: &[Contact], apply: bool) -> bool {
         let c = self.c;
         let next = |dn: f64, d: f64, v: f64, a: f64| {
@@ -720,12 +786,16 @@ impl CoupledStepper {
             let wh = &mut self.wheels[j];
             wh.surface = s1;
             if !wh.separated {
-                let gy = ax.body_disp(&self.y);
-                let gy1 = ax.body_disp(&self.y_next);
-                let (gyv1, _) = next(gy1, gy, ax.body_disp(&self.yv), ax.body_disp(&self.ya));
-                let landing = wh.landed.map_or(0.0, |l| l.impulse_ns / c.h);
-                wh.force =
-                    ax.p_static + ax.mu * sa1 - ax.k * (gy1 - s1) - ax.c * (gyv1 - sv1) + landing;
+                wh.force = if ax.compliant() {
+                    let (wv1, _) = next(wh.w_next, wh.w, wh.wv, wh.wa);
+                    ax.p_static + ax.kt * (s1 - wh.w_next) + ax.ct * (sv1 - wv1)
+                } else {
+                    let gy = ax.body_disp(&self.y);
+                    let gy1 = ax.body_disp(&self.y_next);
+                    let (gyv1, _) = next(gy1, gy, ax.body_disp(&self.yv), ax.body_disp(&self.ya));
+                    let landing = wh.landed.map_or(0.0, |l| l.impulse_ns / c.h);
+                    ax.p_static + ax.mu * sa1 - ax.k * (gy1 - s1) - ax.c * (gyv1 - sv1) + landing
+                };
                 // A massless point load cannot fly: only an unsprung mass separates.
                 if wh.force < 0.0 && ax.mu > 0.0 && !wh.locked && !self.bilateral {
                     changes = true;
@@ -733,17 +803,20 @@ impl CoupledStepper {
                         wh.separated = true;
                         wh.lifted = true;
                         wh.locked = true;
-                        (wh.w, wh.wv, wh.wa) = (s0, sv0, sa0);
+                        if !ax.compliant() {
+                            (wh.w, wh.wv, wh.wa) = (s0, sv0, sa0);
+                        }
                     }
                 }
             } else {
                 wh.force = 0.0;
-                if wh.w_next < s1 && !wh.locked {
+                let rest = ax.tyre_static_deflection();
+                if wh.w_next < s1 + rest && !wh.locked {
                     changes = true;
                     if apply {
                         // The closing speed where the gap closed, interpolated in the step.
                         let (wv1, _) = next(wh.w_next, wh.w, wh.wv, wh.wa);
-                        let (gap0, gap1) = (wh.w - s0, wh.w_next - s1);
+                        let (gap0, gap1) = (wh.w - s0 - rest, wh.w_next - s1 - rest);
                         let at = (gap0 / (gap0 - gap1)).clamp(0.0, 1.0);
                         let speed_ms = ((1.0 - at) * (sv0 - wh.wv) + at * (sv1 - wv1)).max(0.0);
                         let on_deck = self.row_of[j] != OFF_DECK;
@@ -751,7 +824,11 @@ impl CoupledStepper {
                         wh.locked = true;
                         wh.landed = Some(Landing {
                             speed_ms,
-                            impulse_ns: ax.mu * speed_ms,
+                            impulse_ns: if ax.compliant() {
+                                0.0
+                            } else {
+                                ax.mu * speed_ms
+                            },
                             on_deck,
                         });
                     }
@@ -761,8 +838,8 @@ impl CoupledStepper {
         changes
     }
 
-    /// Accept the last solve: Newmark updates of the structure, the bodies and the free wheels;
-    /// the contact forces.
+    /// Accept the last solve: Newmark updates of the structure, the bodies and the wheels that
+    /// have a DOF of their own (free, or on a compliant tyre); the contact forces.
     fn commit(&mut self) {
         let c = self.c;
         let y0 = &mut self.r;
@@ -788,20 +865,23 @@ impl CoupledStepper {
         }
         std::mem::swap(&mut self.y, &mut self.y_next);
         for (j, wh) in self.wheels.iter_mut().enumerate() {
-            if wh.separated {
+            let ax = self.column.axles[j];
+            if wh.separated || ax.compliant() {
                 let an = c.a0 * (wh.w_next - wh.w) - c.a2 * wh.wv - c.a3 * wh.wa;
                 wh.wv += c.a6 * wh.wa + c.a7 * an;
                 wh.wa = an;
                 wh.w = wh.w_next;
-                wh.gap = wh.w - wh.surface;
-            } else {
-                wh.gap = 0.0;
             }
-            // Off the deck an axle in contact reports its static load (the ground is rigid).
+            wh.gap = if wh.separated {
+                wh.w - wh.surface - ax.tyre_static_deflection()
+            } else {
+                0.0
+            };
+            // Off the deck an axle on a rigid tyre reports its static load (the ground is rigid).
             self.contact_force[j] = if wh.separated {
                 0.0
-            } else if self.row_of[j] == OFF_DECK {
-                self.column.axles[j].p_static
+            } else if self.row_of[j] == OFF_DECK && !ax.compliant() {
+                ax.p_static
             } else {
                 wh.force
             };
@@ -829,12 +909,13 @@ fn invert_body_block(a: [f64; 4], ndof: usize) -> [f64; 4] {
 pub struct Wheel {
     /// The unsprung mass is off the deck (or the ground).
     pub separated: bool,
-    /// While separated: the unsprung mass's displacement, velocity and acceleration (upward,
-    /// from its static equilibrium) [m, m/s, m/s²].
+    /// The unsprung mass's displacement, velocity and acceleration (upward, from its static
+    /// equilibrium) [m, m/s, m/s²], while it is separated or rides a compliant tyre (on a rigid
+    /// tyre in contact it is the deck point's).
     pub w: f64,
     pub wv: f64,
     pub wa: f64,
-    /// Height of the unsprung mass above the deck point (or ground) after the last step [m].
+    /// Height of the tyre's bottom above the deck point (or ground) after the last step [m].
     pub gap: f64,
     /// The axle lifted off during the last step.
     pub lifted: bool,
@@ -848,7 +929,7 @@ pub struct Wheel {
 }
 
 /// A landing: the closing speed of the unsprung mass on the deck (or ground) and the momentum
-/// the rigid tyre hands over, μ × speed.
+/// a rigid tyre hands over, μ × speed (0 for a compliant tyre, which compresses instead).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Landing {
     pub speed_ms: f64,

@@ -277,12 +277,23 @@ pub struct AxleSeparation {
     pub position_m: f64,
     pub start_s: f64,
     pub duration_s: f64,
-    /// Largest height of the unsprung mass above the deck point [m].
+    /// Distance the axle travelled in the air [m].
+    #[serde(default)]
+    pub distance_m: Option<f64>,
+    /// Largest height of the tyre's bottom above the deck point [m].
     pub max_gap_m: f64,
-    /// Closing speed at landing [m/s] and the momentum handed to the deck, unsprung mass ×
-    /// speed [N·s]; `None` if the crossing ended with the axle in the air.
+    /// Closing speed at landing [m/s]; `None` if the crossing ended with the axle in the air.
     pub landing_speed_ms: Option<f64>,
+    /// A rigid tyre's landing: the momentum handed to the deck, unsprung mass × speed [N·s].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub landing_impulse_ns: Option<f64>,
+    /// A compliant tyre's landing: the largest contact force within
+    /// `wheels::LANDING_WINDOW_S` of touching down [kN].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub landing_force_kn: Option<f64>,
+    /// The axle's static load [kN].
+    #[serde(default)]
+    pub static_load_kn: f64,
 }
 
 /// A one-sided water state reached during the crossing (dynamic or quasi-static): the furthest

@@ -10,7 +10,7 @@
 //! clear gap `spacing_m` behind the previous vehicle's last axle (the field convention; the
 //! thesis' eq. 3.48 measures front axle to front axle, reference README item 11).
 
-use super::model::{Body, Vehicle};
+use super::model::{Body, TYRE_DAMPING_RATIO, TYRE_STATIC_DEFLECTION_M, Tyre, Vehicle};
 
 /// One axle of the column, ready for the stepper.
 #[derive(Debug, Clone, Copy)]
@@ -26,9 +26,29 @@ pub struct AxleRt {
     pub c: f64,
     pub mu: f64,
     pub p_static: f64,
+    /// The tyre's radial stiffness and damping between the unsprung mass and the deck point;
+    /// `kt` infinite for a rigid tyre (the unsprung mass rides the deck point).
+    pub kt: f64,
+    pub ct: f64,
 }
 
 impl AxleRt {
+    /// Whether the unsprung mass rides on a tyre spring (else it moves with the deck point).
+    #[inline]
+    pub fn compliant(&self) -> bool {
+        self.kt.is_finite() && self.mu > 0.0
+    }
+
+    /// The tyre's static deflection P / k_t (0 for a rigid tyre).
+    #[inline]
+    pub fn tyre_static_deflection(&self) -> f64 {
+        if self.compliant() {
+            self.p_static / self.kt
+        } else {
+            0.0
+        }
+    }
+
     /// g · y for this axle.
     #[inline]
     pub fn body_disp(&self, y: &[f64]) -> f64 {
@@ -53,7 +73,15 @@ pub struct Column {
 }
 
 impl Column {
+    /// The column on rigid tyres (the thesis' model).
     pub fn new(vehicles: &[Vehicle], spacing_m: f64) -> Self {
+        Self::with_tyres(vehicles, spacing_m, Tyre::Rigid)
+    }
+
+    /// The column with each axle's tyres as `tyre` says: compliant tyres get k_t = P / δ
+    /// ([`TYRE_STATIC_DEFLECTION_M`]) and c_t = 2·ζ·√(k_t·μ) ([`TYRE_DAMPING_RATIO`]); an axle
+    /// without unsprung mass (a moving force) has no tyre to compress.
+    pub fn with_tyres(vehicles: &[Vehicle], spacing_m: f64, tyre: Tyre) -> Self {
         let mut axles = Vec::new();
         let mut body_mass = Vec::new();
         let mut vehicle_dofs = Vec::new();
@@ -92,7 +120,14 @@ impl Column {
                     c: if ndof == 0 { 0.0 } else { a.damping_ns_m },
                     mu: a.unsprung_mass_kg,
                     p_static: a.static_load_n,
+                    kt: f64::INFINITY,
+                    ct: 0.0,
                 });
+                let ax = axles.last_mut().expect("just pushed");
+                if tyre == Tyre::Compliant && ax.mu > 0.0 && ax.p_static > 0.0 {
+                    ax.kt = ax.p_static / TYRE_STATIC_DEFLECTION_M;
+                    ax.ct = 2.0 * TYRE_DAMPING_RATIO * (ax.kt * ax.mu).sqrt();
+                }
             }
             front += v.wheelbase_m() + spacing_m;
         }
