@@ -369,3 +369,42 @@ async fn authentication_off_is_for_loopback_only() {
     assert_eq!(v["submitted_by"], "local-dev");
     r.stop().await.unwrap();
 }
+
+/// Issue 27, item 5: with two `Authorization` headers the first had won, so an approver key
+/// followed by a viewer key read the approver-only audit (200). More than one is refused
+/// (401 problem+json naming `Authorization`), whichever order, whichever keys; one header
+/// with the same approver key is served.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn more_than_one_authorization_header_is_refused() {
+    let mut s = start(1).await;
+    let (_, viewer) = new_key(&s, "viewer", "second header").await;
+    let anon = reqwest::Client::new();
+    let pairs = [
+        (s.key.clone(), viewer.clone()),
+        (viewer.clone(), s.key.clone()),
+        (s.key.clone(), s.key.clone()),
+    ];
+    for (first, second) in pairs {
+        let r = anon
+            .get(s.url("/v1/audit"))
+            .header("authorization", format!("Bearer {first}"))
+            .header("authorization", format!("Bearer {second}"))
+            .send()
+            .await
+            .unwrap();
+        let (st, v, h) = split(r).await;
+        assert_problem(st, 401, &v, &h, "Authorization");
+        assert!(
+            v.to_string().contains("more than one Authorization header"),
+            "{v}"
+        );
+    }
+    let r = anon
+        .get(s.url("/v1/audit"))
+        .header("authorization", format!("Bearer {}", s.key))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 200);
+    s.stop().await;
+}

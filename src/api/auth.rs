@@ -32,6 +32,9 @@ pub fn routes() -> Routes {
 }
 
 /// The bearer token of a request, if any.
+/// More than one `Authorization` header is refused: which one a proxy, a log or this server
+/// would read is not agreed (the first won here, an approver key then a viewer key acted as
+/// the approver).
 fn bearer(headers: &HeaderMap) -> Result<Option<&str>, Error> {
     let Some(v) = headers.get(header::AUTHORIZATION) else {
         return Ok(None);
@@ -40,6 +43,16 @@ fn bearer(headers: &HeaderMap) -> Result<Option<&str>, Error> {
         message: m.into(),
         token_given: true,
     };
+    if headers
+        .get_all(header::AUTHORIZATION)
+        .iter()
+        .nth(1)
+        .is_some()
+    {
+        return Err(bad(
+            "more than one Authorization header: send exactly one `Authorization: Bearer <key>`",
+        ));
+    }
     let s = v
         .to_str()
         .map_err(|_| bad("the Authorization header is not ASCII"))?;
