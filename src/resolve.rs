@@ -71,9 +71,6 @@ impl Checker {
         }
         ok
     }
-    fn positive(&mut self, field: &str, x: f64) -> bool {
-        self.range(field, x, 0.0, true, f64::INFINITY)
-    }
 }
 
 /// Validate an inline bridge on its own (the rules `validate` applies to a request's bridge),
@@ -411,6 +408,29 @@ impl ScenarioRequest {
             placement = Some(a);
         }
 
+        // A static placement must put an axle on the bridge: a column entirely off it loads
+        // nothing and would be GO at its self-weight draft.
+        if let (Some(b), Mode::Static, Some(given)) =
+            (&bridge, self.mode, &self.vehicle_positions_m)
+            && !vehicles.is_empty()
+        {
+            let column_m = crate::fem::vehicle::Column::new(&vehicles, spacing_m).length_m;
+            let hi = b.length_m + column_m;
+            for (i, x) in given.iter().enumerate().take(1000) {
+                if x.is_finite() && !(0.0..=hi).contains(x) {
+                    c.fail(
+                        format!("vehicle_positions_m[{i}]"),
+                        format!(
+                            "must be >= 0 and <= {} (the bridge's {} m plus the column's {} m from its leading to its last axle, so that an axle is on the bridge), got {x}",
+                            fmt_num(hi),
+                            fmt_num(b.length_m),
+                            fmt_num(column_m)
+                        ),
+                    );
+                }
+            }
+        }
+
         if !c.errors.is_empty() {
             return Err(ValidationErrors { errors: c.errors });
         }
@@ -483,6 +503,30 @@ fn check_element_length(b: &Bridge, le: f64, c: &mut Checker) {
     }
 }
 
+/// Young's modulus [Pa]: from below HDPE's (about 0.8 GPa, the softest material pontoons are
+/// made of) to above tungsten carbide's (about 0.6 TPa, stiffer than any structural metal).
+pub const MIN_E_PA: f64 = 1.0e8;
+pub const MAX_E_PA: f64 = 1.0e12;
+/// Shear modulus over Young's modulus: at most 1/2 (G = E / (2(1 + ν)) with Poisson's ratio
+/// ν ≥ 0, as every structural material has); at least 1/100, below the orthotropic woods and
+/// fibre composites (G/E about 1/16 to 1/8).
+pub const MIN_G_OVER_E: f64 = 0.01;
+pub const MAX_G_OVER_E: f64 = 0.5;
+/// Density of the section's material [kg/m³]: balsa (about 100) to osmium (22,590).
+pub const MIN_DENSITY_KG_M3: f64 = 100.0;
+pub const MAX_DENSITY_KG_M3: f64 = 25_000.0;
+/// Section area [m²]: a 1 cm² rod to a solid 3 × 3 m block.
+pub const MIN_AREA_M2: f64 = 1.0e-4;
+pub const MAX_AREA_M2: f64 = 10.0;
+/// Second moments and torsion constant [m⁴]: from a 10 cm solid square (8.3e-6) down by a
+/// margin, up to twice a 10 m deep box with 10 m² in each flange (500 m⁴).
+pub const MIN_INERTIA_M4: f64 = 1.0e-6;
+pub const MAX_INERTIA_M4: f64 = 1.0e3;
+/// Mass per length [kg/m]: 1 kg/m (a footbridge of plastic) to 100 t/m (about three times a
+/// double-track railway bridge's).
+pub const MIN_MASS_PER_LENGTH_KG_M: f64 = 1.0;
+pub const MAX_MASS_PER_LENGTH_KG_M: f64 = 1.0e5;
+
 fn resolve_bridge(spec: &BridgeSpec, path: &str, c: &mut Checker) -> Option<Bridge> {
     let before = c.errors.len();
     let p = |f: &str| format!("{path}.{f}");
@@ -553,11 +597,25 @@ fn resolve_bridge(spec: &BridgeSpec, path: &str, c: &mut Checker) -> Option<Brid
     }
     c.range(&p("width_m"), spec.width_m, 0.1, false, 100.0);
     c.range(&p("depth_m"), spec.depth_m, 0.05, false, 50.0);
+    // The physical ranges of a bridge's section and material (docs/scenario.md, *Ranges*,
+    // gives the reason for each bound).
     let s = spec.section;
-    c.positive(&p("section.area_m2"), s.area_m2);
-    c.positive(&p("section.iz_m4"), s.iz_m4);
-    c.positive(&p("section.iy_m4"), s.iy_m4);
-    c.positive(&p("section.j_m4"), s.j_m4);
+    c.range(
+        &p("section.area_m2"),
+        s.area_m2,
+        MIN_AREA_M2,
+        false,
+        MAX_AREA_M2,
+    );
+    for (f, x) in [("iz_m4", s.iz_m4), ("iy_m4", s.iy_m4), ("j_m4", s.j_m4)] {
+        c.range(
+            &p(&format!("section.{f}")),
+            x,
+            MIN_INERTIA_M4,
+            false,
+            MAX_INERTIA_M4,
+        );
+    }
     let (e_pa, g_pa, density) = match &spec.material {
         MaterialSpec::Named(n) => match n.as_str() {
             "steel" => (2.0e11, 0.793e11, 7850.0),
@@ -572,14 +630,49 @@ fn resolve_bridge(spec: &BridgeSpec, path: &str, c: &mut Checker) -> Option<Brid
             g_pa,
             density_kg_m3,
         }) => {
-            c.positive(&p("material.e_pa"), *e_pa);
-            c.positive(&p("material.g_pa"), *g_pa);
-            c.positive(&p("material.density_kg_m3"), *density_kg_m3);
+            let e = if c.range(&p("material.e_pa"), *e_pa, MIN_E_PA, false, MAX_E_PA) {
+                *e_pa
+            } else {
+                f64::NAN
+            };
+            let (lo, hi) = (MIN_G_OVER_E * e, MAX_G_OVER_E * e);
+            let g_ok = if e.is_nan() {
+                g_pa.is_finite()
+                    && (MIN_G_OVER_E * MIN_E_PA..=MAX_G_OVER_E * MAX_E_PA).contains(g_pa)
+            } else {
+                (lo..=hi).contains(g_pa)
+            };
+            if !g_ok {
+                c.fail(
+                    p("material.g_pa"),
+                    format!(
+                        "must be >= {MIN_G_OVER_E} × e_pa and <= {MAX_G_OVER_E} × e_pa ({}), got {g_pa}",
+                        if e.is_nan() {
+                            format!("{:e} to {:e} Pa for any allowed e_pa", MIN_G_OVER_E * MIN_E_PA, MAX_G_OVER_E * MAX_E_PA)
+                        } else {
+                            format!("{lo:e} to {hi:e} Pa")
+                        }
+                    ),
+                );
+            }
+            c.range(
+                &p("material.density_kg_m3"),
+                *density_kg_m3,
+                MIN_DENSITY_KG_M3,
+                false,
+                MAX_DENSITY_KG_M3,
+            );
             (*e_pa, *g_pa, *density_kg_m3)
         }
     };
     let mass_per_length = spec.mass_per_length_kg_m.unwrap_or(density * s.area_m2);
-    c.positive(&p("mass_per_length_kg_m"), mass_per_length);
+    c.range(
+        &p("mass_per_length_kg_m"),
+        mass_per_length,
+        MIN_MASS_PER_LENGTH_KG_M,
+        false,
+        MAX_MASS_PER_LENGTH_KG_M,
+    );
     let water = match &spec.water {
         WaterSpec::Named(n) if n == "none" => None,
         WaterSpec::Named(n) => {

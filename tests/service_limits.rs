@@ -586,3 +586,151 @@ async fn result_retention_keeps_a_valid_permits_evidence() {
     assert_eq!(permits, 1, "permits are never deleted by retention");
     store.close().await;
 }
+
+/// One raw HTTP/1.x request on a fresh connection; (status code, whole response text).
+async fn raw(addr: std::net::SocketAddr, request: &str) -> (u16, String) {
+    use tokio::io::{AsyncReadExt, AsyncWriteExt};
+    let mut s = tokio::net::TcpStream::connect(addr).await.unwrap();
+    s.write_all(request.as_bytes()).await.unwrap();
+    let mut out = Vec::new();
+    tokio::time::timeout(Duration::from_secs(10), s.read_to_end(&mut out))
+        .await
+        .expect("an answer")
+        .unwrap();
+    let text = String::from_utf8_lossy(&out).to_string();
+    let code = text
+        .split(' ')
+        .nth(1)
+        .and_then(|c| c.parse().ok())
+        .unwrap_or(0);
+    (code, text)
+}
+
+/// Issue 27, item 8: requests without `Host`, and absolute-form URIs naming a foreign host
+/// (beside an allowed Host header), were served. Raw TCP writes, since HTTP clients always
+/// send one Host and origin-form URIs: each is now a 400 problem naming `Host`; the same
+/// request naming this service, in either form, is served.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_host_rule_covers_missing_hosts_and_absolute_form_uris() {
+    let mut s = start(1).await;
+    let addr = s.running.as_ref().unwrap().addr;
+    let auth = format!("Authorization: Bearer {}\r\n", s.key);
+    let refused = [
+        "GET /v1/health HTTP/1.0\r\n\r\n".to_string(),
+        "GET /v1/health HTTP/1.1\r\nConnection: close\r\n\r\n".to_string(),
+        format!(
+            "GET http://evil.example/v1/assessments HTTP/1.1\r\nHost: {addr}\r\n{auth}Connection: close\r\n\r\n"
+        ),
+        format!(
+            "GET http://evil.example:{}/v1/health HTTP/1.1\r\nHost: localhost\r\nConnection: close\r\n\r\n",
+            addr.port()
+        ),
+    ];
+    for req in &refused {
+        let (code, text) = raw(addr, req).await;
+        assert_eq!(code, 400, "{req:?} → {text}");
+        assert!(text.contains("application/problem+json"), "{text}");
+        assert!(text.contains("\"field\":\"Host\""), "{text}");
+    }
+    let served = [
+        format!("GET /v1/health HTTP/1.0\r\nHost: {addr}\r\n\r\n"),
+        format!(
+            "GET http://{addr}/v1/assessments HTTP/1.1\r\nHost: {addr}\r\n{auth}Connection: close\r\n\r\n"
+        ),
+        format!(
+            "GET http://localhost:{}/v1/health HTTP/1.1\r\nHost: localhost\r\nConnection: close\r\n\r\n",
+            addr.port()
+        ),
+    ];
+    for req in &served {
+        let (code, text) = raw(addr, req).await;
+        assert_eq!(code, 200, "{req:?} → {text}");
+    }
+    s.stop().await;
+}
+
+/// Issue 27, item 4: physically absurd inline bridges were queued — `g_pa` 1e-152 solved GO
+/// and issued a permit, `e_pa` 1e293 or 1 Pa failed later — and a static placement at 1e308 m
+/// (no axle on the bridge) was GO at the self-weight draft. Each is a 422 now, naming the
+/// field and its range (docs/scenario.md, *Ranges*: E 1e8–1e12 Pa, G 1/100–1/2 of E, an axle
+/// on the bridge), before anything is stored; the same bridge with real steel is accepted.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn physically_absurd_bridges_and_placements_are_refused_before_queueing() {
+    let mut s = start(1).await;
+    let with_material = |m: Value| {
+        let mut b = beam_request(5.0);
+        b["bridge"]["material"] = m;
+        b
+    };
+    let steel = json!({"e_pa": 2.0e11, "g_pa": 0.793e11, "density_kg_m3": 7850});
+    let cases = [
+        (
+            with_material(json!({"e_pa": 2.0e11, "g_pa": 1e-152, "density_kg_m3": 7850})),
+            "bridge.material.g_pa",
+            // 1/100 and 1/2 of E = 2e11 Pa.
+            "2e9 to 1e11 Pa",
+        ),
+        (
+            with_material(json!({"e_pa": 1e293, "g_pa": 0.4e293, "density_kg_m3": 7850})),
+            "bridge.material.e_pa",
+            ">= 100000000 and <= 1000000000000",
+        ),
+        (
+            with_material(json!({"e_pa": 1.0, "g_pa": 0.4, "density_kg_m3": 7850})),
+            "bridge.material.e_pa",
+            ">= 100000000 and <= 1000000000000",
+        ),
+        (
+            with_material(json!({"e_pa": 2.0e11, "g_pa": 0.793e11, "density_kg_m3": 1e6})),
+            "bridge.material.density_kg_m3",
+            "<= 25000",
+        ),
+        (
+            {
+                let mut b = beam_request(5.0);
+                b["bridge"]["section"]["iz_m4"] = json!(1e30);
+                b
+            },
+            "bridge.section.iz_m4",
+            "<= 1000",
+        ),
+        (
+            {
+                let mut b = beam_request(5.0);
+                b["mode"] = json!("static");
+                b.as_object_mut().unwrap().remove("speed_kmh");
+                b["vehicle_positions_m"] = json!([10.0, 1e308]);
+                b
+            },
+            "vehicle_positions_m[1]",
+            // The 20 m beam plus the one-axle force vehicle's 0 m.
+            ">= 0 and <= 20 ",
+        ),
+    ];
+    for (body, field, range) in &cases {
+        let (st, v, h) = s.post("/v1/assessments", body).await;
+        assert_problem(st, 422, &v, &h, field);
+        let text = v["errors"].to_string();
+        assert!(text.contains(range), "{field}: {range:?} in {text}");
+    }
+    // Registering such a bridge is refused the same way.
+    let (st, v, h) = s
+        .post(
+            "/v1/bridges",
+            &json!({"id": "absurd", "bridge": cases[0].0["bridge"]}),
+        )
+        .await;
+    assert_problem(st, 422, &v, &h, "bridge.material.g_pa");
+    let db = s.db().await;
+    let n: i64 = sqlx::query_scalar("SELECT COUNT(*) FROM assessments")
+        .fetch_one(&db)
+        .await
+        .unwrap();
+    assert_eq!(n, 0, "nothing was queued");
+    let good = s.submit(&with_material(steel)).await;
+    assert_eq!(
+        s.wait(&good, Duration::from_secs(60)).await["status"],
+        "succeeded"
+    );
+    s.stop().await;
+}

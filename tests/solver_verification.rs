@@ -5,11 +5,12 @@ use common::{rel, rk4, run};
 use serde_json::json;
 use std::f64::consts::PI;
 
-/// An inline simply supported beam without water.
+/// An inline simply supported beam without water. Its mass per length is given; the density
+/// (concrete's, within the material range a bridge may have) only fills its default.
 fn dry_beam(length: f64, e: f64, iz: f64, mass: f64) -> serde_json::Value {
     json!({"length_m": length, "width_m": 2.0, "depth_m": 1.0,
            "section": {"area_m2": 1.0, "iz_m4": iz, "iy_m4": iz, "j_m4": iz},
-           "material": {"e_pa": e, "g_pa": e / 2.4, "density_kg_m3": mass},
+           "material": {"e_pa": e, "g_pa": e / 2.4, "density_kg_m3": 2400.0},
            "mass_per_length_kg_m": mass, "water": "none"})
 }
 

@@ -18,8 +18,10 @@ use super::error::Error;
 ///
 /// Accepted: any IP literal (a rebinding page reaches us only under its own DNS name, so an
 /// IP literal cannot be one), `localhost`, the listening address, and the configured names
-/// (`PONTOON_ALLOWED_HOSTS`; `*` accepts any). A request without a Host header (HTTP/1.0
-/// tools; browsers always send one) is accepted.
+/// (`PONTOON_ALLOWED_HOSTS`; `*` accepts any). The rule applies to what names the target: a
+/// request needs exactly one Host header, and a request in absolute form
+/// (`GET http://name/v1/… HTTP/1.1`, which a server must answer for its URI's authority and
+/// not its Host, RFC 9112 §3.2.2) must name an allowed host in its URI as well.
 #[derive(Debug, Clone)]
 pub struct HostPolicy {
     any: bool,
@@ -76,23 +78,47 @@ fn strip_port(host: &str) -> &str {
     }
 }
 
-/// Middleware: refuse requests whose Host is not allowed (400 problem+json).
+/// Why a request's target host is not served, if it is not: its Host header (missing, repeated
+/// or not allowed) or its absolute-form URI's authority.
+pub fn host_refusal(
+    policy: &HostPolicy,
+    headers: &axum::http::HeaderMap,
+    uri: &axum::http::Uri,
+) -> Option<String> {
+    let mut hosts = headers.get_all(header::HOST).iter();
+    let Some(h) = hosts.next() else {
+        return Some(
+            "the request has no Host header; send the host name (or address) of this service"
+                .into(),
+        );
+    };
+    if hosts.next().is_some() {
+        return Some("more than one Host header: send exactly one".into());
+    }
+    let h = h.to_str().unwrap_or("\u{fffd}");
+    if !policy.allows(h) {
+        return Some(format!(
+            "host {h:?} is not served here; add it to PONTOON_ALLOWED_HOSTS if it names this service"
+        ));
+    }
+    match uri.authority() {
+        Some(a) if !policy.allows(a.as_str()) || a.as_str().contains('@') => Some(format!(
+            "the request URI names host {:?}, which is not served here; add it to PONTOON_ALLOWED_HOSTS if it names this service",
+            a.as_str()
+        )),
+        _ => None,
+    }
+}
+
+/// Middleware: refuse requests whose target host is not allowed (400 problem+json).
 pub async fn check_host(
     State(policy): State<Arc<HostPolicy>>,
     req: Request,
     next: Next,
 ) -> Response {
-    let host = req
-        .headers()
-        .get(header::HOST)
-        .map(|h| h.to_str().unwrap_or("\u{fffd}").to_string())
-        .or_else(|| req.uri().authority().map(|a| a.to_string()));
-    match host {
-        Some(h) if !policy.allows(&h) => Error::HostNotAllowed(format!(
-            "host {h:?} is not served here; add it to PONTOON_ALLOWED_HOSTS if it names this service"
-        ))
-        .into_response(),
-        _ => next.run(req).await,
+    match host_refusal(&policy, req.headers(), req.uri()) {
+        Some(why) => Error::HostNotAllowed(why).into_response(),
+        None => next.run(req).await,
     }
 }
 
@@ -152,5 +178,40 @@ mod tests {
             assert!(!p.allows(bad), "{bad}");
         }
         assert!(HostPolicy::new("127.0.0.1:1".parse().unwrap(), &["*".into()]).allows("x.y"));
+    }
+
+    /// Issue 27, item 8: no Host, two Hosts, and an absolute-form URI naming a foreign host
+    /// (with an allowed Host header beside it) are refused; an absolute-form URI naming this
+    /// service is served.
+    #[test]
+    fn the_host_rule_covers_missing_hosts_and_absolute_uris() {
+        use axum::http::{HeaderMap, HeaderValue, Uri};
+        let p = HostPolicy::new("127.0.0.1:8080".parse().unwrap(), &[]);
+        let headers = |hs: &[&str]| {
+            let mut m = HeaderMap::new();
+            for h in hs {
+                m.append(header::HOST, HeaderValue::from_str(h).unwrap());
+            }
+            m
+        };
+        let origin: Uri = "/v1/health".parse().unwrap();
+        let foreign: Uri = "http://evil.example/v1/health".parse().unwrap();
+        let ours: Uri = "http://127.0.0.1:8080/v1/health".parse().unwrap();
+        let userinfo: Uri = "http://evil.example@127.0.0.1:8080/v1/health"
+            .parse()
+            .unwrap();
+        assert_eq!(
+            host_refusal(&p, &headers(&["127.0.0.1:8080"]), &origin),
+            None
+        );
+        assert_eq!(host_refusal(&p, &headers(&["127.0.0.1:8080"]), &ours), None);
+        let why = host_refusal(&p, &headers(&[]), &origin).unwrap();
+        assert!(why.contains("no Host header"), "{why}");
+        let why = host_refusal(&p, &headers(&["localhost", "localhost"]), &origin).unwrap();
+        assert!(why.contains("more than one Host"), "{why}");
+        let why = host_refusal(&p, &headers(&["127.0.0.1:8080"]), &foreign).unwrap();
+        assert!(why.contains("\"evil.example\""), "{why}");
+        assert!(host_refusal(&p, &headers(&["127.0.0.1:8080"]), &userinfo).is_some());
+        assert!(host_refusal(&p, &headers(&["evil.example"]), &ours).is_some());
     }
 }

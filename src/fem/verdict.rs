@@ -46,8 +46,14 @@ pub fn freeboard(
         ),
     };
     let utilisation = (draft_m + edge) / depth_m;
+    // A response that is not a number anywhere it is read (a degenerate model) gives no GO,
+    // even where the value that governs is finite.
+    let finite = draft_m.is_finite()
+        && edge_static.value.is_finite()
+        && edge_dynamic.is_none_or(|d| d.value.is_finite());
     let verdict = if utilisation <= limit
         && utilisation.is_finite()
+        && finite
         && invalid.is_none()
         && refused.is_none()
     {
@@ -65,6 +71,11 @@ pub fn freeboard(
         depth_m,
         limit * 100.0
     );
+    if !finite {
+        reason = format!(
+            "NO-GO: the solve gave a response that is not a finite number (the model cannot be trusted); {reason}"
+        );
+    }
     if let Some(why) = refused {
         reason = format!("NO-GO: {why}; {reason}");
     }
@@ -154,5 +165,21 @@ mod tests {
         );
         assert_eq!(f.verdict, Verdict::NoGo);
         assert!(f.reason.starts_with("NO-GO: wheels"), "{}", f.reason);
+        // A non-finite dynamic peak below a finite static one: the static one governs the
+        // number, but the solve is not trusted (issue 27, item 4).
+        let f = freeboard(
+            0.1,
+            1.0,
+            0.8,
+            Some(peak(f64::NAN, 1, 3.0)),
+            peak(0.2, 0, 0.0),
+            None,
+            None,
+            &x,
+        );
+        assert_eq!(f.verdict, Verdict::NoGo);
+        assert!(f.reason.contains("not a finite number"), "{}", f.reason);
+        let f = freeboard(f64::NAN, 1.0, 0.8, None, peak(0.2, 0, 0.0), None, None, &x);
+        assert_eq!(f.verdict, Verdict::NoGo);
     }
 }
