@@ -50,9 +50,12 @@ pub struct Config {
     pub body_read_timeout: Duration,
     /// A connection with no bytes read or written for this long is closed (`PONTOON_IDLE_TIMEOUT`).
     pub idle_timeout: Duration,
-    /// Open connections served at once; further ones wait in the listen backlog
-    /// (`PONTOON_MAX_CONNECTIONS`).
+    /// Open connections served at once (`PONTOON_MAX_CONNECTIONS`); past it, or past
+    /// `max_connections_per_peer`, a connection gets only the probe lane (`api::server`).
     pub max_connections: usize,
+    /// Connections one client address may hold of `max_connections`; 0: no per-client cap
+    /// (`PONTOON_MAX_CONNECTIONS_PER_PEER`).
+    pub max_connections_per_peer: usize,
     /// How long finished jobs' results are kept (`PONTOON_RESULT_RETENTION`); a valid permit's
     /// evidence is kept while the permit is valid.
     pub result_retention: Duration,
@@ -106,6 +109,7 @@ impl Default for Config {
             body_read_timeout: Duration::from_secs(30),
             idle_timeout: Duration::from_secs(60),
             max_connections: 512,
+            max_connections_per_peer: crate::limits::DEFAULT_MAX_CONNECTIONS_PER_PEER,
             result_retention: Duration::from_secs(30 * 86_400),
             cors_origins: Vec::new(),
             allowed_hosts: Vec::new(),

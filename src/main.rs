@@ -217,6 +217,10 @@ struct LimitArgs {
     /// Open connections served at once.
     #[arg(long, env = "PONTOON_MAX_CONNECTIONS", default_value_t = 512)]
     max_connections: usize,
+    /// Connections one client address may hold of them (0: no per-client cap, e.g. behind a
+    /// reverse proxy that is the only client).
+    #[arg(long, env = "PONTOON_MAX_CONNECTIONS_PER_PEER", default_value_t = pontoon::limits::DEFAULT_MAX_CONNECTIONS_PER_PEER)]
+    max_connections_per_peer: usize,
     /// How long finished jobs' results are kept (a valid permit's evidence is kept while it is valid).
     #[arg(long, env = "PONTOON_RESULT_RETENTION", default_value = "30d", value_parser = pontoon::config::parse_duration)]
     result_retention: std::time::Duration,
@@ -490,6 +494,7 @@ fn serve(args: ServeArgs) -> ExitCode {
         body_read_timeout: args.limits.body_timeout,
         idle_timeout: args.limits.idle_timeout,
         max_connections: args.limits.max_connections,
+        max_connections_per_peer: args.limits.max_connections_per_peer,
         result_retention: args.limits.result_retention,
         cors_origins: pontoon::config::parse_list(&args.limits.cors_origins),
         allowed_hosts: pontoon::config::parse_list(&args.limits.allowed_hosts),
@@ -508,7 +513,7 @@ fn serve(args: ServeArgs) -> ExitCode {
         }
     };
     let result = rt.block_on(async move {
-        let listener = tokio::net::TcpListener::bind(args.addr).await?;
+        let listener = pontoon::api::server::bind(args.addr)?;
         pontoon::api::serve(config, listener, shutdown_signal())
             .await
             .map_err(std::io::Error::other)

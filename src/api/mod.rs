@@ -263,6 +263,7 @@ pub async fn start(config: Config, listener: TcpListener) -> Result<Running, Ser
     let (tx, rx) = tokio::sync::oneshot::channel::<()>();
     let limits = server::ConnectionLimits {
         max_connections: ctx.config.max_connections,
+        max_per_peer: ctx.config.max_connections_per_peer,
         header_read_timeout: ctx.config.header_read_timeout,
         idle_timeout: ctx.config.idle_timeout,
         drain: std::time::Duration::from_secs(10),
