@@ -31,6 +31,10 @@ pub struct Config {
     pub auth: bool,
     /// The permit signing key (Ed25519 seed); `None`: beside the database file.
     pub signing_key_file: Option<std::path::PathBuf>,
+    /// Create a new signing key even though the key file is missing while permits signed by
+    /// the lost key are still valid (`PONTOON_NEW_SIGNING_KEY`); without it such a start is
+    /// refused.
+    pub new_signing_key: bool,
     /// Requests a second per key, on average (0: unlimited).
     pub rate_limit_per_s: f64,
     /// Requests a key may make in a burst.
@@ -100,6 +104,7 @@ impl Default for Config {
             retry_after_s: 2,
             auth: true,
             signing_key_file: None,
+            new_signing_key: false,
             rate_limit_per_s: 50.0,
             rate_limit_burst: 200.0,
             job_timeout: Duration::from_secs(crate::limits::DEFAULT_JOB_TIMEOUT_S),

@@ -183,6 +183,10 @@ struct ServeArgs {
     /// database file.
     #[arg(long, env = "PONTOON_SIGNING_KEY_FILE")]
     signing_key_file: Option<std::path::PathBuf>,
+    /// Create a new signing key although the key file is missing and permits signed by the
+    /// lost key are still valid (they are refused from then on). Without it such a start fails.
+    #[arg(long, env = "PONTOON_NEW_SIGNING_KEY")]
+    new_signing_key: bool,
     /// Requests a second per API key, on average (0: unlimited).
     #[arg(long, env = "PONTOON_RATE_LIMIT_PER_S", default_value_t = 50.0)]
     rate_limit_per_s: f64,
@@ -397,12 +401,24 @@ fn keys(command: KeysCommand, url: &str) -> ExitCode {
 }
 
 fn verify_permit(file: &str, key: &str) -> ExitCode {
-    let read = |p: &str| std::fs::read_to_string(p).map_err(|e| format!("cannot read {p}: {e}"));
+    // An exported permit is a few kB; a file far larger is not one (and is not read whole).
+    const MAX_FILE_BYTES: u64 = 1 << 20;
+    let read = |p: &str| {
+        use std::io::Read;
+        let mut text = String::new();
+        std::fs::File::open(p)
+            .and_then(|f| f.take(MAX_FILE_BYTES + 1).read_to_string(&mut text))
+            .map_err(|e| format!("cannot read {p}: {e}"))?;
+        if text.len() as u64 > MAX_FILE_BYTES {
+            return Err(format!("{p} is larger than {MAX_FILE_BYTES} bytes"));
+        }
+        Ok(text)
+    };
     let result = (|| {
         let public =
             pontoon::signing::parse_public_key(&read(key)?).map_err(|e| format!("{key}: {e}"))?;
-        let exported: serde_json::Value =
-            serde_json::from_str(&read(file)?).map_err(|e| format!("{file} is not JSON: {e}"))?;
+        let exported = pontoon::signing::parse_strict(&read(file)?)
+            .map_err(|e| format!("{file} is not a strictly formed JSON document: {e}"))?;
         pontoon::signing::verify_export(&public, &exported)
     })();
     match result {
@@ -501,6 +517,7 @@ fn serve(args: ServeArgs) -> ExitCode {
         upkeep_interval: args.upkeep_interval,
         auth: args.auth == OnOff::On,
         signing_key_file: args.signing_key_file,
+        new_signing_key: args.new_signing_key,
         rate_limit_per_s: args.rate_limit_per_s,
         rate_limit_burst: args.rate_limit_burst,
         ..defaults

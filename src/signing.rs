@@ -74,8 +74,7 @@ pub struct PermitDocument {
 impl PermitDocument {
     /// The document a stored permit row stands for.
     pub fn from_record(p: &PermitRecord) -> Result<Self, String> {
-        let coverage: Value = serde_json::from_str(&p.coverage_json)
-            .map_err(|e| format!("coverage is not JSON: {e}"))?;
+        let coverage = parse_strict(&p.coverage_json).map_err(|e| format!("coverage: {e}"))?;
         let bridge_hash = coverage
             .get("bridge_hash")
             .and_then(Value::as_str)
@@ -183,6 +182,187 @@ pub fn canonical_json(v: &Value) -> String {
     let mut s = String::new();
     write(v, &mut s);
     s
+}
+
+/// Nesting depth a signed document may have (a permit's is 4).
+const MAX_DEPTH: usize = 32;
+
+/// Parse a signed document strictly: one JSON value and nothing after it, no object naming a
+/// key twice (a lenient parser keeps the last value, so a file with an inserted
+/// `"valid_until": "2099-…"` before the real one verifies while a tool reading the first sees
+/// 2099), and every number in its canonical form (as [`canonical_json`] prints it, so the
+/// bytes read are the bytes signed and no reader can see another value: `20.0`, not `20.00`,
+/// `2e1` or `20.0000000000000001`). Whitespace between tokens is allowed.
+pub fn parse_strict(text: &str) -> Result<Value, String> {
+    let mut p = Strict {
+        b: text.as_bytes(),
+        i: 0,
+    };
+    p.ws();
+    let v = p.value(0)?;
+    p.ws();
+    if p.i < p.b.len() {
+        return Err(format!(
+            "trailing data after the JSON document at byte {}",
+            p.i
+        ));
+    }
+    Ok(v)
+}
+
+struct Strict<'a> {
+    b: &'a [u8],
+    i: usize,
+}
+
+impl Strict<'_> {
+    fn ws(&mut self) {
+        while self.i < self.b.len() && matches!(self.b[self.i], b' ' | b'\t' | b'\n' | b'\r') {
+            self.i += 1;
+        }
+    }
+    fn err<T>(&self, what: &str) -> Result<T, String> {
+        Err(format!("{what} at byte {}", self.i))
+    }
+    fn eat(&mut self, c: u8) -> bool {
+        if self.b.get(self.i) == Some(&c) {
+            self.i += 1;
+            true
+        } else {
+            false
+        }
+    }
+    fn value(&mut self, depth: usize) -> Result<Value, String> {
+        if depth > MAX_DEPTH {
+            return self.err(&format!("nested deeper than {MAX_DEPTH} levels"));
+        }
+        match self.b.get(self.i) {
+            Some(b'{') => self.object(depth),
+            Some(b'[') => {
+                self.i += 1;
+                let mut items = Vec::new();
+                self.ws();
+                if self.eat(b']') {
+                    return Ok(Value::Array(items));
+                }
+                loop {
+                    self.ws();
+                    items.push(self.value(depth + 1)?);
+                    self.ws();
+                    if self.eat(b']') {
+                        return Ok(Value::Array(items));
+                    }
+                    if !self.eat(b',') {
+                        return self.err("expected , or ] in an array");
+                    }
+                }
+            }
+            Some(b'"') => self.string().map(Value::String),
+            Some(b'-' | b'0'..=b'9') => self.number(),
+            _ => {
+                for (word, v) in [
+                    ("true", Value::Bool(true)),
+                    ("false", Value::Bool(false)),
+                    ("null", Value::Null),
+                ] {
+                    if self.b[self.i..].starts_with(word.as_bytes()) {
+                        self.i += word.len();
+                        return Ok(v);
+                    }
+                }
+                self.err("expected a JSON value")
+            }
+        }
+    }
+    fn object(&mut self, depth: usize) -> Result<Value, String> {
+        self.i += 1;
+        let mut m = serde_json::Map::new();
+        self.ws();
+        if self.eat(b'}') {
+            return Ok(Value::Object(m));
+        }
+        loop {
+            self.ws();
+            if self.b.get(self.i) != Some(&b'"') {
+                return self.err("expected a key in an object");
+            }
+            let at = self.i;
+            let key = self.string()?;
+            self.ws();
+            if !self.eat(b':') {
+                return self.err("expected : after a key");
+            }
+            self.ws();
+            let v = self.value(depth + 1)?;
+            if m.insert(key.clone(), v).is_some() {
+                return Err(format!(
+                    "duplicate key {key:?} at byte {at}: a signed document names each key once"
+                ));
+            }
+            self.ws();
+            if self.eat(b'}') {
+                return Ok(Value::Object(m));
+            }
+            if !self.eat(b',') {
+                return self.err("expected , or } in an object");
+            }
+        }
+    }
+    /// A string token, decoded by serde_json (escapes, control characters).
+    fn string(&mut self) -> Result<String, String> {
+        let start = self.i;
+        self.i += 1;
+        while self.i < self.b.len() {
+            match self.b[self.i] {
+                b'\\' => self.i += 2,
+                b'"' => {
+                    self.i += 1;
+                    let token = std::str::from_utf8(&self.b[start..self.i])
+                        .map_err(|_| format!("a string at byte {start} is not UTF-8"))?;
+                    return serde_json::from_str(token)
+                        .map_err(|e| format!("bad string at byte {start}: {e}"));
+                }
+                _ => self.i += 1,
+            }
+        }
+        Err(format!("unterminated string at byte {start}"))
+    }
+    /// A number token (JSON's grammar), refused unless it is its value's canonical form.
+    fn number(&mut self) -> Result<Value, String> {
+        let start = self.i;
+        let digits = |p: &mut Self| {
+            let s = p.i;
+            while p.i < p.b.len() && p.b[p.i].is_ascii_digit() {
+                p.i += 1;
+            }
+            p.i > s
+        };
+        self.eat(b'-');
+        if !digits(self) {
+            return self.err("expected digits in a number");
+        }
+        if self.eat(b'.') && !digits(self) {
+            return self.err("expected digits after a decimal point");
+        }
+        if (self.eat(b'e') || self.eat(b'E')) && {
+            if !self.eat(b'+') {
+                self.eat(b'-');
+            }
+            !digits(self)
+        } {
+            return self.err("expected digits in an exponent");
+        }
+        let token = std::str::from_utf8(&self.b[start..self.i]).expect("ASCII digits");
+        let v: Value =
+            serde_json::from_str(token).map_err(|e| format!("bad number {token}: {e}"))?;
+        let canonical = v.to_string();
+        if canonical != token {
+            return Err(format!(
+                "non-canonical number {token} at byte {start} (signed documents write it {canonical})"
+            ));
+        }
+        Ok(v)
+    }
 }
 
 /// The bytes a signature covers: the domain tag, a newline, the canonical JSON.
@@ -370,8 +550,18 @@ impl Signer {
         Some(self.sign_value(REVOCATION_FORMAT, &v))
     }
 
-    /// Check a stored permit against this key.
+    /// Check a stored permit against this key. A permit that names another signing key is
+    /// refused with that key's id: the key that could verify it is not this service's (lost
+    /// or replaced), which is another fault than an altered row.
     pub fn verify(&self, p: &PermitRecord) -> Result<(), String> {
+        if let Some(k) = p.seal.signing_key_id.as_deref()
+            && k != self.id
+        {
+            return Err(format!(
+                "it was signed with key {k}, not with this service's signing key {} (the key file was lost or replaced: restore {k}'s key file to honour it)",
+                self.id
+            ));
+        }
         verify_record(&self.public(), p)
     }
 }
@@ -387,7 +577,7 @@ pub fn export(p: &PermitRecord) -> Result<Value, String> {
     });
     Ok(serde_json::json!({
         "format": PERMIT_FORMAT,
-        "algorithm": "Ed25519",
+        "algorithm": ALGORITHM,
         "key_id": p.seal.signing_key_id,
         "document": doc,
         "signature": p.seal.signature,
@@ -423,9 +613,67 @@ pub struct Verified {
     pub revoked: Option<RevocationDocument>,
 }
 
-/// Verify an exported permit (the JSON of [`export`]) with `public`. Fails on any changed,
-/// added or removed field of the document, and on a revocation that does not verify.
+/// The signature algorithm an export names.
+pub const ALGORITHM: &str = "Ed25519";
+
+/// Check that `v` is an object with only the fields `allowed`.
+fn only_fields(v: &Value, what: &str, allowed: &[&str]) -> Result<(), String> {
+    let m = v
+        .as_object()
+        .ok_or_else(|| format!("{what} is not a JSON object"))?;
+    match m.keys().find(|k| !allowed.contains(&k.as_str())) {
+        Some(k) => Err(format!(
+            "{what} has an unknown field {k:?} (it has {})",
+            allowed.join(", ")
+        )),
+        None => Ok(()),
+    }
+}
+
+/// Verify an exported permit (the JSON of [`export`], read with [`parse_strict`]) with
+/// `public`. Fails on any changed, added or removed field of the document, on a revocation
+/// that does not verify, and on an envelope that is not what [`export`] writes: an unknown
+/// field, a `format` other than [`PERMIT_FORMAT`], an `algorithm` other than Ed25519, or a
+/// `key_id` that is not `public`'s (the envelope is not signed, so it must agree with what
+/// is).
 pub fn verify_export(public: &VerifyingKey, exported: &Value) -> Result<Verified, String> {
+    only_fields(
+        exported,
+        "the file",
+        &[
+            "format",
+            "algorithm",
+            "key_id",
+            "document",
+            "signature",
+            "revocation",
+        ],
+    )?;
+    match exported.get("format").and_then(Value::as_str) {
+        Some(PERMIT_FORMAT) => {}
+        other => {
+            return Err(format!(
+                "unknown format {other:?} (expected {PERMIT_FORMAT:?})"
+            ));
+        }
+    }
+    match exported.get("algorithm").and_then(Value::as_str) {
+        Some(ALGORITHM) => {}
+        other => {
+            return Err(format!(
+                "unknown signature algorithm {other:?} (expected {ALGORITHM:?})"
+            ));
+        }
+    }
+    let ours = key_id(public);
+    match exported.get("key_id").and_then(Value::as_str) {
+        Some(k) if k == ours => {}
+        other => {
+            return Err(format!(
+                "key_id {other:?} is not the id of the key given ({ours}): verify with the key that signed it"
+            ));
+        }
+    }
     let doc_value = exported
         .get("document")
         .ok_or("the file has no \"document\"")?;
@@ -447,6 +695,7 @@ pub fn verify_export(public: &VerifyingKey, exported: &Value) -> Result<Verified
     let revoked = match exported.get("revocation") {
         None | Some(Value::Null) => None,
         Some(r) => {
+            only_fields(r, "the revocation", &["document", "signature"])?;
             let rv = r.get("document").ok_or("revocation without a document")?;
             let rd: RevocationDocument = serde_json::from_value(rv.clone())
                 .map_err(|e| format!("the revocation is malformed: {e}"))?;
@@ -606,6 +855,75 @@ mod tests {
         let mut unrevoked_by_hand = p.clone();
         unrevoked_by_hand.seal.revocation_reason = Some("typo".into());
         assert!(s.verify(&unrevoked_by_hand).is_err());
+    }
+
+    /// Strict reading (issue 27, item 2): what serde_json accepts and a signed document may
+    /// not contain. The canonical forms are serde_json's own printing (the signed bytes).
+    #[test]
+    fn signed_documents_are_read_strictly() {
+        let ok =
+            r#" {"a": [1, 2.5, -0.125, 1e+300, 1e-7, "x\u0041"], "b": {"c": null, "d": true}} "#;
+        assert_eq!(
+            parse_strict(ok).unwrap(),
+            serde_json::from_str::<Value>(ok).unwrap()
+        );
+        for (bad, why) in [
+            (r#"{"a": 1, "a": 2}"#, "duplicate key \"a\""),
+            (r#"{"a": {"b": 1, "\u0062": 2}}"#, "duplicate key \"b\""),
+            (r#"{"a": 1} {"a": 2}"#, "trailing data"),
+            (r#"{"a": 1}x"#, "trailing data"),
+            (r#"{"a": 20.00}"#, "non-canonical number 20.00"),
+            (r#"{"a": 2e1}"#, "non-canonical number 2e1"),
+            (r#"{"a": 1E+300}"#, "non-canonical number 1E+300"),
+            (r#"{"a": 1e300}"#, "non-canonical number 1e300"),
+            (r#"{"a": -0}"#, "non-canonical number -0"),
+            (
+                r#"{"a": 0.1000000000000000055511151231257827}"#,
+                "non-canonical",
+            ),
+            (r#"{"a": 01}"#, "bad number 01"),
+            (r#"{"a": 1,}"#, "expected a key"),
+            (r#"{"a" 1}"#, "expected :"),
+            (r#"{"a": "unterminated}"#, "unterminated string"),
+            (r#"[1 2]"#, "expected , or ]"),
+            ("", "expected a JSON value"),
+        ] {
+            let e = parse_strict(bad).unwrap_err();
+            assert!(e.contains(why), "{bad}: {e}");
+        }
+        let deep = format!("{}1{}", "[".repeat(40), "]".repeat(40));
+        assert!(parse_strict(&deep).unwrap_err().contains("nested deeper"));
+    }
+
+    /// The envelope (issue 27, item 3): format, algorithm and key id must be what the signed
+    /// content and the key given say, and no field may be added.
+    #[test]
+    fn the_export_envelope_is_checked() {
+        let s = Signer::generate();
+        let mut p = permit();
+        s.seal(&mut p);
+        let e = export(&p).unwrap();
+        assert!(verify_export(&s.public(), &e).is_ok());
+        for (field, value) in [
+            ("algorithm", Value::from("none")),
+            ("format", Value::from("pontoon-permit/0")),
+            ("key_id", Value::from(Signer::generate().key_id())),
+            ("extra", Value::from(1)),
+        ] {
+            let mut x = e.clone();
+            x[field] = value;
+            assert!(verify_export(&s.public(), &x).is_err(), "{field}");
+        }
+        let mut x = e.clone();
+        x.as_object_mut().unwrap().remove("algorithm");
+        assert!(verify_export(&s.public(), &x).is_err());
+        // A permit that names another key is refused with that key's id.
+        let other = Signer::generate();
+        let why = other.verify(&p).unwrap_err();
+        assert!(
+            why.contains(s.key_id()) && why.contains(other.key_id()),
+            "{why}"
+        );
     }
 
     #[test]

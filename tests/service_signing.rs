@@ -12,9 +12,14 @@ use serde_json::Value;
 use service_common::*;
 
 fn verify(dir: &std::path::Path, doc: &Value, key: &Value) -> (bool, String) {
+    verify_text(dir, &serde_json::to_string_pretty(doc).unwrap(), key)
+}
+
+/// `pontoon permits verify` on the exported file's exact text.
+fn verify_text(dir: &std::path::Path, doc: &str, key: &Value) -> (bool, String) {
     let f = dir.join("permit.json");
     let k = dir.join("key.json");
-    std::fs::write(&f, serde_json::to_string_pretty(doc).unwrap()).unwrap();
+    std::fs::write(&f, doc).unwrap();
     std::fs::write(&k, key.to_string()).unwrap();
     let out = Command::new(env!("CARGO_BIN_EXE_pontoon"))
         .args(["permits", "verify"])
@@ -180,5 +185,135 @@ async fn check_honours_only_signed_unaltered_permits() {
         );
     }
     db.close().await;
+    s.stop().await;
+}
+
+/// Issue 27, items 2 and 3: `permits verify` read the file leniently (the last of two
+/// `valid_until` keys won, so a file with an inserted `"valid_until": "2099-…"` before the
+/// real one printed "signature valid" while a tool reading the first key saw 2099) and ignored
+/// the unsigned envelope (`algorithm: "none"`, another `format` or `key_id` verified). Each is
+/// refused now, naming what is wrong, and the untouched file still verifies.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn verify_reads_strictly_and_checks_the_envelope() {
+    let mut s = start(1).await;
+    let id = s.submit(&beam_request(5.0)).await;
+    let done = s.wait(&id, Duration::from_secs(120)).await;
+    let permit = done["summary"]["permit_id"].as_str().unwrap().to_string();
+    let (_, doc, _) = s.get(&format!("/v1/permits/{permit}/document")).await;
+    let (_, key, _) = s.get("/v1/permit-signing-key").await;
+    let text = serde_json::to_string_pretty(&doc).unwrap();
+    let (ok, out) = verify_text(s.dir.path(), &text, &key);
+    assert!(ok, "{out}");
+
+    // The finding: a second valid_until before the real one (a lenient reader keeps the last).
+    let real = format!("\"valid_until\": {}", doc["document"]["valid_until"]);
+    assert!(text.contains(&real), "{text}");
+    let forged = text.replacen(
+        &real,
+        &format!("\"valid_until\": \"2099-01-01T00:00:00.000000Z\",\n    {real}"),
+        1,
+    );
+    let (ok, out) = verify_text(s.dir.path(), &forged, &key);
+    assert!(!ok, "a duplicate valid_until verified: {out}");
+    assert!(out.contains("duplicate key \"valid_until\""), "{out}");
+
+    // Trailing data, and a number not in its canonical (signed) form.
+    let (ok, out) = verify_text(s.dir.path(), &format!("{text}\n{{}}"), &key);
+    assert!(!ok && out.contains("trailing data"), "{out}");
+    let max = doc["document"]["speed_kmh"]["max"].to_string();
+    let padded = text.replacen(&format!("\"max\": {max}"), &format!("\"max\": {max}0"), 1);
+    assert_ne!(padded, text);
+    let (ok, out) = verify_text(s.dir.path(), &padded, &key);
+    assert!(!ok && out.contains("non-canonical number"), "{out}");
+
+    // The unsigned envelope must say what the signed content is.
+    let edits: [(&str, Value, &str); 5] = [
+        (
+            "algorithm",
+            Value::from("none"),
+            "unknown signature algorithm",
+        ),
+        ("format", Value::from("pontoon-permit/2"), "unknown format"),
+        (
+            "key_id",
+            Value::from("ed25519:0000000000000000"),
+            "is not the id of the key given",
+        ),
+        ("key_id", Value::Null, "is not the id of the key given"),
+        ("comment", Value::from("x"), "unknown field \"comment\""),
+    ];
+    for (field, value, expect) in edits {
+        let mut d = doc.clone();
+        d[field] = value.clone();
+        let (ok, out) = verify(s.dir.path(), &d, &key);
+        assert!(!ok, "{field} = {value} still verifies: {out}");
+        assert!(out.contains(expect), "{field} = {value}: {out}");
+    }
+    s.stop().await;
+}
+
+/// Issue 27, item 7: a restart without the signing key file created a new key, reported
+/// ready, and refused every earlier permit as "altered". Now, while a permit signed by the
+/// lost key is valid, the real server refuses to start (naming the file, the key and the
+/// switch); with `new_signing_key` (PONTOON_NEW_SIGNING_KEY) it starts with a new key, and
+/// `check` refuses the old permit naming the key it was signed with.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_lost_signing_key_is_not_replaced_silently() {
+    let mut s = start(1).await;
+    let id = s.submit(&beam_request(5.0)).await;
+    let done = s.wait(&id, Duration::from_secs(120)).await;
+    let permit = done["summary"]["permit_id"].as_str().unwrap().to_string();
+    let (_, p, _) = s.get(&format!("/v1/permits/{permit}")).await;
+    let (_, key, _) = s.get("/v1/permit-signing-key").await;
+    let old_key = key["key_id"].as_str().unwrap().to_string();
+    let check = format!(
+        "/v1/permits/check?bridge={}&vehicle={}&speed_kmh=20",
+        p["bridge"].as_str().unwrap(),
+        p["vehicle"]["id"].as_str().unwrap()
+    );
+    assert_eq!(s.get(&check).await.1["covered"], true);
+    s.stop().await;
+
+    let key_file = s.dir.path().join("pontoon.signing-key");
+    std::fs::remove_file(&key_file).unwrap();
+    let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
+    let err = pontoon::api::start(test_config(&s.db_path, 1), listener)
+        .await
+        .err()
+        .expect("a start without the key file is refused");
+    let msg = err.to_string();
+    for needle in [
+        "pontoon.signing-key",
+        "is missing",
+        "1 permit(s)",
+        old_key.as_str(),
+        "PONTOON_NEW_SIGNING_KEY",
+    ] {
+        assert!(msg.contains(needle), "{needle:?} in {msg}");
+    }
+    assert!(
+        !key_file.exists(),
+        "no key was created by the refused start"
+    );
+
+    let mut config = test_config(&s.db_path, 1);
+    config.new_signing_key = true;
+    let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
+    let running = pontoon::api::start(config, listener).await.expect("starts");
+    assert_ne!(running.signing_key.0, old_key);
+    assert!(running.signing_key.1, "a new key file was created");
+    s.base = format!("http://{}", running.addr);
+    s.running = Some(running);
+    let (st, c, _) = s.get(&check).await;
+    assert_eq!(st, 200, "{c}");
+    assert_eq!(c["covered"], false, "{c}");
+    let reasons = c["reasons"].to_string();
+    assert!(
+        reasons.contains(&format!("signed with key {old_key}")),
+        "{reasons}"
+    );
+    // The next restart has its key file: no question asked.
+    s.stop().await;
+    s.restart(1).await;
     s.stop().await;
 }
