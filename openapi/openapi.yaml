@@ -628,7 +628,7 @@ paths:
               additionalProperties: false
               required: [reason]
               properties:
-                reason: {type: string, minLength: 1, maxLength: 500}
+                reason: {type: string, minLength: 1, maxLength: 500, pattern: '\S', description: 'At most 500 characters as sent, not all whitespace (stored without the whitespace around it).'}
       responses:
         '401': {$ref: '#/components/responses/Unauthenticated'}
         '403': {$ref: '#/components/responses/Forbidden'}
@@ -699,7 +699,7 @@ paths:
               additionalProperties: false
               required: [name, role]
               properties:
-                name: {type: string, minLength: 1, maxLength: 100}
+                name: {type: string, minLength: 1, maxLength: 100, allOf: [{pattern: '^[^\u0000-\u001F\u007F-\u009F]*$'}, {pattern: '\S'}], description: 'At most 100 characters as sent, no control characters, not all whitespace.'}
                 role: {type: string, enum: [viewer, planner, approver]}
       responses:
         '401': {$ref: '#/components/responses/Unauthenticated'}
@@ -752,11 +752,11 @@ paths:
         - name: actor
           in: query
           description: An API key id, `cli` or `system`.
-          schema: {type: string}
+          schema: {type: string, minLength: 1}
         - name: target
           in: query
           description: The id of the assessment, permit, bridge or key acted on.
-          schema: {type: string}
+          schema: {type: string, minLength: 1}
         - {$ref: '#/components/parameters/page_size'}
         - {$ref: '#/components/parameters/page_token'}
       responses:
@@ -836,8 +836,8 @@ components:
     page_token:
       name: page_token
       in: query
-      description: Opaque token from `next_page_token`; valid only with the same filters.
-      schema: {type: string, minLength: 1}
+      description: Opaque token from `next_page_token` (base64url); valid only with the same filters, and any other token is a 400.
+      schema: {type: string, minLength: 1, maxLength: 4096, pattern: '^[A-Za-z0-9_-]+$'}
   responses:
     Unauthenticated:
       description: No API key, or an unknown or revoked one.
@@ -912,7 +912,7 @@ components:
             mode, but held to this range there too when given.
         eccentricity_m: {type: number, description: Within half the deck width.}
         mode: {type: string, enum: [dynamic, static]}
-        vehicle_positions_m: {type: array, minItems: 1, maxItems: 1000, items: {type: number}}
+        vehicle_positions_m: {type: array, minItems: 1, maxItems: 1000, items: {type: number, minimum: 0}, description: 'Static mode: positions of the leading axle, each from 0 to the bridge length plus the column''s leading-to-last-axle length (an axle on the bridge).'}
         analysis:
           type: object
           additionalProperties: false
@@ -957,7 +957,7 @@ components:
       properties:
         vehicle_class:
           oneOf:
-            - {type: string, description: 'A catalogue id, e.g. MLC70T (GET /v1/vehicle-classes).'}
+            - {type: string, pattern: '^[\s_-]*[mM][\s_-]*[lL][\s_-]*[cC][\s_-]*(?:4|8|1[\s_-]*2|1[\s_-]*6|2[\s_-]*0|2[\s_-]*4|3[\s_-]*0|4[\s_-]*0|5[\s_-]*0|6[\s_-]*0|7[\s_-]*0|8[\s_-]*0|9[\s_-]*0|1[\s_-]*0[\s_-]*0|1[\s_-]*2[\s_-]*0|1[\s_-]*5[\s_-]*0)[\s_-]*[tTwW][\s_-]*$', description: 'A catalogue id, e.g. MLC70T (GET /v1/vehicle-classes; case, spaces, - and _ are ignored).'}
             - type: object
               required: [mlc, kind]
               additionalProperties: false
@@ -995,6 +995,13 @@ components:
       type: object
       required: [width_m, depth_m, section, material]
       additionalProperties: false
+      description: 'Pontoons (pontoon_count with pontoon_length_m) or a plain beam (length_m), not both; hinge_every or hinge_positions_m, not both. The physical ranges and their reasons are in docs/scenario.md (Ranges); g_pa must also lie within 1/100 and 1/2 of e_pa.'
+      oneOf:
+        - required: [length_m]
+          not: {anyOf: [{required: [pontoon_count]}, {required: [pontoon_length_m]}]}
+        - required: [pontoon_count, pontoon_length_m]
+          not: {required: [length_m]}
+      not: {required: [hinge_every, hinge_positions_m]}
       properties:
         name: {type: string}
         pontoon_count: {type: integer, minimum: 1, maximum: 500, description: With pontoon_length_m; or length_m alone for a plain beam.}
@@ -1009,10 +1016,10 @@ components:
           required: [area_m2, iz_m4, iy_m4, j_m4]
           additionalProperties: false
           properties:
-            area_m2: {type: number, exclusiveMinimum: 0}
-            iz_m4: {type: number, exclusiveMinimum: 0, description: Vertical bending (about z).}
-            iy_m4: {type: number, exclusiveMinimum: 0, description: Lateral bending (about y).}
-            j_m4: {type: number, exclusiveMinimum: 0}
+            area_m2: {type: number, minimum: 0.0001, maximum: 10}
+            iz_m4: {type: number, minimum: 0.000001, maximum: 1000, description: Vertical bending (about z).}
+            iy_m4: {type: number, minimum: 0.000001, maximum: 1000, description: Lateral bending (about y).}
+            j_m4: {type: number, minimum: 0.000001, maximum: 1000}
         material:
           oneOf:
             - {type: string, enum: [steel, aluminium, aluminum]}
@@ -1020,10 +1027,10 @@ components:
               required: [e_pa, g_pa, density_kg_m3]
               additionalProperties: false
               properties:
-                e_pa: {type: number, exclusiveMinimum: 0}
-                g_pa: {type: number, exclusiveMinimum: 0}
-                density_kg_m3: {type: number, exclusiveMinimum: 0}
-        mass_per_length_kg_m: {type: number, exclusiveMinimum: 0, description: Default density × area.}
+                e_pa: {type: number, minimum: 100000000, maximum: 1000000000000}
+                g_pa: {type: number, minimum: 1000000, maximum: 500000000000, description: 'At least e_pa / 100 and at most e_pa / 2.'}
+                density_kg_m3: {type: number, minimum: 100, maximum: 25000}
+        mass_per_length_kg_m: {type: number, minimum: 1, maximum: 100000, description: 'Default density × area (which must lie in the same range).'}
         roadway_width_m: {type: number, exclusiveMinimum: 0, description: Width vehicles may use (at most the deck width; default the deck width; presets 4.09 m).}
         water:
           description: '"none": no buoyancy and no added mass (non-floating verification models).'
@@ -1298,7 +1305,7 @@ components:
       additionalProperties: false
       properties:
         bridge: {description: 'A preset name, a registered bridge id, or an inline bridge.'}
-        vehicle_classes: {type: array, items: {type: string}, minItems: 1, maxItems: 64, description: Catalogue class ids (default the whole catalogue).}
+        vehicle_classes: {type: array, items: {type: string, pattern: '^[\s_-]*[mM][\s_-]*[lL][\s_-]*[cC][\s_-]*(?:4|8|1[\s_-]*2|1[\s_-]*6|2[\s_-]*0|2[\s_-]*4|3[\s_-]*0|4[\s_-]*0|5[\s_-]*0|6[\s_-]*0|7[\s_-]*0|8[\s_-]*0|9[\s_-]*0|1[\s_-]*0[\s_-]*0|1[\s_-]*2[\s_-]*0|1[\s_-]*5[\s_-]*0)[\s_-]*[tTwW][\s_-]*$'}, minItems: 1, maxItems: 64, description: 'Catalogue class ids (default the whole catalogue): MLC4T to MLC150T and MLC4W to MLC150W (GET /v1/vehicle-classes); case, spaces, - and _ are ignored.'}
         conditions: {type: array, items: {type: string, enum: [normal, caution, risk]}, description: Default all three.}
         currents_ms: {type: array, items: {type: number, minimum: 0, maximum: 5}, maxItems: 4, description: 'Default [0].'}
         speed_step_kmh: {type: number, minimum: 1, maximum: 10, default: 2.5}

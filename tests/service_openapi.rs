@@ -235,3 +235,119 @@ async fn closed_request_objects_refuse_unknown_fields() {
     }
     s.stop().await;
 }
+
+/// Issue 27, item 9: where the document was looser than the server (schemathesis' ST202 and
+/// ST201 hits), each case now agrees: the server's answer, and the document's constraint
+/// judged by a regex engine written elsewhere (the `regex` crate) where it is a pattern.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_document_states_what_the_server_enforces() {
+    let mut s = start(1).await;
+    let doc = pontoon::api::openapi::document().unwrap();
+    let schemas = &doc["components"]["schemas"];
+    let op = |path: &str, method: &str| doc["paths"][path][method].clone();
+    let body_schema = |path: &str| {
+        op(path, "post")["requestBody"]["content"]["application/json"]["schema"].clone()
+    };
+    let matches = |schema: &Value, text: &str| {
+        let mut pats: Vec<String> = schema["pattern"]
+            .as_str()
+            .map(String::from)
+            .into_iter()
+            .collect();
+        for p in schema["allOf"].as_array().into_iter().flatten() {
+            pats.extend(p["pattern"].as_str().map(String::from));
+        }
+        assert!(!pats.is_empty(), "no pattern in {schema}");
+        pats.iter()
+            .all(|p| regex::Regex::new(p).unwrap().is_match(text))
+    };
+
+    // An empty actor (or target) is a 400; the document asks for at least one character.
+    let (st, v, h) = s.get("/v1/audit?actor=").await;
+    assert_problem(st, 400, &v, &h, "actor");
+    for p in op("/v1/audit", "get")["parameters"].as_array().unwrap() {
+        if p["name"] == "actor" || p["name"] == "target" {
+            assert_eq!(p["schema"]["minLength"], 1, "{p}");
+        }
+    }
+    // Key names with control characters or only whitespace: 422, and outside the pattern.
+    let name = &body_schema("/v1/keys")["properties"]["name"];
+    for bad in ["ops\u{7}", "a\u{85}b", "   "] {
+        let (st, v, h) = s
+            .post(
+                "/v1/keys",
+                &serde_json::json!({"name": bad, "role": "viewer"}),
+            )
+            .await;
+        assert_problem(st, 422, &v, &h, "name");
+        assert!(!matches(name, bad), "{bad:?} matches the document");
+    }
+    assert!(matches(name, "ops planner 1"));
+    // A revocation reason: at most 500 characters as sent, not all whitespace.
+    let reason = &body_schema("/v1/permits/{id}/revoke")["properties"]["reason"];
+    assert_eq!(reason["maxLength"], 500);
+    assert!(!matches(reason, "   ") && matches(reason, " damaged "));
+    // Hinge fields: one or the other, not both; pontoons or a plain beam.
+    let bridge = &schemas["BridgeSpec"];
+    assert_eq!(
+        bridge["not"]["required"],
+        serde_json::json!(["hinge_every", "hinge_positions_m"])
+    );
+    assert_eq!(bridge["oneOf"].as_array().unwrap().len(), 2);
+    let mut both = beam_request(5.0);
+    both["bridge"] = serde_json::json!({"pontoon_count": 4, "pontoon_length_m": 7, "hinge_every": 2,
+        "hinge_positions_m": [14], "width_m": 4, "depth_m": 1,
+        "section": {"area_m2": 0.1, "iz_m4": 0.01, "iy_m4": 0.05, "j_m4": 0.02}, "material": "steel"});
+    let (st, v, h) = s.post("/v1/assessments", &both).await;
+    assert_problem(st, 422, &v, &h, "bridge.hinge_every");
+    // Vehicle classes: the pattern admits exactly the catalogue's ids (in the spellings the
+    // server accepts) and the server refuses what it does not.
+    let class = &schemas["StudyRequest"]["properties"]["vehicle_classes"]["items"];
+    for c in pontoon::catalogue::ids() {
+        assert!(matches(class, c), "{c}");
+        assert!(matches(class, &c.to_ascii_lowercase()), "{c}");
+    }
+    assert!(matches(class, "mlc 70-t"));
+    for bad in ["", "MLC70", "MLC71T", "MLC70X", "MLC1200T"] {
+        assert!(!matches(class, bad), "{bad:?}");
+        let (st, v, h) = s
+            .post(
+                "/v1/capacity-studies",
+                &serde_json::json!({"bridge": "ribbon-84-hinged-steel", "vehicle_classes": [bad]}),
+            )
+            .await;
+        assert_problem(st, 422, &v, &h, "vehicle_classes[0]");
+    }
+    // Page tokens: base64url only in the document; another token is the documented 400.
+    let token = &doc["components"]["parameters"]["page_token"]["schema"];
+    assert!(!matches(token, "not a token!") && matches(token, "eyJjIjoxfQ"));
+    let (st, v, h) = s.get("/v1/assessments?page_token=eyJjIjoxfQ").await;
+    assert_problem(st, 400, &v, &h, "page_token");
+    // Only application/json is JSON where the document requires application/json.
+    for ct in [
+        "application/evil+json",
+        "application/problem+json",
+        "text/json",
+    ] {
+        let r = s
+            .client
+            .post(s.url("/v1/assessments"))
+            .header("content-type", ct)
+            .body(beam_request(5.0).to_string())
+            .send()
+            .await
+            .unwrap();
+        let (st, v, h) = split(r).await;
+        assert_problem(st, 415, &v, &h, "Content-Type");
+    }
+    let r = s
+        .client
+        .post(s.url("/v1/assessments"))
+        .header("content-type", "application/json; charset=utf-8")
+        .body(beam_request(5.0).to_string())
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 202);
+    s.stop().await;
+}

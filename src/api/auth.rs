@@ -167,10 +167,10 @@ pub async fn create_key(
     Ok((k, token))
 }
 
-/// A key's name: 1–100 printable characters.
+/// A key's name: at most 100 characters as sent (the length the document states), none a
+/// control character, not all whitespace.
 pub fn check_key_name(name: &str) -> Result<(), String> {
-    let n = name.trim();
-    if n.is_empty() || n.chars().count() > 100 || n.chars().any(char::is_control) {
+    if name.trim().is_empty() || name.chars().count() > 100 || name.chars().any(char::is_control) {
         return Err(format!(
             "must be 1 to 100 printable characters, got {:?}",
             name.chars().take(120).collect::<String>()

@@ -15,7 +15,8 @@ use crate::scenario::FieldError;
 
 /// A JSON body, decoded to a value (typed decoding is the handler's, with field paths).
 ///
-/// `Content-Type: application/json` (or a `+json` type) is required: 415 otherwise, also when
+/// `Content-Type: application/json` (parameters such as `charset` aside) is required, as the
+/// document says: 415 otherwise (another `+json` type too), also when
 /// it is missing (a browser page can send a cross-origin POST without a preflight only with
 /// a non-JSON type). The body must arrive within the [`BodyTimeout`] (408 otherwise).
 pub struct JsonBody(pub Value);
@@ -35,7 +36,7 @@ impl<S: Send + Sync> FromRequest<S> for JsonBody {
             }
             None => String::new(),
         };
-        if essence != "application/json" && !essence.ends_with("+json") {
+        if essence != "application/json" {
             return Err(Error::UnsupportedMediaType(if essence.is_empty() {
                 "required: Content-Type: application/json".into()
             } else {

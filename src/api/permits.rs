@@ -163,12 +163,15 @@ async fn revoke(
             message: e.inner().to_string(),
         }])
     })?;
+    // The length as sent (what the document's maxLength counts), then stored without the
+    // whitespace around it.
     let reason = r.reason.trim();
-    if reason.is_empty() || reason.chars().count() > 500 {
+    if reason.is_empty() || r.reason.chars().count() > 500 {
         return Err(Error::Validation(vec![crate::scenario::FieldError {
             field: "reason".into(),
             message: format!(
-                "must be 1 to 500 characters, got {}",
+                "must be 1 to 500 characters as sent, not all whitespace, got {} ({} without the whitespace around it)",
+                r.reason.chars().count(),
                 reason.chars().count()
             ),
         }]));
