@@ -186,6 +186,21 @@ impl Estimate {
     }
 }
 
+/// Default of `PONTOON_MAX_CONNECTIONS_PER_PEER`: connections one client address (an IPv4
+/// address or an IPv6 /64) may hold of `PONTOON_MAX_CONNECTIONS` (512), an eighth of it, so
+/// one client cannot take the budget, and still the 64 connections `benches/load.rs` opens.
+pub const DEFAULT_MAX_CONNECTIONS_PER_PEER: usize = 64;
+/// The probe lane (`api::server`): connections accepted beyond the connection limits, each
+/// answering one request, `/v1/health` and `/v1/ready` only. A newcomer evicts the oldest
+/// that has sent nothing, so a probe is safe until this many connections arrive after it
+/// before its first byte: sized for that, not for the probes' own number.
+pub const PROBE_CONNECTIONS: usize = 256;
+/// Probe-lane connections with a request under way (a byte received) one client address may
+/// hold; past it that client's further connections are closed at once.
+pub const PROBE_CONNECTIONS_PER_PEER: usize = 8;
+/// Time for a probe-lane connection's request header to arrive [s].
+pub const PROBE_HEADER_TIMEOUT_S: u64 = 2;
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -223,18 +238,3 @@ mod tests {
         );
     }
 }
-
-/// Default of `PONTOON_MAX_CONNECTIONS_PER_PEER`: connections one client address (an IPv4
-/// address or an IPv6 /64) may hold of `PONTOON_MAX_CONNECTIONS` (512), an eighth of it, so
-/// one client cannot take the budget, and still the 64 connections `benches/load.rs` opens.
-pub const DEFAULT_MAX_CONNECTIONS_PER_PEER: usize = 64;
-/// The probe lane (`api::server`): connections accepted beyond the connection limits, each
-/// answering one request, `/v1/health` and `/v1/ready` only. A newcomer evicts the oldest
-/// that has sent nothing, so a probe is safe until this many connections arrive after it
-/// before its first byte: sized for that, not for the probes' own number.
-pub const PROBE_CONNECTIONS: usize = 256;
-/// Probe-lane connections with a request under way (a byte received) one client address may
-/// hold; past it that client's further connections are closed at once.
-pub const PROBE_CONNECTIONS_PER_PEER: usize = 8;
-/// Time for a probe-lane connection's request header to arrive [s].
-pub const PROBE_HEADER_TIMEOUT_S: u64 = 2;

@@ -36,7 +36,7 @@ impl Drop for Server {
 }
 
 /// The flood needs 600 descriptors in this process: raise the soft limit towards the hard one.
-fn raise_fd_limit(want: u64) {
+fn raise_fd_limit(want: libc::rlim_t) {
     let mut r = libc::rlimit {
         rlim_cur: 0,
         rlim_max: 0,
@@ -44,14 +44,14 @@ fn raise_fd_limit(want: u64) {
     // SAFETY: getrlimit/setrlimit with a valid pointer to an rlimit.
     unsafe {
         assert_eq!(libc::getrlimit(libc::RLIMIT_NOFILE, &mut r), 0);
-        if (r.rlim_cur as u64) < want {
-            r.rlim_cur = (want as libc::rlim_t).min(r.rlim_max);
+        if r.rlim_cur < want {
+            r.rlim_cur = want.min(r.rlim_max);
             assert_eq!(libc::setrlimit(libc::RLIMIT_NOFILE, &r), 0);
         }
         assert_eq!(libc::getrlimit(libc::RLIMIT_NOFILE, &mut r), 0);
     }
     assert!(
-        r.rlim_cur as u64 >= want,
+        r.rlim_cur >= want,
         "this test needs {want} file descriptors; the hard limit is {}",
         r.rlim_max
     );
@@ -118,7 +118,7 @@ async fn request(
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn one_client_holding_600_connections_does_not_stop_the_service() {
-    raise_fd_limit(FLOOD as u64 + 256);
+    raise_fd_limit(FLOOD as libc::rlim_t + 256);
     let dir = tempfile::tempdir().unwrap();
     let db = dir.path().join("pontoon.db");
     let key = create_key(&db);
