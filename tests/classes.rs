@@ -222,8 +222,9 @@ fn unknown_classes_and_foreign_fields_are_field_errors() {
 
 /// Peak static moment and deflection over a sweep of placements on the hinged bridge.
 fn static_sweep(vehicle: Value) -> (f64, f64, f64) {
-    // Leading axle every 0.5 m from the entry shore until the vehicle has left (84 m + 15 m).
-    let positions: Vec<f64> = (0..=198).map(|i| i as f64 * 0.5).collect();
+    // Leading axle every 0.5 m from the entry shore to the exit shore (a placement must put an
+    // axle on the bridge; past 84 m only the trailing axles stand near the supported shore).
+    let positions: Vec<f64> = (0..=168).map(|i| i as f64 * 0.5).collect();
     let s = req(json!({
         "bridge": "ribbon-84-hinged-steel",
         "vehicles": [vehicle],

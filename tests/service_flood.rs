@@ -20,8 +20,11 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
-use tokio::io::{AsyncReadExt, AsyncWriteExt};
+use tokio::io::AsyncReadExt;
 use tokio::net::{TcpSocket, TcpStream};
+
+mod service_common;
+use service_common::raw_exchange;
 
 const BIN: &str = env!("CARGO_BIN_EXE_pontoon");
 const FLOOD: usize = 600;
@@ -94,25 +97,13 @@ async fn request(
     key: Option<&str>,
 ) -> (u16, Duration, String) {
     let t0 = Instant::now();
-    let mut s = connect_from(local, addr).await.unwrap();
+    let s = connect_from(local, addr).await.unwrap();
     let auth = key.map_or(String::new(), |k| format!("Authorization: Bearer {k}\r\n"));
-    s.write_all(
-        format!("GET {path} HTTP/1.1\r\nHost: 127.0.0.1\r\n{auth}Connection: close\r\n\r\n")
-            .as_bytes(),
+    let (code, text) = raw_exchange(
+        s,
+        &format!("GET {path} HTTP/1.1\r\nHost: 127.0.0.1\r\n{auth}Connection: close\r\n\r\n"),
     )
-    .await
-    .unwrap();
-    let mut out = Vec::new();
-    tokio::time::timeout(Duration::from_secs(10), s.read_to_end(&mut out))
-        .await
-        .expect("an answer within 10 s")
-        .unwrap();
-    let text = String::from_utf8_lossy(&out).to_string();
-    let code = text
-        .split(' ')
-        .nth(1)
-        .and_then(|c| c.parse().ok())
-        .unwrap_or(0);
+    .await;
     (code, t0.elapsed(), text)
 }
 

@@ -589,21 +589,7 @@ async fn result_retention_keeps_a_valid_permits_evidence() {
 
 /// One raw HTTP/1.x request on a fresh connection; (status code, whole response text).
 async fn raw(addr: std::net::SocketAddr, request: &str) -> (u16, String) {
-    use tokio::io::{AsyncReadExt, AsyncWriteExt};
-    let mut s = tokio::net::TcpStream::connect(addr).await.unwrap();
-    s.write_all(request.as_bytes()).await.unwrap();
-    let mut out = Vec::new();
-    tokio::time::timeout(Duration::from_secs(10), s.read_to_end(&mut out))
-        .await
-        .expect("an answer")
-        .unwrap();
-    let text = String::from_utf8_lossy(&out).to_string();
-    let code = text
-        .split(' ')
-        .nth(1)
-        .and_then(|c| c.parse().ok())
-        .unwrap_or(0);
-    (code, text)
+    raw_exchange(tokio::net::TcpStream::connect(addr).await.unwrap(), request).await
 }
 
 /// Issue 27, item 8: requests without `Host`, and absolute-form URIs naming a foreign host

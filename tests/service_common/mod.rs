@@ -245,3 +245,22 @@ pub fn slow_request() -> Value {
     json!({"bridge": "ribbon-84-hinged-steel", "vehicles": [{"mass_t": 30}], "speed_kmh": 30,
            "eccentricity_m": 0.5, "convoy": {"count": 2, "spacing_m": 30.5}})
 }
+
+/// Write one raw HTTP/1.x request on `stream` and read the answer to the end (the server
+/// closes: send `Connection: close` or HTTP/1.0); (status code, whole response text).
+pub async fn raw_exchange(mut stream: tokio::net::TcpStream, request: &str) -> (u16, String) {
+    use tokio::io::{AsyncReadExt, AsyncWriteExt};
+    stream.write_all(request.as_bytes()).await.unwrap();
+    let mut out = Vec::new();
+    tokio::time::timeout(Duration::from_secs(10), stream.read_to_end(&mut out))
+        .await
+        .expect("an answer within 10 s")
+        .unwrap();
+    let text = String::from_utf8_lossy(&out).to_string();
+    let code = text
+        .split(' ')
+        .nth(1)
+        .and_then(|c| c.parse().ok())
+        .unwrap_or(0);
+    (code, text)
+}
