@@ -31,6 +31,10 @@ pub struct Config {
     pub auth: bool,
     /// The permit signing key (Ed25519 seed); `None`: beside the database file.
     pub signing_key_file: Option<std::path::PathBuf>,
+    /// Create a new signing key even though the key file is missing while permits signed by
+    /// the lost key are still valid (`PONTOON_NEW_SIGNING_KEY`); without it such a start is
+    /// refused.
+    pub new_signing_key: bool,
     /// Requests a second per key, on average (0: unlimited).
     pub rate_limit_per_s: f64,
     /// Requests a key may make in a burst.
@@ -50,9 +54,12 @@ pub struct Config {
     pub body_read_timeout: Duration,
     /// A connection with no bytes read or written for this long is closed (`PONTOON_IDLE_TIMEOUT`).
     pub idle_timeout: Duration,
-    /// Open connections served at once; further ones wait in the listen backlog
-    /// (`PONTOON_MAX_CONNECTIONS`).
+    /// Open connections served at once (`PONTOON_MAX_CONNECTIONS`); past it, or past
+    /// `max_connections_per_peer`, a connection gets only the probe lane (`api::server`).
     pub max_connections: usize,
+    /// Connections one client address may hold of `max_connections`; 0: no per-client cap
+    /// (`PONTOON_MAX_CONNECTIONS_PER_PEER`).
+    pub max_connections_per_peer: usize,
     /// How long finished jobs' results are kept (`PONTOON_RESULT_RETENTION`); a valid permit's
     /// evidence is kept while the permit is valid.
     pub result_retention: Duration,
@@ -97,6 +104,7 @@ impl Default for Config {
             retry_after_s: 2,
             auth: true,
             signing_key_file: None,
+            new_signing_key: false,
             rate_limit_per_s: 50.0,
             rate_limit_burst: 200.0,
             job_timeout: Duration::from_secs(crate::limits::DEFAULT_JOB_TIMEOUT_S),
@@ -106,6 +114,7 @@ impl Default for Config {
             body_read_timeout: Duration::from_secs(30),
             idle_timeout: Duration::from_secs(60),
             max_connections: 512,
+            max_connections_per_peer: crate::limits::DEFAULT_MAX_CONNECTIONS_PER_PEER,
             result_retention: Duration::from_secs(30 * 86_400),
             cors_origins: Vec::new(),
             allowed_hosts: Vec::new(),
