@@ -28,7 +28,8 @@ pub const ASSUMPTIONS: &[&str] = &[
     "Time step: the thesis does not state it. Pontoon picks 40 steps per period of the fastest motion it must resolve (the vehicle's bounce) by default; the rows here use that automatic step.",
     "Drag and friction coefficients (Tables 4.36–4.39): the thesis never states C_D or C_F. Its lateral results imply C_D ≈ 0.5 with C_F ≈ 0.0055 (friction with ρ_w); Pontoon's default C_D = 1.0 is conservative, about 1.5–2× on lateral moments, and is what these tables use [item 13].",
     "Internal-force recovery: torsion from k·d alone reads 6–26 % above the thesis on eccentric runs (the stiffness-proportional Rayleigh term acts on the stiff torsion DOFs); with the damping force β·K·v included it agrees [item 14].",
-    "Water: the thesis' buoyancy is linear about the waterline (a hull that rose out of the water is pulled back down). The 'linear' columns use it; the 'default' columns use Pontoon's one-sided water (no buoyancy where the hull is dry, the dry-hull added mass solved both ways, the worse kept). Where they differ the hull lifted out, and the default is the one a verdict uses.",
+    "Water: the thesis' buoyancy is linear about the waterline (a hull that rose out of the water is pulled back down). The 'linear' columns use it; the 'default' columns use Pontoon's one-sided water (no buoyancy where the hull is dry; the added mass of dry hull leaves with the water and is brought up to speed on re-entry, the model the evidence supports: docs/scenario.md, Water contact). Where they differ the hull lifted out, and the default is the one a verdict uses. For the hinged convoy tables (4.27–4.35) the 'kept' columns add the excluded model — lift-off with the added mass kept on the dry hull, the worse of the two that verdicts took before — for comparison.",
+    "Tyres: the thesis' unsprung mass rides the deck (a rigid tyre); Pontoon's default puts a tyre spring under it (25 mm static deflection, 5 % damping: docs/scenario.md, Wheels that leave the deck). The bridge response moves by well under 1 % (the loaded bridge is far slower than a wheel on its tyre).",
     "Static columns: the thesis' 'static' values are for one load position, not an envelope, and its DAF divides by it (inflating the rigid bridge's moment DAF); Pontoon's DAF is max dynamic / max static over the same crossing, so only the dynamic maxima are compared [item 9].",
     "Convoys (Tables 4.18–4.35): the thesis' separation is front axle to front axle; Pontoon's spacing is the clear gap, so the gap used is the separation minus the 6 m axle spacing [item 11].",
     "Aluminium (Tables 4.16–4.17): mass per metre ρ·A ≈ 278 kg/m, not the steel bridge's 812 kg/m [item 12].",
@@ -206,12 +207,17 @@ fn layout(id: &str) -> Option<Layout> {
     })
 }
 
-/// The request for one row, with the water `buoyancy` ("linear" or "lift-off").
-fn request(l: &Layout, row: &[f64], buoyancy: &str) -> Value {
+/// The request for one row, with the water of `water`.
+fn request(l: &Layout, row: &[f64], water: Water) -> Value {
+    let analysis = match water {
+        Water::Linear => json!({"buoyancy": "linear"}),
+        Water::Default => json!({"buoyancy": "lift-off"}),
+        Water::Kept => json!({"buoyancy": "lift-off", "added_mass_when_dry": "kept"}),
+    };
     let mut r = json!({
         "bridge": l.bridge,
         "eccentricity_m": l.eccentricity.map_or(l.fixed_eccentricity_m, |c| row[c]),
-        "analysis": {"buoyancy": buoyancy},
+        "analysis": analysis,
     });
     match (l.mass, l.speed) {
         (Some(m), Some(v)) => {
@@ -257,6 +263,25 @@ pub struct Row {
     pub thesis: Vec<f64>,
     pub linear: Vec<f64>,
     pub default: Vec<f64>,
+    /// The hinged convoy tables only: lift-off with the dry hull's added mass kept (the
+    /// excluded model, for comparison).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub kept: Vec<f64>,
+}
+
+/// The tables solved a third time with the dry hull's added mass kept: the hinged convoys.
+fn compares_kept(id: &str) -> bool {
+    id.strip_prefix("4.")
+        .and_then(|n| n.parse::<u32>().ok())
+        .is_some_and(|n| (27..=35).contains(&n))
+}
+
+/// Which water a job solves with.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Water {
+    Linear,
+    Default,
+    Kept,
 }
 
 /// One thesis table reproduced.
@@ -303,7 +328,7 @@ pub fn run(subset: bool, threads: usize) -> Result<Report, String> {
     struct Job {
         table: usize,
         row: usize,
-        linear: bool,
+        water: Water,
         request: Value,
     }
     let mut jobs = Vec::new();
@@ -325,12 +350,17 @@ pub fn run(subset: bool, threads: usize) -> Result<Report, String> {
             if r.len() <= l.quantities.iter().map(|q| q.1).max().unwrap_or(0) {
                 return Err(format!("table {id}: row {r:?} is shorter than its layout"));
             }
-            for linear in [true, false] {
+            let waters: &[Water] = if compares_kept(id) {
+                &[Water::Linear, Water::Default, Water::Kept]
+            } else {
+                &[Water::Linear, Water::Default]
+            };
+            for &water in waters {
                 jobs.push(Job {
                     table: out.len(),
                     row: rows.len(),
-                    linear,
-                    request: request(&l, r, if linear { "linear" } else { "lift-off" }),
+                    water,
+                    request: request(&l, r, water),
                 });
             }
             rows.push(Row {
@@ -343,6 +373,7 @@ pub fn run(subset: bool, threads: usize) -> Result<Report, String> {
                 thesis: l.quantities.iter().map(|q| r[q.1].abs()).collect(),
                 linear: Vec::new(),
                 default: Vec::new(),
+                kept: Vec::new(),
             });
         }
         if !rows.is_empty() {
@@ -384,10 +415,10 @@ pub fn run(subset: bool, threads: usize) -> Result<Report, String> {
         let (i, values) = r?;
         let j = &jobs[i];
         let row = &mut out[j.table].rows[j.row];
-        if j.linear {
-            row.linear = values;
-        } else {
-            row.default = values;
+        match j.water {
+            Water::Linear => row.linear = values,
+            Water::Default => row.default = values,
+            Water::Kept => row.kept = values,
         }
     }
     Ok(Report {
@@ -420,15 +451,22 @@ pub fn plots(r: &Report) -> Vec<(String, String)> {
             let x: Vec<f64> = t.rows.iter().map(|r| r.x).collect();
             let q = t.quantities[0];
             let col = |f: fn(&Row) -> &Vec<f64>| t.rows.iter().map(|r| f(r)[0]).collect();
+            let mut series = vec![
+                Series::new("thesis", &x, col(|r| &r.thesis)),
+                Series::new("Pontoon, linear water", &x, col(|r| &r.linear)).dashed(),
+                Series::new("Pontoon, default (lift-off)", &x, col(|r| &r.default)),
+            ];
+            if t.rows.iter().all(|r| !r.kept.is_empty()) {
+                series.push(
+                    Series::new("Pontoon, dry hull's added mass kept", &x, col(|r| &r.kept))
+                        .dashed(),
+                );
+            }
             let chart = Chart {
                 title: format!("Table {}: {}", t.id, q.label()),
                 x_label: t.x_label.clone(),
                 y_label: q.label().into(),
-                series: vec![
-                    Series::new("thesis", &x, col(|r| &r.thesis)),
-                    Series::new("Pontoon, linear water", &x, col(|r| &r.linear)).dashed(),
-                    Series::new("Pontoon, default (lift-off)", &x, col(|r| &r.default)),
-                ],
+                series,
                 ..Default::default()
             };
             line_chart(&chart).map(|svg| (plot_name(&t.id), svg))
@@ -442,11 +480,13 @@ pub fn markdown(r: &Report, command: &str) -> String {
     let _ = writeln!(
         s,
         "# Validation against the thesis, Chapter 4 and Appendix A\n\n\
-         Generated by `{command}` — do not edit by hand. {} crossings (each solved twice: the \
-         thesis' linear water and Pontoon's default lift-off water) in {:.0} s on this machine.{}\n\n\
+         Generated by `{command}` — do not edit by hand. {} crossings (each row solved with the \
+         thesis' linear water and Pontoon's default lift-off water, the hinged convoys also with \
+         the dry hull's added mass kept) in {:.0} s on this machine.{}\n\n\
          Each table compares the thesis' printed dynamic maxima (magnitudes) with Pontoon's: \
          *lin.* is Pontoon with the thesis' linear buoyancy (`analysis.buoyancy: \"linear\"`), \
-         *def.* is Pontoon's default model (one-sided water, lift-off), and the ratios are \
+         *def.* is Pontoon's default model (one-sided water, lift-off, the dry hull's added mass \
+         removed), *kept* the excluded model with that added mass kept, and the ratios are \
          Pontoon / thesis. `results.json` holds the same numbers for the drift test \
          (`tests/validation.rs`).\n",
         r.crossings,
@@ -459,7 +499,7 @@ pub fn markdown(r: &Report, command: &str) -> String {
     }
     s.push('\n');
     // Summary of agreement per table: the deflection ratio range of each water.
-    s.push_str("## Summary\n\n| table | bridge | rows | quantity | lin./thesis | def./thesis |\n|---|---|---|---|---|---|\n");
+    s.push_str("## Summary\n\n| table | bridge | rows | quantity | lin./thesis | def./thesis | kept/thesis |\n|---|---|---|---|---|---|---|\n");
     for t in &r.tables {
         let range = |f: fn(&Row) -> f64| {
             let v: Vec<f64> = t.rows.iter().map(f).collect();
@@ -467,9 +507,14 @@ pub fn markdown(r: &Report, command: &str) -> String {
             let hi = v.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
             format!("{lo:.3}–{hi:.3}")
         };
+        let kept = if t.rows.iter().all(|r| !r.kept.is_empty()) {
+            range(|r| r.kept[0] / r.thesis[0])
+        } else {
+            "–".into()
+        };
         let _ = writeln!(
             s,
-            "| [{}](#table-{}) | {} | {} | {} | {} | {} |",
+            "| [{}](#table-{}) | {} | {} | {} | {} | {} | {kept} |",
             t.id,
             t.id.replace('.', "").to_lowercase(),
             t.bridge,
@@ -502,6 +547,7 @@ pub fn markdown(r: &Report, command: &str) -> String {
             head.push_str(" current m/s |");
             rule.push_str("---|");
         }
+        let kept = t.rows.iter().all(|r| !r.kept.is_empty());
         for q in &t.quantities {
             let _ = write!(
                 head,
@@ -509,6 +555,10 @@ pub fn markdown(r: &Report, command: &str) -> String {
                 q.label()
             );
             rule.push_str("---|---|---|---|---|");
+            if kept {
+                head.push_str(" kept | kept/th. |");
+                rule.push_str("---|---|");
+            }
         }
         let _ = writeln!(s, "{head}\n{rule}");
         for r in &t.rows {
@@ -533,6 +583,14 @@ pub fn markdown(r: &Report, command: &str) -> String {
                     r.default[i],
                     ratio(r.default[i], r.thesis[i]),
                 );
+                if kept {
+                    let _ = write!(
+                        line,
+                        " {:.d$} | {} |",
+                        r.kept[i],
+                        ratio(r.kept[i], r.thesis[i]),
+                    );
+                }
             }
             let _ = writeln!(s, "{line}");
         }

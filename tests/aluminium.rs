@@ -33,8 +33,11 @@ fn aluminium_self_weight_drafts_match_the_thesis() {
 /// Thesis Table 4.16: rigid aluminium bridge, 50 t two-axle vehicle (axles 6 m apart), 5–45
 /// km/h: maximum deflection and bending moment. With the thesis' own water (`buoyancy:
 /// "linear"`, which at 30 and 45 km/h holds down the hull that lifts out at the far end) both
-/// are reproduced within 2 %; the default lift-off water reproduces the deflections within 2 %
-/// too.
+/// are reproduced within 2 %; the lift-off water with the thesis' added mass kept on a dry hull
+/// reproduces the deflections within 2 % too. The default lift-off water (that added mass
+/// removed: docs/scenario.md, *Water contact*) is the same within 2 % wherever no hull leaves
+/// the water, and below the thesis where it does (45 km/h: the far end's hull rises out and
+/// its added mass no longer drives the loaded span), by no more than 10 %.
 #[test]
 fn rigid_aluminium_follows_table_4_16() {
     let table = [
@@ -66,27 +69,62 @@ fn rigid_aluminium_follows_table_4_16() {
             "{speed} km/h: {} vs {moment}",
             lin.max_moment_knm
         );
-        let lift = case("lift-off");
+        let kept = run(json!({
+            "bridge": "ribbon-84-rigid-aluminium",
+            "vehicles": [{"mass_t": 50, "axle_count": 2, "axle_spacing_m": 6}],
+            "speed_kmh": speed,
+            "analysis": {"added_mass_when_dry": "kept"},
+        }));
         assert!(
-            rel(lift.max_deflection_m, defl) < 0.02,
-            "{speed} km/h lift-off: {} vs {defl}",
-            lift.max_deflection_m
+            rel(kept.max_deflection_m, defl) < 0.02,
+            "{speed} km/h lift-off, kept: {} vs {defl}",
+            kept.max_deflection_m
         );
+        let lift = case("lift-off");
+        if lift.added_mass_when_dry.as_ref().is_some_and(|d| d.mass_changes > 0) {
+            let r = lift.max_deflection_m / defl;
+            assert!(
+                (0.9..1.02).contains(&r),
+                "{speed} km/h lift-off: {} vs {defl}",
+                lift.max_deflection_m
+            );
+        } else {
+            assert!(
+                rel(lift.max_deflection_m, defl) < 0.02,
+                "{speed} km/h lift-off: {} vs {defl}",
+                lift.max_deflection_m
+            );
+        }
     }
 }
 
 /// The wrong GO that issue 10 found: hinged aluminium bridge, 50 t two-axle vehicle at 20 km/h,
 /// 0.3 m off the centre line. At the steel bridge's 812 kg/m it was GO (utilisation 0.748); at
-/// the aluminium bridge's real mass the issue's independent model gives ≈ 0.82: NO-GO against
-/// the 0.8 limit.
+/// the aluminium bridge's real mass the issue's independent model (added mass kept on a dry
+/// hull, as the thesis) gives ≈ 0.82: NO-GO against the 0.8 limit, which Pontoon's "kept"
+/// model reproduces. With the added mass leaving the dry hull (the default since issue 31) the
+/// light bays that lift out no longer drag 61 t/m of water with them: 0.66, GO (a verdict that
+/// moved: README, *Changes that affect stored permits*).
 #[test]
 fn hinged_aluminium_at_20_kmh_is_no_go() {
-    let o = run(json!({
-        "bridge": "ribbon-84-hinged-aluminium",
-        "vehicles": [{"mass_t": 50, "axle_count": 2, "axle_spacing_m": 6}],
-        "speed_kmh": 20,
-        "eccentricity_m": 0.3,
-    }));
+    let case = |analysis: serde_json::Value| {
+        run(json!({
+            "bridge": "ribbon-84-hinged-aluminium",
+            "vehicles": [{"mass_t": 50, "axle_count": 2, "axle_spacing_m": 6}],
+            "speed_kmh": 20,
+            "eccentricity_m": 0.3,
+            "analysis": analysis,
+        }))
+    };
+    let default = case(json!({}));
+    assert_eq!(default.verdict, pontoon::fem::Verdict::Go);
+    assert!(
+        (0.6..0.72).contains(&default.freeboard_utilisation),
+        "{}",
+        default.freeboard_utilisation
+    );
+    assert!(default.max_hull_rise_m > 0.0);
+    let o = case(json!({"added_mass_when_dry": "kept"}));
     assert_eq!(
         o.verdict,
         pontoon::fem::Verdict::NoGo,

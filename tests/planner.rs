@@ -4,8 +4,12 @@
 //!
 //! Expected numbers come from issue 9 (measured on the hinged bridge by speed sweeps outside
 //! this code: MLC 70T caution peaks at 8.5 km/h with utilisation 0.799, against 0.765 at the
-//! 7.5 km/h grid point) and from the crossing-condition rules (TM 5-5420-209-12 via
-//! mlc-vehicles.md: caution ≤ 12.9 km/h on the centre line).
+//! 7.5 km/h grid point), from issue 26 (the same crossing under one input moved at a time, by
+//! an independent 2-D model: damping 3 % gives 0.825; added-mass coefficient 1.0 gives 0.801
+//! with the peak moved to 9 km/h; a bridge 5 % lighter 0.801), and from the crossing-condition
+//! rules (TM 5-5420-209-12 via mlc-vehicles.md: caution ≤ 12.9 km/h on the centre line). Both
+//! issues measured the model of their day — the thesis' added mass kept on a dry hull and its
+//! rigid tyre — so the tests that compare with them pin those two choices.
 
 mod service_common;
 
@@ -107,21 +111,36 @@ async fn mlc80t_caution_is_no_go_from_the_cli_and_the_service_with_one_governing
     assert_eq!(printed["verdict"], "NO-GO");
     assert_eq!(stored["verdict"], "NO-GO");
     assert_eq!(printed["governing_case"], stored["governing_case"]);
-    // Worse than the grid's 0.881 at 7.5 km/h (issue 9): the peak lies between grid points.
+    // Worse than the grid's 7.5 km/h point: the peak lies between grid points.
     let u = stored["freeboard_utilisation"].as_f64().unwrap();
-    assert!(u > 0.881, "{u}");
+    let grid = stored["cases"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["speed_kmh"] == 7.5)
+        .unwrap()["freeboard_utilisation"]
+        .as_f64()
+        .unwrap();
+    assert!(u > grid && u > 0.8, "{u} vs {grid}");
+    // NO-GO at the nominal inputs: the box is not searched.
+    assert_eq!(stored["robust"]["verdict"], "NO-GO");
     let v = stored["governing_case"]["speed_kmh"].as_f64().unwrap();
     assert!(v > 7.5 && v < 10.0, "{v}");
     assert!(stored["permit_id"].is_null());
     assert_same_answer(&printed, stored);
 }
 
-/// MLC 70T, caution, hinged bridge: the governing speed is within 0.25 km/h of the true peak
+/// MLC 70T, caution, hinged bridge, in the model issues 9 and 26 measured (added mass kept on
+/// a dry hull, rigid tyre): the governing speed is within 0.25 km/h of the true peak
 /// (≈ 8.5 km/h) and its utilisation ≈ 0.80 (0.799, issue 9), not the grid's 0.765 at 7.5 km/h.
+/// Nominal GO at 0.799 — and robust NO-GO: the tornado's ends are issue 26's independent
+/// one-at-a-time figures (within 0.002), the worst corner takes the three adverse inputs
+/// together, and the verdict names them.
 #[test]
 fn mlc70t_caution_reports_the_peak_between_grid_points() {
     let printed = cli(
-        &json!({"bridge": "ribbon-84-hinged-steel", "vehicles": [{"vehicle_class": "MLC70T"}], "condition": "caution"}),
+        &json!({"bridge": "ribbon-84-hinged-steel", "vehicles": [{"vehicle_class": "MLC70T"}], "condition": "caution",
+                "analysis": {"added_mass_when_dry": "kept", "tyre": "rigid"}}),
     );
     let gov = &printed["governing_case"];
     let v = gov["speed_kmh"].as_f64().unwrap();
@@ -142,6 +161,41 @@ fn mlc70t_caution_reports_the_peak_between_grid_points() {
     let r = &printed["refinement"];
     assert!(r["solves"].as_u64().unwrap() <= r["max_solves"].as_u64().unwrap());
     assert_eq!(r["tolerance_kmh"], 0.1);
+
+    // Robust: nominal GO, a point of the box NO-GO.
+    assert_eq!(printed["nominal_verdict"], "GO");
+    assert_eq!(printed["verdict"], "NO-GO");
+    let robust = &printed["robust"];
+    assert_eq!(robust["verdict"], "NO-GO (not robust)");
+    assert!(!robust["screened"].as_bool().unwrap());
+    let bar = |input: &str| {
+        robust["tornado"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|b| b["input"] == input)
+            .unwrap_or_else(|| panic!("no bar for {input}"))
+            .clone()
+    };
+    let end = |input: &str, side: &str| bar(input)[side]["freeboard_utilisation"].as_f64().unwrap();
+    assert!((end("damping_ratio", "low") - 0.825).abs() < 0.002);
+    assert!((end("added_mass_coefficient", "low") - 0.801).abs() < 0.002);
+    assert!((end("bridge_mass_scale", "low") - 0.801).abs() < 0.002);
+    // The peak moved with the lighter water: solved near 9 km/h.
+    let v = bar("added_mass_coefficient")["low"]["speed_kmh"].as_f64().unwrap();
+    assert!((v - 9.0).abs() < 0.25, "{v}");
+    // "Several together are worse still": the worst point is worse than any one input alone.
+    let worst = robust["freeboard_utilisation"].as_f64().unwrap();
+    assert!(worst > end("damping_ratio", "low"), "{worst}");
+    let named: Vec<&str> = robust["worst"]["inputs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x["input"].as_str().unwrap())
+        .collect();
+    assert!(named.contains(&"damping_ratio"), "{named:?}");
+    let reason = printed["verdict_reason"].as_str().unwrap();
+    assert!(reason.starts_with("NO-GO (not robust)") && reason.contains("damping_ratio 0.03"), "{reason}");
 }
 
 /// Two requests — one under a condition, one a convoy off the centre line — through both

@@ -169,10 +169,20 @@ async fn hinged_bridge_assessment_matches_the_solver_and_issues_the_permit() {
     assert_eq!(permit["min_eccentricity_m"], -0.5);
     assert_eq!(permit["max_vehicles"], 1);
     assert_eq!(permit["max_current_ms"], 0.0);
-    assert!(close(
-        permit["freeboard_utilisation"].as_f64().unwrap(),
-        worst.2.freeboard_utilisation
-    ));
+    // The permit records the robust verdict it rests on: the box (the defaults here) and the
+    // robust utilisation, never below the worst nominal case.
+    let robust = &summary["robust"];
+    assert_eq!(robust["verdict"], "GO");
+    assert_eq!(
+        permit["freeboard_utilisation"],
+        robust["freeboard_utilisation"]
+    );
+    assert!(
+        permit["freeboard_utilisation"].as_f64().unwrap() >= worst.2.freeboard_utilisation
+    );
+    assert_eq!(permit["robust"]["box"], robust["box"]);
+    assert_eq!(permit["robust"]["box"][1]["input"], "damping_ratio");
+    assert_eq!(permit["robust"]["box"][1]["min"], 0.03);
     let issued =
         chrono::DateTime::parse_from_rfc3339(permit["issued_at"].as_str().unwrap()).unwrap();
     let until =

@@ -36,11 +36,10 @@ async fn submit_study(
     split(r.send().await.unwrap()).await
 }
 
-/// Two studies on the hinged bridge: MLC 70T under `normal` on a 5 km/h grid to 10 km/h, and
-/// MLC 30T under `risk` (2.5 km/h and the 4.8 km/h cap). The hinged bridge's response to the
-/// heavy tracked vehicle grows past the limit between 7.5 and 10 km/h (hull lifting out near
-/// 16 km/h gives 0.83 m, ARCHITECTURE.md "Lift-off"; the grid finds it earlier), so MLC 70T
-/// stops below the cap and the next grid speed is a NO-GO an assessment must reproduce.
+/// Two studies on the hinged bridge: MLC 80T under `normal` on a 3.75 km/h grid to 7.5 km/h,
+/// and MLC 30T under `risk` (2.5 km/h and the 4.8 km/h cap). The hinged bridge's response to
+/// the heavy tracked vehicle grows past the limit between 3.75 and 7.5 km/h, so MLC 80T stops
+/// below the cap and the next grid speed is a NO-GO an assessment must reproduce.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn studies_agree_with_assessments_and_issue_permits() {
     let server = start(2).await;
@@ -67,8 +66,8 @@ async fn studies_agree_with_assessments_and_issue_permits() {
     .await;
     assert_problem(st, 422, &v, &h, "currents_ms[1]");
 
-    let normal = json!({"bridge": BRIDGE, "vehicle_classes": ["MLC70T"], "conditions": ["normal"],
-                        "speed_step_kmh": 5, "max_speed_kmh": 10});
+    let normal = json!({"bridge": BRIDGE, "vehicle_classes": ["MLC80T"], "conditions": ["normal"],
+                        "speed_step_kmh": 3.75, "max_speed_kmh": 7.5});
     let risk = json!({"bridge": BRIDGE, "vehicle_classes": ["MLC30T"], "conditions": ["risk"]});
     // 202 + Location; the same Idempotency-Key and body replay the same study.
     let (st, v, h) = submit_study(&server, &normal, Some("card-1")).await;
@@ -98,16 +97,19 @@ async fn studies_agree_with_assessments_and_issue_permits() {
         if v["lines_done"] == 0 && live > 0 {
             assert_eq!(v["status"], "running", "{v}");
             // Progress counts crossings, so it moves before the one line is done. The
-            // expected count, by hand: the line's speeds are 5 and 10 km/h; the planner
-            // assesses each on its own 2.5 km/h grid ([2.5, 5] and [2.5, 5, 7.5, 10]) at ±e
-            // (2 lateral positions) and refines the top 2.5 km/h bracket of each position from
-            // its top speed, one solve per halving of 2.5 km/h down to 0.1 km/h for a rising
-            // response: 2.5 / 2^5 = 0.078 ≤ 0.1 < 2.5 / 2^4, so 5 solves.
-            // 2·(2 + 5) + 2·(4 + 5) = 32.
-            assert_eq!(v["cases_expected"], 32, "{v}");
+            // expected count, by hand: the line's speeds are 3.75 and 7.5 km/h; the planner
+            // assesses each on its own 2.5 km/h grid ([2.5, 3.75] and [2.5, 5, 7.5]) at ±e
+            // (2 lateral positions) and refines the top bracket of each position from its top
+            // speed, one solve per split on the 2.5 km/h lattice down to 0.1 km/h for a rising
+            // response: 1.25 km/h (3.125, 3.4375, 3.59375, 3.671875) takes 4, 2.5 km/h
+            // (2.5 / 2^5 = 0.078 ≤ 0.1 < 2.5 / 2^4) 5; each GO assessment then solves the
+            // robust search's tornado, both ends of c_m, damping and bridge mass and one end of
+            // water density and vehicle mass: 8.
+            // 2·(2 + 4) + 8 + 2·(3 + 5) + 8 = 44.
+            assert_eq!(v["cases_expected"], 44, "{v}");
             let p = v["progress"].as_f64().unwrap();
             assert!(p > 0.0 && p < 1.0, "{v}");
-            assert_eq!(p, live.min(32) as f64 / 32.0, "{v}");
+            assert_eq!(p, live.min(44) as f64 / 44.0, "{v}");
             break;
         }
         assert_eq!(
@@ -129,8 +131,8 @@ async fn studies_agree_with_assessments_and_issue_permits() {
         classes.push(result["classes"][0].clone());
     }
     let (heavy, light) = (&classes[0], &classes[1]);
-    assert_eq!(heavy["nogo_speed_kmh"], 10.0, "{heavy}");
-    assert_eq!(heavy["max_speed_kmh"], 5.0, "{heavy}");
+    assert_eq!(heavy["nogo_speed_kmh"], 7.5, "{heavy}");
+    assert_eq!(heavy["max_speed_kmh"], 3.75, "{heavy}");
     assert_eq!(light["max_speed_kmh"], 4.8, "the risk cap: {light}");
 
     // The card endpoint serves the latest succeeded study's card.
@@ -145,16 +147,16 @@ async fn studies_agree_with_assessments_and_issue_permits() {
     assert!([a.as_str(), b.as_str()].contains(&card["study_id"].as_str().unwrap()));
 
     // Independent assessments on a second server (its own database: nothing cached): at the
-    // permitted speed GO with the study's utilisation, at the next grid speed NO-GO with the
-    // study's utilisation there.
+    // permitted speed GO with the study's (robust) utilisation, at the next grid speed NO-GO
+    // with the study's utilisation there.
     let other = start(2).await;
     let mut jobs = Vec::new();
     for (class, condition, speed, verdict, u) in [
-        ("MLC70T", "normal", 5.0, "GO", &heavy["utilisation"]),
+        ("MLC80T", "normal", 3.75, "GO", &heavy["utilisation"]),
         (
-            "MLC70T",
+            "MLC80T",
             "normal",
-            10.0,
+            7.5,
             "NO-GO",
             &heavy["nogo_utilisation"],
         ),
@@ -173,7 +175,10 @@ async fn studies_agree_with_assessments_and_issue_permits() {
         assert_eq!(done["status"], "succeeded", "{done}");
         let s = &done["summary"];
         assert_eq!(s["verdict"], verdict, "{class} at {speed} km/h: {s}");
-        assert_eq!(s["freeboard_utilisation"], u, "{class} at {speed} km/h");
+        assert_eq!(
+            s["robust"]["freeboard_utilisation"], u,
+            "{class} at {speed} km/h"
+        );
     }
 
     // Permits from the studies: the permitted speed band, refused above it with the reason,
@@ -183,7 +188,7 @@ async fn studies_agree_with_assessments_and_issue_permits() {
             "/v1/permits/check?bridge={BRIDGE}&vehicle={class}&speed_kmh={speed}&condition={condition}"
         )
     };
-    for (class, condition, v) in [("MLC70T", "normal", 5.0), ("MLC30T", "risk", 4.8)] {
+    for (class, condition, v) in [("MLC80T", "normal", 3.75), ("MLC30T", "risk", 4.8)] {
         for speed in [2.5, v] {
             let (st, ok, _) = server.get(&check(class, speed, condition)).await;
             assert_eq!(st, 200, "{ok}");
@@ -192,11 +197,11 @@ async fn studies_agree_with_assessments_and_issue_permits() {
         let (_, other_condition, _) = server.get(&check(class, v, "caution")).await;
         assert_eq!(other_condition["covered"], false, "{other_condition}");
     }
-    let (_, fast, _) = server.get(&check("MLC70T", 7.5, "normal")).await;
+    let (_, fast, _) = server.get(&check("MLC80T", 5.0, "normal")).await;
     assert_eq!(fast["covered"], false, "{fast}");
     let reasons = fast["reasons"].to_string();
     assert!(
-        reasons.contains("speed 7.5 km/h is outside the verified 2.5–5 km/h"),
+        reasons.contains("speed 5 km/h is outside the verified 2.5–3.75 km/h"),
         "{reasons}"
     );
 }

@@ -168,20 +168,25 @@ fn chapter_4_trends() {
 }
 
 /// A convoy in resonance with the hinged bridge: three 60 t vehicles 30.5 m apart at 25 km/h pass
-/// one every 36.5 m / 6.9 m/s = 5.3 s, the period of the bays' first mode (0.18 Hz). The bays
-/// swing so hard that axles leave the deck. Before the unilateral wheel contact this was NO-GO
-/// as "outside the model's validity"; now the flights are modelled and the axles land at more
-/// than 1 m/s (the speed of a free fall from 5 cm and more), beyond the 0.3 m/s landing limit
-/// (fem/wheels.rs): still NO-GO, for that reason, although the freeboard rule alone (a deck
-/// deep enough) would pass.
+/// one every 36.5 m / 6.9 m/s = 5.3 s, the period of the bays' first mode (0.18 Hz). In the
+/// thesis' model of the dry hull (its added mass kept in the air) the bays swing so hard that
+/// they rise 2 m and axles leave the deck: on compliant tyres they land with nearly twice
+/// their static load (a free fall from 5 cm and more lands at over 1 m/s), beyond the 33 %
+/// dynamic load allowance (fem/wheels.rs): NO-GO for that reason, although the freeboard rule
+/// alone (a deck deep enough) would pass. With the added mass leaving the dry hull (the
+/// default) the resonance is far weaker: the bays rise half a metre, no axle leaves the deck,
+/// and the crossing is GO on the freeboard rule.
 #[test]
 fn hard_landings_are_never_a_go() {
-    let o = run(json!({
-        "bridge": {"pontoon_count": 12, "pontoon_length_m": 7, "hinge_every": 3, "width_m": 8.13, "depth_m": 5.0,
-                   "section": {"area_m2": 0.103, "iz_m4": 0.015, "iy_m4": 0.048, "j_m4": 0.063},
-                   "material": "steel", "mass_per_length_kg_m": 812},
-        "vehicles": [{"mass_t": 60, "axle_count": 2}], "convoy": {"count": 3, "spacing_m": 30.5},
-        "speed_kmh": 25, "analysis": {"added_mass_coefficient": 1.18}}));
+    let case = |analysis: serde_json::Value| {
+        run(json!({
+            "bridge": {"pontoon_count": 12, "pontoon_length_m": 7, "hinge_every": 3, "width_m": 8.13, "depth_m": 5.0,
+                       "section": {"area_m2": 0.103, "iz_m4": 0.015, "iy_m4": 0.048, "j_m4": 0.063},
+                       "material": "steel", "mass_per_length_kg_m": 812},
+            "vehicles": [{"mass_t": 60, "axle_count": 2}], "convoy": {"count": 3, "spacing_m": 30.5},
+            "speed_kmh": 25, "analysis": analysis}))
+    };
+    let o = case(json!({"added_mass_coefficient": 1.18, "added_mass_when_dry": "kept"}));
     // A separated axle carries nothing; in contact the force is never negative.
     assert!(o.min_contact_force_kn.unwrap() >= 0.0);
     let fastest = o
@@ -190,12 +195,22 @@ fn hard_landings_are_never_a_go() {
         .filter_map(|s| s.landing_speed_ms)
         .fold(0.0, f64::max);
     assert!(fastest > 1.0, "{:?}", o.axle_separations);
+    let hardest = o
+        .axle_separations
+        .iter()
+        .filter_map(|s| Some(s.landing_force_kn? / s.static_load_kn))
+        .fold(0.0, f64::max);
+    assert!(hardest > 1.33, "{:?}", o.axle_separations);
     assert!(o.freeboard_utilisation < o.freeboard_limit);
     assert_eq!(o.verdict, pontoon::fem::Verdict::NoGo);
     assert!(
         o.verdict_reason
-            .starts_with("NO-GO: wheels leave the deck: an axle lands at"),
+            .starts_with("NO-GO: wheels leave the deck: an axle lands with"),
         "{}",
         o.verdict_reason
     );
+    let default = case(json!({"added_mass_coefficient": 1.18}));
+    assert!(default.axle_separations.is_empty());
+    assert!(default.max_hull_rise_m < o.max_hull_rise_m / 2.0);
+    assert_eq!(default.verdict, pontoon::fem::Verdict::Go);
 }

@@ -111,7 +111,8 @@ fn hinged_card_properties_and_agreement_with_one_assessment() {
     let solved = pontoon::plan::execute(&plan, &Default::default()).unwrap();
     let summary = pontoon::plan::summarise(&plan, &solved);
     assert_eq!(summary.verdict, pontoon::fem::Verdict::Go);
-    assert_eq!(Some(summary.freeboard_utilisation), x.utilisation);
+    // The card's utilisation is the robust one the verdict rests on.
+    assert_eq!(Some(summary.robust_utilisation()), x.utilisation);
     assert_eq!(summary.governing_case.label, x.governing_case);
 
     // Repeating a study reuses every crossing: nothing is solved again. Every assessment is

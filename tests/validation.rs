@@ -47,9 +47,10 @@ fn the_subset_reproduces_the_committed_report() {
 
 /// The subset against the thesis itself: Table 4.2 at 30 km/h prints 0.210 m and 3382 kN·m
 /// (rigid), Table 4.5 at 30 km/h 0.813 m and 2150 kN·m (hinged). With the thesis' linear water
-/// Pontoon lands within 2 %. The default (one-sided) water deflects the hinged bridge more,
-/// where its hull lifts out of the water (ARCHITECTURE.md, "Lift-off": 0.83 m instead of 0.75 m
-/// at 16 km/h), and leaves the rigid one, whose hull stays wet, within 0.5 % of the linear.
+/// Pontoon lands within 2 %. The default (one-sided) water moves the hinged bridge's answer
+/// by more than 2 %, where its hull lifts out of the water (no buoyancy there, and the dry
+/// hull's added mass gone with the water: docs/scenario.md, *Water contact*), and leaves the
+/// rigid one, whose hull stays wet, within 0.5 % of the linear.
 #[test]
 fn the_subset_agrees_with_the_thesis() {
     let old = committed();
@@ -68,7 +69,11 @@ fn the_subset_agrees_with_the_thesis() {
             r.linear[1]
         );
         if id == "4.5" {
-            assert!(r.default[0] > r.linear[0], "{id}: {:?}", r);
+            assert!(
+                (r.default[0] / r.linear[0] - 1.0).abs() > 0.02,
+                "{id}: {:?}",
+                r
+            );
         } else {
             assert!(
                 (r.default[0] / r.linear[0] - 1.0).abs() < 0.005,

@@ -207,13 +207,15 @@ fn sprung_axle_over_a_crest_flies_as_the_closed_form() {
 /// MLC 70W on the hinged steel bridge at 10 km/h. Before the unilateral contact the model
 /// refused it as "outside the model's validity: an axle would lose contact" (issue 10: minimum
 /// contact force −13.7 kN at a freeboard utilisation of 0.66). The independent model of issue 10
-/// (a 2-D finite-element bridge with the same no-tension buoyancy and unilateral tyres) lets
-/// the third axle fly 0.2–0.8 s at a time, with gaps ≤ 42 mm and landings ≤ 0.08 m/s, and finds
-/// utilisation ≈ 0.673, GO. The time step halved moves the deflection by less than 0.5 %.
+/// (a 2-D finite-element bridge with the same no-tension buoyancy and unilateral rigid tyres,
+/// the added mass kept on a dry hull) lets the third axle fly 0.2–0.8 s at a time, with gaps
+/// ≤ 42 mm and landings ≤ 0.08 m/s, and finds utilisation ≈ 0.673, GO: compared here in that
+/// model (`tyre: "rigid"`, `added_mass_when_dry: "kept"`). The time step halved moves the
+/// deflection by less than 0.5 %.
 #[test]
 fn mlc70w_on_the_hinged_bridge_flies_and_is_go() {
     let case = json!({"bridge": "ribbon-84-hinged-steel", "vehicles": [{"vehicle_class": "MLC70W"}],
-                      "speed_kmh": 10});
+                      "speed_kmh": 10, "analysis": {"tyre": "rigid", "added_mass_when_dry": "kept"}});
     let o = run(case.clone());
     for s in &o.axle_separations {
         println!("{s:?}");
@@ -223,7 +225,7 @@ fn mlc70w_on_the_hinged_bridge_flies_and_is_go() {
         o.freeboard_utilisation, o.max_deflection_m, o.verdict, o.verdict_reason
     );
     let mut half = case;
-    half["analysis"] = json!({"time_step_s": o.time_step_s.unwrap() / 2.0});
+    half["analysis"]["time_step_s"] = json!(o.time_step_s.unwrap() / 2.0);
     let h = run(half);
     for s in &h.axle_separations {
         println!("dt/2 {s:?}");
@@ -251,7 +253,7 @@ fn mlc70w_on_the_hinged_bridge_flies_and_is_go() {
     // deflection by at most 0.3 %; the two-sided run is outside its own validity, never a GO.
     let b = run(json!({"bridge": "ribbon-84-hinged-steel",
         "vehicles": [{"vehicle_class": "MLC70W"}], "speed_kmh": 10,
-        "analysis": {"wheel_contact": "bilateral"}}));
+        "analysis": {"wheel_contact": "bilateral", "tyre": "rigid", "added_mass_when_dry": "kept"}}));
     println!(
         "bilateral: utilisation {:.4}, deflection {:.4} m, min contact {:?} kN: {}",
         b.freeboard_utilisation, b.max_deflection_m, b.min_contact_force_kn, b.verdict_reason
@@ -276,5 +278,180 @@ fn mlc70w_on_the_hinged_bridge_flies_and_is_go() {
             "{a:?} {b:?}"
         );
         assert!(common::rel(b.max_gap_m, a.max_gap_m) < 0.05, "{a:?} {b:?}");
+    }
+}
+
+/// A wheel on a compliant tyre landing on the deck, against two references outside the
+/// stepper: a fourth-order Runge–Kutta integration (step 10⁻⁶ s) of the same one-sided tyre,
+/// μ ẅ = −μ g + max(0, k_t (δ₀ + s(t) − w)), written here, and the closed form of an undamped
+/// spring meeting a resting surface at speed v under a constant weight (energy:
+/// F_peak = μ g + √((μ g)² + k_t μ v²)). The deck (one DOF of 10⁹ kg, no stiffness) drops away
+/// at 3 g for 0.1 s and is stopped over the next 0.1 s; the wheel — an unsprung mass of 2 t on
+/// a 25 mm tyre (k_t = μ g / 0.025 m), no suspension, no damping — leaves it, falls freely and
+/// lands on it at rest at about 2.4 m/s. The stepper's peak tyre force converges to the
+/// reference as the step shrinks (a rigid tyre's grows as 1/h instead), and the reference's
+/// peak is the closed form's.
+#[test]
+fn a_landing_on_a_compliant_tyre_converges_to_the_closed_form() {
+    use pontoon::fem::vehicle::AxleRt;
+    let mu = 2000.0;
+    let delta0 = 0.025;
+    let kt = mu * G / delta0;
+    let (acc, t1) = (3.0 * G, 0.1);
+    // The deck's prescribed acceleration, position and velocity.
+    let deck_a = |t: f64| {
+        if t < t1 {
+            -acc
+        } else if t < 2.0 * t1 {
+            acc
+        } else {
+            0.0
+        }
+    };
+    let deck = |t: f64| {
+        if t < t1 {
+            (-acc * t * t / 2.0, -acc * t)
+        } else if t < 2.0 * t1 {
+            let tau = t - t1;
+            (
+                -acc * t1 * t1 / 2.0 - acc * t1 * tau + acc * tau * tau / 2.0,
+                -acc * t1 + acc * tau,
+            )
+        } else {
+            (-acc * t1 * t1, 0.0)
+        }
+    };
+    let tyre = |w: f64, t: f64| (kt * (delta0 + deck(t).0 - w)).max(0.0);
+    // Reference: RK4 of the wheel alone on the prescribed deck.
+    let rhs = |t: f64, x: &[f64], dx: &mut [f64]| {
+        dx[0] = x[1];
+        dx[1] = -G + tyre(x[0], t) / mu;
+    };
+    let (mut x, mut t, dt) = (vec![0.0, 0.0], 0.0, 1e-6);
+    let (mut flew, mut v_land, mut peak) = (false, None, 0.0f64);
+    while t < 0.6 {
+        common::rk4(&mut x, t, dt, &rhs);
+        t += dt;
+        let f = tyre(x[0], t);
+        if f == 0.0 && t < 2.0 * t1 {
+            flew = true;
+        }
+        if flew && f > 0.0 && v_land.is_none() {
+            v_land = Some(deck(t).1 - x[1]);
+        }
+        if v_land.is_some() {
+            peak = peak.max(f);
+            if f == 0.0 {
+                break; // the first compression is over (the undamped tyre rebounds)
+            }
+        }
+    }
+    let v_land = v_land.expect("the reference lands");
+    assert!(t > 2.0 * t1 && (2.0..3.0).contains(&v_land), "{t} s, {v_land} m/s");
+    let closed = mu * G + ((mu * G).powi(2) + kt * mu * v_land * v_land).sqrt();
+    assert!(
+        (peak / closed - 1.0).abs() < 1e-3,
+        "RK4 {peak} N vs closed form {closed} N"
+    );
+    println!("reference: lands at {v_land:.4} m/s, peak {:.1} kN", peak / 1e3);
+
+    // The stepper, at three steps.
+    let md = 1.0e9;
+    let mut errors = Vec::new();
+    for h in [1e-3, 5e-4, 2.5e-4] {
+        let column = Column {
+            axles: vec![AxleRt {
+                vehicle: 0,
+                behind_lead_m: 0.0,
+                dof0: 0,
+                g: [1.0, 0.0],
+                ndof: 0,
+                k: 0.0,
+                c: 0.0,
+                mu,
+                p_static: mu * G,
+                kt,
+                ct: 0.0,
+            }],
+            body_mass: Vec::new(),
+            vehicle_dofs: vec![(0, 0)],
+            length_m: 0.0,
+        };
+        let mut k = SymBanded::zeros(1, 0);
+        k.add(0, 0, 0.0);
+        let mut m = SymBanded::zeros(1, 0);
+        m.add(0, 0, md);
+        let mut s = CoupledStepper::new(&m, &k, 0.0, 0.0, h, column).unwrap();
+        let mut row = SparseRow::default();
+        row.push(0, 1.0);
+        let ct = [Contact { axle: 0, row }];
+        let (mut t, mut landed, mut peak_s, mut speed) = (0.0, false, 0.0f64, 0.0);
+        s.a[0] = deck_a(0.0);
+        while t < 0.6 {
+            // The external force drives the deck and carries the wheel's static load.
+            let f = [md * deck_a(t + h) + mu * G];
+            s.step(&ct, Some(&f));
+            t += h;
+            let wh = s.wheels()[0];
+            if let Some(l) = wh.landed
+                && !landed
+            {
+                landed = true;
+                speed = l.speed_ms;
+                assert_eq!(l.impulse_ns, 0.0, "a compliant tyre takes no impulse");
+            }
+            if landed {
+                peak_s = peak_s.max(s.contact_force[0]);
+                if wh.separated {
+                    break;
+                }
+            }
+        }
+        assert!(landed, "h = {h}: no landing");
+        println!(
+            "h = {h}: lands at {speed:.4} m/s, peak {:.2} kN",
+            peak_s / 1e3
+        );
+        assert!((speed - v_land).abs() < 0.02 * v_land, "{speed} vs {v_land}");
+        errors.push((peak_s - peak).abs() / peak);
+    }
+    // Within 3 % at 1 ms (about 26 steps per period of the wheel on its tyre), and closer at
+    // each finer step.
+    assert!(errors[0] < 0.03, "{errors:?}");
+    assert!(errors.windows(2).all(|e| e[1] < e[0]), "{errors:?}");
+}
+
+/// MLC 70W on the hinged steel bridge, by the physical limits (fem/wheels.rs): on its
+/// compliant tyres the geometric hang of its third axle over the hinge kinks that made the
+/// slow crossing NO-GO (issue 26: 11.8 mm above the deck for 1.24 s at 2.5 km/h on the thesis'
+/// rigid tyre, beyond the former 1.0 s airborne limit) is taken up by the tyres' 25 mm static
+/// deflection: at 2.5 and 5 km/h no axle leaves the deck. Where axles do fly (10 and 15 km/h:
+/// short hops of millimetres) they land with a fraction of their static load and the vehicle
+/// keeps about three quarters of its weight on the deck: every speed from 2.5 to 15 km/h is
+/// GO, the slow crossing included.
+#[test]
+fn mlc70w_is_judged_by_what_a_flight_does() {
+    for v in [2.5, 5.0, 10.0, 15.0] {
+        let o = run(json!({"bridge": "ribbon-84-hinged-steel",
+            "vehicles": [{"vehicle_class": "MLC70W"}], "speed_kmh": v}));
+        println!(
+            "{v} km/h: {:?} {:.3}, {} flights: {:?}",
+            o.verdict,
+            o.freeboard_utilisation,
+            o.axle_separations.len(),
+            o.axle_separations
+                .iter()
+                .map(|s| (s.distance_m, s.max_gap_m, s.landing_force_kn))
+                .collect::<Vec<_>>()
+        );
+        assert_eq!(o.verdict, Verdict::Go, "{v} km/h: {}", o.verdict_reason);
+        if v <= 5.0 {
+            assert!(o.axle_separations.is_empty(), "{v} km/h");
+        }
+        for s in &o.axle_separations {
+            assert!(s.max_gap_m < 0.075, "{s:?}");
+            let f = s.landing_force_kn.unwrap();
+            assert!(f < 1.33 * s.static_load_kn, "{s:?}");
+        }
     }
 }

@@ -59,6 +59,7 @@ fn view(ctx: &ApiContext, p: &PermitRecord, now: &str) -> Value {
         "condition": coverage.get("condition"),
         "freeboard_utilisation": p.freeboard_utilisation,
         "freeboard_limit": p.freeboard_limit,
+        "robust": coverage.get("robust"),
         "assessment_id": p.assessment_id,
         "issued_at": p.issued_at,
         "valid_until": p.valid_until,

@@ -320,7 +320,7 @@ mod tests {
     #[test]
     fn the_limits_follow_from_their_sources() {
         assert!(2.2 / (0.5 * 9.81) < MIN_WEIGHT_IN_CONTACT);
-        let (load_t, mu) = (19.05, 0.1 * 19_050.0);
+        let (load_t, mu): (f64, f64) = (19.05, 0.1 * 19_050.0);
         let df = MAX_LANDING_SPEED_MS * (2.0e6 * mu).sqrt();
         assert!((df - 18_516.0).abs() < 10.0, "{df}");
         assert!(df < DYNAMIC_LOAD_ALLOWANCE * load_t * 1000.0 * 9.81);

@@ -290,7 +290,10 @@ impl crate::study::SummaryMemo for Cache {
         let text = self.read_summary(&plan_key(request, plan))?;
         // An unreadable entry is a miss: the plan is executed.
         let summary: Summary = serde_json::from_str(&text).ok()?;
-        let crossings = summary.cases.len() + summary.refined_cases.len();
+        // Its robust search's solves are crossings of the assessment too.
+        let crossings = summary.cases.len()
+            + summary.refined_cases.len()
+            + summary.robust.as_ref().map_or(0, |r| r.solves);
         self.reused.fetch_add(crossings as u64, Ordering::Relaxed);
         self.memo_hits.fetch_add(1, Ordering::Relaxed);
         Some(summary)

@@ -946,12 +946,22 @@ fn priced(
 /// The crossings (solved or reused) a line's speed grid is expected to take: every grid
 /// speed's assessment GO, each solving its bounding cases and refining one bracket per line of
 /// its plan — its top interval, where a response that rises with speed peaks, searched from
-/// the top speed (`plan::refine::rising`).
+/// the top speed (`plan::refine::rising`) — and then the robust search's tornado (two solves
+/// per varying input of the box, `plan::robust`), which every GO assessment makes.
 /// `p` is the plan of the line's top speed. An estimate, the denominator of a study's
 /// progress: a line that stops at a NO-GO takes fewer, one whose response peaks inside its
-/// grid more, and its convoy assessments come on top.
+/// grid or whose box is searched beyond the screen more, and its convoy assessments come on
+/// top.
 pub fn expected_cases(line: &Line, p: &plan::Plan) -> u64 {
     let lines = p.refinement_bound().len().max(1) as u64;
+    let tornado = if p.uncertainty.searched() {
+        p.uncertainty
+            .varying()
+            .map(|(_, r)| usize::from(r.min != r.nominal) + usize::from(r.max != r.nominal))
+            .sum::<usize>() as u64
+    } else {
+        0
+    };
     line.speeds_kmh
         .iter()
         .map(|&v| {
@@ -962,7 +972,7 @@ pub fn expected_cases(line: &Line, p: &plan::Plan) -> u64 {
             } else {
                 0
             };
-            lines * (n + refined) as u64
+            lines * (n + refined) as u64 + tornado
         })
         .sum()
 }
