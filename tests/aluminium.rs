@@ -81,7 +81,11 @@ fn rigid_aluminium_follows_table_4_16() {
             kept.max_deflection_m
         );
         let lift = case("lift-off");
-        if lift.added_mass_when_dry.as_ref().is_some_and(|d| d.mass_changes > 0) {
+        if lift
+            .added_mass_when_dry
+            .as_ref()
+            .is_some_and(|d| d.mass_changes > 0)
+        {
             let r = lift.max_deflection_m / defl;
             assert!(
                 (0.9..1.02).contains(&r),

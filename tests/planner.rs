@@ -182,7 +182,9 @@ fn mlc70t_caution_reports_the_peak_between_grid_points() {
     assert!((end("added_mass_coefficient", "low") - 0.801).abs() < 0.002);
     assert!((end("bridge_mass_scale", "low") - 0.801).abs() < 0.002);
     // The peak moved with the lighter water: solved near 9 km/h.
-    let v = bar("added_mass_coefficient")["low"]["speed_kmh"].as_f64().unwrap();
+    let v = bar("added_mass_coefficient")["low"]["speed_kmh"]
+        .as_f64()
+        .unwrap();
     assert!((v - 9.0).abs() < 0.25, "{v}");
     // "Several together are worse still": the worst point is worse than any one input alone.
     let worst = robust["freeboard_utilisation"].as_f64().unwrap();
@@ -195,7 +197,10 @@ fn mlc70t_caution_reports_the_peak_between_grid_points() {
         .collect();
     assert!(named.contains(&"damping_ratio"), "{named:?}");
     let reason = printed["verdict_reason"].as_str().unwrap();
-    assert!(reason.starts_with("NO-GO (not robust)") && reason.contains("damping_ratio 0.03"), "{reason}");
+    assert!(
+        reason.starts_with("NO-GO (not robust)") && reason.contains("damping_ratio 0.03"),
+        "{reason}"
+    );
 }
 
 /// Two requests — one under a condition, one a convoy off the centre line — through both

@@ -177,9 +177,7 @@ async fn hinged_bridge_assessment_matches_the_solver_and_issues_the_permit() {
         permit["freeboard_utilisation"],
         robust["freeboard_utilisation"]
     );
-    assert!(
-        permit["freeboard_utilisation"].as_f64().unwrap() >= worst.2.freeboard_utilisation
-    );
+    assert!(permit["freeboard_utilisation"].as_f64().unwrap() >= worst.2.freeboard_utilisation);
     assert_eq!(permit["robust"]["box"], robust["box"]);
     assert_eq!(permit["robust"]["box"][1]["input"], "damping_ratio");
     assert_eq!(permit["robust"]["box"][1]["min"], 0.03);

@@ -153,13 +153,7 @@ async fn studies_agree_with_assessments_and_issue_permits() {
     let mut jobs = Vec::new();
     for (class, condition, speed, verdict, u) in [
         ("MLC80T", "normal", 3.75, "GO", &heavy["utilisation"]),
-        (
-            "MLC80T",
-            "normal",
-            7.5,
-            "NO-GO",
-            &heavy["nogo_utilisation"],
-        ),
+        ("MLC80T", "normal", 7.5, "NO-GO", &heavy["nogo_utilisation"]),
         ("MLC30T", "risk", 4.8, "GO", &light["utilisation"]),
     ] {
         let id = other

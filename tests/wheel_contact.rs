@@ -347,13 +347,19 @@ fn a_landing_on_a_compliant_tyre_converges_to_the_closed_form() {
         }
     }
     let v_land = v_land.expect("the reference lands");
-    assert!(t > 2.0 * t1 && (2.0..3.0).contains(&v_land), "{t} s, {v_land} m/s");
+    assert!(
+        t > 2.0 * t1 && (2.0..3.0).contains(&v_land),
+        "{t} s, {v_land} m/s"
+    );
     let closed = mu * G + ((mu * G).powi(2) + kt * mu * v_land * v_land).sqrt();
     assert!(
         (peak / closed - 1.0).abs() < 1e-3,
         "RK4 {peak} N vs closed form {closed} N"
     );
-    println!("reference: lands at {v_land:.4} m/s, peak {:.1} kN", peak / 1e3);
+    println!(
+        "reference: lands at {v_land:.4} m/s, peak {:.1} kN",
+        peak / 1e3
+    );
 
     // The stepper, at three steps.
     let md = 1.0e9;
@@ -412,7 +418,10 @@ fn a_landing_on_a_compliant_tyre_converges_to_the_closed_form() {
             "h = {h}: lands at {speed:.4} m/s, peak {:.2} kN",
             peak_s / 1e3
         );
-        assert!((speed - v_land).abs() < 0.02 * v_land, "{speed} vs {v_land}");
+        assert!(
+            (speed - v_land).abs() < 0.02 * v_land,
+            "{speed} vs {v_land}"
+        );
         errors.push((peak_s - peak).abs() / peak);
     }
     // Within 3 % at 1 ms (about 26 steps per period of the wheel on its tyre), and closer at
