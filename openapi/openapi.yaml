@@ -925,8 +925,10 @@ components:
             added_inertia_coefficient: {type: number, minimum: 0, maximum: 10}
             damping_ratio: {type: number, minimum: 0, maximum: 0.5}
             buoyancy: {type: string, enum: [lift-off, linear], default: lift-off, description: '"linear" (the thesis water) never yields a permit.'}
-            added_mass_when_dry: {type: string, enum: [removed, kept], description: 'Unset: both are solved and the worse governs; pinned, no permit.'}
+            added_mass_when_dry: {type: string, enum: [removed, kept], default: removed, description: 'The added mass of hull out of the water. "kept" (the thesis model, excluded by evidence: docs/scenario.md, Water contact) is for comparison and never yields a permit.'}
             wheel_contact: {type: string, enum: [unilateral, bilateral], default: unilateral, description: '"bilateral" (the thesis tyre that never leaves the deck) is for comparison and never yields a permit.'}
+            tyre: {type: string, enum: [compliant, rigid], default: compliant, description: '"compliant": a tyre spring (25 mm static deflection, 5 % damping) between each axle''s unsprung mass and the deck. "rigid" (the thesis tyre) is for comparison and never yields a permit.'}
+        uncertainty: {$ref: '#/components/schemas/Uncertainty'}
         limits: {type: object, additionalProperties: false, properties: {freeboard_fraction: {type: number, exclusiveMinimum: 0, maximum: 1}}}
         current:
           type: object
@@ -950,6 +952,25 @@ components:
               force_kn: {type: number, minimum: 0, maximum: 1000}
         optimise_boat_forces: {type: boolean, default: false}
         verify_envelope: {type: boolean, default: true}
+    Range:
+      type: object
+      required: [min, max]
+      additionalProperties: false
+      properties:
+        min: {type: number}
+        max: {type: number}
+    Uncertainty:
+      type: object
+      additionalProperties: false
+      description: 'The inputs nobody measures, as ranges the verdict must hold across (docs/scenario.md, Uncertain inputs). Each range must contain the nominal value and lie within its bounds; unset ranges take the bridge''s own, then the defaults. A request that narrows or widens them gets a permit that records the box.'
+      properties:
+        added_mass_coefficient: {allOf: [{$ref: '#/components/schemas/Range'}], description: 'Heave added-mass coefficient (roll in proportion). Default 1.0–1.4; bounds 0.5–2.0.'}
+        damping_ratio: {allOf: [{$ref: '#/components/schemas/Range'}], description: 'Default 0.03–0.07; bounds 0.005–0.2.'}
+        water_density_kg_m3: {allOf: [{$ref: '#/components/schemas/Range'}], description: 'Default 1000–1025; bounds 990–1050.'}
+        bridge_mass_scale: {allOf: [{$ref: '#/components/schemas/Range'}], description: 'Factor on the bridge''s mass per length. Default 0.95–1.05; bounds 0.8–1.2.'}
+        drag_coefficient: {allOf: [{$ref: '#/components/schemas/Range'}], description: 'With a current only. Default 0.5–1.2; bounds 0.3–2.0.'}
+        vehicle_mass_scale: {allOf: [{$ref: '#/components/schemas/Range'}], description: 'Factor on every vehicle''s masses and axle loads. Default 0.9–1.0; bounds 0.7–1.0 for a catalogued class (its vehicle is the upper bound), 0.7–1.2 for a stated mass.'}
+        nominal_only: {type: boolean, default: false, description: 'Solve the nominal inputs only: no robust verdict, never a permit.'}
     VehicleSpec:
       type: object
       additionalProperties: false
@@ -1032,6 +1053,7 @@ components:
                 density_kg_m3: {type: number, minimum: 100, maximum: 25000}
         mass_per_length_kg_m: {type: number, minimum: 1, maximum: 100000, description: 'Default density × area (which must lie in the same range).'}
         roadway_width_m: {type: number, exclusiveMinimum: 0, description: Width vehicles may use (at most the deck width; default the deck width; presets 4.09 m).}
+        uncertainty: {allOf: [{$ref: '#/components/schemas/Uncertainty'}], description: "This bridge's own ranges (a request's take precedence)."}
         water:
           description: '"none": no buoyancy and no added mass (non-floating verification models).'
           oneOf:
@@ -1099,8 +1121,10 @@ components:
         (bounding and refined), and the permit or why there is none. `pontoon assess` prints the
         same fields over the governing case's full result.
       properties:
-        verdict: {type: string, enum: [GO, NO-GO]}
+        verdict: {type: string, enum: [GO, NO-GO], description: 'The final verdict: the robust one where the box was searched (robust.verdict), else the nominal one.'}
         verdict_reason: {type: string}
+        nominal_verdict: {type: string, enum: [GO, NO-GO], description: The verdict at the nominal inputs (the governing case's).}
+        robust: {$ref: '#/components/schemas/Robust'}
         condition: {type: string, enum: [normal, caution, risk], description: The crossing condition the request named.}
         condition_applied:
           type: object
@@ -1132,6 +1156,59 @@ components:
             max_solves: {type: integer, description: The bound known before solving.}
         permit_id: {type: [string, 'null']}
         no_permit_reason: {type: [string, 'null']}
+    PointResult:
+      type: object
+      properties:
+        inputs:
+          type: array
+          description: The inputs off their nominal value (empty at the nominal point).
+          items: {type: object, properties: {input: {type: string}, value: {type: number}}}
+        case: {type: string}
+        speed_kmh: {type: [number, 'null']}
+        verdict: {type: string, enum: [GO, NO-GO]}
+        freeboard_utilisation: {type: number}
+    Robust:
+      type: object
+      description: The robust verdict over the uncertain inputs' box (docs/service.md, Robust verdicts).
+      properties:
+        verdict: {type: string, enum: [GO, NO-GO (not robust), NO-GO]}
+        freeboard_utilisation: {type: number, description: 'The worst point''s utilisation, or the screen''s bound for a screened crossing.'}
+        nominal_utilisation: {type: number}
+        freeboard_limit: {type: number}
+        screened: {type: boolean}
+        screen_bound: {type: [number, 'null']}
+        box:
+          type: array
+          items:
+            type: object
+            properties:
+              input: {type: string}
+              min: {type: number}
+              nominal: {type: number}
+              max: {type: number}
+              from: {type: string, enum: [default, bridge, request]}
+        worst: {$ref: '#/components/schemas/PointResult'}
+        tornado:
+          type: array
+          description: One bar per varying input, largest swing first; each end the governing case at that input's range end, the others nominal, at the speed moved with the first vertical frequency.
+          items:
+            type: object
+            properties:
+              input: {type: string}
+              nominal: {type: number}
+              low: {type: [object, 'null']}
+              high: {type: [object, 'null']}
+              swing: {type: number}
+        search:
+          type: [object, 'null']
+          properties:
+            corners: {type: array, items: {$ref: '#/components/schemas/PointResult'}}
+            rounds: {type: integer}
+            converged: {type: boolean}
+            interaction: {type: number}
+            miss_bound: {type: number}
+        solves: {type: integer}
+        reason: {type: string}
     Assessment:
       type: object
       required: [id]
@@ -1181,9 +1258,7 @@ components:
             pinned: {type: boolean}
             hull_dry: {type: boolean}
             mass_changes: {type: integer}
-            governing: {type: string, enum: [removed, kept]}
-            removed_utilisation: {type: number}
-            kept_utilisation: {type: number}
+        max_hull_rise_m: {type: number, description: "The hull's largest rise above the still waterline (0 where it never left the water)."}
         hull_lifted_out: {$ref: '#/components/schemas/WaterState'}
         deck_submerged: {$ref: '#/components/schemas/WaterState'}
         axle_separations:
@@ -1207,9 +1282,12 @@ components:
         position_m: {type: number, description: "Where the axle lifted off, from the bridge's start."}
         start_s: {type: number}
         duration_s: {type: number}
-        max_gap_m: {type: number}
+        distance_m: {type: [number, 'null'], description: Distance travelled in the air.}
+        max_gap_m: {type: number, description: "The tyre's bottom above the deck."}
         landing_speed_ms: {type: [number, 'null']}
-        landing_impulse_ns: {type: [number, 'null']}
+        landing_impulse_ns: {type: [number, 'null'], description: A rigid tyre's landing only.}
+        landing_force_kn: {type: [number, 'null'], description: "A compliant tyre's landing: the largest contact force within 0.2 s of touching down."}
+        static_load_kn: {type: number}
     WaterState:
       type: object
       description: A one-sided water state reached during the crossing.
@@ -1240,6 +1318,14 @@ components:
         max_current_ms: {type: number}
         freeboard_utilisation: {type: number}
         freeboard_limit: {type: number}
+        robust:
+          type: [object, 'null']
+          description: "The robust verdict the permit rests on (signed with it): the box of uncertain inputs it was verified over and the robust utilisation. null on a permit issued before robust verdicts, which check refuses."
+          properties:
+            freeboard_utilisation: {type: number}
+            nominal_utilisation: {type: number}
+            screened: {type: boolean}
+            box: {type: array, items: {type: object}}
         assessment_id: {type: string}
         issued_at: {type: string, format: date-time}
         valid_until: {type: string, format: date-time}
@@ -1311,6 +1397,7 @@ components:
         speed_step_kmh: {type: number, minimum: 1, maximum: 10, default: 2.5}
         max_speed_kmh: {type: number, maximum: 120, default: 45}
         spacings_m: {type: array, items: {type: number, minimum: 1, maximum: 1000}, maxItems: 12, description: Convoy gaps (normal condition).}
+        uncertainty: {$ref: '#/components/schemas/Uncertainty'}
         analysis: {type: object, description: As in an assessment request.}
     StudyClass:
       type: object

@@ -6,8 +6,9 @@
 use std::fmt::Write;
 
 use super::html::{esc, facts, figure, num, page, table};
-use super::plot::{Chart, Series, line_chart};
+use super::plot::{Bar, Chart, Series, line_chart, tornado_chart};
 use crate::fem::{Outcome, Verdict};
+use crate::plan::robust::{Robust, RobustVerdict};
 use crate::plan::summary::{CaseSummary, Summary};
 
 /// What the page is about.
@@ -30,6 +31,33 @@ pub fn deflection_budget_m(o: &Outcome) -> f64 {
 /// The verdict in words (the sentence the page leads with).
 pub fn verdict_words(s: &Summary) -> String {
     let pct = |v: f64| format!("{:.1} %", v * 100.0);
+    if let Some(r) = &s.robust {
+        return match r.verdict {
+            RobustVerdict::Go => format!(
+                "GO: the crossing may proceed as assessed, across the uncertain inputs' box. Its worst point uses {} of the depth against a limit of {}{} (nominal inputs: {}).",
+                pct(r.freeboard_utilisation),
+                pct(r.freeboard_limit),
+                if r.screened {
+                    ", a bound from the screen"
+                } else {
+                    ""
+                },
+                pct(r.nominal_utilisation)
+            ),
+            RobustVerdict::NoGoNotRobust => format!(
+                "NO-GO (not robust): the crossing passes at the nominal inputs ({}) but not across what nobody measured: {} uses {} of the depth against a limit of {}.",
+                pct(r.nominal_utilisation),
+                crate::plan::robust::describe_point(&r.worst),
+                pct(r.freeboard_utilisation),
+                pct(r.freeboard_limit)
+            ),
+            RobustVerdict::NoGo => format!(
+                "NO-GO: the crossing must not proceed as assessed. The worst case uses {} of the depth against a limit of {}.",
+                pct(s.freeboard_utilisation),
+                pct(s.freeboard_limit)
+            ),
+        };
+    }
     match s.verdict {
         Verdict::Go => format!(
             "GO: the crossing may proceed as assessed. The worst case uses {} of the depth against a limit of {} (margin {}).",
@@ -70,6 +98,108 @@ fn case_row(c: &CaseSummary, governing: usize) -> (bool, Vec<String>) {
             format!("{:.0}", c.max_moment_knm),
         ],
     )
+}
+
+/// The tornado of a robust verdict as a chart (one bar per input, largest swing first).
+pub fn tornado_figure(r: &Robust) -> String {
+    let bars: Vec<Bar> = r
+        .tornado
+        .iter()
+        .map(|b| {
+            let range = r.uncertainty.iter().find(|x| x.input == b.input);
+            Bar {
+                label: match range {
+                    Some(x) => format!(
+                        "{} {}–{}",
+                        b.input.name(),
+                        crate::resolve::fmt_num(x.min),
+                        crate::resolve::fmt_num(x.max)
+                    ),
+                    None => b.input.name().to_string(),
+                },
+                low: b.low.map(|e| e.freeboard_utilisation),
+                high: b.high.map(|e| e.freeboard_utilisation),
+            }
+        })
+        .collect();
+    figure(
+        tornado_chart(
+            "Sensitivities: each input alone at its range ends",
+            &bars,
+            r.nominal_utilisation,
+            r.freeboard_limit,
+        ),
+        "Tornado of the governing case: the utilisation with one input at each end of its range, the others nominal",
+    )
+}
+
+/// The robust verdict's section: the verdict over the box, its worst point, the box, the
+/// tornado.
+fn robust_section(r: &Robust) -> String {
+    let mut out = String::from("<h2 id=\"robust\">Robust verdict</h2>");
+    out.push_str(&facts(&[
+        ("Robust verdict", r.verdict.as_str().into()),
+        (
+            "Robust utilisation",
+            format!(
+                "{:.4}{}",
+                r.freeboard_utilisation,
+                if r.screened {
+                    " (the screen's bound)"
+                } else {
+                    ""
+                }
+            ),
+        ),
+        (
+            "Nominal utilisation",
+            format!("{:.4}", r.nominal_utilisation),
+        ),
+        ("Worst point", crate::plan::robust::describe_point(&r.worst)),
+        (
+            "Search",
+            match &r.search {
+                None if r.screened => format!("screened, {} solves", r.solves),
+                None => "not searched".into(),
+                Some(x) => format!(
+                    "{} round(s), {}, {} solves; interaction {:.4}, miss bound {:.4}",
+                    x.rounds,
+                    if x.converged {
+                        "settled"
+                    } else {
+                        "not settled"
+                    },
+                    r.solves,
+                    x.interaction,
+                    x.miss_bound
+                ),
+            },
+        ),
+    ]));
+    let rows: Vec<(bool, Vec<String>)> = r
+        .uncertainty
+        .iter()
+        .map(|x| {
+            (
+                false,
+                vec![
+                    x.input.name().to_string(),
+                    crate::resolve::fmt_num(x.min),
+                    crate::resolve::fmt_num(x.nominal),
+                    crate::resolve::fmt_num(x.max),
+                    format!("{:?}", x.from).to_lowercase(),
+                ],
+            )
+        })
+        .collect();
+    out.push_str(&table(
+        &["input", "#min", "#nominal", "#max", "range from"],
+        &rows,
+    ));
+    if !r.tornado.is_empty() {
+        out.push_str(&tornado_figure(r));
+    }
+    out
 }
 
 /// The whole page.
@@ -137,6 +267,9 @@ pub fn render(a: &Assessment) -> String {
         ),
         ("Permit", permit),
     ]));
+    if let Some(r) = &s.robust {
+        body.push_str(&robust_section(r));
+    }
     body.push_str("<h2>Governing case</h2>");
     body.push_str(&facts(&[
         ("Case", format!("{} (#{})", g.label, g.index)),

@@ -169,6 +169,116 @@ pub fn line_chart(c: &Chart) -> Option<String> {
     Some(svg)
 }
 
+/// One bar of a tornado chart: an input's name, the utilisation at its low and high range
+/// ends (`None` where the range ends at the nominal value).
+#[derive(Debug, Clone)]
+pub struct Bar {
+    pub label: String,
+    pub low: Option<f64>,
+    pub high: Option<f64>,
+}
+
+/// A tornado chart as one `<svg>` element: one horizontal bar per input from the nominal
+/// utilisation to each end (low end in the first colour, high end in the second), largest
+/// first as given, a dashed vertical line at the nominal value and a red one at the limit.
+/// `None` without a bar.
+pub fn tornado_chart(title: &str, bars: &[Bar], nominal: f64, limit: f64) -> Option<String> {
+    if bars.is_empty() {
+        return None;
+    }
+    let xs = bars
+        .iter()
+        .flat_map(|b| [b.low, b.high])
+        .flatten()
+        .chain([nominal, limit]);
+    let (x0, x1) = range(xs)?;
+    let n = bars.len();
+    let height = (60 + 34 * n as u32).max(160);
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (SIZE.0, height)).into_drawing_area();
+        root.fill(&WHITE).ok()?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 18))
+            .margin(10)
+            .x_label_area_size(40)
+            .y_label_area_size(180)
+            .build_cartesian_2d(x0..x1, 0.0..n as f64)
+            .ok()?;
+        let labels: Vec<String> = bars.iter().map(|b| b.label.clone()).collect();
+        chart
+            .configure_mesh()
+            .x_desc("freeboard utilisation")
+            .y_labels(n * 2 + 1)
+            .y_label_formatter(&|y| {
+                // Bar k is drawn between y = n−k−1 and n−k; its label at its centre.
+                let k = n as f64 - y - 0.5;
+                if (k - k.round()).abs() < 0.01 && k >= -0.01 && (k.round() as usize) < n {
+                    labels[k.round() as usize].clone()
+                } else {
+                    String::new()
+                }
+            })
+            .label_style(("sans-serif", 13))
+            .disable_y_mesh()
+            .light_line_style(RGBColor(235, 235, 235))
+            .draw()
+            .ok()?;
+        for (k, b) in bars.iter().enumerate() {
+            let (lo, hi) = ((n - k - 1) as f64 + 0.2, (n - k) as f64 - 0.2);
+            for (end, colour) in [(b.low, PALETTE[0]), (b.high, PALETTE[1])] {
+                if let Some(u) = end.filter(|u| u.is_finite()) {
+                    chart
+                        .draw_series(std::iter::once(Rectangle::new(
+                            [(nominal.min(u), lo), (nominal.max(u), hi)],
+                            colour.filled(),
+                        )))
+                        .ok()?;
+                }
+            }
+        }
+        chart
+            .draw_series(DashedLineSeries::new(
+                [(nominal, 0.0), (nominal, n as f64)],
+                4,
+                4,
+                BLACK.stroke_width(1),
+            ))
+            .ok()?
+            .label("nominal")
+            .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], BLACK.stroke_width(1)));
+        chart
+            .draw_series(DashedLineSeries::new(
+                [(limit, 0.0), (limit, n as f64)],
+                8,
+                5,
+                LIMIT.stroke_width(2),
+            ))
+            .ok()?
+            .label("limit")
+            .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], LIMIT.stroke_width(2)));
+        for (colour, label) in [(PALETTE[0], "low end"), (PALETTE[1], "high end")] {
+            chart
+                .draw_series(std::iter::empty::<Rectangle<(f64, f64)>>())
+                .ok()?
+                .label(label)
+                .legend(move |(x, y)| {
+                    Rectangle::new([(x, y - 5), (x + 16, y + 5)], colour.filled())
+                });
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.85))
+            .border_style(RGBColor(180, 180, 180))
+            .label_font(("sans-serif", 13))
+            .position(SeriesLabelPosition::LowerRight)
+            .draw()
+            .ok()?;
+        root.present().ok()?;
+    }
+    Some(svg)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -192,6 +302,29 @@ mod tests {
         for l in ["limit", "lifted", "x [m]"] {
             assert!(svg.contains(l), "{l}");
         }
+    }
+
+    /// A tornado chart names every input and draws one rectangle per end given.
+    #[test]
+    fn a_tornado_chart_names_every_input() {
+        let bars = [
+            Bar {
+                label: "damping_ratio 0.03–0.07".into(),
+                low: Some(0.83),
+                high: Some(0.78),
+            },
+            Bar {
+                label: "vehicle_mass_scale 0.9–1".into(),
+                low: Some(0.72),
+                high: None,
+            },
+        ];
+        let svg = tornado_chart("Tornado", &bars, 0.799, 0.8).unwrap();
+        assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
+        for l in ["damping_ratio", "vehicle_mass_scale", "limit", "nominal"] {
+            assert!(svg.contains(l), "{l}");
+        }
+        assert!(tornado_chart("t", &[], 0.5, 0.8).is_none());
     }
 
     #[test]
