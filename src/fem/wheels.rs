@@ -319,7 +319,7 @@ mod tests {
     /// third axle (19.05 t, 10 % unsprung) with 2 MN/m of tyres is 18.5 kN, within 33 %.
     #[test]
     fn the_limits_follow_from_their_sources() {
-        assert!(2.2 / (0.5 * 9.81) < MIN_WEIGHT_IN_CONTACT);
+        const { assert!(2.2 / (0.5 * 9.81) < MIN_WEIGHT_IN_CONTACT) };
         let (load_t, mu): (f64, f64) = (19.05, 0.1 * 19_050.0);
         let df = MAX_LANDING_SPEED_MS * (2.0e6 * mu).sqrt();
         assert!((df - 18_516.0).abs() < 10.0, "{df}");
