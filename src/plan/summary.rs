@@ -161,6 +161,8 @@ pub fn summarise(plan: &Plan, solved: &Solved) -> Summary {
         );
     }
     let verdict = match &solved.robust {
+        // A NO-GO at the nominal inputs is its own reason (the box was not searched).
+        Some(r) if r.verdict == super::robust::RobustVerdict::NoGo => gov.verdict,
         Some(r) => {
             verdict_reason = format!("{}; at the nominal inputs: {verdict_reason}", r.reason);
             r.verdict.verdict()

@@ -208,6 +208,19 @@ pub fn render(id: &str, bridge: &str, r: &StudyResult) -> String {
             &rows,
         ));
         body.push_str(&curves(cond.as_str(), *current, &these));
+        // Lines cut by robustness: GO at the nominal inputs at their first NO-GO speed, NO-GO
+        // across the box; the tornado of that assessment's governing case.
+        for c in these.iter().filter(|c| c.cut_by_robustness.is_some()) {
+            let rb = c.cut_by_robustness.as_ref().expect("filtered");
+            let _ = write!(
+                body,
+                "<h3 class=\"robust-cut\">{} cut by robustness at {} km/h</h3><p>{}</p>",
+                esc(&c.vehicle_class),
+                num(c.nogo_speed_kmh, 1),
+                esc(&rb.reason)
+            );
+            body.push_str(&super::assessment::tornado_figure(rb));
+        }
     }
     let _ = write!(
         body,

@@ -421,6 +421,7 @@ fn refused(speed_kmh: f64, spacing_m: Option<f64>, reason: String) -> Step {
         daf_deflection: None,
         governing_case: String::new(),
         reason: format!("refused before solving: {reason}"),
+        not_robust: None,
     }
 }
 
@@ -521,6 +522,11 @@ fn step_of(a: &Assessed, speed_kmh: f64, spacing_m: Option<f64>) -> Step {
         daf_deflection: s.daf_deflection,
         governing_case: s.governing_case.label.clone(),
         reason: s.verdict_reason.clone(),
+        not_robust: s
+            .robust
+            .as_ref()
+            .filter(|r| r.verdict == crate::plan::robust::RobustVerdict::NoGoNotRobust)
+            .map(|r| Box::new(r.clone())),
     }
 }
 
@@ -629,6 +635,10 @@ pub struct ClassResult {
     /// The freeboard limit the utilisation is judged against (a fraction of the depth).
     #[serde(default)]
     pub freeboard_limit: Option<f64>,
+    /// The line was cut by robustness: its first NO-GO speed is GO at the nominal inputs and
+    /// NO-GO across the uncertain inputs' box; that robust verdict (worst point, tornado).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cut_by_robustness: Option<crate::plan::robust::Robust>,
 }
 
 /// The heaviest permitted class of one kind on the card.
@@ -747,6 +757,7 @@ pub fn class_result(study: &Study, line: &Line, r: &LineResult) -> ClassResult {
         assessments: r.steps.len(),
         speeds: r.curve.clone(),
         freeboard_limit: r.freeboard_limit,
+        cut_by_robustness: nogo.and_then(|n| n.not_robust.as_deref().cloned()),
     }
 }
 

@@ -25,6 +25,10 @@ pub struct Step {
     pub governing_case: String,
     /// The planner's verdict reason.
     pub reason: String,
+    /// A NO-GO (not robust): the robust verdict that cut the line, with its worst point and
+    /// tornado (the card page draws it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub not_robust: Option<Box<crate::plan::robust::Robust>>,
 }
 
 fn same(a: f64, b: f64) -> bool {
@@ -137,6 +141,7 @@ mod tests {
             daf_deflection: None,
             governing_case: "requested".into(),
             reason: String::new(),
+            not_robust: None,
         }
     }
 
