@@ -3,7 +3,9 @@
 //! cache in a fresh SQLite file — then the same study again on the same file (every crossing
 //! reused). Prints the crossings solved and reused and the wall time of each run; README.md
 //! records them. Run: `cargo bench --bench card` (minutes: each run is thousands of crossings).
-//! `PONTOON_CARD_CLASSES=MLC30T,MLC70T` restricts the classes for a quick look.
+//! `PONTOON_CARD_CLASSES=MLC30T,MLC70T` restricts the classes for a quick look;
+//! `PONTOON_CARD_NOMINAL=1` runs the same card at the nominal inputs alone
+//! (`uncertainty.nominal_only`), the baseline the robust card is measured against.
 
 use std::sync::Arc;
 use std::time::Instant;
@@ -15,6 +17,10 @@ fn main() {
     let mut body = serde_json::json!({"bridge": "ribbon-84-hinged-steel"});
     if let Ok(c) = std::env::var("PONTOON_CARD_CLASSES") {
         body["vehicle_classes"] = serde_json::json!(c.split(',').collect::<Vec<_>>());
+    }
+    let nominal = std::env::var("PONTOON_CARD_NOMINAL").is_ok_and(|v| v == "1");
+    if nominal {
+        body["uncertainty"] = serde_json::json!({"nominal_only": true});
     }
     let req = pontoon::study::parse_study(&body.to_string()).expect("study parses");
     let (study, expected) = pontoon::jobs::study::admit(&req, &lookup).expect("study admitted");
@@ -30,7 +36,12 @@ fn main() {
             .expect("store"),
     );
     println!(
-        "card: {} lines (class × condition), up to {} assessments, 2 workers",
+        "card ({}): {} lines (class × condition), up to {} assessments, 2 workers",
+        if nominal {
+            "nominal inputs only"
+        } else {
+            "robust verdicts"
+        },
         study.lines.len(),
         study.max_assessments
     );

@@ -2,7 +2,7 @@
 //! a rigid-body vehicle model of the solver.
 //!
 //! Planners describe traffic by Military Load Class (MLC), not by spring constants. This module
-//! holds the reference table (`/work/shared/reference/mlc-vehicles.md`, transcribed verbatim in
+//! holds the reference table (`../shared/reference/mlc-vehicles.md`, transcribed verbatim in
 //! [`TRACKED`] and [`WHEELED`]), fills the values the table lacks, and turns a class into a
 //! [`Vehicle`](crate::fem::model::Vehicle) ([`VehicleClass::vehicle`]). The serialisable
 //! [`VehicleClass`] is what `pontoon classes` prints and what `GET /v1/vehicle-classes` serves
@@ -385,7 +385,7 @@ pub const WHEELED: [WheeledRow; 16] = [
     ),
 ];
 
-const SOURCE: &str = "STANAG 2021 hypothetical vehicle via /work/shared/reference/mlc-vehicles.md (FM 3-34.343 App. B; Dz.U. 2022 poz. 1518 Annex 2); planning data, not certified values";
+const SOURCE: &str = "STANAG 2021 hypothetical vehicle via ../shared/reference/mlc-vehicles.md (FM 3-34.343 App. B; Dz.U. 2022 poz. 1518 Annex 2); planning data, not certified values";
 
 /// Thesis Table 1.1 (Rosenthal et al. 1996): essential crossing speed by class [km/h].
 pub fn essential_speed_kmh(mlc: u32) -> f64 {

@@ -6,7 +6,7 @@
 //! placement into the cases a verdict must solve.
 //!
 //! A condition is a set of traffic rules (Standard Ribbon Bridge manual TM 5-5420-209-12, §2-24,
-//! via `/work/shared/reference/mlc-vehicles.md`):
+//! via `../shared/reference/mlc-vehicles.md`):
 //!
 //! | condition | placement | speed | clear spacing |
 //! |---|---|---|---|

@@ -1,7 +1,7 @@
 //! Vehicle classes and crossing conditions, end to end: catalogue against the reference table,
 //! requests naming classes and conditions, and solver runs on the thesis' hinged bridge.
 //!
-//! Reference numbers come from `/work/shared/reference/mlc-vehicles.md` (typed in here again,
+//! Reference numbers come from `../shared/reference/mlc-vehicles.md` (typed in here again,
 //! not read from the catalogue) and from first principles stated beside each assertion.
 
 use pontoon::catalogue::{self, Kind};

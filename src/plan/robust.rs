@@ -296,15 +296,10 @@ pub fn describe_point(p: &PointResult) -> String {
             .collect::<Vec<_>>()
             .join(", ")
     };
-    format!(
-        "{} at {}{}",
-        named,
-        p.case,
-        p.speed_kmh.map_or(String::new(), |v| format!(
-            " ({} km/h)",
-            crate::resolve::fmt_num(v)
-        ))
-    )
+    let speed = p.speed_kmh.map_or(String::new(), |v| {
+        format!(" at {} km/h", crate::resolve::fmt_num(v))
+    });
+    format!("{named} on case \"{}\"{speed}", p.case)
 }
 
 /// The plan solved at point `p` of its box (its cases stay nominal; the planner moves each
