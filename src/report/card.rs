@@ -1,8 +1,10 @@
 //! The crossing card of a capacity study as a page: per condition and current the heaviest
 //! tracked and wheeled class permitted (the posted-sign convention), then every class's
-//! permitted speed, governing utilisation, DAF and convoy spacing, and each class's
-//! utilisation and deflection DAF against speed as plots (`ClassResult::speeds`: every speed
-//! the line's last assessment solved, grid and refined).
+//! permitted speed, governing utilisation, DAF and its best column (spacing and speed), and each
+//! class's utilisation and deflection DAF against speed as plots (`ClassResult::speeds`: every
+//! speed the line's last assessment solved, grid and refined); where a convoy study ran, the
+//! columns' vehicles per hour against spacing per class (a plot) with the table of every
+//! (spacing, speed) beside it.
 //!
 //! Rendered from the study's own result type (the issue-11 contract: `classes[…]`, `card[…]`),
 //! the one definition of those names.
@@ -122,6 +124,96 @@ fn curves(condition: &str, current: f64, classes: &[&ClassResult]) -> String {
     out
 }
 
+/// The columns of the classes of one condition and current: vehicles per hour against
+/// spacing per class (at each spacing's highest permitted speed), and the table of every
+/// (spacing, speed) beside it. Empty without a convoy study.
+fn columns(condition: &str, current: f64, classes: &[&ClassResult]) -> String {
+    let with: Vec<&ClassResult> = classes
+        .iter()
+        .copied()
+        .filter(|c| !c.columns.is_empty())
+        .collect();
+    if with.is_empty() {
+        return String::new();
+    }
+    let mut out = String::new();
+    for chunk in with.chunks(CLASSES_PER_CHART) {
+        let xs: Vec<Vec<f64>> = chunk
+            .iter()
+            .map(|c| c.columns.iter().map(|x| x.spacing_m).collect())
+            .collect();
+        let series: Vec<Series<'_>> = chunk
+            .iter()
+            .zip(&xs)
+            .map(|(c, x)| {
+                Series::new(
+                    c.vehicle_class.clone(),
+                    x,
+                    c.columns
+                        .iter()
+                        .map(|k| k.vehicles_per_hour.unwrap_or(f64::NAN))
+                        .collect(),
+                )
+            })
+            .collect();
+        let names: Vec<&str> = chunk.iter().map(|c| c.vehicle_class.as_str()).collect();
+        let chart = Chart {
+            title: format!(
+                "columns: vehicles per hour against spacing ({condition}, {current:.2} m/s): {}",
+                names.join(", ")
+            ),
+            x_label: "clear gap [m]".into(),
+            y_label: "vehicles per hour".into(),
+            series,
+            ..Default::default()
+        };
+        out.push_str(&figure(
+            line_chart(&chart),
+            &format!(
+                "Vehicles per hour of each column at its highest permitted speed, against the clear gap: {}.",
+                names.join(", ")
+            ),
+        ));
+    }
+    let rows: Vec<(bool, Vec<String>)> = with
+        .iter()
+        .flat_map(|c| {
+            c.columns.iter().map(move |x| {
+                let best = c
+                    .column
+                    .as_ref()
+                    .is_some_and(|b| b.spacing_m == x.spacing_m);
+                (
+                    best,
+                    vec![
+                        c.vehicle_class.clone(),
+                        format!("{}", x.spacing_m),
+                        x.vehicles.to_string(),
+                        x.max_speed_kmh
+                            .map_or("not permitted".into(), |v| format!("{v:.1}")),
+                        num(x.utilisation, 4),
+                        num(x.vehicles_per_hour, 0),
+                        x.reason.clone(),
+                    ],
+                )
+            })
+        })
+        .collect();
+    out.push_str(&table(
+        &[
+            "class",
+            "#gap m",
+            "#vehicles",
+            "#max speed km/h",
+            "#utilisation",
+            "#vehicles/h",
+            "reason",
+        ],
+        &rows,
+    ));
+    out
+}
+
 /// The card page of study `id` on `bridge`.
 pub fn render(id: &str, bridge: &str, r: &StudyResult) -> String {
     let mut body = String::new();
@@ -186,8 +278,10 @@ pub fn render(id: &str, bridge: &str, r: &StudyResult) -> String {
                             .map_or("not permitted".into(), |v| format!("{v:.1}")),
                         num(c.utilisation, 4),
                         num(c.daf_deflection, 3),
-                        num(c.min_spacing_m, 1),
-                        num(c.vehicles_per_hour, 0),
+                        c.column.as_ref().map_or("-".into(), |x| {
+                            format!("{} m at {} km/h", x.spacing_m, num(x.max_speed_kmh, 1))
+                        }),
+                        num(c.column.as_ref().and_then(|x| x.vehicles_per_hour), 0),
                         c.governing_case.clone(),
                         c.reason.clone(),
                     ],
@@ -200,7 +294,7 @@ pub fn render(id: &str, bridge: &str, r: &StudyResult) -> String {
                 "#max speed km/h",
                 "#utilisation",
                 "#DAF defl.",
-                "#min spacing m",
+                "column",
                 "#vehicles/h",
                 "governing case",
                 "reason",
@@ -208,6 +302,7 @@ pub fn render(id: &str, bridge: &str, r: &StudyResult) -> String {
             &rows,
         ));
         body.push_str(&curves(cond.as_str(), *current, &these));
+        body.push_str(&columns(cond.as_str(), *current, &these));
         // Lines cut by robustness: GO at the nominal inputs at their first NO-GO speed, NO-GO
         // across the box; the tornado of that assessment's governing case.
         for c in these.iter().filter(|c| c.cut_by_robustness.is_some()) {
@@ -244,8 +339,14 @@ mod tests {
                 {"vehicle_class": "MLC40T", "kind": "tracked", "mlc": 40,
                  "condition": "normal", "current_ms": 0.0, "max_speed_kmh": 20.0,
                  "nogo_speed_kmh": 22.5, "nogo_utilisation": 0.81, "assessments": 9, "utilisation": 0.61, "daf_deflection": 1.12,
-                 "governing_case": "speed 20 km/h", "reason": "GO", "min_spacing_m": 30.5,
-                 "vehicles_per_hour": 120.0, "freeboard_limit": 0.8,
+                 "governing_case": "speed 20 km/h", "reason": "GO",
+                 "column": {"spacing_m": 30.5, "vehicles": 4, "max_speed_kmh": 10.0, "utilisation": 0.7,
+                            "vehicles_per_hour": 120.0, "nogo_speed_kmh": 12.5, "reason": "GO"},
+                 "columns": [{"spacing_m": 30.5, "vehicles": 4, "max_speed_kmh": 10.0, "utilisation": 0.7,
+                              "vehicles_per_hour": 120.0, "nogo_speed_kmh": 12.5, "reason": "GO"},
+                             {"spacing_m": 100.0, "vehicles": 2, "max_speed_kmh": 20.0, "utilisation": 0.6,
+                              "vehicles_per_hour": 99.0, "nogo_speed_kmh": null, "reason": "GO"}],
+                 "freeboard_limit": 0.8,
                  "speeds": [
                     {"speed_kmh": 2.5, "go": true, "utilisation": 0.55, "daf_deflection": 1.01, "refined": false},
                     {"speed_kmh": 8.4, "go": true, "utilisation": 0.66, "daf_deflection": 1.2, "refined": true},
@@ -253,8 +354,7 @@ mod tests {
                 {"vehicle_class": "MLC70T", "kind": "tracked", "mlc": 70,
                  "condition": "normal", "current_ms": 0.0, "max_speed_kmh": null,
                  "nogo_speed_kmh": 2.5, "nogo_utilisation": 0.93, "assessments": 1, "utilisation": 0.93, "daf_deflection": null,
-                 "governing_case": "speed 5 km/h", "reason": "freeboard", "min_spacing_m": null,
-                 "vehicles_per_hour": null}
+                 "governing_case": "speed 5 km/h", "reason": "freeboard", "column": null}
             ],
             "card": [{"condition": "normal", "current_ms": 0.0,
                       "heaviest_tracked": {"vehicle_class": "MLC40T", "mlc": 40, "max_speed_kmh": 20.0},
@@ -272,5 +372,13 @@ mod tests {
         assert_eq!(html.matches("deflection DAF against speed (").count(), 1);
         assert!(html.contains("freeboard limit 0.80"));
         assert!(!html.contains("tracked: MLC40T, MLC70T"));
+        // The columns: the plot of vehicles per hour against spacing and every (gap, speed).
+        assert_eq!(
+            html.matches("columns: vehicles per hour against spacing")
+                .count(),
+            1
+        );
+        assert!(html.contains("30.5 m at 10.0 km/h"));
+        assert!(html.contains("<td class=\"num\">100</td>") || html.contains(">100<"));
     }
 }

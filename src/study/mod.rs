@@ -422,6 +422,7 @@ fn refused(speed_kmh: f64, spacing_m: Option<f64>, reason: String) -> Step {
         governing_case: String::new(),
         reason: format!("refused before solving: {reason}"),
         not_robust: None,
+        vehicles: None,
     }
 }
 
@@ -527,6 +528,7 @@ fn step_of(a: &Assessed, speed_kmh: f64, spacing_m: Option<f64>) -> Step {
             .as_ref()
             .filter(|r| r.verdict == crate::plan::robust::RobustVerdict::NoGoNotRobust)
             .map(|r| Box::new(r.clone())),
+        vehicles: s.cases.iter().map(|c| c.convoy_count).max(),
     }
 }
 
@@ -547,18 +549,22 @@ fn permit_of(a: &Assessed, condition: Condition) -> Option<StudyPermit> {
     })
 }
 
-/// Run one line: speeds ascending until the first NO-GO ([`rule::next_speed`]), then (normal
-/// condition, a permitted speed) spacings descending until the first NO-GO. `assess` makes one
-/// assessment (normally [`assess`] with the caller's cached solve). The permits are the GO
-/// assessment at the highest permitted speed and every GO convoy spacing at or above the
-/// smallest permitted one.
+/// Run one line: the vehicle alone's speeds ascending until the first NO-GO
+/// ([`rule::next_speed`]); then, under the normal condition with a permitted speed, for each
+/// grid spacing the column's speeds ascending the same way, up to the vehicle alone's permitted
+/// speed (a column's assessment contains the vehicle alone, so it cannot be GO above it).
+/// `assess` makes one assessment (normally [`assess`] with the caller's cached solve). The
+/// permits are the GO assessment at the highest permitted speed of the vehicle alone and of
+/// each column.
 pub fn run_line(
     study: &Study,
     line: &Line,
     assess: &mut AssessFn<'_>,
 ) -> Result<LineResult, SolveError> {
     let mut steps = Vec::new();
-    let mut top: Option<Assessed> = None;
+    // The vehicle alone's GO assessments, in speed order (a column at a speed is planned from
+    // the explicit request of the vehicle alone at that speed).
+    let mut alone: Vec<Assessed> = Vec::new();
     let (mut curve_of_last, mut freeboard_limit) = (Vec::new(), None);
     while let Some(v) = rule::next_speed(&line.speeds_kmh, &steps) {
         match assess(&study.request(line, v))? {
@@ -567,7 +573,7 @@ pub fn run_line(
                 curve_of_last = curve(&a.summary);
                 freeboard_limit = Some(a.summary.freeboard_limit);
                 if a.summary.verdict == Verdict::Go {
-                    top = Some(a);
+                    alone.push(a);
                 }
             }
             // A refusal ends the line like a NO-GO: nothing above it is permitted.
@@ -576,21 +582,35 @@ pub fn run_line(
     }
     let mut permits = Vec::new();
     let permitted = rule::highest_permitted(&line.speeds_kmh, &steps);
-    if let (Some(k), Some(a)) = (permitted, &top) {
-        let v = line.speeds_kmh[k];
+    if let Some(k) = permitted {
+        let a = &alone[k];
         permits.extend(permit_of(a, line.condition));
         if line.condition == Condition::Normal {
-            let mut convoys = Vec::new();
-            while let Some(s) = rule::next_spacing(&study.spacings_m, v, &steps) {
-                match assess(&convoy_request(&a.explicit, a.bridge_length_m, s))? {
-                    Ok(c) => {
-                        steps.push(step_of(&c, v, Some(s)));
-                        convoys.push(c);
+            let cap = &line.speeds_kmh[..=k];
+            for &s in &study.spacings_m {
+                let mut top: Option<Assessed> = None;
+                while let Some(v) = rule::next_speed_at(cap, Some(s), &steps) {
+                    let i = cap
+                        .iter()
+                        .position(|&x| (x - v).abs() <= TOLERANCE)
+                        .expect("a grid speed");
+                    let base = &alone[i];
+                    match assess(&convoy_request(&base.explicit, base.bridge_length_m, s))? {
+                        Ok(c) => {
+                            steps.push(step_of(&c, v, Some(s)));
+                            if c.summary.verdict == Verdict::Go {
+                                top = Some(c);
+                            }
+                        }
+                        Err(why) => steps.push(refused(v, Some(s), why)),
                     }
-                    Err(why) => steps.push(refused(v, Some(s), why)),
+                }
+                if rule::highest_permitted_at(cap, Some(s), &steps).is_some()
+                    && let Some(c) = &top
+                {
+                    permits.extend(permit_of(c, line.condition));
                 }
             }
-            permits.extend(convoys.iter().filter_map(|c| permit_of(c, line.condition)));
         }
     }
     Ok(LineResult {
@@ -600,6 +620,25 @@ pub fn run_line(
         curve: curve_of_last,
         freeboard_limit,
     })
+}
+
+/// A column of one class at one grid spacing (the contract's `classes[].columns[]`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ColumnResult {
+    /// Clear gap between the vehicles [m].
+    pub spacing_m: f64,
+    /// Vehicles in the column assessed (the bridge full of it).
+    pub vehicles: usize,
+    /// Highest grid speed such that it and every lower one are GO for the column (`null`: not
+    /// permitted at the slowest).
+    pub max_speed_kmh: Option<f64>,
+    /// The column's governing (robust) utilisation at `max_speed_kmh`.
+    pub utilisation: Option<f64>,
+    /// Vehicles per hour past a point at `max_speed_kmh`.
+    pub vehicles_per_hour: Option<f64>,
+    /// The next grid speed, solved NO-GO (`null`: the vehicle alone's permitted speed reached).
+    pub nogo_speed_kmh: Option<f64>,
+    pub reason: String,
 }
 
 /// One class × condition × current of a finished study (the contract's `classes[]`).
@@ -621,11 +660,13 @@ pub struct ClassResult {
     /// The next grid speed above `max_speed_kmh`, solved NO-GO (`null`: the cap was reached).
     pub nogo_speed_kmh: Option<f64>,
     pub nogo_utilisation: Option<f64>,
-    /// Smallest convoy gap on the study's grid such that it and every larger one are GO at
-    /// `max_speed_kmh` (`null`: no convoy study, or no spacing on the grid is GO).
-    pub min_spacing_m: Option<f64>,
-    /// Vehicles per hour of that convoy.
-    pub vehicles_per_hour: Option<f64>,
+    /// The column that moves the most vehicles per hour of those permitted (`null`: no
+    /// convoy study, or no column permitted): its spacing, speed and throughput.
+    #[serde(default)]
+    pub column: Option<ColumnResult>,
+    /// Every grid spacing's column (empty without a convoy study).
+    #[serde(default)]
+    pub columns: Vec<ColumnResult>,
     /// Assessments made on this line.
     pub assessments: usize,
     /// Utilisation and DAF against speed, from the line's last assessment of the vehicle
@@ -707,38 +748,78 @@ pub fn class_result(study: &Study, line: &Line, r: &LineResult) -> ClassResult {
         ),
         (None, None) => "not permitted: no speed was solved".to_string(),
     };
-    let (mut min_spacing_m, mut vehicles_per_hour) = (None, None);
-    if let (Some(v), false, Condition::Normal) =
-        (max_speed_kmh, study.spacings_m.is_empty(), line.condition)
+    let span = class
+        .axle_positions_behind_front_m()
+        .last()
+        .copied()
+        .unwrap_or(0.0);
+    let mut columns = Vec::new();
+    if let (Some(k), false, Condition::Normal) =
+        (permitted, study.spacings_m.is_empty(), line.condition)
     {
-        match rule::smallest_permitted_spacing(&study.spacings_m, v, &r.steps) {
-            Some(k) => {
-                let s = study.spacings_m[k];
-                min_spacing_m = Some(s);
-                let span = class
-                    .axle_positions_behind_front_m()
-                    .last()
+        let cap = &line.speeds_kmh[..=k];
+        for &s in &study.spacings_m {
+            let mine: Vec<&Step> = r
+                .steps
+                .iter()
+                .filter(|x| x.spacing_m.is_some_and(|m| (m - s).abs() <= TOLERANCE))
+                .collect();
+            let kc = rule::highest_permitted_at(cap, Some(s), &r.steps);
+            let v = kc.map(|i| cap[i]);
+            let at_v = v.and_then(|v| {
+                mine.iter()
+                    .find(|x| (x.speed_kmh - v).abs() <= TOLERANCE)
                     .copied()
-                    .unwrap_or(0.0);
-                vehicles_per_hour = Some(rule::vehicles_per_hour(v, span, s));
-                if let Some(f) = r.steps.iter().find(|x| x.spacing_m.is_some() && !x.go) {
-                    reason.push_str(&format!(
-                        "; convoys GO at {s} m and every larger grid spacing, NO-GO at {} m",
-                        f.spacing_m.unwrap_or(0.0)
-                    ));
-                }
+            });
+            let fail = mine.iter().find(|x| !x.go).copied();
+            let vehicles = mine.first().and_then(|x| x.vehicles).unwrap_or(0);
+            columns.push(ColumnResult {
+                spacing_m: s,
+                vehicles,
+                max_speed_kmh: v,
+                utilisation: at_v.and_then(|x| x.utilisation),
+                vehicles_per_hour: v.map(|v| rule::vehicles_per_hour(v, span, s)),
+                nogo_speed_kmh: fail.map(|x| x.speed_kmh),
+                reason: match (v, fail) {
+                    (Some(v), Some(f)) => format!(
+                        "GO at every grid speed up to {v} km/h; NO-GO at {} km/h: {}",
+                        f.speed_kmh, f.reason
+                    ),
+                    (Some(v), None) => format!(
+                        "GO at every grid speed up to {v} km/h, the vehicle alone's permitted speed"
+                    ),
+                    (None, Some(f)) => format!(
+                        "not permitted: NO-GO at the slowest grid speed {} km/h: {}",
+                        f.speed_kmh, f.reason
+                    ),
+                    (None, None) => "not permitted: no speed was solved".into(),
+                },
+            });
+        }
+        let pairs: Vec<(f64, Option<f64>)> = columns
+            .iter()
+            .map(|c| (c.spacing_m, c.max_speed_kmh))
+            .collect();
+        match rule::best_column(&pairs, span) {
+            Some(i) => {
+                let c = &columns[i];
+                reason.push_str(&format!(
+                    "; columns: {} m at {} km/h moves the most, {:.0} vehicles/h",
+                    c.spacing_m,
+                    c.max_speed_kmh.unwrap_or(0.0),
+                    c.vehicles_per_hour.unwrap_or(0.0)
+                ));
             }
-            None => {
-                if let Some(f) = r.steps.iter().find(|x| x.spacing_m.is_some() && !x.go) {
-                    reason.push_str(&format!(
-                        "; no convoy spacing on the grid is GO at {v} km/h (NO-GO at {} m: {})",
-                        f.spacing_m.unwrap_or(0.0),
-                        f.reason
-                    ));
-                }
-            }
+            None => reason.push_str("; no column on the grid of spacings is GO at any speed"),
         }
     }
+    let column = {
+        let pairs: Vec<(f64, Option<f64>)> = columns
+            .iter()
+            .map(|c| (c.spacing_m, c.max_speed_kmh))
+            .collect();
+        rule::best_column(&pairs, span).map(|i| columns[i].clone())
+    };
     ClassResult {
         vehicle_class: line.vehicle_class.clone(),
         kind: class.kind,
@@ -752,8 +833,8 @@ pub fn class_result(study: &Study, line: &Line, r: &LineResult) -> ClassResult {
         reason,
         nogo_speed_kmh: nogo.map(|n| n.speed_kmh),
         nogo_utilisation: nogo.and_then(|n| n.utilisation),
-        min_spacing_m,
-        vehicles_per_hour,
+        column,
+        columns,
         assessments: r.steps.len(),
         speeds: r.curve.clone(),
         freeboard_limit: r.freeboard_limit,
@@ -910,36 +991,37 @@ fn priced(
         planned += 1;
         limits_of(&p, &what)?;
         expected[li] = expected_cases(line, &p);
-        let n = line.speeds_kmh.len();
         work += price(&p, true);
-        // The line's slowest assessment's plan (the top's when it is the only speed), for the
-        // convoys below.
-        let mut slowest = (n == 1).then(|| p.clone());
-        for &v in &line.speeds_kmh[..n - 1] {
-            // A speed the top plans at is valid at every lower speed of the grid (1 km/h and
-            // up), so a plan refused here is refused for the same reason as the top's.
-            if let Ok(q) = plan::plan_with(&study.request(line, v), lookup) {
-                limits_of(&q, &what_at(v))?;
-                work += price(&q, true);
-                if v == line.speeds_kmh[0] {
-                    slowest = Some(q);
-                }
-            }
-        }
         let l = *length.get_or_insert(p.requested().bridge.length_m);
-        if line.condition == Condition::Normal {
-            for &s in &study.spacings_m {
-                let what = format!("{what}, convoy at {s} m");
-                let c = plan::plan_with(&convoy_request(&p.request, l, s), lookup)
-                    .map_err(|e| prefix(e, &what))?;
-                limits_of(&c, &what)?;
-                work += price(&c, true) + price(&c, false);
-                if let Some(q) = &slowest
-                    && let Ok(c) = plan::plan_with(&convoy_request(&q.request, l, s), lookup)
-                {
+        // Every speed's assessment of the vehicle alone, and under the normal condition every
+        // column the line can assess at that speed: one per grid spacing (`run_line`).
+        let n = line.speeds_kmh.len();
+        for (i, &v) in line.speeds_kmh.iter().enumerate() {
+            let q = if i + 1 == n {
+                p.clone()
+            } else {
+                // A speed the top plans at is valid at every lower speed of the grid (1 km/h
+                // and up), so a plan refused here is refused for the same reason as the top's.
+                match plan::plan_with(&study.request(line, v), lookup) {
+                    Ok(q) => {
+                        limits_of(&q, &what_at(v))?;
+                        work += price(&q, true);
+                        q
+                    }
+                    Err(_) => continue,
+                }
+            };
+            if line.condition == Condition::Normal {
+                for &s in &study.spacings_m {
+                    let what = format!("{}, column at {s} m", what_at(v));
+                    let c = plan::plan_with(&convoy_request(&q.request, l, s), lookup)
+                        .map_err(|e| prefix(e, &what))?;
                     limits_of(&c, &what)?;
                     work += price(&c, true);
                 }
+            }
+            if work > limits::MAX_WORK_UNITS_PER_STUDY {
+                break;
             }
         }
         if work > limits::MAX_WORK_UNITS_PER_STUDY {
@@ -1030,20 +1112,21 @@ pub fn table(r: &StudyResult) -> String {
         ));
     }
     out.push_str(&format!(
-        "\n{:<8} {:<8} {:>7} {:>14} {:>6} {:>11} {:>8}\n",
-        "class", "cond.", "I m/s", "max speed", "util.", "min gap", "veh/h"
+        "\n{:<8} {:<8} {:>7} {:>14} {:>6} {:>9} {:>14} {:>8}\n",
+        "class", "cond.", "I m/s", "max speed", "util.", "column", "at", "veh/h"
     ));
     for c in &r.classes {
+        let col = c.column.as_ref();
         out.push_str(&format!(
-            "{:<8} {:<8} {:>7} {:>14} {:>6} {:>11} {:>8}\n",
+            "{:<8} {:<8} {:>7} {:>14} {:>6} {:>9} {:>14} {:>8}\n",
             c.vehicle_class,
             c.condition.as_str(),
             c.current_ms,
             speed(c.max_speed_kmh),
             c.utilisation.map_or("-".to_string(), |u| format!("{u:.3}")),
-            c.min_spacing_m
-                .map_or("-".to_string(), |s| format!("{s} m")),
-            c.vehicles_per_hour
+            col.map_or("-".to_string(), |x| format!("{} m", x.spacing_m)),
+            speed(col.and_then(|x| x.max_speed_kmh)),
+            col.and_then(|x| x.vehicles_per_hour)
                 .map_or("-".to_string(), |v| format!("{v:.0}"))
         ));
     }

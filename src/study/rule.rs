@@ -1,6 +1,6 @@
 //! The rules a capacity study answers with, on already solved steps: the highest permitted
-//! speed ("every speed up to it is GO"), the smallest permitted convoy spacing ("it and every
-//! larger grid spacing are GO"), the card's heaviest class, the column's throughput.
+//! speed of the vehicle alone and of a column at each grid spacing ("it and every lower grid
+//! speed are GO"), the column that moves the most vehicles per hour, the card's heaviest class.
 //!
 //! Pure and small, so a synthetic response can test each rule and the pruning beside it.
 
@@ -29,22 +29,35 @@ pub struct Step {
     /// tornado (the card page draws it).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub not_robust: Option<Box<crate::plan::robust::Robust>>,
+    /// Vehicles in the column assessed (1: the vehicle alone; `None`: refused before solving).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vehicles: Option<usize>,
 }
 
 fn same(a: f64, b: f64) -> bool {
     (a - b).abs() <= TOLERANCE
 }
 
-/// Index into `grid` (ascending speeds) of the highest permitted speed: the largest `k` such
-/// that every `grid[..=k]` was solved and GO. A grid speed without a step (pruned, never
-/// solved) ends the run like a NO-GO, so an unsolved speed is never permitted, and neither is
-/// any speed above it.
-pub fn highest_permitted(grid: &[f64], steps: &[Step]) -> Option<usize> {
+/// Whether step `s` is at `spacing` (`None`: the vehicle alone).
+fn at(s: &Step, spacing: Option<f64>) -> bool {
+    match (s.spacing_m, spacing) {
+        (None, None) => true,
+        (Some(a), Some(b)) => same(a, b),
+        _ => false,
+    }
+}
+
+/// Index into `grid` (ascending speeds) of the highest permitted speed of the vehicle alone
+/// (`spacing` `None`) or of the column at `spacing`: the largest `k` such that every
+/// `grid[..=k]` was solved there and GO. A grid speed without a step (pruned, never solved)
+/// ends the run like a NO-GO, so an unsolved speed is never permitted, and neither is any
+/// speed above it.
+pub fn highest_permitted_at(grid: &[f64], spacing: Option<f64>, steps: &[Step]) -> Option<usize> {
     let mut best = None;
     for (k, &v) in grid.iter().enumerate() {
         match steps
             .iter()
-            .find(|s| s.spacing_m.is_none() && same(s.speed_kmh, v))
+            .find(|s| at(s, spacing) && same(s.speed_kmh, v))
         {
             Some(s) if s.go => best = Some(k),
             _ => break,
@@ -53,14 +66,20 @@ pub fn highest_permitted(grid: &[f64], steps: &[Step]) -> Option<usize> {
     best
 }
 
-/// The next speed to solve along `grid` given the steps so far: the lowest grid speed not yet
-/// solved, unless a solved speed is NO-GO (pruning: once a speed fails, no higher speed can be
-/// permitted by [`highest_permitted`], so none is solved).
-pub fn next_speed(grid: &[f64], steps: &[Step]) -> Option<f64> {
+/// The vehicle alone's [`highest_permitted_at`].
+pub fn highest_permitted(grid: &[f64], steps: &[Step]) -> Option<usize> {
+    highest_permitted_at(grid, None, steps)
+}
+
+/// The next speed to solve along `grid` for the vehicle alone or the column at `spacing`
+/// given the steps so far: the lowest grid speed not yet solved there, unless a solved speed
+/// is NO-GO (pruning: once a speed fails, no higher speed can be permitted by
+/// [`highest_permitted_at`], so none is solved).
+pub fn next_speed_at(grid: &[f64], spacing: Option<f64>, steps: &[Step]) -> Option<f64> {
     for &v in grid {
         match steps
             .iter()
-            .find(|s| s.spacing_m.is_none() && same(s.speed_kmh, v))
+            .find(|s| at(s, spacing) && same(s.speed_kmh, v))
         {
             Some(s) if s.go => continue,
             Some(_) => return None,
@@ -70,40 +89,24 @@ pub fn next_speed(grid: &[f64], steps: &[Step]) -> Option<f64> {
     None
 }
 
-/// Index into `spacings` (ascending) of the smallest permitted spacing: the smallest `k` such
-/// that every `spacings[k..]` was solved (at `speed_kmh`) and GO.
-pub fn smallest_permitted_spacing(
-    spacings: &[f64],
-    speed_kmh: f64,
-    steps: &[Step],
-) -> Option<usize> {
-    let mut best = None;
-    for (k, &s) in spacings.iter().enumerate().rev() {
-        match steps
-            .iter()
-            .find(|x| x.spacing_m.is_some_and(|m| same(m, s)) && same(x.speed_kmh, speed_kmh))
-        {
-            Some(x) if x.go => best = Some(k),
-            _ => break,
-        }
-    }
-    best
+/// The vehicle alone's [`next_speed_at`].
+pub fn next_speed(grid: &[f64], steps: &[Step]) -> Option<f64> {
+    next_speed_at(grid, None, steps)
 }
 
-/// The next spacing to solve, largest first, stopping at the first NO-GO (a smaller spacing
-/// cannot be permitted by [`smallest_permitted_spacing`] once a larger one fails).
-pub fn next_spacing(spacings: &[f64], speed_kmh: f64, steps: &[Step]) -> Option<f64> {
-    for &s in spacings.iter().rev() {
-        match steps
-            .iter()
-            .find(|x| x.spacing_m.is_some_and(|m| same(m, s)) && same(x.speed_kmh, speed_kmh))
-        {
-            Some(x) if x.go => continue,
-            Some(_) => return None,
-            None => return Some(s),
+/// Of the columns `(spacing, highest permitted speed)`, the index of the one that moves the
+/// most vehicles per hour ([`vehicles_per_hour`] with the vehicle's span `span_m`); on equal
+/// throughput the larger spacing. `None` when no column is permitted.
+pub fn best_column(columns: &[(f64, Option<f64>)], span_m: f64) -> Option<usize> {
+    let mut best: Option<(usize, f64)> = None;
+    for (i, &(gap, speed)) in columns.iter().enumerate() {
+        let Some(v) = speed else { continue };
+        let vph = vehicles_per_hour(v, span_m, gap);
+        if best.is_none_or(|(j, b)| vph > b || (vph == b && gap > columns[j].0)) {
+            best = Some((i, vph));
         }
     }
-    None
+    best.map(|b| b.0)
 }
 
 /// Vehicles per hour past a point for a column at `speed_kmh` whose vehicles span `span_m`
@@ -142,6 +145,7 @@ mod tests {
             governing_case: "requested".into(),
             reason: String::new(),
             not_robust: None,
+            vehicles: Some(1),
         }
     }
 
@@ -177,26 +181,80 @@ mod tests {
         assert_eq!(next_speed(&grid, &go), None);
     }
 
-    /// Spacings: solved largest first; the smallest permitted is the end of the run of GO from
-    /// the top. A non-monotonic response (GO at 20 m, NO-GO at 30.5 m, GO at 45 m) permits
-    /// 45 m only, and 20 m is never solved.
+    /// Columns: each grid spacing has its own line of speeds under the same rule and pruning
+    /// as the vehicle alone, capped by the vehicle alone's permitted speed (a column's
+    /// assessment contains the vehicle alone). A synthetic response:
+    /// - in speed at one spacing: the column at 30.5 m is GO at 2.5, NO-GO at 5 (a resonance of
+    ///   the vehicles' pitch with the bays), GO at 7.5 — permitted at 2.5 km/h only, 7.5 never
+    ///   solved;
+    /// - in spacing at one speed: at 7.5 km/h GO at 30.5 m (but not its lower speed 5), NO-GO at
+    ///   50 m, GO at 100 m — so 50 m is permitted below 7.5 km/h only and 100 m at 7.5 km/h: no
+    ///   spacing is pruned because another failed.
+    /// The card's column is the pair that moves the most vehicles per hour (span 5 m): 100 m at
+    /// 7.5 km/h is 7500 / 105 = 71.4 /h, 50 m at 5 km/h 5000 / 55 = 90.9 /h, 30.5 m at 2.5 km/h
+    /// 2500 / 35.5 = 70.4 /h (arithmetic by hand): 50 m.
     #[test]
-    fn spacing_rule_and_pruning() {
-        let grid = [20.0, 30.5, 45.0];
-        let v = 10.0;
-        let response = |s: f64| !same(s, 30.5);
-        let mut steps = vec![step(v, true)];
-        while let Some(s) = next_spacing(&grid, v, &steps) {
-            steps.push(Step {
-                spacing_m: Some(s),
-                ..step(v, response(s))
+    fn column_rule_and_pruning() {
+        let grid = [2.5, 5.0, 7.5];
+        let spacings = [30.5, 50.0, 100.0];
+        let go = |s: f64, v: f64| match (s, v) {
+            (s, v) if same(s, 30.5) => !same(v, 5.0),
+            (s, v) if same(s, 50.0) => !same(v, 7.5),
+            _ => true,
+        };
+        let mut steps: Vec<Step> = grid.iter().map(|&v| step(v, true)).collect();
+        for &s in &spacings {
+            while let Some(v) = next_speed_at(&grid, Some(s), &steps) {
+                steps.push(Step {
+                    spacing_m: Some(s),
+                    ..step(v, go(s, v))
+                });
+            }
+        }
+        let solved = |s: f64| -> Vec<f64> {
+            steps
+                .iter()
+                .filter(|x| x.spacing_m.is_some_and(|m| same(m, s)))
+                .map(|x| x.speed_kmh)
+                .collect()
+        };
+        assert_eq!(solved(30.5), vec![2.5, 5.0], "7.5 km/h pruned at 30.5 m");
+        assert_eq!(solved(50.0), vec![2.5, 5.0, 7.5]);
+        assert_eq!(solved(100.0), vec![2.5, 5.0, 7.5]);
+        let permitted: Vec<(f64, Option<f64>)> = spacings
+            .iter()
+            .map(|&s| {
+                (
+                    s,
+                    highest_permitted_at(&grid, Some(s), &steps).map(|k| grid[k]),
+                )
+            })
+            .collect();
+        assert_eq!(
+            permitted,
+            vec![(30.5, Some(2.5)), (50.0, Some(5.0)), (100.0, Some(7.5))]
+        );
+        assert_eq!(best_column(&permitted, 5.0), Some(1));
+        // The vehicle alone's steps are not a column's, and a column's are not the vehicle
+        // alone's.
+        assert_eq!(highest_permitted(&grid, &steps), Some(2));
+        assert_eq!(highest_permitted_at(&grid, Some(75.0), &steps), None);
+        // The cap: a grid cut at the vehicle alone's permitted speed solves nothing above it.
+        let mut capped = vec![step(2.5, true)];
+        while let Some(v) = next_speed_at(&grid[..1], Some(100.0), &capped) {
+            capped.push(Step {
+                spacing_m: Some(100.0),
+                ..step(v, true)
             });
         }
-        let solved: Vec<f64> = steps.iter().filter_map(|s| s.spacing_m).collect();
-        assert_eq!(solved, vec![45.0, 30.5]);
-        assert_eq!(smallest_permitted_spacing(&grid, v, &steps), Some(2));
-        // Steps at another speed do not count.
-        assert_eq!(smallest_permitted_spacing(&grid, 7.5, &steps), None);
+        assert_eq!(capped.len(), 2);
+        // No column permitted: none chosen; equal throughput: the larger spacing.
+        assert_eq!(best_column(&[(30.5, None)], 5.0), None);
+        // 2000 / 10 = 2500 / 12.5 = 200 /h.
+        assert_eq!(
+            best_column(&[(10.0, Some(2.0)), (12.5, Some(2.5))], 0.0),
+            Some(1)
+        );
     }
 
     /// 30 km/h with a 10 m axle span and a 30.5 m gap: one vehicle per 40.5 m of road, and
