@@ -190,6 +190,7 @@ mod tests {
     /// - in spacing at one speed: at 7.5 km/h GO at 30.5 m (but not its lower speed 5), NO-GO at
     ///   50 m, GO at 100 m — so 50 m is permitted below 7.5 km/h only and 100 m at 7.5 km/h: no
     ///   spacing is pruned because another failed.
+    ///
     /// The card's column is the pair that moves the most vehicles per hour (span 5 m): 100 m at
     /// 7.5 km/h is 7500 / 105 = 71.4 /h, 50 m at 5 km/h 5000 / 55 = 90.9 /h, 30.5 m at 2.5 km/h
     /// 2500 / 35.5 = 70.4 /h (arithmetic by hand): 50 m.
