@@ -222,15 +222,16 @@ paths:
         Per vehicle class × condition × current: the highest grid speed such that the
         assessment at it and at every lower grid speed is GO (each assessment is exactly what
         `POST /v1/assessments` with `{bridge, vehicles: [{vehicle_class}], condition, speed_kmh,
-        current}` solves), capped by the condition's own limit; under `normal` with
-        `spacings_m`, the smallest convoy gap such that it and every larger grid gap are GO.
+        current}` solves, its robust verdict), capped by the condition's own limit; under
+        `normal` with `spacings_m`, the same for a column at each grid gap (up to the vehicle
+        alone's permitted speed), and the (gap, speed) that moves the most vehicles per hour.
         The card names the heaviest tracked and wheeled class permitted per condition and
         current. A succeeded study issues a signed permit for each permitted class ×
-        condition × current (and each GO convoy gap); `GET /v1/permits/check` answers from them.
+        condition × current (and each permitted column); `GET /v1/permits/check` answers from them.
 
         Every line's most demanding assessments are planned and priced before the study is
         queued: at most 64 classes, 4 currents (0–5 m/s), 12 spacings (1–1000 m), 400 lines,
-        20,000 assessments and 2·10¹² work units per study; speed_step_kmh 1–10,
+        20,000 assessments and 8·10¹² work units per study; speed_step_kmh 1–10,
         max_speed_kmh up to 120 (docs/service.md, "Capacity studies").
       parameters:
         - name: Idempotency-Key
@@ -1385,6 +1386,16 @@ components:
             kind: {type: string, enum: [assessment, study, permit, bridge, key]}
             id: {type: string}
         detail: {type: [string, 'null']}
+    ColumnResult:
+      type: object
+      properties:
+        spacing_m: {type: number, description: Clear gap between the vehicles.}
+        vehicles: {type: integer, description: Vehicles in the column assessed (the bridge full of it).}
+        max_speed_kmh: {type: [number, 'null'], description: 'Highest grid speed such that it and every lower one are GO for the column.'}
+        utilisation: {type: [number, 'null']}
+        vehicles_per_hour: {type: [number, 'null']}
+        nogo_speed_kmh: {type: [number, 'null']}
+        reason: {type: string}
     StudyRequest:
       type: object
       required: [bridge]
@@ -1414,8 +1425,9 @@ components:
         reason: {type: string}
         nogo_speed_kmh: {type: [number, 'null'], description: "The next grid speed, solved NO-GO."}
         nogo_utilisation: {type: [number, 'null']}
-        min_spacing_m: {type: [number, 'null']}
-        vehicles_per_hour: {type: [number, 'null']}
+        column: {oneOf: [{$ref: '#/components/schemas/ColumnResult'}, {type: 'null'}], description: 'The permitted column that moves the most vehicles per hour (null: no convoy study, or none permitted).'}
+        columns: {type: array, items: {$ref: '#/components/schemas/ColumnResult'}, description: "Every grid gap's column."}
+        cut_by_robustness: {oneOf: [{$ref: '#/components/schemas/Robust'}, {type: 'null'}], description: "The robust verdict that cut the line: its first NO-GO speed is GO at the nominal inputs and NO-GO across the box."}
         assessments: {type: integer}
         freeboard_limit: {type: [number, 'null'], description: 'The limit utilisation is judged against (a fraction of the depth).'}
         speeds:
