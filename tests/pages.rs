@@ -228,13 +228,14 @@ async fn report_and_permit_pages_render_in_a_headless_browser() {
         .await
         .unwrap();
     assert_eq!(negotiated, report);
-    // Plots: deflection, moment, mid-span history, accelerations.
-    assert_eq!(parse_svgs(&report), 4);
+    // Plots: deflection, moment, mid-span history, accelerations, and the robust verdict's
+    // tornado.
+    assert_eq!(parse_svgs(&report), 5);
 
     let file = artefacts().join("report.html");
     std::fs::write(&file, &report).unwrap();
     let dom = render(&bin, &file, "report");
-    assert_eq!(parse_svgs(&dom), 4, "the browser kept every chart");
+    assert_eq!(parse_svgs(&dom), 5, "the browser kept every chart");
     // What the browser shows is what the JSON says.
     let verdict = summary["verdict"].as_str().unwrap();
     assert!(dom.contains(&format!("data-verdict=\"{verdict}\"")));
@@ -252,10 +253,12 @@ async fn report_and_permit_pages_render_in_a_headless_browser() {
         dom.contains(&format!("budget {budget:.3} m")),
         "budget {budget:.3}"
     );
-    // Every solved case is a row of the table.
+    // Every solved case is a row of its table, every input of the box one of the robust
+    // verdict's (each table with its header row).
     let cases = summary["cases"].as_array().unwrap().len()
         + summary["refined_cases"].as_array().map_or(0, Vec::len);
-    assert_eq!(dom.matches("<tr").count() - 1, cases);
+    let inputs = summary["robust"]["box"].as_array().map_or(0, Vec::len);
+    assert_eq!(dom.matches("<tr").count() - 2, cases + inputs);
 
     // The permit's page: screen, phone, and one A4 sheet in print.
     let permit = summary["permit_id"].as_str().expect("a GO issues a permit");
@@ -322,7 +325,7 @@ async fn report_and_permit_pages_render_in_a_headless_browser() {
         "data-verdict=\"{}\"",
         printed["verdict"].as_str().unwrap()
     )));
-    assert_eq!(parse_svgs(&cli), 4);
+    assert_eq!(parse_svgs(&cli), 5);
 }
 
 /// The console check can fail: a report with a script and a remote image planted in it (both
@@ -383,7 +386,7 @@ fn a_lifted_hull_is_shaded_and_stated() {
     );
     // Shaded (and in the legend) on both envelope charts.
     assert_eq!(html.matches(">\nhull out of the water\n</text>").count(), 2);
-    assert_eq!(parse_svgs(&html), 4);
+    assert_eq!(parse_svgs(&html), 5);
     assert!(
         html.contains("data-verdict=\"NO-GO\"") == (summary.verdict == pontoon::fem::Verdict::NoGo)
     );
@@ -450,8 +453,8 @@ async fn the_crossing_card_page_renders_in_a_headless_browser() {
         assert!(dom.contains(&format!("{u:.4}")), "utilisation {u:.4}");
     }
     // The curve the plots draw covers both risk speeds (2.5 km/h and the 4.8 km/h cap), and
-    // when the class is permitted at the cap its worst point is the governing utilisation
-    // (the planner's rule: every case GO, the highest utilisation governs).
+    // when the class is permitted at the cap its worst point (the nominal inputs) is no more
+    // than the class's utilisation, the robust one the verdict rests on.
     let speeds = class["speeds"].as_array().expect("speeds");
     let at = |v: f64| {
         speeds
@@ -464,6 +467,9 @@ async fn the_crossing_card_page_renders_in_a_headless_browser() {
             .iter()
             .map(|p| p["utilisation"].as_f64().unwrap())
             .fold(f64::MIN, f64::max);
-        assert_eq!(Some(worst), class["utilisation"].as_f64(), "{speeds:?}");
+        assert!(
+            worst <= class["utilisation"].as_f64().unwrap(),
+            "{speeds:?}"
+        );
     }
 }
