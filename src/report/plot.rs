@@ -271,7 +271,7 @@ pub fn tornado_chart(title: &str, bars: &[Bar], nominal: f64, limit: f64) -> Opt
             .background_style(WHITE.mix(0.85))
             .border_style(RGBColor(180, 180, 180))
             .label_font(("sans-serif", 13))
-            .position(SeriesLabelPosition::LowerRight)
+            .position(SeriesLabelPosition::LowerLeft)
             .draw()
             .ok()?;
         root.present().ok()?;
