@@ -193,3 +193,56 @@ async fn a_nominal_only_permit_is_refused_by_check() {
     assert_eq!(shown["signature"]["valid"], true, "{shown}");
     assert!(shown["robust"].is_null());
 }
+
+/// The issue's own case in the model it was measured in (the dry hull's added mass kept, the
+/// rigid tyre: the thesis' and earlier releases' model, pinned for comparison): MLC 70T under
+/// `caution` on the hinged bridge is GO at the nominal inputs at 0.799 (issue 26: governing
+/// 8.40 km/h) and NO-GO (not robust) across the box, with damping 3 % among the worst point's
+/// inputs — the same from the command line and the service; a study of its caution line in that
+/// model is cut there by robustness, at the 10 km/h assessment (the first whose bracket holds
+/// the 8.4 km/h peak).
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_issues_caution_crossing_in_its_own_model() {
+    let analysis = json!({"added_mass_when_dry": "kept", "tyre": "rigid"});
+    let body = json!({"bridge": BRIDGE, "vehicles": [{"vehicle_class": "MLC70T"}],
+                      "condition": "caution", "analysis": analysis});
+    let printed = cli(&body);
+    let server = start(2).await;
+    let id = server.submit(&body).await;
+    let done = server.wait(&id, Duration::from_secs(300)).await;
+    let stored = &done["summary"];
+    for s in [&printed, stored] {
+        assert_eq!(s["nominal_verdict"], "GO");
+        let u = s["freeboard_utilisation"].as_f64().unwrap();
+        assert!((u - 0.799).abs() < 0.001, "{u}");
+        assert_eq!(s["robust"]["verdict"], "NO-GO (not robust)");
+        assert!(
+            s["verdict_reason"]
+                .as_str()
+                .unwrap()
+                .contains("damping_ratio 0.03"),
+            "{}",
+            s["verdict_reason"]
+        );
+    }
+    assert_eq!(printed["robust"], stored["robust"]);
+    let study = json!({"bridge": BRIDGE, "vehicle_classes": ["MLC70T"], "conditions": ["caution"],
+                       "analysis": analysis});
+    let (st, v, _) = server.post("/v1/capacity-studies", &study).await;
+    assert_eq!(st, 202, "{v}");
+    let sid = v["id"].as_str().unwrap().to_string();
+    let t0 = std::time::Instant::now();
+    let done = loop {
+        let (_, v, _) = server.get(&format!("/v1/capacity-studies/{sid}")).await;
+        if v["status"] != "queued" && v["status"] != "running" {
+            break v;
+        }
+        assert!(t0.elapsed() < Duration::from_secs(300), "{v}");
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    };
+    assert_eq!(done["status"], "succeeded", "{done}");
+    let class = &done["result"]["classes"][0];
+    assert_eq!(class["nogo_speed_kmh"], 10.0, "{class}");
+    assert_eq!(class["max_speed_kmh"], 7.5, "{class}");
+    assert_eq!(class["cut_by_robustness"]["verdict"], "NO-GO (not robust)");
+}
