@@ -141,6 +141,11 @@ pub struct UncertaintySpec {
     /// Solve the nominal inputs only (no robust verdict, so never a permit).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub nominal_only: Option<bool>,
+    /// Also estimate the probability of exceeding the limit from this many Latin-hypercube
+    /// samples of the box (each a whole plan; 0–32, default 0: none). It never changes the
+    /// verdict.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub samples: Option<usize>,
 }
 
 /// A closed range `min ≤ x ≤ max`.

@@ -138,7 +138,13 @@ pub struct UncertaintyBox {
     /// The request asked for the nominal inputs alone (no robust verdict, no permit).
     #[serde(default)]
     pub nominal_only: bool,
+    /// Latin-hypercube samples for the probability of exceeding the limit (0: none).
+    #[serde(default)]
+    pub samples: usize,
 }
+
+/// The most samples a request may ask for (each a whole plan).
+pub const MAX_SAMPLES: usize = 32;
 
 /// A point of the box: one value per input of [`UncertaintyBox::inputs`], in order.
 pub type Point = Vec<f64>;
@@ -250,12 +256,20 @@ pub fn resolve(
             from,
         });
     }
+    let samples = request.and_then(|u| u.samples).unwrap_or(0);
+    if samples > MAX_SAMPLES {
+        errors.push(FieldError {
+            field: "uncertainty.samples".into(),
+            message: format!("must be >= 0 and <= {MAX_SAMPLES}, got {samples}"),
+        });
+    }
     if !errors.is_empty() {
         return Err(errors);
     }
     Ok(UncertaintyBox {
         inputs,
         nominal_only: request.and_then(|u| u.nominal_only).unwrap_or(false),
+        samples,
     })
 }
 

@@ -384,7 +384,7 @@ pub fn execute_with(
     let report = |f: f64| ctl.report(robust::NOMINAL_PROGRESS * f);
     let sub = ctl.with_progress(&report);
     let mut solved = execute_nominal(plan, &sub, solve)?;
-    solved.robust = robust::search(plan, &solved, ctl, solve, &execute_nominal)?;
+    solved.robust = robust::search_and_sample(plan, &solved, ctl, solve, &execute_nominal)?;
     Ok(solved)
 }
 

@@ -164,6 +164,10 @@ pub struct Robust {
     pub tornado: Vec<TornadoBar>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub search: Option<Search>,
+    /// The probability of exceeding the limit from sampling the box (`uncertainty.samples`);
+    /// it never changes the verdict.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub exceedance: Option<Exceedance>,
     /// Crossings solved for the box (the nominal plan's not counted).
     pub solves: usize,
     pub reason: String,
@@ -178,7 +182,67 @@ pub fn bound(b: &UncertaintyBox) -> (usize, usize) {
         return (0, 0);
     }
     let k = b.varying().count();
-    (MAX_ROUNDS, 2 * k + MAX_ROUNDS * 2 * k)
+    (MAX_ROUNDS + b.samples, 2 * k + MAX_ROUNDS * 2 * k)
+}
+
+/// The probability of exceeding the limit estimated by sampling the box.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Exceedance {
+    pub samples: usize,
+    /// Samples whose whole plan is NO-GO.
+    pub exceeded: usize,
+    pub probability: f64,
+    /// Wilson's 95 % score interval for the probability.
+    pub wilson95: [f64; 2],
+    /// What the probability assumes.
+    pub distribution: String,
+}
+
+/// Wilson's score interval for k successes in n trials at z = 1.96 (95 %).
+pub fn wilson95(k: usize, n: usize) -> [f64; 2] {
+    if n == 0 {
+        return [0.0, 1.0];
+    }
+    let (k, n, z) = (k as f64, n as f64, 1.96f64);
+    let p = k / n;
+    let centre = (p + z * z / (2.0 * n)) / (1.0 + z * z / n);
+    let half = z / (1.0 + z * z / n) * (p * (1.0 - p) / n + z * z / (4.0 * n * n)).sqrt();
+    [(centre - half).max(0.0), (centre + half).min(1.0)]
+}
+
+/// `n` Latin-hypercube points of `b` (each varying input's range cut into n strata, one
+/// sample in each, the strata in an order of their own per input), from a fixed seed so the
+/// estimate repeats.
+pub fn latin_hypercube(b: &UncertaintyBox, n: usize) -> Vec<Vec<f64>> {
+    // xorshift64*, seeded once: deterministic.
+    let mut state: u64 = 0x9e37_79b9_7f4a_7c15;
+    let mut next = || {
+        state ^= state >> 12;
+        state ^= state << 25;
+        state ^= state >> 27;
+        (state.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let strata: Vec<Vec<usize>> = b
+        .inputs
+        .iter()
+        .map(|_| {
+            let mut s: Vec<usize> = (0..n).collect();
+            for i in (1..n).rev() {
+                let j = ((next() * (i + 1) as f64) as usize).min(i);
+                s.swap(i, j);
+            }
+            s
+        })
+        .collect();
+    (0..n)
+        .map(|k| {
+            b.inputs
+                .iter()
+                .zip(&strata)
+                .map(|(r, s)| r.min + (s[k] as f64 + next()) / n as f64 * (r.max - r.min))
+                .collect()
+        })
+        .collect()
 }
 
 /// Progress shares: the nominal plan, the tornado, the search.
@@ -218,17 +282,34 @@ fn band(plan: &Plan, c: &SolvedCase) -> Option<(f64, f64)> {
 }
 
 /// The first vertical frequency of the bridge `s` is solved on [Hz] (prepared here: the modes
-/// are cheap beside a crossing), memoised by bridge and analysis.
-struct Frequencies(Vec<(String, f64)>);
+/// are cheap beside a crossing), memoised by bridge and analysis across searches — a capacity
+/// study's assessments move to the same few points of the box — in a bounded table
+/// ([`FREQUENCY_MEMO`] entries, the oldest dropped first). A pure function of its key, so the
+/// memo changes no result.
+struct Frequencies;
+
+/// Entries of the first-vertical-frequency memo.
+pub const FREQUENCY_MEMO: usize = 64;
+
+static MEMO: std::sync::Mutex<Vec<(String, f64)>> = std::sync::Mutex::new(Vec::new());
 
 impl Frequencies {
     fn of(&mut self, s: &Scenario) -> Result<f64, SolveError> {
         let key = serde_json::to_string(&(&s.bridge, &s.analysis)).expect("bridge serialises");
-        if let Some((_, f)) = self.0.iter().find(|(k, _)| *k == key) {
+        if let Some((_, f)) = MEMO
+            .lock()
+            .expect("frequency memo")
+            .iter()
+            .find(|(k, _)| *k == key)
+        {
             return Ok(*f);
         }
         let f = fem::prepare(&s.bridge, &s.analysis)?.first_vertical_hz();
-        self.0.push((key, f));
+        let mut m = MEMO.lock().expect("frequency memo");
+        if m.len() >= FREQUENCY_MEMO {
+            m.remove(0);
+        }
+        m.push((key, f));
         Ok(f)
     }
 }
@@ -311,6 +392,46 @@ pub fn plan_at(plan: &Plan, p: &[f64]) -> Plan {
     }
 }
 
+/// [`search`], then (with `uncertainty.samples`) the probability of exceeding the limit from
+/// that many Latin-hypercube samples of the box, each a whole plan at its point: the share of
+/// samples NO-GO, with Wilson's 95 % interval. The samples are uniform over the box — an
+/// assumption (the ranges say what is plausible, not how likely): it is stated in the result.
+pub fn search_and_sample(
+    plan: &Plan,
+    nominal: &Solved,
+    ctl: &Control,
+    solve: &mut SolveCase<'_>,
+    execute_plan: &dyn Fn(&Plan, &Control, &mut SolveCase<'_>) -> Result<Solved, SolveError>,
+) -> Result<Option<Robust>, SolveError> {
+    let Some(mut r) = search(plan, nominal, ctl, solve, execute_plan)? else {
+        return Ok(None);
+    };
+    let n = plan.uncertainty.samples;
+    if n > 0 && r.verdict != RobustVerdict::NoGo {
+        let quiet = Control {
+            progress: None,
+            cancel: ctl.cancel,
+        };
+        let mut exceeded = 0;
+        for point in latin_hypercube(&plan.uncertainty, n) {
+            let mut counted = |s: &Scenario, c: &Control| {
+                r.solves += 1;
+                solve(s, c)
+            };
+            let solved = execute_plan(&plan_at(plan, &point), &quiet, &mut counted)?;
+            exceeded += usize::from(solved.governing().outcome.verdict == Verdict::NoGo);
+        }
+        r.exceedance = Some(Exceedance {
+            samples: n,
+            exceeded,
+            probability: exceeded as f64 / n as f64,
+            wilson95: wilson95(exceeded, n),
+            distribution: "each input uniform over its range, independent (Latin hypercube)".into(),
+        });
+    }
+    Ok(Some(r))
+}
+
 /// The robust verdict of `plan`, whose nominal solve is `nominal`; `None` when the box is not
 /// searched (`uncertainty.nominal_only`, or no input varies). `execute_plan` solves a plan
 /// (the planner's [`super::execute_with`]: bounding cases and refinement) with the given
@@ -349,6 +470,7 @@ pub fn search(
             worst: nominal_point,
             tornado: Vec::new(),
             search: None,
+            exceedance: None,
             solves: 0,
             reason: "NO-GO at the nominal inputs: the box was not searched".into(),
         }));
@@ -357,7 +479,7 @@ pub fn search(
         plan,
         b,
         solve,
-        freq: Frequencies(Vec::new()),
+        freq: Frequencies,
         solves: 0,
         worst: None,
     };
@@ -450,6 +572,7 @@ pub fn search(
             worst,
             tornado,
             search: None,
+            exceedance: None,
             solves: sr.solves,
             reason: format!(
                 "GO across the box, screened: the nominal {:.1}% plus twice the tornado's first-order rise {:.1}% is {:.1}%, within the {:.0}% limit",
@@ -623,7 +746,73 @@ pub fn search(
             interaction,
             miss_bound,
         }),
+        exceedance: None,
         solves: sr.solves,
         reason,
     }))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Wilson's 95 % score interval against published values (Newcombe 1998, Table I: 0 of 10
+    /// gives 0.0000–0.2775; 5 of 10 gives 0.2366–0.7634), and its edges.
+    #[test]
+    fn wilson_interval_matches_the_published_values() {
+        let close =
+            |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).abs() < 1e-4 && (a[1] - b[1]).abs() < 1e-4;
+        assert!(
+            close(wilson95(0, 10), [0.0, 0.2775]),
+            "{:?}",
+            wilson95(0, 10)
+        );
+        assert!(
+            close(wilson95(5, 10), [0.2366, 0.7634]),
+            "{:?}",
+            wilson95(5, 10)
+        );
+        assert_eq!(wilson95(0, 0), [0.0, 1.0]);
+        let all = wilson95(10, 10);
+        assert!((all[1] - 1.0).abs() < 1e-12 && all[0] > 0.7);
+    }
+
+    /// A Latin hypercube puts exactly one sample in each of the n strata of every input, and
+    /// every sample inside the box; the same seed gives the same points.
+    #[test]
+    fn latin_hypercube_fills_every_stratum_once() {
+        let b = UncertaintyBox {
+            inputs: vec![
+                InputRange {
+                    input: Input::DampingRatio,
+                    min: 0.03,
+                    nominal: 0.05,
+                    max: 0.07,
+                    from: crate::uncertainty::RangeSource::Default,
+                },
+                InputRange {
+                    input: Input::BridgeMassScale,
+                    min: 0.95,
+                    nominal: 1.0,
+                    max: 1.05,
+                    from: crate::uncertainty::RangeSource::Default,
+                },
+            ],
+            nominal_only: false,
+            samples: 8,
+        };
+        let pts = latin_hypercube(&b, 8);
+        assert_eq!(pts.len(), 8);
+        for (i, r) in b.inputs.iter().enumerate() {
+            let mut seen = [false; 8];
+            for p in &pts {
+                assert!(p[i] >= r.min && p[i] <= r.max);
+                let k = ((p[i] - r.min) / (r.max - r.min) * 8.0).floor() as usize;
+                assert!(!seen[k.min(7)], "stratum {k} twice");
+                seen[k.min(7)] = true;
+            }
+            assert!(seen.iter().all(|&s| s));
+        }
+        assert_eq!(pts, latin_hypercube(&b, 8));
+    }
 }
