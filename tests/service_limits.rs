@@ -214,6 +214,43 @@ async fn a_job_past_its_wall_time_limit_is_failed_cleanly() {
     s.stop().await;
 }
 
+/// A study's line has the same wall-time limit as an assessment (one worker path for every
+/// unit): a line past it fails its study with an error naming the line and the limit, once.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_study_line_past_its_wall_time_limit_fails_the_study() {
+    let mut s = start_with(1, |c| c.job_timeout = Duration::from_millis(200)).await;
+    // MLC 70T under normal on the hinged bridge to 10 km/h: seconds of work per line.
+    let (status, v, _) = s
+        .post(
+            "/v1/capacity-studies",
+            &serde_json::json!({"bridge": "ribbon-84-hinged-steel", "vehicle_classes": ["MLC70T"],
+                                "conditions": ["normal"], "max_speed_kmh": 10}),
+        )
+        .await;
+    assert_eq!(status, 202, "{v}");
+    let id = v["id"].as_str().unwrap().to_string();
+    let t0 = std::time::Instant::now();
+    let v = loop {
+        let (_, v, _) = s.get(&format!("/v1/capacity-studies/{id}")).await;
+        if ["succeeded", "failed", "cancelled"].contains(&v["status"].as_str().unwrap()) {
+            break v;
+        }
+        assert!(t0.elapsed() < Duration::from_secs(120), "{v}");
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    };
+    assert_eq!(v["status"], "failed", "{v}");
+    let err = v["error"].as_str().unwrap();
+    assert!(
+        err.starts_with("line 0: ")
+            && err.contains("wall-time limit")
+            && err.contains("0.2 s")
+            && err.contains("PONTOON_JOB_TIMEOUT"),
+        "{err}"
+    );
+    assert_healthy(&s).await;
+    s.stop().await;
+}
+
 /// The finding: ~2,300 submissions/s were accepted with no cap. Past the queue-depth limit
 /// a submission gets 503 + Retry-After, and nothing is queued for it.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

@@ -185,7 +185,7 @@ pub struct Running {
     stop: tokio::sync::oneshot::Sender<()>,
     http: JoinHandle<std::io::Result<()>>,
     pool: Pool,
-    store: SqliteStore,
+    store: Arc<dyn Store>,
 }
 
 impl Running {
@@ -288,16 +288,15 @@ pub async fn start(config: Config, listener: TcpListener) -> Result<Running, Ser
     }
     let openapi = Arc::new(openapi::document().map_err(ServeError::OpenApi)?);
     let key_path = config.signing_key_path().map_err(ServeError::Signing)?;
-    let store = SqliteStore::open(&config.database_url).await?;
-    let shared: Arc<dyn Store> = Arc::new(store.clone());
-    let signer = match load_signer(shared.as_ref(), &config, &key_path).await {
+    let shared: Arc<dyn Store> = Arc::new(SqliteStore::open(&config.database_url).await?);
+    let store = shared.clone();
+    let (signer, created) = match load_signer(shared.as_ref(), &config, &key_path).await {
         Ok(s) => s,
         Err(e) => {
             store.close().await;
             return Err(e);
         }
     };
-    let (signer, created) = signer;
     let signing_key = (signer.key_id().to_string(), created);
     let signer = Arc::new(signer);
     let bootstrap_key = if config.auth && shared.count_active_keys().await? == 0 {

@@ -27,7 +27,9 @@ use crate::config::Config;
 use crate::fem::{Control, SolveError};
 use crate::plan::Solved;
 use crate::request::{BridgeSpec, ScenarioRequest};
-use crate::store::{ClaimedJob, Completed, Lease, Status, Store, timestamp};
+use crate::store::{
+    Claim, Completed, Kind, Lease, Progress, Renewal, Store, StoreResult, Unit, timestamp,
+};
 
 /// Live counters of the pool, shown by `GET /v1/ready`.
 #[derive(Debug, Default)]
@@ -67,8 +69,8 @@ impl PoolStats {
 pub struct JobsHandle {
     pub stats: Arc<PoolStats>,
     wake: Arc<Notify>,
-    /// Cancellation flags of the jobs this process is solving.
-    running: Arc<Mutex<HashMap<String, Arc<AtomicBool>>>>,
+    /// Cancellation flags of the units this process is working on.
+    running: Arc<Mutex<HashMap<Unit, Arc<AtomicBool>>>>,
 }
 
 impl JobsHandle {
@@ -78,7 +80,8 @@ impl JobsHandle {
     }
     /// Stop a job this process is solving right away (the heartbeat would within seconds).
     pub fn cancel_local(&self, id: &str) {
-        if let Some(f) = self.running.lock().expect("running map").get(id) {
+        let unit = Unit::Assessment(id.to_string());
+        if let Some(f) = self.running.lock().expect("running map").get(&unit) {
             f.store(true, Ordering::SeqCst);
         }
     }
@@ -135,7 +138,7 @@ impl Pool {
                 config: config.clone(),
                 handle: handle.clone(),
                 shutdown: rx.clone(),
-                owner: format!("{}-w{n}", &instance[..12]),
+                owner: format!("{}/w{n}", &instance[..12]),
                 prepared: Arc::default(),
             };
             tasks.push(tokio::spawn(w.run()));
@@ -171,15 +174,15 @@ async fn upkeep_loop(store: Arc<dyn Store>, config: Config, mut shutdown: watch:
 /// What a heartbeat's lease renewal means for the solve: a cancel request or a lost lease
 /// stops it (`lost` also set: the worker then writes nothing); a store error is retried at the
 /// next beat. Returns whether the lease is lost (the heartbeat ends).
-fn heed(renewed: crate::store::StoreResult<Lease>, cancel: &AtomicBool, lost: &AtomicBool) -> bool {
+fn heed(renewed: StoreResult<Renewal>, cancel: &AtomicBool, lost: &AtomicBool) -> bool {
     match renewed {
-        Ok(Lease::Held { cancel_requested }) => {
+        Ok(Renewal::Held { cancel_requested }) => {
             if cancel_requested {
                 cancel.store(true, Ordering::SeqCst);
             }
             false
         }
-        Ok(Lease::Lost) => {
+        Ok(Renewal::Lost) => {
             lost.store(true, Ordering::SeqCst);
             cancel.store(true, Ordering::SeqCst);
             true
@@ -195,11 +198,16 @@ fn lease_until(config: &Config) -> String {
     timestamp(Utc::now() + chrono::Duration::from_std(config.lease).unwrap_or_default())
 }
 
-/// How a solve ended, seen from the worker.
-enum Ending {
-    Solved(Box<Solved>),
+/// How a unit's run ended, seen from the worker ([`Worker::run_leased`]).
+enum Ending<T> {
+    Done(T),
+    /// Stopped on a cancel request.
     Cancelled,
+    /// Stopped because this node shuts down: hand the unit back.
+    Released,
     Failed(String),
+    /// The lease was lost while it ran: write nothing.
+    Lost,
 }
 
 impl Worker {
@@ -209,16 +217,24 @@ impl Worker {
             let now = timestamp(Utc::now());
             match self
                 .store
-                .claim(&self.owner, &now, &lease_until(&self.config))
+                .claim(&Kind::ALL, &self.owner, &now, &lease_until(&self.config))
                 .await
             {
-                Ok(Some(job)) => {
-                    let span = info_span!("job", id = %job.id, attempt = job.attempts);
-                    self.run_job(job).instrument(span).await;
+                Ok(Some(claim)) => {
+                    let span = match &claim.lease.unit {
+                        Unit::Assessment(id) => {
+                            info_span!("job", id = %id, attempt = claim.attempts)
+                        }
+                        Unit::Line { study, index } => {
+                            info_span!("study", id = %study, line = index, attempt = claim.attempts)
+                        }
+                    };
+                    self.run_unit(claim).instrument(span).await;
                 }
                 Ok(None) => {
-                    // No assessment queued: a study's line, if any.
-                    if self.study_work().await {
+                    // Nothing queued: a study whose lines are all done, if its completing
+                    // worker stopped.
+                    if self.complete_waiting_study().await {
                         continue;
                     }
                     tokio::select! {
@@ -228,7 +244,7 @@ impl Worker {
                     }
                 }
                 Err(e) => {
-                    error!(error = %e, "claiming a job failed");
+                    error!(error = %e, "claiming work failed");
                     tokio::time::sleep(self.config.idle_poll).await;
                 }
             }
@@ -236,42 +252,47 @@ impl Worker {
         self.handle.stats.alive.fetch_sub(1, Ordering::SeqCst);
     }
 
-    async fn run_job(&mut self, job: ClaimedJob) {
-        info!("job claimed");
-        let plan = match parse_plan(&job) {
-            Ok(p) => p,
-            Err(msg) => {
-                warn!(error = %msg, "stored request no longer validates");
-                self.finish(&job.id, Status::Failed, Some(&msg)).await;
-                return;
-            }
-        };
+    async fn run_unit(&mut self, claim: Claim) {
+        match claim.lease.unit {
+            Unit::Assessment(_) => self.run_job(claim).await,
+            Unit::Line { .. } => self.run_line(claim).await,
+        }
+    }
+
+    /// The one worker path of every unit: its heartbeat (renewing the lease with `progress`,
+    /// picking up cancellation), the wall-time limit (`PONTOON_JOB_TIMEOUT`), and `work` on
+    /// a blocking thread with panics caught (a panic fails the unit once, not retried; the
+    /// worker and the process carry on). `work` gets the flag that stops it.
+    async fn run_leased<T: Send + 'static>(
+        &self,
+        lease: &Lease,
+        progress: impl Fn() -> Progress + Send + Sync + 'static,
+        work: impl FnOnce(&AtomicBool) -> Result<T, SolveError> + Send + 'static,
+    ) -> Ending<T> {
         let cancel = Arc::new(AtomicBool::new(false));
-        let progress = Arc::new(AtomicU64::new(0f64.to_bits()));
         let lost = Arc::new(AtomicBool::new(false));
         let released = Arc::new(AtomicBool::new(false));
         self.handle
             .running
             .lock()
             .expect("running map")
-            .insert(job.id.clone(), cancel.clone());
-
+            .insert(lease.unit.clone(), cancel.clone());
         let heartbeat = tokio::spawn(
             heartbeat(
                 self.store.clone(),
                 self.config.clone(),
-                job.id.clone(),
-                self.owner.clone(),
-                cancel.clone(),
-                progress.clone(),
-                lost.clone(),
-                released.clone(),
+                lease.clone(),
+                Box::new(progress),
+                Flags {
+                    cancel: cancel.clone(),
+                    lost: lost.clone(),
+                    released: released.clone(),
+                },
                 self.shutdown.clone(),
             )
             .in_current_span(),
         );
-
-        // The per-job wall-time limit: stops the solve like a cancellation, then fails the job.
+        // The wall-time limit: stops the work like a cancellation, then fails the unit.
         let timed_out = Arc::new(AtomicBool::new(false));
         let timer = {
             let (cancel, timed_out) = (cancel.clone(), timed_out.clone());
@@ -282,26 +303,25 @@ impl Worker {
                 cancel.store(true, Ordering::SeqCst);
             })
         };
-
-        let solve_plan = plan.clone();
         let stats = self.handle.stats.clone();
-        let (c2, p2) = (cancel.clone(), progress.clone());
         let span = tracing::Span::current();
         let hook = self.config.solve_hook.clone();
-        let job_id = job.id.clone();
-        let cache = cache::Cache::store(self.store.clone(), tokio::runtime::Handle::current());
+        let hook_id = match &lease.unit {
+            Unit::Assessment(id) => id.clone(),
+            Unit::Line { study, index } => format!("{study}#{index}"),
+        };
+        let flag = cancel.clone();
         let joined = tokio::task::spawn_blocking(move || {
             let _g = span.enter();
             let now = stats.solving.fetch_add(1, Ordering::SeqCst) + 1;
             stats.max_solving.fetch_max(now, Ordering::SeqCst);
-            // A panic fails this job (once, not retried) and leaves the worker and the process
-            // running; the solver's allocations are bounded by `crate::limits`, so it cannot
-            // abort the process by running out of memory either.
+            // The solver's allocations are bounded by `crate::limits`, so it cannot abort the
+            // process by running out of memory either.
             let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
                 if let Some(h) = &hook.0 {
-                    h(&job_id);
+                    h(&hook_id);
                 }
-                solve(&solve_plan, &c2, &p2, &cache)
+                work(&flag)
             }));
             stats.solving.fetch_sub(1, Ordering::SeqCst);
             r.map_err(|payload| {
@@ -319,96 +339,144 @@ impl Worker {
             .running
             .lock()
             .expect("running map")
-            .remove(&job.id);
-
-        let ending = match joined {
-            Ok(Ok(Ok(solved))) => Ending::Solved(Box::new(solved)),
+            .remove(&lease.unit);
+        if lost.load(Ordering::SeqCst) {
+            warn!("lease lost while working; another worker owns the unit, discarding");
+            return Ending::Lost;
+        }
+        // A line's messages name it (its study shows them).
+        let what = match &lease.unit {
+            Unit::Assessment(_) => String::new(),
+            Unit::Line { index, .. } => format!("line {index}: "),
+        };
+        match joined {
+            Ok(Ok(Ok(t))) => Ending::Done(t),
             Ok(Ok(Err(SolveError::Cancelled))) if timed_out.load(Ordering::SeqCst) => {
                 Ending::Failed(format!(
-                    "the job exceeded the per-job wall-time limit of {} s (PONTOON_JOB_TIMEOUT); not retried",
+                    "{what}the job exceeded the per-job wall-time limit of {} s (PONTOON_JOB_TIMEOUT); not retried",
                     self.config.job_timeout.as_secs_f64()
                 ))
             }
+            Ok(Ok(Err(SolveError::Cancelled)))
+                if released.load(Ordering::SeqCst) || *self.shutdown.borrow() =>
+            {
+                Ending::Released
+            }
             Ok(Ok(Err(SolveError::Cancelled))) => Ending::Cancelled,
-            Ok(Ok(Err(SolveError::Numerical(m)))) => Ending::Failed(format!("solver failed: {m}")),
+            Ok(Ok(Err(SolveError::Numerical(m)))) => {
+                Ending::Failed(format!("{what}solver failed: {m}"))
+            }
             Ok(Ok(Err(SolveError::Limit(m)))) => {
-                Ending::Failed(format!("solver refused the job: limit exceeded: {m}"))
+                Ending::Failed(format!("{what}solver refused the job: limit exceeded: {m}"))
             }
             Ok(Err(panic)) => {
-                error!(panic = %panic, "the solver panicked; failing the job");
+                error!(panic = %panic, "the solver panicked; failing the unit");
                 Ending::Failed(format!(
-                    "internal error: the solver panicked ({panic}); the job is failed, not retried"
+                    "{what}internal error: the solver panicked ({panic}); the job is failed, not retried"
                 ))
             }
             Err(e) => {
                 error!(error = %e, "solver task failed");
-                Ending::Failed("internal error in the solver (logged)".into())
+                Ending::Failed(format!("{what}internal error in the solver (logged)"))
             }
-        };
-        if lost.load(Ordering::SeqCst) {
-            warn!("lease lost while solving; another worker owns the job, discarding");
-            return;
-        }
-        let now = timestamp(Utc::now());
-        match ending {
-            Ending::Solved(solved) => {
-                let permit_id = format!("pmt-{}", uuid::Uuid::new_v4().simple());
-                let mut c = plan::completion(
-                    &plan,
-                    &solved,
-                    &job.id,
-                    permit_id,
-                    Utc::now(),
-                    self.config.permit_validity,
-                );
-                if let Some(p) = c.permit.as_mut() {
-                    self.signer.seal(p);
-                }
-                match self.store.complete(&job.id, &self.owner, &now, &c).await {
-                    Ok(Completed::Succeeded) => {
-                        info!(verdict = %c.verdict, permit = c.permit.is_some(), "job succeeded");
-                        self.handle
-                            .stats
-                            .jobs_finished
-                            .fetch_add(1, Ordering::SeqCst);
-                    }
-                    Ok(Completed::Cancelled) => {
-                        info!("job cancelled before its results were stored")
-                    }
-                    Ok(Completed::LeaseLost) => warn!("lease lost before completion; discarded"),
-                    Err(e) => {
-                        // Lease still ours: upkeep will requeue the job once it expires.
-                        error!(error = %e, "storing the results failed");
-                    }
-                }
-            }
-            Ending::Cancelled if released.load(Ordering::SeqCst) || *self.shutdown.borrow() => {
-                match self.store.release(&job.id, &self.owner, &now).await {
-                    Ok(_) => info!("shutting down: job handed back to the queue"),
-                    Err(e) => error!(error = %e, "releasing the job failed; its lease will expire"),
-                }
-            }
-            Ending::Cancelled => self.finish(&job.id, Status::Cancelled, None).await,
-            Ending::Failed(m) => self.finish(&job.id, Status::Failed, Some(&m)).await,
         }
     }
 
-    async fn finish(&self, id: &str, status: Status, error: Option<&str>) {
+    /// The endings every kind shares: hand back, cancelled, failed. `true` if `ending` was one.
+    async fn settle<T>(&self, lease: &Lease, ending: &Ending<T>) -> bool {
         let now = timestamp(Utc::now());
-        match self
-            .store
-            .finish(id, &self.owner, &now, status, error)
-            .await
-        {
+        let (what, r) = match ending {
+            Ending::Done(_) => return false,
+            Ending::Lost => return true,
+            Ending::Released => (
+                "handed back to the queue",
+                self.store.release(lease, &now).await,
+            ),
+            Ending::Cancelled => ("cancelled", self.store.cancelled(lease, &now).await),
+            Ending::Failed(m) => {
+                warn!(error = %m, "failed");
+                ("failed", self.store.fail(lease, &now, m).await)
+            }
+        };
+        match r {
             Ok(true) => {
-                info!(status = status.as_str(), "job finished");
+                info!(unit = %lease.unit, "{what}");
+                if !matches!(ending, Ending::Released) {
+                    self.handle
+                        .stats
+                        .jobs_finished
+                        .fetch_add(1, Ordering::SeqCst);
+                }
+            }
+            Ok(false) => warn!(unit = %lease.unit, "lease lost before the unit could be {what}"),
+            Err(e) => {
+                error!(error = %e, "storing that the unit was {what} failed; its lease will expire")
+            }
+        }
+        true
+    }
+
+    async fn run_job(&mut self, claim: Claim) {
+        info!("job claimed");
+        let lease = claim.lease.clone();
+        let Unit::Assessment(id) = &lease.unit else {
+            return;
+        };
+        let plan = match parse_plan(&claim) {
+            Ok(p) => p,
+            Err(msg) => {
+                warn!(error = %msg, "stored request no longer validates");
+                self.settle(&lease, &Ending::<()>::Failed(msg)).await;
+                return;
+            }
+        };
+        let fraction = Arc::new(AtomicU64::new(0f64.to_bits()));
+        let solve_plan = plan.clone();
+        let cache = cache::Cache::store(self.store.clone(), tokio::runtime::Handle::current());
+        let shown = fraction.clone();
+        let ending = self
+            .run_leased(
+                &lease,
+                move || Progress {
+                    fraction: f64::from_bits(shown.load(Ordering::Relaxed)),
+                    ..Progress::default()
+                },
+                move |cancel| solve(&solve_plan, cancel, &fraction, &cache),
+            )
+            .await;
+        if self.settle(&lease, &ending).await {
+            return;
+        }
+        let Ending::Done(solved) = ending else {
+            return;
+        };
+        let permit_id = format!("pmt-{}", uuid::Uuid::new_v4().simple());
+        let mut c = plan::completion(
+            &plan,
+            &solved,
+            id,
+            permit_id,
+            Utc::now(),
+            self.config.permit_validity,
+        );
+        if let Some(p) = c.permit.as_mut() {
+            self.signer.seal(p);
+        }
+        let now = timestamp(Utc::now());
+        match self.store.complete(&lease, &now, &c).await {
+            Ok(Completed::Succeeded) => {
+                info!(verdict = %c.verdict, permit = c.permit.is_some(), "job succeeded");
                 self.handle
                     .stats
                     .jobs_finished
                     .fetch_add(1, Ordering::SeqCst);
             }
-            Ok(false) => warn!("lease lost before the job could be marked finished"),
-            Err(e) => error!(error = %e, "marking the job finished failed"),
+            Ok(Completed::Cancelled) => info!("job cancelled before its results were stored"),
+            Ok(Completed::LeaseLost) => warn!("lease lost before completion; discarded"),
+            Err(e) => {
+                // Lease still ours: upkeep will requeue the job once it expires.
+                error!(error = %e, "storing the results failed");
+            }
         }
     }
 }
@@ -425,7 +493,7 @@ pub fn admit(
 }
 
 /// Re-validate the stored request against the bridge snapshot taken at submission.
-fn parse_plan(job: &ClaimedJob) -> Result<plan::Plan, String> {
+fn parse_plan(job: &Claim) -> Result<plan::Plan, String> {
     let req: ScenarioRequest = serde_json::from_str(&job.request_json)
         .map_err(|e| format!("stored request unreadable: {e}"))?;
     let snapshot: Option<BridgeSpec> = match &job.bridge_spec_json {
@@ -458,16 +526,21 @@ pub fn solve(
     })
 }
 
-#[allow(clippy::too_many_arguments)]
+/// The flags a unit's run shares with its heartbeat.
+struct Flags {
+    cancel: Arc<AtomicBool>,
+    lost: Arc<AtomicBool>,
+    released: Arc<AtomicBool>,
+}
+
+/// Renew `lease` every `config.heartbeat` with what `progress` reports, until the lease is
+/// lost or the node shuts down (which stops the work, to be handed back).
 async fn heartbeat(
     store: Arc<dyn Store>,
     config: Config,
-    id: String,
-    owner: String,
-    cancel: Arc<AtomicBool>,
-    progress: Arc<AtomicU64>,
-    lost: Arc<AtomicBool>,
-    released: Arc<AtomicBool>,
+    lease: Lease,
+    progress: Box<dyn Fn() -> Progress + Send + Sync>,
+    flags: Flags,
     mut shutdown: watch::Receiver<bool>,
 ) {
     let mut tick = tokio::time::interval(config.heartbeat);
@@ -476,17 +549,16 @@ async fn heartbeat(
         tokio::select! {
             _ = tick.tick() => {}
             _ = shutdown.changed() => {
-                released.store(true, Ordering::SeqCst);
-                cancel.store(true, Ordering::SeqCst);
+                flags.released.store(true, Ordering::SeqCst);
+                flags.cancel.store(true, Ordering::SeqCst);
                 return;
             }
         }
-        let p = f64::from_bits(progress.load(Ordering::Relaxed));
         let now = timestamp(Utc::now());
         let renewed = store
-            .renew_lease(&id, &owner, &now, &lease_until(&config), p)
+            .renew(&lease, &now, &lease_until(&config), progress())
             .await;
-        if heed(renewed, &cancel, &lost) {
+        if heed(renewed, &flags.cancel, &flags.lost) {
             return;
         }
     }

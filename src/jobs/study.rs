@@ -6,17 +6,17 @@
 //! per worker and bridge). The worker that finishes the last line (or any worker, if that one
 //! stopped) assembles the result and writes it with the study's permits in one transaction.
 
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::Ordering;
 use std::sync::{Arc, Mutex};
 
 use chrono::{DateTime, Utc};
-use tracing::{Instrument, error, info, info_span, warn};
+use tracing::{error, info, warn};
 
 use super::cache::{Cache, Detail};
-use super::{Worker, heed, lease_until};
+use super::{Ending, Worker};
 use crate::fem::{self, Control, SolveError};
 use crate::request::{BridgeSpec, ValidationErrors};
-use crate::store::{ClaimedLine, LineFinished, NewAssessment, StudyPermitRow, timestamp};
+use crate::store::{Claim, LineFinished, NewAssessment, Progress, StudyPermitRow, Unit, timestamp};
 use crate::study::{self, LineResult, Study, StudyRequest};
 
 /// A worker's prepared bridges (`fem::PreparedBridges`: by bridge and analysis).
@@ -53,193 +53,101 @@ fn parse(
     Ok((s, snapshot))
 }
 
-enum LineEnd {
-    Done(LineResult, (u64, u64)),
-    Cancelled,
-    Failed(String),
-}
-
 impl Worker {
-    /// Complete a study left waiting, else claim and run one line. `true` if it did either.
-    pub(super) async fn study_work(&mut self) -> bool {
+    /// Complete a study whose lines are all done but whose completing worker stopped. `true`
+    /// if there was one.
+    pub(super) async fn complete_waiting_study(&self) -> bool {
         match self.store.study_awaiting_completion().await {
             Ok(Some(id)) => {
                 self.complete_study(&id).await;
-                return true;
-            }
-            Ok(None) => {}
-            Err(e) => warn!(error = %e, "looking for studies to complete failed"),
-        }
-        let now = timestamp(Utc::now());
-        match self
-            .store
-            .claim_line(&self.owner, &now, &lease_until(&self.config))
-            .await
-        {
-            Ok(Some(line)) => {
-                let span = info_span!("study", id = %line.study_id, line = line.line_index);
-                self.run_line(line).instrument(span).await;
                 true
             }
             Ok(None) => false,
             Err(e) => {
-                error!(error = %e, "claiming a study line failed");
+                warn!(error = %e, "looking for studies to complete failed");
                 false
             }
         }
     }
 
-    async fn run_line(&mut self, claimed: ClaimedLine) {
-        let now = || timestamp(Utc::now());
-        let (study, snapshot) =
-            match parse(&claimed.request_json, claimed.bridge_spec_json.as_deref()) {
-                Ok(x) => x,
-                Err(m) => {
-                    let _ = self.store.fail_study(&claimed.study_id, &now(), &m).await;
-                    return;
-                }
-            };
-        let Some(line) = usize::try_from(claimed.line_index)
-            .ok()
-            .and_then(|i| study.lines.get(i).cloned())
+    pub(super) async fn run_line(&mut self, claim: Claim) {
+        let lease = claim.lease.clone();
+        let Unit::Line {
+            study: study_id,
+            index,
+        } = &lease.unit
         else {
-            let m = format!("line {} is not a line of the study", claimed.line_index);
-            let _ = self.store.fail_study(&claimed.study_id, &now(), &m).await;
             return;
         };
-        let cancel = Arc::new(AtomicBool::new(false));
-        let lost = Arc::new(AtomicBool::new(false));
-        let released = Arc::new(AtomicBool::new(false));
+        let parsed = parse(&claim.request_json, claim.bridge_spec_json.as_deref()).and_then(
+            |(study, snapshot)| {
+                let line = usize::try_from(*index)
+                    .ok()
+                    .and_then(|i| study.lines.get(i).cloned())
+                    .ok_or_else(|| format!("line {index} is not a line of the study"))?;
+                Ok((study, snapshot, line))
+            },
+        );
+        let (study, snapshot, line) = match parsed {
+            Ok(x) => x,
+            Err(m) => {
+                self.settle(&lease, &Ending::<()>::Failed(m)).await;
+                return;
+            }
+        };
         let cache = Arc::new(Cache::store(
             self.store.clone(),
             tokio::runtime::Handle::current(),
         ));
-        let heartbeat = {
-            let (store, config, owner) =
-                (self.store.clone(), self.config.clone(), self.owner.clone());
-            let cache = cache.clone();
-            let (id, idx) = (claimed.study_id.clone(), claimed.line_index);
-            let (cancel, lost, released) = (cancel.clone(), lost.clone(), released.clone());
-            let mut shutdown = self.shutdown.clone();
-            tokio::spawn(
-                async move {
-                    let mut tick = tokio::time::interval(config.heartbeat);
-                    tick.tick().await;
-                    loop {
-                        tokio::select! {
-                            _ = tick.tick() => {}
-                            _ = shutdown.changed() => {
-                                released.store(true, Ordering::SeqCst);
-                                cancel.store(true, Ordering::SeqCst);
-                                return;
-                            }
-                        }
-                        let t = timestamp(Utc::now());
-                        let (solved, reused) = cache.counts();
-                        let renewed = store
-                            .renew_line(
-                                &id,
-                                idx,
-                                &owner,
-                                &t,
-                                &lease_until(&config),
-                                (solved as i64, reused as i64),
-                            )
-                            .await;
-                        if heed(renewed, &cancel, &lost) {
-                            return;
-                        }
-                    }
-                }
-                .in_current_span(),
-            )
-        };
-
+        let counts = cache.clone();
         let prepared = self.prepared.clone();
-        let stats = self.handle.stats.clone();
-        let hook = self.config.solve_hook.clone();
-        let hook_id = format!("{}#{}", claimed.study_id, claimed.line_index);
-        let c2 = cancel.clone();
-        let span = tracing::Span::current();
-        let joined = tokio::task::spawn_blocking(move || {
-            let _g = span.enter();
-            let n = stats.solving.fetch_add(1, Ordering::SeqCst) + 1;
-            stats.max_solving.fetch_max(n, Ordering::SeqCst);
-            let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                if let Some(h) = &hook.0 {
-                    h(&hook_id);
-                }
-                let lookup = lookup(snapshot);
-                let ctl = Control {
-                    progress: None,
-                    cancel: Some(&c2),
-                };
-                let r = study::run_line(&study, &line, &mut |req| {
-                    study::assess(req, &lookup, &ctl, &*cache, &mut |s, c| {
-                        cache.solve(&*prepared.get(s)?, s, c, Detail::Summary)
-                    })
-                });
-                (r, cache.counts())
-            }));
-            stats.solving.fetch_sub(1, Ordering::SeqCst);
-            r
-        })
-        .await;
-        heartbeat.abort();
-        let end = match joined {
-            Ok(Ok((Ok(r), counts))) => LineEnd::Done(r, counts),
-            Ok(Ok((Err(SolveError::Cancelled), _))) => LineEnd::Cancelled,
-            Ok(Ok((Err(e), _))) => LineEnd::Failed(format!("line {}: {e}", claimed.line_index)),
-            Ok(Err(_)) => LineEnd::Failed(format!(
-                "internal error: the solver panicked on line {}; the study is failed",
-                claimed.line_index
-            )),
-            Err(e) => {
-                error!(error = %e, "study line task failed");
-                LineEnd::Failed("internal error in the solver (logged)".into())
-            }
-        };
-        if lost.load(Ordering::SeqCst) {
-            warn!("line lease lost while solving; discarding");
+        let ending = self
+            .run_leased(
+                &lease,
+                move || {
+                    let (solved, reused) = counts.counts();
+                    Progress {
+                        solved: solved as i64,
+                        reused: reused as i64,
+                        ..Progress::default()
+                    }
+                },
+                move |cancel| {
+                    let lookup = lookup(snapshot);
+                    let ctl = Control {
+                        progress: None,
+                        cancel: Some(cancel),
+                    };
+                    let r = study::run_line(&study, &line, &mut |req| {
+                        study::assess(req, &lookup, &ctl, &*cache, &mut |s, c| {
+                            cache.solve(&*prepared.get(s)?, s, c, Detail::Summary)
+                        })
+                    })?;
+                    Ok((r, cache.counts()))
+                },
+            )
+            .await;
+        if self.settle(&lease, &ending).await {
             return;
         }
-        match end {
-            LineEnd::Done(r, (solved, reused)) => {
-                let json = serde_json::to_string(&r).expect("line result serialises");
-                match self
-                    .store
-                    .finish_line(
-                        &claimed.study_id,
-                        claimed.line_index,
-                        &self.owner,
-                        &now(),
-                        &json,
-                        solved as i64,
-                        reused as i64,
-                    )
-                    .await
-                {
-                    Ok(LineFinished::Done { remaining }) => {
-                        info!(solved, reused, remaining, "study line done");
-                        if remaining == 0 {
-                            self.complete_study(&claimed.study_id).await;
-                        }
-                    }
-                    Ok(LineFinished::Lost) => warn!("line lost before it was stored; discarded"),
-                    Err(e) => error!(error = %e, "storing the line failed; its lease will expire"),
+        let Ending::Done((r, (solved, reused))) = ending else {
+            return;
+        };
+        let json = serde_json::to_string(&r).expect("line result serialises");
+        let now = timestamp(Utc::now());
+        match self
+            .store
+            .finish_line(&lease, &now, &json, solved as i64, reused as i64)
+            .await
+        {
+            Ok(LineFinished::Done { remaining }) => {
+                info!(solved, reused, remaining, "study line done");
+                if remaining == 0 {
+                    self.complete_study(study_id).await;
                 }
             }
-            LineEnd::Cancelled if released.load(Ordering::SeqCst) || *self.shutdown.borrow() => {
-                let _ = self
-                    .store
-                    .release_line(&claimed.study_id, claimed.line_index, &self.owner)
-                    .await;
-            }
-            LineEnd::Cancelled => info!("study cancelled; line stopped"),
-            LineEnd::Failed(m) => {
-                warn!(error = %m, "study line failed");
-                let _ = self.store.fail_study(&claimed.study_id, &now(), &m).await;
-            }
+            Ok(LineFinished::Lost) => warn!("line lost before it was stored; discarded"),
+            Err(e) => error!(error = %e, "storing the line failed; its lease will expire"),
         }
     }
 

@@ -1,8 +1,7 @@
 //! Upkeep: the queue's housekeeping (and result retention), run once at start and then on a timer.
 //!
-//! Each step is its own function and its own statement, so each can be tested and reasoned
-//! about alone. Order matters only in one place: jobs that used up their attempts are failed
-//! *before* the remaining expired leases are requeued, so a job is never requeued a fourth time.
+//! Each step is its own function, so each can be tested and reasoned about alone; lease expiry
+//! is one step for every kind of unit (the one lease protocol, `store::lease`).
 
 use std::time::Duration;
 
@@ -14,56 +13,32 @@ use crate::store::{Store, StoreResult, timestamp};
 /// In-flight idempotency reservations older than this belong to a request that died.
 pub const STALE_RESERVATION: Duration = Duration::from_secs(120);
 
-/// A job whose lease expired after its cancellation was requested is cancelled, not retried.
-pub async fn cancel_abandoned(store: &dyn Store, now: DateTime<Utc>) -> StoreResult<u64> {
-    let n = store.cancel_expired_requested(&timestamp(now)).await?;
-    if n > 0 {
+/// Leases whose deadline passed (their worker crashed, hung or was cut off), over every kind
+/// of unit, in one pass ([`crate::store::Queue::expire`]): an assessment whose cancellation
+/// was requested is cancelled; a unit that lost its worker on its last allowed attempt is
+/// failed (a dead letter kept for inspection; a line fails its study) *before* the rest go back
+/// to the queue, so nothing is requeued past its last attempt; the next claim counts attempt + 1.
+/// A line's finished siblings are kept, and so is every crossing the lost worker put in the
+/// outcome cache.
+pub async fn expire_leases(store: &dyn Store, now: DateTime<Utc>) -> StoreResult<u64> {
+    let e = store.expire(&timestamp(now)).await?;
+    if e.cancelled > 0 {
         info!(
-            jobs = n,
+            units = e.cancelled,
             "cancelled jobs whose worker was lost after a cancel request"
         );
     }
-    Ok(n)
-}
-
-/// A job whose lease expired on its last allowed attempt (a worker died with it each time)
-/// goes to `failed` with an error saying so: a dead letter, kept for inspection.
-pub async fn fail_exhausted(store: &dyn Store, now: DateTime<Utc>) -> StoreResult<u64> {
-    let n = store.fail_exhausted_leases(&timestamp(now)).await?;
-    if n > 0 {
+    if e.failed > 0 {
         warn!(
-            jobs = n,
-            "failed jobs that lost their worker on every attempt"
+            units = e.failed,
+            "failed units that lost their worker on every attempt"
         );
     }
-    Ok(n)
-}
-
-/// A job whose lease expired (its worker crashed or hung) goes back to the queue; the next
-/// claim counts attempt + 1.
-pub async fn requeue_expired(store: &dyn Store, now: DateTime<Utc>) -> StoreResult<u64> {
-    let n = store.requeue_expired_leases(&timestamp(now)).await?;
-    if n > 0 {
-        warn!(jobs = n, "requeued jobs whose lease expired");
+    if e.requeued > 0 {
+        warn!(units = e.requeued, "requeued units whose lease expired");
     }
-    Ok(n)
+    Ok(e.cancelled + e.failed + e.requeued)
 }
-
-/// Study lines whose lease expired go back to the queue (their finished lines are kept, and
-/// the outcome cache keeps every crossing the lost worker solved); a line that lost its worker
-/// on every allowed attempt fails its study.
-pub async fn requeue_expired_lines(store: &dyn Store, now: DateTime<Utc>) -> StoreResult<u64> {
-    let n = store
-        .requeue_expired_lines(&timestamp(now), MAX_LINE_ATTEMPTS)
-        .await?;
-    if n > 0 {
-        warn!(lines = n, "requeued study lines whose lease expired");
-    }
-    Ok(n)
-}
-
-/// Attempts a study line gets before its study fails (as a job's `max_attempts`).
-pub const MAX_LINE_ATTEMPTS: i64 = 3;
 
 /// Forget idempotency keys older than `ttl` and reservations of requests that died.
 pub async fn expire_idempotency_keys(
@@ -116,14 +91,8 @@ pub async fn run_all(
     idempotency_ttl: Duration,
     result_retention: Duration,
 ) {
-    let steps: [(&str, StoreResult<u64>); 7] = [
-        ("cancel_abandoned", cancel_abandoned(store, now).await),
-        ("fail_exhausted", fail_exhausted(store, now).await),
-        ("requeue_expired", requeue_expired(store, now).await),
-        (
-            "requeue_expired_lines",
-            requeue_expired_lines(store, now).await,
-        ),
+    let steps: [(&str, StoreResult<u64>); 4] = [
+        ("expire_leases", expire_leases(store, now).await),
         (
             "expire_idempotency_keys",
             expire_idempotency_keys(store, now, idempotency_ttl).await,

@@ -1,12 +1,16 @@
-//! Persistence for the job service: a [`Store`] trait and its SQLite adapter ([`sqlite`]).
+//! Persistence for the job service: a [`Store`] trait, written once in SQL both databases
+//! speak ([`sql`], over the query layer [`db`]), with an adapter per database: [`sqlite`]
+//! (the embedded default, one file) and [`postgres`] (a deployment of several nodes).
 //!
 //! The trait speaks in domain records (assessments, results, permits, bridges, idempotency
-//! keys), never in SQL, so a Postgres adapter can be added beside the SQLite one. Every
-//! state change of a job is one method and one transaction; the methods that read before they
-//! write start with `BEGIN IMMEDIATE` in the SQLite adapter.
+//! keys), never in SQL. Every state change of a job is one method and one transaction; queued
+//! work of every kind follows one lease protocol ([`lease`]).
 //!
 //! Time is passed in (`now`) rather than read inside, so upkeep and leases are testable.
 
+pub mod db;
+pub mod lease;
+pub mod sql;
 pub mod sqlite;
 pub mod studies;
 
@@ -14,11 +18,12 @@ use async_trait::async_trait;
 use chrono::{DateTime, Utc};
 use serde::{Deserialize, Serialize};
 
-pub use sqlite::SqliteStore;
-pub use studies::{
-    ClaimedLine, LineFinished, NewStudy, StudyCancel, StudyFilter, StudyPermitRow, StudyRecord,
-    StudyStore,
+pub use lease::{
+    Claim, Completed, Expired, Kind, Lease, LineFinished, Progress, Queue, Renewal, Unit,
 };
+pub use sql::SqlStore;
+pub use sqlite::SqliteStore;
+pub use studies::{NewStudy, StudyCancel, StudyFilter, StudyPermitRow, StudyRecord, StudyStore};
 
 /// Timestamps as stored: RFC 3339 UTC with microseconds, which sorts lexically.
 pub fn timestamp(t: DateTime<Utc>) -> String {
@@ -143,15 +148,6 @@ impl AssessmentRecord {
     }
 }
 
-/// What a worker gets when it claims a job.
-#[derive(Debug, Clone, sqlx::FromRow)]
-pub struct ClaimedJob {
-    pub id: String,
-    pub request_json: String,
-    pub bridge_spec_json: Option<String>,
-    pub attempts: i64,
-}
-
 /// One solved case, ready to store.
 #[derive(Debug, Clone)]
 pub struct CaseResult {
@@ -219,23 +215,6 @@ pub struct Completion {
     pub summary_json: String,
     pub results: Vec<CaseResult>,
     pub permit: Option<PermitRecord>,
-}
-
-/// How a completion attempt ended.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Completed {
-    Succeeded,
-    /// A cancellation was requested while the job ran: nothing stored, job cancelled.
-    Cancelled,
-    /// Another worker owns the job now (our lease expired): nothing written.
-    LeaseLost,
-}
-
-/// Whether a worker still holds its lease after a heartbeat.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Lease {
-    Held { cancel_requested: bool },
-    Lost,
 }
 
 /// Result of `POST …/cancel`.
@@ -369,9 +348,11 @@ pub struct AuditFilter {
 
 /// The service's persistence.
 #[async_trait]
-pub trait Store: StudyStore + Send + Sync + 'static {
+pub trait Store: Queue + StudyStore + Send + Sync + 'static {
     /// The database answers and the schema is at the version this build expects.
     async fn schema_state(&self) -> StoreResult<SchemaState>;
+    /// Close the connections (SQLite: checkpoints the WAL).
+    async fn close(&self);
 
     // --- bridges -------------------------------------------------------------------------
     /// Register a bridge (audited as `actor`); `Conflict` if the id is taken.
@@ -434,52 +415,10 @@ pub trait Store: StudyStore + Send + Sync + 'static {
     /// The request JSON of the newest assessment of this vehicle (to suggest a POST body).
     async fn latest_request_for_vehicle(&self, vehicle: &str) -> StoreResult<Option<String>>;
 
-    // --- the worker's side ---------------------------------------------------------------
-    /// Claim the oldest queued job: one `UPDATE … RETURNING`, attempts + 1, lease until `lease_until`.
-    async fn claim(
-        &self,
-        owner: &str,
-        now: &str,
-        lease_until: &str,
-    ) -> StoreResult<Option<ClaimedJob>>;
-    /// Heartbeat: extend the lease and store progress, if we still own the job.
-    async fn renew_lease(
-        &self,
-        id: &str,
-        owner: &str,
-        now: &str,
-        lease_until: &str,
-        progress: f64,
-    ) -> StoreResult<Lease>;
-    /// Store results and permit and mark the job succeeded, if we still own it.
-    async fn complete(
-        &self,
-        id: &str,
-        owner: &str,
-        now: &str,
-        c: &Completion,
-    ) -> StoreResult<Completed>;
-    /// Mark a job we own failed (with `error`) or cancelled. `false` if we lost it.
-    async fn finish(
-        &self,
-        id: &str,
-        owner: &str,
-        now: &str,
-        status: Status,
-        error: Option<&str>,
-    ) -> StoreResult<bool>;
-    /// Give a job we own back to the queue without counting the attempt (graceful shutdown).
-    async fn release(&self, id: &str, owner: &str, now: &str) -> StoreResult<bool>;
     /// `POST …/cancel`.
     async fn cancel(&self, id: &str, now: &str, actor: &str) -> StoreResult<CancelOutcome>;
 
-    // --- upkeep (see jobs::upkeep) -------------------------------------------------------
-    /// Expired leases of jobs whose cancellation was requested → `cancelled`.
-    async fn cancel_expired_requested(&self, now: &str) -> StoreResult<u64>;
-    /// Expired leases of jobs that used all their attempts → `failed`.
-    async fn fail_exhausted_leases(&self, now: &str) -> StoreResult<u64>;
-    /// Other expired leases → back to `queued` (the next claim counts attempt + 1).
-    async fn requeue_expired_leases(&self, now: &str) -> StoreResult<u64>;
+    // --- upkeep (see jobs::upkeep; lease expiry is `Queue::expire`) ---------------------
     /// Drop finished idempotency records created before `done_before` and in-flight
     /// reservations (a crashed request) created before `in_flight_before`.
     async fn purge_idempotency_keys(

@@ -1,11 +1,11 @@
-//! The capacity-study side of the store: studies, their lines (the unit a worker claims, with
-//! a lease like a job), the outcome cache, and the permit-bearing assessments a finished study
-//! writes. A supertrait of `Store`, so `Arc<dyn Store>` has these methods too; the SQLite
-//! adapter implements it in `sqlite/studies.rs`.
+//! The capacity-study side of the store: studies, their lines (the unit a worker claims under
+//! the one lease protocol, `super::lease`), the outcome cache, and the permit-bearing
+//! assessments a finished study writes. A supertrait of `Store`, so `Arc<dyn Store>` has these
+//! methods too; `super::sql` implements it once for both adapters.
 
 use async_trait::async_trait;
 
-use super::{Cursor, IdempotentResponse, Lease, NewAssessment, PermitRecord, Status, StoreResult};
+use super::{Cursor, IdempotentResponse, NewAssessment, PermitRecord, Status, StoreResult};
 
 #[derive(Debug, Clone)]
 pub struct NewStudy {
@@ -50,25 +50,6 @@ impl StudyRecord {
     pub fn status(&self) -> Status {
         Status::parse(&self.status).unwrap_or(Status::Failed)
     }
-}
-
-/// A line a worker claimed.
-#[derive(Debug, Clone, sqlx::FromRow)]
-pub struct ClaimedLine {
-    pub study_id: String,
-    pub line_index: i64,
-    pub request_json: String,
-    pub bridge_spec_json: Option<String>,
-    pub attempts: i64,
-}
-
-/// What storing a finished line did.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum LineFinished {
-    /// The lease was gone or the study no longer running: nothing written.
-    Lost,
-    /// Stored; the study has `remaining` lines not done.
-    Done { remaining: i64 },
 }
 
 /// One permit a finished study issues, with the assessment it rests on (the study's
@@ -140,40 +121,7 @@ pub trait StudyStore: Send + Sync + 'static {
     /// heartbeat and write nothing).
     async fn cancel_study(&self, id: &str, now: &str, actor: &str) -> StoreResult<StudyCancel>;
 
-    // --- the worker's side ---------------------------------------------------------------
-    /// The next queued line of the oldest queued or running study, its longest first (the
-    /// most expected crossings; the study becomes running).
-    async fn claim_line(
-        &self,
-        owner: &str,
-        now: &str,
-        lease_until: &str,
-    ) -> StoreResult<Option<ClaimedLine>>;
-    /// Extend a line's lease; `cancel_requested` when its study is no longer running.
-    /// Extend a running line's lease and record the crossings it has finished so far
-    /// `(solved, reused)`, so the study's counts move while its lines run.
-    async fn renew_line(
-        &self,
-        study_id: &str,
-        line: i64,
-        owner: &str,
-        now: &str,
-        lease_until: &str,
-        cases: (i64, i64),
-    ) -> StoreResult<Lease>;
-    #[allow(clippy::too_many_arguments)]
-    async fn finish_line(
-        &self,
-        study_id: &str,
-        line: i64,
-        owner: &str,
-        now: &str,
-        result_json: &str,
-        solved: i64,
-        reused: i64,
-    ) -> StoreResult<LineFinished>;
-    /// Hand a line we own back to the queue (shutdown).
-    async fn release_line(&self, study_id: &str, line: i64, owner: &str) -> StoreResult<bool>;
+    // --- completion --------------------------------------------------------------------
     /// A running study whose lines are all done but which is not completed yet (its completing
     /// worker stopped): any worker may complete it.
     async fn study_awaiting_completion(&self) -> StoreResult<Option<String>>;
@@ -190,7 +138,4 @@ pub trait StudyStore: Send + Sync + 'static {
     ) -> StoreResult<bool>;
     /// Mark a running or queued study failed.
     async fn fail_study(&self, id: &str, now: &str, error: &str) -> StoreResult<bool>;
-    /// Upkeep: expired line leases → queued again, or the study failed once a line used
-    /// `max_attempts` attempts.
-    async fn requeue_expired_lines(&self, now: &str, max_attempts: i64) -> StoreResult<u64>;
 }

@@ -1,0 +1,541 @@
+//! [`Queue`], the lease protocol, once for every kind of unit. Each kind's table carries the
+//! same lease columns (`status`, `attempts`, `max_attempts`, `lease_owner`,
+//! `lease_generation`, `lease_expires_at`); [`held`] is the one fencing predicate every
+//! worker write shares, and a unit's kind decides only its key and what its writes set.
+
+use super::*;
+
+/// The table of a unit's kind.
+fn table(unit: &Unit) -> &'static str {
+    match unit {
+        Unit::Assessment(_) => "assessments",
+        Unit::Line { .. } => "study_lines",
+    }
+}
+
+/// `WHERE` text naming `lease`'s unit and holding its lease: still running, the same owner
+/// and generation, the deadline not passed. Its placeholders start at `$n`; bind them with
+/// [`bind_held`] after the statement's first `n - 1` arguments.
+fn held(unit: &Unit, n: usize) -> String {
+    let (key, m) = match unit {
+        Unit::Assessment(_) => (format!("id = ${n}"), n + 1),
+        Unit::Line { .. } => (
+            format!("study_id = ${n} AND line_index = ${}", n + 1),
+            n + 2,
+        ),
+    };
+    format!(
+        "{key} AND status = 'running' AND lease_owner = ${m} AND lease_generation = ${} \
+         AND lease_expires_at >= ${}",
+        m + 1,
+        m + 2
+    )
+}
+
+fn bind_held<'a>(mut query: Q<'a>, lease: &'a Lease, now: &'a str) -> Q<'a> {
+    query = match &lease.unit {
+        Unit::Assessment(id) => query.bind(id),
+        Unit::Line { study, index } => query.bind(study).bind(*index),
+    };
+    query.bind(&lease.owner).bind(lease.generation).bind(now)
+}
+
+/// The lease columns a unit leaving `running` clears.
+const CLEAR: &str = "lease_owner = NULL, lease_expires_at = NULL";
+
+/// `attempts - 1`, not below zero (a release does not count the claim).
+const GIVE_BACK: &str = "attempts = CASE WHEN attempts > 0 THEN attempts - 1 ELSE 0 END";
+
+impl<B: Backend> SqlStore<B> {
+    async fn claim_assessment(
+        &self,
+        owner: &str,
+        now: &str,
+        until: &str,
+    ) -> StoreResult<Option<Claim>> {
+        let row: Option<(String, String, Option<String>, i64, i64)> = self
+            .db
+            .w()
+            .optional(
+                qf(format!(
+                    "UPDATE assessments SET status = 'running', lease_owner = $1, \
+                     lease_expires_at = $2, lease_generation = lease_generation + 1, \
+                     attempts = attempts + 1, started_at = $3, updated_at = $3, progress = 0 \
+                     WHERE status = 'queued' AND id = (SELECT id FROM assessments \
+                     WHERE status = 'queued' ORDER BY created_at, id LIMIT 1{}) \
+                     RETURNING id, request_json, bridge_spec_json, attempts, lease_generation",
+                    B::skip_locked("assessments")
+                ))
+                .bind(owner)
+                .bind(until)
+                .bind(now),
+            )
+            .await?;
+        Ok(row.map(
+            |(id, request_json, bridge_spec_json, attempts, generation)| Claim {
+                lease: Lease {
+                    unit: Unit::Assessment(id),
+                    owner: owner.to_string(),
+                    generation,
+                },
+                attempts,
+                request_json,
+                bridge_spec_json,
+            },
+        ))
+    }
+
+    async fn claim_line(&self, owner: &str, now: &str, until: &str) -> StoreResult<Option<Claim>> {
+        let mut tx = self.db.begin().await?;
+        let next: Option<(String, i64)> = tx
+            .optional(qf(format!(
+                "SELECT l.study_id, l.line_index FROM study_lines l \
+                 JOIN studies s ON s.id = l.study_id \
+                 WHERE l.status = 'queued' AND s.status IN ('queued', 'running') \
+                 ORDER BY s.created_at, s.id, l.case_estimate DESC, l.line_index LIMIT 1{}",
+                B::skip_locked("l")
+            )))
+            .await?;
+        let Some((study, index)) = next else {
+            tx.rollback().await?;
+            return Ok(None);
+        };
+        let (attempts, generation): (i64, i64) = tx
+            .one(
+                q(
+                    "UPDATE study_lines SET status = 'running', lease_owner = $1, \
+                   lease_expires_at = $2, lease_generation = lease_generation + 1, \
+                   attempts = attempts + 1, cases_solved = 0, cases_reused = 0 \
+                   WHERE study_id = $3 AND line_index = $4 \
+                   RETURNING attempts, lease_generation",
+                )
+                .bind(owner)
+                .bind(until)
+                .bind(&study)
+                .bind(index),
+            )
+            .await?;
+        // Only the study's first claim writes its row (concurrent claims of its other lines
+        // do not queue behind one row lock).
+        tx.execute(
+            q(
+                "UPDATE studies SET status = 'running', started_at = COALESCE(started_at, $1), \
+               updated_at = $1 WHERE id = $2 AND status = 'queued'",
+            )
+            .bind(now)
+            .bind(&study),
+        )
+        .await?;
+        let (request_json, bridge_spec_json): (String, Option<String>) = tx
+            .one(q("SELECT request_json, bridge_spec_json FROM studies WHERE id = $1").bind(&study))
+            .await?;
+        tx.commit().await?;
+        Ok(Some(Claim {
+            lease: Lease {
+                unit: Unit::Line { study, index },
+                owner: owner.to_string(),
+                generation,
+            },
+            attempts,
+            request_json,
+            bridge_spec_json,
+        }))
+    }
+}
+
+#[async_trait]
+impl<B: Backend> Queue for SqlStore<B> {
+    async fn claim(
+        &self,
+        kinds: &[Kind],
+        owner: &str,
+        now: &str,
+        until: &str,
+    ) -> StoreResult<Option<Claim>> {
+        for kind in kinds {
+            let c = match kind {
+                Kind::Assessment => self.claim_assessment(owner, now, until).await?,
+                Kind::Line => self.claim_line(owner, now, until).await?,
+            };
+            if c.is_some() {
+                return Ok(c);
+            }
+        }
+        Ok(None)
+    }
+
+    async fn renew(
+        &self,
+        lease: &Lease,
+        now: &str,
+        until: &str,
+        p: Progress,
+    ) -> StoreResult<Renewal> {
+        let cancel_requested: Option<(bool,)> = match &lease.unit {
+            Unit::Assessment(_) => {
+                self.db
+                    .w()
+                    .optional(bind_held(
+                        qf(format!(
+                            "UPDATE assessments SET lease_expires_at = $1, \
+                             progress = CASE WHEN progress > $2 THEN progress ELSE $2 END, \
+                             updated_at = $3 WHERE {} RETURNING cancel_requested",
+                            held(&lease.unit, 4)
+                        ))
+                        .bind(until)
+                        .bind(p.fraction)
+                        .bind(now),
+                        lease,
+                        now,
+                    ))
+                    .await?
+            }
+            Unit::Line { .. } => {
+                self.db
+                    .w()
+                    .optional(bind_held(
+                        qf(format!(
+                            "UPDATE study_lines SET lease_expires_at = $1, cases_solved = $2, \
+                             cases_reused = $3 WHERE {} RETURNING \
+                             (SELECT status <> 'running' FROM studies s \
+                              WHERE s.id = study_lines.study_id)",
+                            held(&lease.unit, 4)
+                        ))
+                        .bind(until)
+                        .bind(p.solved)
+                        .bind(p.reused),
+                        lease,
+                        now,
+                    ))
+                    .await?
+            }
+        };
+        Ok(match cancel_requested {
+            Some((cancel_requested,)) => Renewal::Held { cancel_requested },
+            None => Renewal::Lost,
+        })
+    }
+
+    async fn release(&self, lease: &Lease, now: &str) -> StoreResult<bool> {
+        let release = |set: &str, n: usize| {
+            format!(
+                "UPDATE {} SET status = 'queued', {CLEAR}, {GIVE_BACK}, {set} WHERE {}",
+                table(&lease.unit),
+                held(&lease.unit, n)
+            )
+        };
+        let query = match lease.unit {
+            Unit::Assessment(_) => qf(release(
+                "progress = 0, started_at = NULL, updated_at = $1",
+                2,
+            ))
+            .bind(now),
+            Unit::Line { .. } => qf(release("cases_solved = 0, cases_reused = 0", 1)),
+        };
+        let mut tx = self.db.begin().await?;
+        let n = tx.execute(bind_held(query, lease, now)).await?;
+        if n == 1 {
+            B::notify_work(&mut tx).await?;
+        }
+        tx.commit().await?;
+        Ok(n == 1)
+    }
+
+    async fn fail(&self, lease: &Lease, now: &str, error: &str) -> StoreResult<bool> {
+        match &lease.unit {
+            Unit::Assessment(_) => Ok(self
+                .db
+                .w()
+                .execute(bind_held(
+                    qf(format!(
+                        "UPDATE assessments SET status = 'failed', error = $1, {CLEAR}, \
+                         finished_at = $2, updated_at = $2 WHERE {}",
+                        held(&lease.unit, 3)
+                    ))
+                    .bind(error)
+                    .bind(now),
+                    lease,
+                    now,
+                ))
+                .await?
+                == 1),
+            Unit::Line { study, .. } => {
+                let mut tx = self.db.begin().await?;
+                let n = tx
+                    .execute(bind_held(
+                        qf(format!(
+                            "UPDATE study_lines SET status = 'queued', {CLEAR} WHERE {}",
+                            held(&lease.unit, 1)
+                        )),
+                        lease,
+                        now,
+                    ))
+                    .await?;
+                if n == 1 {
+                    fail_study(&mut tx, study, now, error).await?;
+                }
+                tx.commit().await?;
+                Ok(n == 1)
+            }
+        }
+    }
+
+    async fn cancelled(&self, lease: &Lease, now: &str) -> StoreResult<bool> {
+        let query = match &lease.unit {
+            Unit::Assessment(_) => qf(format!(
+                "UPDATE assessments SET status = 'cancelled', {CLEAR}, finished_at = $1, \
+                 updated_at = $1 WHERE {}",
+                held(&lease.unit, 2)
+            ))
+            .bind(now),
+            // The line's study is cancelled already: the line only leaves its lease.
+            Unit::Line { .. } => qf(format!(
+                "UPDATE study_lines SET status = 'queued', {CLEAR} WHERE {}",
+                held(&lease.unit, 1)
+            )),
+        };
+        Ok(self.db.w().execute(bind_held(query, lease, now)).await? == 1)
+    }
+
+    async fn complete(&self, lease: &Lease, now: &str, c: &Completion) -> StoreResult<Completed> {
+        let Unit::Assessment(id) = &lease.unit else {
+            return Err(StoreError::Corrupt(format!(
+                "{} has no assessment completion",
+                lease.unit
+            )));
+        };
+        let mut tx = self.db.begin().await?;
+        let row: Option<(bool, String, String, Option<String>)> = tx
+            .optional(bind_held(
+                qf(format!(
+                    "SELECT cancel_requested, bridge_key, vehicle_id, created_by FROM assessments \
+                     WHERE {}{}",
+                    held(&lease.unit, 1),
+                    B::FOR_UPDATE
+                )),
+                lease,
+                now,
+            ))
+            .await?;
+        let Some((cancel_requested, bridge_key, vehicle_id, owner_key)) = row else {
+            tx.rollback().await?;
+            return Ok(Completed::LeaseLost);
+        };
+        if cancel_requested {
+            tx.execute(
+                qf(format!(
+                    "UPDATE assessments SET status = 'cancelled', {CLEAR}, finished_at = $1, \
+                     updated_at = $1 WHERE id = $2"
+                ))
+                .bind(now)
+                .bind(id),
+            )
+            .await?;
+            tx.commit().await?;
+            return Ok(Completed::Cancelled);
+        }
+        tx.execute(
+            qf(format!(
+                "UPDATE assessments SET status = 'succeeded', progress = 1, verdict = $1, \
+                 summary_json = $2, {CLEAR}, error = NULL, finished_at = $3, updated_at = $3 \
+                 WHERE id = $4"
+            ))
+            .bind(&c.verdict)
+            .bind(&c.summary_json)
+            .bind(now)
+            .bind(id),
+        )
+        .await?;
+        for r in &c.results {
+            tx.execute(
+                q(
+                    "INSERT INTO results (assessment_id, case_index, case_label, governing, \
+                   bridge_key, vehicle_id, speed_kmh, spacing_m, eccentricity_m, convoy_count, \
+                   current_ms, verdict, freeboard_utilisation, freeboard_limit, max_deflection_m, \
+                   daf_deflection, daf_moment, max_moment_knm, outcome_json, created_at) \
+                   VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $14, $15, \
+                   $16, $17, $18, $19, $20)",
+                )
+                .bind(id)
+                .bind(r.case_index)
+                .bind(&r.case_label)
+                .bind(r.governing)
+                .bind(&bridge_key)
+                .bind(&vehicle_id)
+                .bind(r.speed_kmh)
+                .bind(r.spacing_m)
+                .bind(r.eccentricity_m)
+                .bind(r.convoy_count)
+                .bind(r.current_ms)
+                .bind(&r.verdict)
+                .bind(r.freeboard_utilisation)
+                .bind(r.freeboard_limit)
+                .bind(r.max_deflection_m)
+                .bind(r.daf_deflection)
+                .bind(r.daf_moment)
+                .bind(r.max_moment_knm)
+                .bind(&r.outcome_json)
+                .bind(now),
+            )
+            .await?;
+        }
+        if let Some(p) = &c.permit {
+            insert_permit(&mut tx, p, id).await?;
+            // Issued on behalf of the key that submitted the assessment.
+            audit(
+                &mut tx,
+                now,
+                owner_key.as_deref().unwrap_or("anonymous"),
+                "permit.issue",
+                "permit",
+                &p.id,
+                Some(&format!(
+                    "for assessment {id}, valid until {}",
+                    p.valid_until
+                )),
+            )
+            .await?;
+        }
+        tx.commit().await?;
+        Ok(Completed::Succeeded)
+    }
+
+    async fn finish_line(
+        &self,
+        lease: &Lease,
+        now: &str,
+        result_json: &str,
+        solved: i64,
+        reused: i64,
+    ) -> StoreResult<LineFinished> {
+        let Unit::Line { study, .. } = &lease.unit else {
+            return Err(StoreError::Corrupt(format!("{} is not a line", lease.unit)));
+        };
+        let mut tx = self.db.begin().await?;
+        let n = tx
+            .execute(bind_held(
+                qf(format!(
+                    "UPDATE study_lines SET status = 'done', {CLEAR}, result_json = $1, \
+                     cases_solved = $2, cases_reused = $3, finished_at = $4 WHERE {} \
+                     AND (SELECT s.status FROM studies s WHERE s.id = study_lines.study_id) \
+                     = 'running'",
+                    held(&lease.unit, 5)
+                ))
+                .bind(result_json)
+                .bind(solved)
+                .bind(reused)
+                .bind(now),
+                lease,
+                now,
+            ))
+            .await?;
+        if n != 1 {
+            tx.rollback().await?;
+            return Ok(LineFinished::Lost);
+        }
+        let (done, count): (i64, i64) = tx
+            .one(
+                q("UPDATE studies SET lines_done = lines_done + 1, \
+                   cases_solved = cases_solved + $1, cases_reused = cases_reused + $2, \
+                   updated_at = $3 WHERE id = $4 RETURNING lines_done, line_count")
+                .bind(solved)
+                .bind(reused)
+                .bind(now)
+                .bind(study),
+            )
+            .await?;
+        tx.commit().await?;
+        Ok(LineFinished::Done {
+            remaining: count - done,
+        })
+    }
+
+    async fn expire(&self, now: &str) -> StoreResult<Expired> {
+        let mut tx = self.db.begin().await?;
+        if !B::try_lock_upkeep(&mut tx).await? {
+            // Another node's upkeep is expiring leases right now.
+            tx.rollback().await?;
+            return Ok(Expired::default());
+        }
+        let expired = "status = 'running' AND lease_expires_at < $1";
+        let mut out = Expired {
+            cancelled: tx
+                .execute(
+                    qf(format!(
+                        "UPDATE assessments SET status = 'cancelled', {CLEAR}, finished_at = $1, \
+                         updated_at = $1 WHERE {expired} AND cancel_requested"
+                    ))
+                    .bind(now),
+                )
+                .await?,
+            ..Expired::default()
+        };
+        // Failed before the rest is requeued, so no unit is requeued past its last attempt.
+        out.failed = tx
+            .execute(
+                qf(format!(
+                    "UPDATE assessments SET status = 'failed', {CLEAR}, \
+                     error = 'the worker running this job stopped responding on each of its ' \
+                     || attempts || ' attempts', finished_at = $1, updated_at = $1 \
+                     WHERE {expired} AND attempts >= max_attempts"
+                ))
+                .bind(now),
+            )
+            .await?;
+        out.failed += tx
+            .execute(
+                qf(format!(
+                    "UPDATE studies SET status = 'failed', finished_at = $1, updated_at = $1, \
+                     error = 'the worker running one of its lines stopped responding on each \
+                     of its attempts' WHERE status = 'running' AND id IN \
+                     (SELECT study_id FROM study_lines WHERE {expired} \
+                     AND attempts >= max_attempts)"
+                ))
+                .bind(now),
+            )
+            .await?;
+        out.requeued = tx
+            .execute(
+                qf(format!(
+                    "UPDATE assessments SET status = 'queued', {CLEAR}, progress = 0, \
+                     updated_at = $1 WHERE {expired}"
+                ))
+                .bind(now),
+            )
+            .await?;
+        out.requeued += tx
+            .execute(
+                qf(format!(
+                    "UPDATE study_lines SET status = 'queued', {CLEAR} WHERE {expired}"
+                ))
+                .bind(now),
+            )
+            .await?;
+        if out.requeued > 0 {
+            B::notify_work(&mut tx).await?;
+        }
+        tx.commit().await?;
+        Ok(out)
+    }
+}
+
+/// A queued or running study → failed with `error`, inside the caller's transaction.
+pub(super) async fn fail_study(
+    tx: &mut impl Exec,
+    id: &str,
+    now: &str,
+    error: &str,
+) -> StoreResult<bool> {
+    Ok(tx
+        .execute(
+            q(
+                "UPDATE studies SET status = 'failed', error = $1, finished_at = $2, \
+               updated_at = $2 WHERE id = $3 AND status IN ('queued', 'running')",
+            )
+            .bind(error)
+            .bind(now)
+            .bind(id),
+        )
+        .await?
+        == 1)
+}

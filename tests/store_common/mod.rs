@@ -1,0 +1,29 @@
+//! Fixtures for the store's contract tests: a store on a fresh SQLite file or on a fresh
+//! PostgreSQL database, and timestamps as the store writes them.
+#![allow(dead_code)]
+
+use pontoon::store::SqlStore;
+use pontoon::store::sqlite::Sqlite;
+
+/// A store and what keeps its database alive.
+pub struct Fixture<B> {
+    pub store: SqlStore<B>,
+    _dir: tempfile::TempDir,
+}
+
+pub async fn fixture_sqlite() -> Fixture<Sqlite> {
+    let dir = tempfile::tempdir().unwrap();
+    let url = format!("sqlite://{}", dir.path().join("t.db").display());
+    Fixture {
+        store: pontoon::store::SqliteStore::open(&url).await.unwrap(),
+        _dir: dir,
+    }
+}
+
+/// `secs` seconds after 2025-01-01T00:00:00Z, as the store writes times.
+pub fn iso(secs: i64) -> String {
+    let t0 = chrono::DateTime::parse_from_rfc3339("2025-01-01T00:00:00Z")
+        .unwrap()
+        .with_timezone(&chrono::Utc);
+    pontoon::store::timestamp(t0 + chrono::Duration::seconds(secs))
+}

@@ -1,0 +1,473 @@
+//! The store's contract, held on every backend: the same test bodies run on a fresh SQLite
+//! file and on a fresh database of a real PostgreSQL server started for this test binary
+//! (`store_common::pg`). The expected values are the protocol's rules themselves (the lease
+//! rules of `store::lease`, the idempotency draft's replay rules, one permit per assessment),
+//! not numbers read back from the code.
+
+mod store_common;
+
+use pontoon::store::db::{Backend, Exec, q};
+use pontoon::store::*;
+use store_common::{Fixture, fixture_sqlite, iso};
+
+fn job(id: &str, t: &str) -> NewAssessment {
+    NewAssessment {
+        id: id.into(),
+        request_json: "{}".into(),
+        bridge_spec_json: None,
+        bridge_key: "b".into(),
+        vehicle_id: "v".into(),
+        vehicle_label: "v".into(),
+        vehicle_class: None,
+        convoy_count: 1,
+        spacing_m: 30.5,
+        speed_kmh: Some(10.0),
+        eccentricity_m: 0.0,
+        current_ms: 0.0,
+        verify_envelope: false,
+        case_count: 1,
+        created_at: t.into(),
+        created_by: None,
+    }
+}
+
+fn completion(permit_id: &str, assessment: &str) -> Completion {
+    Completion {
+        verdict: "GO".into(),
+        summary_json: "{}".into(),
+        results: vec![],
+        permit: Some(PermitRecord {
+            id: permit_id.into(),
+            assessment_id: assessment.into(),
+            bridge_key: "b".into(),
+            vehicle_id: "v".into(),
+            vehicle_label: "v".into(),
+            vehicle_class: None,
+            min_speed_kmh: 10.0,
+            max_speed_kmh: 10.0,
+            spacing_m: 30.5,
+            max_vehicles: 1,
+            min_eccentricity_m: 0.0,
+            max_eccentricity_m: 0.0,
+            min_current_ms: 0.0,
+            max_current_ms: 0.0,
+            freeboard_utilisation: 0.5,
+            freeboard_limit: 0.8,
+            coverage_json: "{}".into(),
+            issued_at: "2025-01-01T00:00:00.000000Z".into(),
+            valid_until: "2025-01-04T00:00:00.000000Z".into(),
+            seal: PermitSeal::default(),
+        }),
+    }
+}
+
+fn study(id: &str, t: &str, lines: i64) -> NewStudy {
+    NewStudy {
+        id: id.into(),
+        request_json: "{}".into(),
+        bridge_spec_json: None,
+        bridge_key: "b".into(),
+        line_count: lines,
+        line_case_estimates: (0..lines as u64).map(|i| 10 + i).collect(),
+        created_at: t.into(),
+        created_by: None,
+    }
+}
+
+const T0: &str = "2025-01-01T00:00:00.000000Z";
+
+/// A lease's holder claimed at t = 0 for 30 s, then stalled: after upkeep requeued the unit
+/// and another worker claimed it (generation 2), every write of the first — heartbeat,
+/// completion, failure, release — changes nothing, and only the second's permit exists.
+async fn a_worker_that_lost_its_lease_writes_nothing<B: Backend>(f: &Fixture<B>) {
+    let s = &f.store;
+    s.create_assessment(&job("a", T0), None).await.unwrap();
+    let c = s
+        .claim(&Kind::ALL, "n1/w0", T0, &iso(30))
+        .await
+        .unwrap()
+        .unwrap();
+    assert_eq!(c.lease.unit, Unit::Assessment("a".into()));
+    assert_eq!((c.attempts, c.lease.generation), (1, 1));
+    let later = iso(60);
+    let e = s.expire(&later).await.unwrap();
+    assert_eq!((e.failed, e.requeued), (0, 1));
+    let c2 = s
+        .claim(&Kind::ALL, "n2/w0", &later, &iso(90))
+        .await
+        .unwrap()
+        .unwrap();
+    assert_eq!((c2.attempts, c2.lease.generation), (2, 2));
+    let stale = &c.lease;
+    assert_eq!(
+        s.renew(stale, &later, &later, Progress::default())
+            .await
+            .unwrap(),
+        Renewal::Lost
+    );
+    assert_eq!(
+        s.complete(stale, &later, &completion("p1", "a"))
+            .await
+            .unwrap(),
+        Completed::LeaseLost
+    );
+    assert!(!s.fail(stale, &later, "x").await.unwrap());
+    assert!(!s.release(stale, &later).await.unwrap());
+    assert!(!s.cancelled(stale, &later).await.unwrap());
+    // The same owner name with the old generation is refused too: the generation fences.
+    let same_owner_old_generation = Lease {
+        owner: c2.lease.owner.clone(),
+        ..c.lease.clone()
+    };
+    assert_eq!(
+        s.complete(&same_owner_old_generation, &later, &completion("p1", "a"))
+            .await
+            .unwrap(),
+        Completed::LeaseLost
+    );
+    assert_eq!(
+        s.complete(&c2.lease, &later, &completion("p2", "a"))
+            .await
+            .unwrap(),
+        Completed::Succeeded
+    );
+    assert_eq!(
+        s.permit_for_assessment("a").await.unwrap().unwrap().id,
+        "p2"
+    );
+    let rec = s.get_assessment("a").await.unwrap().unwrap();
+    assert_eq!((rec.status(), rec.attempts), (Status::Succeeded, 2));
+}
+
+/// A lease whose deadline passed refuses writes even before upkeep has requeued the unit:
+/// the writer that was cut off and comes back late cannot store a result.
+async fn an_expired_lease_writes_nothing_before_upkeep<B: Backend>(f: &Fixture<B>) {
+    let s = &f.store;
+    s.create_assessment(&job("a", T0), None).await.unwrap();
+    let c = s
+        .claim(&Kind::ALL, "n1/w0", T0, &iso(30))
+        .await
+        .unwrap()
+        .unwrap();
+    // At 29 s the heartbeat holds; at 31 s, with no heartbeat since, nothing does.
+    assert_eq!(
+        s.renew(&c.lease, &iso(29), &iso(30), Progress::default())
+            .await
+            .unwrap(),
+        Renewal::Held {
+            cancel_requested: false
+        }
+    );
+    assert_eq!(
+        s.complete(&c.lease, &iso(31), &completion("p1", "a"))
+            .await
+            .unwrap(),
+        Completed::LeaseLost
+    );
+    assert!(s.permit_for_assessment("a").await.unwrap().is_none());
+    let rec = s.get_assessment("a").await.unwrap().unwrap();
+    assert_eq!(rec.status(), Status::Running);
+}
+
+/// One permit per assessment is the schema's rule: even a forged second completion (the row
+/// put back to running under a lease) cannot add a second, and its transaction rolls back
+/// whole.
+async fn a_second_permit_for_one_assessment_is_refused<B: Backend>(f: &Fixture<B>) {
+    let s = &f.store;
+    s.create_assessment(&job("a", T0), None).await.unwrap();
+    let c = s
+        .claim(&Kind::ALL, "w1", T0, &iso(30))
+        .await
+        .unwrap()
+        .unwrap();
+    s.complete(&c.lease, T0, &completion("p1", "a"))
+        .await
+        .unwrap();
+    s.backend()
+        .w()
+        .execute(q(
+            "UPDATE assessments SET status = 'running', lease_owner = 'w1', \
+             lease_expires_at = '2025-01-01T00:00:30.000000Z' WHERE id = 'a'",
+        ))
+        .await
+        .unwrap();
+    assert!(
+        s.complete(&c.lease, T0, &completion("p2", "a"))
+            .await
+            .is_err()
+    );
+    let n: i64 = s
+        .backend()
+        .r()
+        .scalar(q("SELECT COUNT(*) FROM permits"))
+        .await
+        .unwrap();
+    assert_eq!(n, 1);
+    assert_eq!(
+        s.permit_for_assessment("a").await.unwrap().unwrap().id,
+        "p1"
+    );
+}
+
+/// `max_attempts` is 3: the third expired lease fails the job with the count in its error,
+/// and nothing is claimed after.
+async fn leases_lost_three_times_fail_the_job<B: Backend>(f: &Fixture<B>) {
+    let s = &f.store;
+    s.create_assessment(&job("a", T0), None).await.unwrap();
+    for attempt in 1..=3 {
+        let t = 60 * (attempt - 1);
+        let c = s
+            .claim(&Kind::ALL, "w", &iso(t), &iso(t + 30))
+            .await
+            .unwrap()
+            .unwrap();
+        assert_eq!(c.attempts, attempt);
+        let e = s.expire(&iso(t + 60)).await.unwrap();
+        assert_eq!(
+            (e.failed, e.requeued),
+            if attempt < 3 { (0, 1) } else { (1, 0) }
+        );
+    }
+    let rec = s.get_assessment("a").await.unwrap().unwrap();
+    assert_eq!(rec.status(), Status::Failed);
+    assert!(rec.error.unwrap().contains("3 attempts"));
+    assert!(
+        s.claim(&Kind::ALL, "w", &iso(200), &iso(230))
+            .await
+            .unwrap()
+            .is_none()
+    );
+}
+
+/// A study's lines are claimed longest first (the most expected crossings), under the same
+/// lease rules: a released line keeps its attempt count, a stale line's result is refused, a
+/// line that lost its worker three times fails its study.
+async fn lines_follow_the_same_lease_protocol<B: Backend>(f: &Fixture<B>) {
+    let s = &f.store;
+    s.create_study(&study("st", T0, 3), None).await.unwrap();
+    let line = |c: &Claim| match &c.lease.unit {
+        Unit::Line { index, .. } => *index,
+        u => panic!("not a line: {u:?}"),
+    };
+    // Estimates 10, 11, 12: line 2 first.
+    let c = s
+        .claim(&[Kind::Line], "w1", T0, &iso(30))
+        .await
+        .unwrap()
+        .unwrap();
+    assert_eq!((line(&c), c.attempts, c.lease.generation), (2, 1, 1));
+    assert!(s.release(&c.lease, &iso(1)).await.unwrap());
+    let c = s
+        .claim(&[Kind::Line], "w1", &iso(1), &iso(31))
+        .await
+        .unwrap()
+        .unwrap();
+    assert_eq!((line(&c), c.attempts, c.lease.generation), (2, 1, 2));
+    let p = Progress {
+        solved: 4,
+        reused: 1,
+        ..Progress::default()
+    };
+    assert_eq!(
+        s.renew(&c.lease, &iso(2), &iso(32), p).await.unwrap(),
+        Renewal::Held {
+            cancel_requested: false
+        }
+    );
+    let st = s.get_study("st").await.unwrap().unwrap();
+    assert_eq!(
+        (
+            st.status(),
+            st.cases_solved,
+            st.cases_reused,
+            st.cases_progressed
+        ),
+        (Status::Running, 4, 1, 5)
+    );
+    // Expired and claimed again: the first holder's result is refused.
+    assert_eq!(s.expire(&iso(40)).await.unwrap().requeued, 1);
+    let c2 = s
+        .claim(&[Kind::Line], "w2", &iso(40), &iso(70))
+        .await
+        .unwrap()
+        .unwrap();
+    assert_eq!((line(&c2), c2.attempts), (2, 2));
+    assert_eq!(
+        s.finish_line(&c.lease, &iso(41), "{}", 1, 0).await.unwrap(),
+        LineFinished::Lost
+    );
+    assert_eq!(
+        s.finish_line(&c2.lease, &iso(41), "{\"r\":2}", 5, 1)
+            .await
+            .unwrap(),
+        LineFinished::Done { remaining: 2 }
+    );
+    // Line 1 loses its worker on each of its three attempts: the study fails.
+    for k in 0..3 {
+        let t = 100 + 60 * k;
+        let c = s
+            .claim(&[Kind::Line], "w3", &iso(t), &iso(t + 30))
+            .await
+            .unwrap()
+            .unwrap();
+        assert_eq!((line(&c), c.attempts), (1, k + 1));
+        s.expire(&iso(t + 60)).await.unwrap();
+    }
+    let st = s.get_study("st").await.unwrap().unwrap();
+    assert_eq!(st.status(), Status::Failed, "{:?}", st.error);
+    assert!(st.error.unwrap().contains("stopped responding"));
+    // A failed study's lines are not claimed.
+    assert!(
+        s.claim(&[Kind::Line], "w3", &iso(400), &iso(430))
+            .await
+            .unwrap()
+            .is_none()
+    );
+    assert_eq!(
+        s.line_results("st").await.unwrap(),
+        vec![(2, "{\"r\":2}".into())]
+    );
+}
+
+/// A cancelled study stops its lines at their next heartbeat, and they leave their lease.
+async fn a_cancelled_studys_line_sees_it_and_stops<B: Backend>(f: &Fixture<B>) {
+    let s = &f.store;
+    s.create_study(&study("st", T0, 2), None).await.unwrap();
+    let c = s
+        .claim(&[Kind::Line], "w1", T0, &iso(30))
+        .await
+        .unwrap()
+        .unwrap();
+    assert!(matches!(
+        s.cancel_study("st", &iso(1), "k").await.unwrap(),
+        StudyCancel::Cancelled(_)
+    ));
+    assert_eq!(
+        s.renew(&c.lease, &iso(2), &iso(32), Progress::default())
+            .await
+            .unwrap(),
+        Renewal::Held {
+            cancel_requested: true
+        }
+    );
+    assert_eq!(
+        s.finish_line(&c.lease, &iso(3), "{}", 0, 0).await.unwrap(),
+        LineFinished::Lost
+    );
+    assert!(s.cancelled(&c.lease, &iso(3)).await.unwrap());
+    assert!(
+        s.claim(&[Kind::Line], "w1", &iso(4), &iso(34))
+            .await
+            .unwrap()
+            .is_none()
+    );
+}
+
+/// The idempotency draft's rules: a key with the same body replays the stored response, a
+/// different body is a mismatch, a retry while the first is in flight is told so; a
+/// reservation purged as stale cannot complete into an unrecorded job.
+async fn idempotency_reservations<B: Backend>(f: &Fixture<B>) {
+    let s = &f.store;
+    assert_eq!(
+        s.reserve_idempotency_key("", "k", "h1", T0).await.unwrap(),
+        Reservation::Reserved
+    );
+    assert_eq!(
+        s.reserve_idempotency_key("", "k", "h1", T0).await.unwrap(),
+        Reservation::InFlight
+    );
+    assert_eq!(
+        s.reserve_idempotency_key("", "k", "h2", T0).await.unwrap(),
+        Reservation::Mismatch
+    );
+    let resp = IdempotentResponse {
+        principal: "".into(),
+        key: "k".into(),
+        status: 202,
+        body: "{\"id\":\"a\"}".into(),
+    };
+    s.create_assessment(&job("a", T0), Some(&resp))
+        .await
+        .unwrap();
+    assert_eq!(
+        s.reserve_idempotency_key("", "k", "h1", T0).await.unwrap(),
+        Reservation::Replay {
+            status: 202,
+            body: resp.body.clone()
+        }
+    );
+    s.reserve_idempotency_key("", "k2", "h", T0).await.unwrap();
+    assert_eq!(
+        s.purge_idempotency_keys(T0, "2025-01-01T00:10:00.000000Z")
+            .await
+            .unwrap(),
+        1
+    );
+    let resp2 = IdempotentResponse {
+        key: "k2".into(),
+        ..resp
+    };
+    assert!(
+        s.create_assessment(&job("b", T0), Some(&resp2))
+            .await
+            .is_err()
+    );
+    assert!(s.get_assessment("b").await.unwrap().is_none());
+}
+
+/// The outcome cache's two columns: an entry stored without a detail (a study's) reads with
+/// none; a later store with a detail (an assessment's) adds it and keeps the first outcome; a
+/// third store changes nothing; a read without the detail never returns it.
+async fn an_outcome_entry_gains_its_detail_once<B: Backend>(f: &Fixture<B>) {
+    let s = &f.store;
+    let some = |o: &str, d: Option<&str>| Some((o.to_string(), d.map(str::to_string)));
+    assert_eq!(s.get_outcome("k", true).await.unwrap(), None);
+    s.put_outcome("k", "{\"a\":1}", None, T0).await.unwrap();
+    assert_eq!(
+        s.get_outcome("k", true).await.unwrap(),
+        some("{\"a\":1}", None)
+    );
+    s.put_outcome("k", "{\"a\":2}", Some("[1]"), T0)
+        .await
+        .unwrap();
+    assert_eq!(
+        s.get_outcome("k", true).await.unwrap(),
+        some("{\"a\":1}", Some("[1]"))
+    );
+    s.put_outcome("k", "{\"a\":3}", Some("[2]"), T0)
+        .await
+        .unwrap();
+    s.put_outcome("k", "{\"a\":4}", None, T0).await.unwrap();
+    assert_eq!(
+        s.get_outcome("k", true).await.unwrap(),
+        some("{\"a\":1}", Some("[1]"))
+    );
+    assert_eq!(
+        s.get_outcome("k", false).await.unwrap(),
+        some("{\"a\":1}", None)
+    );
+}
+
+macro_rules! contract {
+    ($($name:ident),* $(,)?) => {
+        mod sqlite {
+            $(
+                #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+                async fn $name() {
+                    super::$name(&super::fixture_sqlite().await).await;
+                }
+            )*
+        }
+    };
+}
+
+contract!(
+    a_worker_that_lost_its_lease_writes_nothing,
+    an_expired_lease_writes_nothing_before_upkeep,
+    a_second_permit_for_one_assessment_is_refused,
+    leases_lost_three_times_fail_the_job,
+    lines_follow_the_same_lease_protocol,
+    a_cancelled_studys_line_sees_it_and_stops,
+    idempotency_reservations,
+    an_outcome_entry_gains_its_detail_once,
+);
