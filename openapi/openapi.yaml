@@ -45,7 +45,7 @@ paths:
         20,000 elements, 400 cases per job, 5,000,000 time steps per case, 20,000,000 axles ×
         stepped DOFs, 500,000 static placements × nodes per case and 5·10¹⁰ work units
         (Σ steps × (stepped DOFs + axles²)) per job. A full queue (PONTOON_MAX_QUEUED, default
-        1000 queued jobs) is a 503 with Retry-After. JSON bodies need
+        1000 queued submissions, assessments and studies) is a 503 with Retry-After. JSON bodies need
         `Content-Type: application/json` (415) and must arrive within the body timeout (408);
         no field may be null (omit it for its default).
       parameters:

@@ -10,7 +10,7 @@ use std::time::Duration;
 pub struct Config {
     /// `sqlite://path` (the file is created on first start).
     pub database_url: String,
-    /// Worker tasks, each solving at most one job at a time.
+    /// Worker tasks, each solving at most one job at a time (0: an API-only node).
     pub workers: usize,
     /// How long a permit stays valid after it is issued.
     pub permit_validity: Duration,
@@ -158,8 +158,11 @@ impl Config {
 
     /// Reject settings the service cannot run with.
     pub fn check(&self) -> Result<(), String> {
-        if self.workers == 0 || self.workers > 256 {
-            return Err(format!("workers must be 1 to 256, got {}", self.workers));
+        if self.workers > 256 {
+            return Err(format!(
+                "workers must be 0 (an API-only node) to 256, got {}",
+                self.workers
+            ));
         }
         if self.heartbeat.is_zero() || self.heartbeat * 3 > self.lease {
             return Err(format!(
@@ -284,7 +287,7 @@ mod tests {
         assert!(c.check().is_ok());
         assert_eq!(c.permit_validity, Duration::from_secs(72 * 3600));
         let bad = Config {
-            workers: 0,
+            workers: 257,
             ..Config::default()
         };
         assert!(bad.check().is_err());

@@ -251,6 +251,45 @@ async fn a_study_line_past_its_wall_time_limit_fails_the_study() {
     s.stop().await;
 }
 
+/// Issue 27's finding: 64 submitters at once overshot `PONTOON_MAX_QUEUED` (1,025 queued
+/// against 1,000), because the queue was counted before planning and the job inserted after.
+/// The store now counts and inserts in one step: on an API-only node (no worker drains the
+/// queue) exactly the limit is accepted and queued, every other submission is a 503.
+#[tokio::test(flavor = "multi_thread", worker_threads = 4)]
+async fn concurrent_submitters_never_overshoot_the_queue_limit() {
+    const LIMIT: u64 = 24;
+    let mut s = start_with(0, |c| c.max_queued = LIMIT).await;
+    let mut tasks = tokio::task::JoinSet::new();
+    for i in 0..64 {
+        let (client, url) = (s.client.clone(), s.url("/v1/assessments"));
+        tasks.spawn(async move {
+            let r = client
+                .post(url)
+                .json(&beam_request(5.0 + f64::from(i) * 0.01))
+                .send()
+                .await
+                .unwrap();
+            r.status().as_u16()
+        });
+    }
+    let codes = tasks.join_all().await;
+    let accepted = codes.iter().filter(|&&c| c == 202).count();
+    let full = codes.iter().filter(|&&c| c == 503).count();
+    assert_eq!(
+        (accepted, full),
+        (LIMIT as usize, 64 - LIMIT as usize),
+        "{codes:?}"
+    );
+    let db = s.db().await;
+    let queued: i64 =
+        sqlx::query_scalar("SELECT COUNT(*) FROM assessments WHERE status = 'queued'")
+            .fetch_one(&db)
+            .await
+            .unwrap();
+    assert_eq!(queued, LIMIT as i64);
+    s.stop().await;
+}
+
 /// The finding: ~2,300 submissions/s were accepted with no cap. Past the queue-depth limit
 /// a submission gets 503 + Retry-After, and nothing is queued for it.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

@@ -76,12 +76,17 @@ fn study(id: &str, t: &str, lines: i64) -> NewStudy {
 
 const T0: &str = "2025-01-01T00:00:00.000000Z";
 
+/// Room for every submission these tests make.
+const ROOM: Admission = Admission { max_queued: 1000 };
+
 /// A lease's holder claimed at t = 0 for 30 s, then stalled: after upkeep requeued the unit
 /// and another worker claimed it (generation 2), every write of the first — heartbeat,
 /// completion, failure, release — changes nothing, and only the second's permit exists.
 async fn a_worker_that_lost_its_lease_writes_nothing<B: Backend>(f: &Fixture<B>) {
     let s = &f.store;
-    s.create_assessment(&job("a", T0), None).await.unwrap();
+    s.create_assessment(&job("a", T0), None, &ROOM)
+        .await
+        .unwrap();
     let c = s
         .claim(&Kind::ALL, "n1/w0", T0, &iso(30))
         .await
@@ -143,7 +148,9 @@ async fn a_worker_that_lost_its_lease_writes_nothing<B: Backend>(f: &Fixture<B>)
 /// the writer that was cut off and comes back late cannot store a result.
 async fn an_expired_lease_writes_nothing_before_upkeep<B: Backend>(f: &Fixture<B>) {
     let s = &f.store;
-    s.create_assessment(&job("a", T0), None).await.unwrap();
+    s.create_assessment(&job("a", T0), None, &ROOM)
+        .await
+        .unwrap();
     let c = s
         .claim(&Kind::ALL, "n1/w0", T0, &iso(30))
         .await
@@ -174,7 +181,9 @@ async fn an_expired_lease_writes_nothing_before_upkeep<B: Backend>(f: &Fixture<B
 /// whole.
 async fn a_second_permit_for_one_assessment_is_refused<B: Backend>(f: &Fixture<B>) {
     let s = &f.store;
-    s.create_assessment(&job("a", T0), None).await.unwrap();
+    s.create_assessment(&job("a", T0), None, &ROOM)
+        .await
+        .unwrap();
     let c = s
         .claim(&Kind::ALL, "w1", T0, &iso(30))
         .await
@@ -213,7 +222,9 @@ async fn a_second_permit_for_one_assessment_is_refused<B: Backend>(f: &Fixture<B
 /// and nothing is claimed after.
 async fn leases_lost_three_times_fail_the_job<B: Backend>(f: &Fixture<B>) {
     let s = &f.store;
-    s.create_assessment(&job("a", T0), None).await.unwrap();
+    s.create_assessment(&job("a", T0), None, &ROOM)
+        .await
+        .unwrap();
     for attempt in 1..=3 {
         let t = 60 * (attempt - 1);
         let c = s
@@ -244,7 +255,9 @@ async fn leases_lost_three_times_fail_the_job<B: Backend>(f: &Fixture<B>) {
 /// line that lost its worker three times fails its study.
 async fn lines_follow_the_same_lease_protocol<B: Backend>(f: &Fixture<B>) {
     let s = &f.store;
-    s.create_study(&study("st", T0, 3), None).await.unwrap();
+    s.create_study(&study("st", T0, 3), None, &ROOM)
+        .await
+        .unwrap();
     let line = |c: &Claim| match &c.lease.unit {
         Unit::Line { index, .. } => *index,
         u => panic!("not a line: {u:?}"),
@@ -332,7 +345,9 @@ async fn lines_follow_the_same_lease_protocol<B: Backend>(f: &Fixture<B>) {
 /// A cancelled study stops its lines at their next heartbeat, and they leave their lease.
 async fn a_cancelled_studys_line_sees_it_and_stops<B: Backend>(f: &Fixture<B>) {
     let s = &f.store;
-    s.create_study(&study("st", T0, 2), None).await.unwrap();
+    s.create_study(&study("st", T0, 2), None, &ROOM)
+        .await
+        .unwrap();
     let c = s
         .claim(&[Kind::Line], "w1", T0, &iso(30))
         .await
@@ -386,7 +401,7 @@ async fn idempotency_reservations<B: Backend>(f: &Fixture<B>) {
         status: 202,
         body: "{\"id\":\"a\"}".into(),
     };
-    s.create_assessment(&job("a", T0), Some(&resp))
+    s.create_assessment(&job("a", T0), Some(&resp), &ROOM)
         .await
         .unwrap();
     assert_eq!(
@@ -408,7 +423,7 @@ async fn idempotency_reservations<B: Backend>(f: &Fixture<B>) {
         ..resp
     };
     assert!(
-        s.create_assessment(&job("b", T0), Some(&resp2))
+        s.create_assessment(&job("b", T0), Some(&resp2), &ROOM)
             .await
             .is_err()
     );
@@ -448,6 +463,34 @@ async fn an_outcome_entry_gains_its_detail_once<B: Backend>(f: &Fixture<B>) {
     );
 }
 
+/// Issue 27's finding: 64 submitters against a queue-depth limit overshot it (1,025 queued
+/// against 1,000). The count and the insert are one step, so exactly the limit is queued.
+async fn concurrent_admissions_never_overshoot_the_queue_limit<B: Backend>(f: &Fixture<B>) {
+    let s = &f.store;
+    let limit = Admission { max_queued: 20 };
+    let mut tasks = tokio::task::JoinSet::new();
+    for i in 0..64 {
+        let s = s.clone();
+        tasks.spawn(async move {
+            s.create_assessment(&job(&format!("a{i:02}"), T0), None, &limit)
+                .await
+        });
+    }
+    let results = tasks.join_all().await;
+    let accepted = results.iter().filter(|r| r.is_ok()).count();
+    let full = results
+        .iter()
+        .filter(|r| matches!(r, Err(StoreError::QueueFull { limit: 20, .. })))
+        .count();
+    assert_eq!((accepted, full), (20, 44), "{results:?}");
+    assert_eq!(s.queued_count().await.unwrap(), 20);
+    // A queued study counts as one submission: the queue stays full for studies too.
+    assert!(matches!(
+        s.create_study(&study("st", T0, 2), None, &limit).await,
+        Err(StoreError::QueueFull { queued: 20, .. })
+    ));
+}
+
 macro_rules! contract {
     ($($name:ident),* $(,)?) => {
         mod sqlite {
@@ -470,4 +513,23 @@ contract!(
     a_cancelled_studys_line_sees_it_and_stops,
     idempotency_reservations,
     an_outcome_entry_gains_its_detail_once,
+    concurrent_admissions_never_overshoot_the_queue_limit,
 );
+
+/// Four stores opening one fresh SQLite file at once all open it, on the schema this build
+/// carries (the migrations ran once, under the lock file).
+#[tokio::test(flavor = "multi_thread", worker_threads = 4)]
+async fn sqlite_stores_opened_at_once_on_a_fresh_file_all_open() {
+    let dir = tempfile::tempdir().unwrap();
+    let url = format!("sqlite://{}", dir.path().join("t.db").display());
+    let mut opens = tokio::task::JoinSet::new();
+    for _ in 0..4 {
+        let url = url.clone();
+        opens.spawn(async move { SqliteStore::open(&url).await });
+    }
+    for s in opens.join_all().await {
+        let s = s.expect("every open succeeds");
+        assert!(s.schema_state().await.unwrap().up_to_date());
+        s.close().await;
+    }
+}

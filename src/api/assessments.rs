@@ -18,8 +18,8 @@ use crate::auth::{Principal, Role};
 use crate::permit::{VehicleIdentity, short_hash};
 use crate::scenario::{BridgeRef, BridgeSpec, FieldError, request_from_value};
 use crate::store::{
-    AssessmentFilter, AssessmentRecord, CancelOutcome, Cursor, IdempotentResponse, NewAssessment,
-    Reservation, Status, timestamp,
+    Admission, AssessmentFilter, AssessmentRecord, CancelOutcome, Cursor, IdempotentResponse,
+    NewAssessment, Reservation, Status, StoreError, timestamp,
 };
 
 pub fn routes() -> Routes {
@@ -252,19 +252,40 @@ pub(super) async fn reserve(
     }
 }
 
-/// Back-pressure: a full queue refuses new work before any of it is planned.
+/// Back-pressure: a full queue refuses new work before any of it is planned. (The store
+/// checks again in the transaction that queues it, [`admission`]: this early check only spares
+/// the planning.)
 pub(super) async fn queue_has_room(ctx: &ApiContext) -> Result<(), Error> {
     let queued = ctx.store.queued_count().await?;
     if queued >= ctx.config.max_queued as i64 {
-        return Err(Error::Overloaded {
-            message: format!(
-                "{queued} jobs are queued; the queue-depth limit is {} (PONTOON_MAX_QUEUED): retry later",
-                ctx.config.max_queued
-            ),
-            retry_after_s: ctx.config.queue_full_retry_after_s,
-        });
+        return Err(queue_full(ctx, queued));
     }
     Ok(())
+}
+
+fn queue_full(ctx: &ApiContext, queued: i64) -> Error {
+    Error::Overloaded {
+        message: format!(
+            "{queued} jobs are queued; the queue-depth limit is {} (PONTOON_MAX_QUEUED): retry later",
+            ctx.config.max_queued
+        ),
+        retry_after_s: ctx.config.queue_full_retry_after_s,
+    }
+}
+
+/// What a submission must fit when the store queues it.
+pub(super) fn admission(ctx: &ApiContext) -> Admission {
+    Admission {
+        max_queued: i64::try_from(ctx.config.max_queued).unwrap_or(i64::MAX),
+    }
+}
+
+/// A store error of a submission as the API answers it (a full queue: 503 + Retry-After).
+pub(super) fn refused(ctx: &ApiContext, e: StoreError) -> Error {
+    match e {
+        StoreError::QueueFull { queued, .. } => queue_full(ctx, queued),
+        e => e.into(),
+    }
 }
 
 /// A named bridge that is not a preset may be a registered one: its stored spec (snapshotted
@@ -362,7 +383,10 @@ async fn create(
             status: 202,
             body: text.clone(),
         });
-        ctx.store.create_assessment(&new, idem.as_ref()).await?;
+        ctx.store
+            .create_assessment(&new, idem.as_ref(), &admission(&ctx))
+            .await
+            .map_err(|e| refused(&ctx, e))?;
         Ok::<_, Error>((new.id, text))
     }
     .await;

@@ -152,6 +152,24 @@ pub async fn create_key(
     role: Role,
     actor: &str,
 ) -> Result<(KeyRecord, String), crate::store::StoreError> {
+    let (k, token) = new_key(name, role, actor);
+    store.insert_key(&k, actor).await?;
+    Ok((k, token))
+}
+
+/// The first start's approver key, if no key is active yet (created once however many nodes
+/// start at once on a fresh database).
+pub async fn create_first_key(
+    store: &dyn Store,
+) -> Result<Option<(KeyRecord, String)>, crate::store::StoreError> {
+    let (k, token) = new_key("first approver", Role::Approver, "system");
+    Ok(store
+        .insert_first_key(&k, "system")
+        .await?
+        .then_some((k, token)))
+}
+
+fn new_key(name: &str, role: Role, actor: &str) -> (KeyRecord, String) {
     let (token, hash, id) = crate::auth::new_token();
     let k = KeyRecord {
         id,
@@ -163,8 +181,7 @@ pub async fn create_key(
         revoked_at: None,
         revoked_by: None,
     };
-    store.insert_key(&k, actor).await?;
-    Ok((k, token))
+    (k, token)
 }
 
 /// A key's name: at most 100 characters as sent (the length the document states), none a

@@ -299,18 +299,12 @@ pub async fn start(config: Config, listener: TcpListener) -> Result<Running, Ser
     };
     let signing_key = (signer.key_id().to_string(), created);
     let signer = Arc::new(signer);
-    let bootstrap_key = if config.auth && shared.count_active_keys().await? == 0 {
-        let (k, token) = auth::create_key(
-            shared.as_ref(),
-            "first approver",
-            crate::auth::Role::Approver,
-            "system",
-        )
-        .await?;
-        tracing::warn!(key = %k.id, "no API keys: created an approver key (shown once on stderr)");
-        Some(token)
-    } else {
-        None
+    let bootstrap_key = match config.auth {
+        true => auth::create_first_key(shared.as_ref()).await?.map(|(k, token)| {
+            tracing::warn!(key = %k.id, "no API keys: created an approver key (shown once on stderr)");
+            token
+        }),
+        false => None,
     };
     let pool = Pool::start(shared.clone(), &config, signer.clone()).await;
     let limiter = Arc::new(crate::auth::RateLimiter::new(

@@ -14,8 +14,8 @@ use serde::Serialize;
 use serde_json::{Value, json};
 
 use super::assessments::{
-    accepted, bridge_snapshot, idempotency_key, may_cancel, name_root_field, queue_has_room,
-    reserve, with_retry_after,
+    accepted, admission, bridge_snapshot, idempotency_key, may_cancel, name_root_field,
+    queue_has_room, refused, reserve, with_retry_after,
 };
 use super::error::Error;
 use super::extract::{JsonBody, Params, decode_token, encode_token};
@@ -198,7 +198,10 @@ async fn create(
             status: 202,
             body: text.clone(),
         });
-        ctx.store.create_study(&new, idem.as_ref()).await?;
+        ctx.store
+            .create_study(&new, idem.as_ref(), &admission(&ctx))
+            .await
+            .map_err(|e| refused(&ctx, e))?;
         Ok::<_, Error>((new.id, text))
     }
     .await;

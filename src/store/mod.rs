@@ -40,6 +40,17 @@ pub enum StoreError {
     Migrate(#[from] sqlx::migrate::MigrateError),
     #[error("corrupt row: {0}")]
     Corrupt(String),
+    /// Admission refused: the queue holds `queued` submissions, the limit is `limit`.
+    #[error("the queue is full: {queued} submissions queued, the limit is {limit}")]
+    QueueFull { queued: i64, limit: i64 },
+}
+
+/// What a submission must fit, checked in the same transaction that queues it (so concurrent
+/// submissions cannot overshoot: the count and the insert are one step).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Admission {
+    /// Submissions (assessments and studies) waiting in the queue, over every key.
+    pub max_queued: i64,
 }
 
 pub type StoreResult<T> = Result<T, StoreError>;
@@ -375,11 +386,13 @@ pub trait Store: Queue + StudyStore + Send + Sync + 'static {
     ) -> StoreResult<Reservation>;
     /// Forget an in-flight reservation (the request was rejected, nothing was created).
     async fn release_idempotency_key(&self, principal: &str, key: &str) -> StoreResult<()>;
-    /// Enqueue a job, completing its idempotency reservation in the same transaction.
+    /// Enqueue a job if it fits `admission` (else [`StoreError::QueueFull`], nothing
+    /// written), completing its idempotency reservation in the same transaction.
     async fn create_assessment(
         &self,
         a: &NewAssessment,
         idempotent: Option<&IdempotentResponse>,
+        admission: &Admission,
     ) -> StoreResult<()>;
 
     // --- reads ---------------------------------------------------------------------------
@@ -406,7 +419,7 @@ pub trait Store: Queue + StudyStore + Send + Sync + 'static {
     /// The exact rules (speed grid, spacing) are [`crate::permit::Coverage::check`]'s.
     async fn covering_permits(&self, q: &PermitQuery, limit: i64)
     -> StoreResult<Vec<PermitRecord>>;
-    /// Jobs waiting in the queue.
+    /// Submissions (assessments and studies) waiting in the queue.
     async fn queued_count(&self) -> StoreResult<i64>;
     /// Result retention: drop the stored results of jobs finished before `finished_before`,
     /// and the whole row of such jobs that never issued a permit. A job whose permit is still
@@ -430,6 +443,9 @@ pub trait Store: Queue + StudyStore + Send + Sync + 'static {
     // --- access: API keys, audit, revocation -------------------------------------------
     /// Store a new key (its token only as a hash), audited as `actor`.
     async fn insert_key(&self, k: &KeyRecord, actor: &str) -> StoreResult<()>;
+    /// Store `k` only if no key is active yet (the first start's approver key: of several
+    /// nodes starting at once on a fresh database, one creates it). `true` if stored.
+    async fn insert_first_key(&self, k: &KeyRecord, actor: &str) -> StoreResult<bool>;
     /// The key whose token hashes to `token_hash`, revoked or not.
     async fn key_by_token_hash(&self, token_hash: &str) -> StoreResult<Option<KeyRecord>>;
     /// Keys ordered by id, after `after_id`.

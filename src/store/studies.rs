@@ -5,7 +5,9 @@
 
 use async_trait::async_trait;
 
-use super::{Cursor, IdempotentResponse, NewAssessment, PermitRecord, Status, StoreResult};
+use super::{
+    Admission, Cursor, IdempotentResponse, NewAssessment, PermitRecord, Status, StoreResult,
+};
 
 #[derive(Debug, Clone)]
 pub struct NewStudy {
@@ -107,11 +109,12 @@ pub trait StudyStore: Send + Sync + 'static {
 
     // --- submission and reads ------------------------------------------------------------
     /// The study, its `line_count` queued lines, its audit row and idempotency record, in one
-    /// transaction.
+    /// transaction, if it fits `admission` (as [`super::Store::create_assessment`]).
     async fn create_study(
         &self,
         s: &NewStudy,
         idempotent: Option<&IdempotentResponse>,
+        admission: &Admission,
     ) -> StoreResult<()>;
     async fn get_study(&self, id: &str) -> StoreResult<Option<StudyRecord>>;
     async fn list_studies(&self, f: &StudyFilter) -> StoreResult<Vec<StudyRecord>>;

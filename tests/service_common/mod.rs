@@ -3,6 +3,8 @@
 //! through the library before the first start (so the server creates no key of its own).
 #![allow(dead_code)]
 
+pub mod nodes;
+
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 

@@ -7,7 +7,7 @@ use pontoon::store::sqlite::Sqlite;
 
 /// A store and what keeps its database alive.
 pub struct Fixture<B> {
-    pub store: SqlStore<B>,
+    pub store: std::sync::Arc<SqlStore<B>>,
     _dir: tempfile::TempDir,
 }
 
@@ -15,7 +15,7 @@ pub async fn fixture_sqlite() -> Fixture<Sqlite> {
     let dir = tempfile::tempdir().unwrap();
     let url = format!("sqlite://{}", dir.path().join("t.db").display());
     Fixture {
-        store: pontoon::store::SqliteStore::open(&url).await.unwrap(),
+        store: std::sync::Arc::new(pontoon::store::SqliteStore::open(&url).await.unwrap()),
         _dir: dir,
     }
 }

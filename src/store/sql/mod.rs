@@ -201,8 +201,10 @@ impl<B: Backend> Store for SqlStore<B> {
         &self,
         a: &NewAssessment,
         idempotent: Option<&IdempotentResponse>,
+        admission: &Admission,
     ) -> StoreResult<()> {
         let mut tx = self.db.begin().await?;
+        admit::<B>(&mut tx, admission).await?;
         insert_assessment(&mut tx, a, "queued", None).await?;
         audit(
             &mut tx,
@@ -513,32 +515,24 @@ impl<B: Backend> Store for SqlStore<B> {
 
     async fn insert_key(&self, k: &KeyRecord, actor: &str) -> StoreResult<()> {
         let mut tx = self.db.begin().await?;
-        tx.execute(
-            q(
-                "INSERT INTO api_keys (id, name, role, token_hash, created_at, created_by) \
-               VALUES ($1, $2, $3, $4, $5, $6)",
-            )
-            .bind(&k.id)
-            .bind(&k.name)
-            .bind(&k.role)
-            .bind(&k.token_hash)
-            .bind(&k.created_at)
-            .bind(&k.created_by),
-        )
-        .await?;
-        let detail = format!("role {} name {:?}", k.role, k.name);
-        audit(
-            &mut tx,
-            &k.created_at,
-            actor,
-            "key.create",
-            "key",
-            &k.id,
-            Some(&detail),
-        )
-        .await?;
+        insert_key(&mut tx, k, actor).await?;
         tx.commit().await?;
         Ok(())
+    }
+
+    async fn insert_first_key(&self, k: &KeyRecord, actor: &str) -> StoreResult<bool> {
+        let mut tx = self.db.begin().await?;
+        B::serialize_admissions(&mut tx).await?;
+        let active: i64 = tx
+            .scalar(q("SELECT COUNT(*) FROM api_keys WHERE revoked_at IS NULL"))
+            .await?;
+        if active > 0 {
+            tx.rollback().await?;
+            return Ok(false);
+        }
+        insert_key(&mut tx, k, actor).await?;
+        tx.commit().await?;
+        Ok(true)
     }
 
     async fn key_by_token_hash(&self, token_hash: &str) -> StoreResult<Option<KeyRecord>> {
@@ -637,6 +631,25 @@ impl<B: Backend> Store for SqlStore<B> {
     }
 }
 
+/// Submissions waiting in the queue.
+const QUEUED: &str = "SELECT (SELECT COUNT(*) FROM assessments WHERE status = 'queued') \
+    + (SELECT COUNT(*) FROM studies WHERE status = 'queued')";
+
+/// The admission check, inside the transaction that then queues the submission: no other
+/// admission runs between this count and that insert (SQLite: the write transaction holds
+/// the database; PostgreSQL: an advisory lock held to commit).
+pub(crate) async fn admit<B: Backend>(tx: &mut B::Tx, a: &Admission) -> StoreResult<()> {
+    B::serialize_admissions(tx).await?;
+    let queued: i64 = tx.scalar(q(QUEUED)).await?;
+    if queued >= a.max_queued {
+        return Err(StoreError::QueueFull {
+            queued,
+            limit: a.max_queued,
+        });
+    }
+    Ok(())
+}
+
 /// One assessment row in `status` (`queued` for a submission; `succeeded` with its summary for
 /// the assessment a study's permit rests on), inside the caller's transaction.
 pub(crate) async fn insert_assessment(
@@ -679,6 +692,34 @@ pub(crate) async fn insert_assessment(
     )
     .await?;
     Ok(())
+}
+
+/// One key row and its audit row, inside the caller's transaction.
+async fn insert_key(tx: &mut impl Exec, k: &KeyRecord, actor: &str) -> StoreResult<()> {
+    tx.execute(
+        q(
+            "INSERT INTO api_keys (id, name, role, token_hash, created_at, created_by) \
+           VALUES ($1, $2, $3, $4, $5, $6)",
+        )
+        .bind(&k.id)
+        .bind(&k.name)
+        .bind(&k.role)
+        .bind(&k.token_hash)
+        .bind(&k.created_at)
+        .bind(&k.created_by),
+    )
+    .await?;
+    let detail = format!("role {} name {:?}", k.role, k.name);
+    audit(
+        tx,
+        &k.created_at,
+        actor,
+        "key.create",
+        "key",
+        &k.id,
+        Some(&detail),
+    )
+    .await
 }
 
 /// One permit row for assessment `id`, inside the caller's transaction.

@@ -110,8 +110,10 @@ impl<B: Backend> StudyStore for SqlStore<B> {
         &self,
         s: &NewStudy,
         idempotent: Option<&IdempotentResponse>,
+        admission: &Admission,
     ) -> StoreResult<()> {
         let mut tx = self.db.begin().await?;
+        admit::<B>(&mut tx, admission).await?;
         tx.execute(
             q(
                 "INSERT INTO studies (id, status, request_json, bridge_spec_json, bridge_key, \
