@@ -8,7 +8,7 @@ use std::time::Duration;
 /// Everything `pontoon serve` can be told.
 #[derive(Debug, Clone)]
 pub struct Config {
-    /// `sqlite://path` (the file is created on first start).
+    /// `sqlite://path` (the file is created on first start) or `postgres://…`.
     pub database_url: String,
     /// Worker tasks, each solving at most one job at a time (0: an API-only node).
     pub workers: usize,
@@ -210,9 +210,11 @@ impl Config {
                 self.rate_limit_per_s, self.rate_limit_burst
             ));
         }
-        if !self.database_url.starts_with("sqlite:") {
+        if !self.database_url.starts_with("sqlite:")
+            && !crate::store::is_postgres(&self.database_url)
+        {
             return Err(format!(
-                "database url must start with sqlite: (the only adapter so far), got {:?}",
+                "database url must start with sqlite: (one file, the embedded default) or postgres:// (a deployment of several nodes), got {:?}",
                 self.database_url
             ));
         }

@@ -111,7 +111,7 @@ struct CardArgs {
 
 #[derive(clap::Args)]
 struct DbArgs {
-    /// SQLite database URL.
+    /// Database URL: `sqlite://FILE` or `postgres://…`.
     #[arg(
         long,
         env = "PONTOON_DATABASE_URL",
@@ -156,7 +156,8 @@ struct ServeArgs {
     /// Address to listen on.
     #[arg(long, env = "PONTOON_ADDR", default_value = "127.0.0.1:8080")]
     addr: std::net::SocketAddr,
-    /// SQLite database URL; the file is created on first start.
+    /// Database URL: `sqlite://FILE` (created on first start) or `postgres://USER@HOST/DB`
+    /// (a deployment of several nodes; the database must exist).
     #[arg(
         long,
         env = "PONTOON_DATABASE_URL",
@@ -306,12 +307,11 @@ fn runtime() -> Option<tokio::runtime::Runtime> {
 }
 
 fn keys(command: KeysCommand, url: &str) -> ExitCode {
-    use pontoon::store::Store;
     let Some(rt) = runtime() else {
         return ExitCode::FAILURE;
     };
     rt.block_on(async {
-        let store = match pontoon::store::SqliteStore::open(url).await {
+        let store = match pontoon::store::open(url).await {
             Ok(s) => s,
             Err(e) => {
                 eprintln!("error: cannot open {url}: {e}");
@@ -328,7 +328,8 @@ fn keys(command: KeysCommand, url: &str) -> ExitCode {
                     eprintln!("error: --name {m}");
                     return ExitCode::from(2);
                 }
-                match pontoon::api::auth::create_key(&store, name.trim(), role, "cli").await {
+                match pontoon::api::auth::create_key(store.as_ref(), name.trim(), role, "cli").await
+                {
                     Ok((k, token)) => {
                         eprintln!(
                             "created {} key {} ({:?}); the key is shown only now:",
@@ -463,6 +464,12 @@ fn verify_permit(file: &str, key: &str) -> ExitCode {
 }
 
 fn backup(file: &std::path::Path, url: &str) -> ExitCode {
+    if pontoon::store::is_postgres(url) {
+        eprintln!(
+            "error: `pontoon backup` copies a SQLite file; back up a PostgreSQL database with its own tools (pg_dump, or continuous archiving)"
+        );
+        return ExitCode::from(2);
+    }
     let Some(rt) = runtime() else {
         return ExitCode::FAILURE;
     };
@@ -805,10 +812,8 @@ fn card(a: CardArgs) -> ExitCode {
     };
     let cache = match &a.database_url {
         None => pontoon::jobs::cache::Cache::memory(),
-        Some(url) => match rt.block_on(pontoon::store::SqliteStore::open(url)) {
-            Ok(s) => {
-                pontoon::jobs::cache::Cache::store(std::sync::Arc::new(s), rt.handle().clone())
-            }
+        Some(url) => match rt.block_on(pontoon::store::open(url)) {
+            Ok(s) => pontoon::jobs::cache::Cache::store(s, rt.handle().clone()),
             Err(e) => {
                 eprintln!("error: cannot open {url}: {e}");
                 return ExitCode::FAILURE;

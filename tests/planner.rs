@@ -272,11 +272,11 @@ async fn cli_and_service_give_the_same_answer_and_the_condition_warnings() {
         assert!(w[0].as_str().unwrap().starts_with(warning), "{w:?}");
     }
     let db = server.db().await;
-    let stored: String = sqlx::query_scalar("SELECT summary_json FROM assessments WHERE id = ?1")
-        .bind(&a)
-        .fetch_one(&db)
-        .await
-        .unwrap();
+    let stored: String = db
+        .scalar(
+            pontoon::store::db::q("SELECT summary_json FROM assessments WHERE id = $1").bind(&a),
+        )
+        .await;
     let stored: Value = serde_json::from_str(&stored).unwrap();
     assert!(stored["warnings"][0].as_str().unwrap().starts_with(warning));
     // A request without a condition has no such warning.

@@ -7,6 +7,7 @@ mod service_common;
 
 use std::time::Duration;
 
+use pontoon::store::db::q;
 use serde_json::json;
 use service_common::*;
 
@@ -36,11 +37,9 @@ async fn permit_for_the_old_aluminium_mass_is_refused() {
     let old_hash =
         pontoon::permit::bridge_hash(&pontoon::scenario::validate_bridge(&old, "bridge").unwrap());
     let db = server.db().await;
-    let (coverage,): (String,) = sqlx::query_as("SELECT coverage_json FROM permits WHERE id = ?")
-        .bind(&permit_id)
-        .fetch_one(&db)
-        .await
-        .unwrap();
+    let coverage: String = db
+        .scalar(q("SELECT coverage_json FROM permits WHERE id = $1").bind(&permit_id))
+        .await;
     let mut cov: serde_json::Value = serde_json::from_str(&coverage).unwrap();
     assert_ne!(
         cov["bridge_hash"],
@@ -48,12 +47,13 @@ async fn permit_for_the_old_aluminium_mass_is_refused() {
         "the mass is in the hash"
     );
     cov["bridge_hash"] = old_hash.into();
-    sqlx::query("UPDATE permits SET coverage_json = ? WHERE id = ?")
-        .bind(cov.to_string())
-        .bind(&permit_id)
-        .execute(&db)
-        .await
-        .unwrap();
+    let cov = cov.to_string();
+    db.execute(
+        q("UPDATE permits SET coverage_json = $1 WHERE id = $2")
+            .bind(&cov)
+            .bind(&permit_id),
+    )
+    .await;
     db.close().await;
 
     let (_, stale, _) = server.get(&check).await;

@@ -294,13 +294,13 @@ async fn start_with(config: pontoon::config::Config) -> pontoon::api::Running {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn each_key_has_its_own_rate_limit() {
     let dir = tempfile::tempdir().unwrap();
-    let db = dir.path().join("p.db");
+    let db = fresh_database(dir.path()).await;
     let k1 = create_key(&db, "viewer", "one").await;
     let k2 = create_key(&db, "viewer", "two").await;
     let config = pontoon::config::Config {
         rate_limit_per_s: 0.5,
         rate_limit_burst: 3.0,
-        ..test_config(&db, 1)
+        ..test_config_at(&db, dir.path(), 1)
     };
     let r = start_with(config).await;
     let url = format!("http://{}/v1/bridges", r.addr);
@@ -324,8 +324,8 @@ async fn each_key_has_its_own_rate_limit() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_first_start_creates_one_approver_key() {
     let dir = tempfile::tempdir().unwrap();
-    let db = dir.path().join("p.db");
-    let r = start_with(test_config(&db, 1)).await;
+    let db = fresh_database(dir.path()).await;
+    let r = start_with(test_config_at(&db, dir.path(), 1)).await;
     let token = r.bootstrap_key.clone().expect("first start creates a key");
     let c = client_with(&token);
     let (st, v, _) = split(
@@ -338,7 +338,7 @@ async fn a_first_start_creates_one_approver_key() {
     assert_eq!(st, 200, "the key is an approver's: {v}");
     assert_eq!(v["items"][0]["role"], "approver");
     r.stop().await.unwrap();
-    let r = start_with(test_config(&db, 1)).await;
+    let r = start_with(test_config_at(&db, dir.path(), 1)).await;
     assert!(r.bootstrap_key.is_none(), "only when no key exists");
     r.stop().await.unwrap();
 }
@@ -352,7 +352,7 @@ async fn authentication_off_is_for_loopback_only() {
     let dir = tempfile::tempdir().unwrap();
     let config = pontoon::config::Config {
         auth: false,
-        ..test_config(&dir.path().join("p.db"), 1)
+        ..test_config_at(&fresh_database(dir.path()).await, dir.path(), 1)
     };
     let r = start_with(config).await;
     assert!(r.bootstrap_key.is_none(), "no key needed, none created");

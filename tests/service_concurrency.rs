@@ -58,11 +58,11 @@ async fn fifty_jobs_two_workers() {
 
     // 50 permits, one per job.
     let db = server.db().await;
-    let (permits, distinct): (i64, i64) =
-        sqlx::query_as("SELECT COUNT(*), COUNT(DISTINCT assessment_id) FROM permits")
-            .fetch_one(&db)
-            .await
-            .unwrap();
+    let (permits, distinct): (i64, i64) = db
+        .one(pontoon::store::db::q(
+            "SELECT COUNT(*), COUNT(DISTINCT assessment_id) FROM permits",
+        ))
+        .await;
     assert_eq!((permits, distinct), (50, 50));
 
     // Pagination: 20 + 20 + 10, no repeats, newest first.

@@ -6,6 +6,7 @@ mod service_common;
 
 use std::time::Duration;
 
+use pontoon::store::db::q;
 use serde_json::{Value, json};
 use service_common::*;
 
@@ -28,12 +29,7 @@ async fn every_client_error_is_a_problem_naming_the_field() {
     let good = s.submit(&beam_request(5.0)).await;
     let before = s.wait(&good, Duration::from_secs(60)).await;
     let db = s.db().await;
-    let rows_before: (i64, i64, i64) = sqlx::query_as(
-        "SELECT (SELECT COUNT(*) FROM assessments), (SELECT COUNT(*) FROM results), (SELECT COUNT(*) FROM permits)",
-    )
-    .fetch_one(&db)
-    .await
-    .unwrap();
+    let rows_before: (i64, i64, i64) = db.one(q("SELECT (SELECT COUNT(*) FROM assessments), (SELECT COUNT(*) FROM results), (SELECT COUNT(*) FROM permits)",)).await;
 
     let json_ct = Some("application/json");
     let cases: Vec<(&str, Option<&str>, String, u16, &str)> = vec![
@@ -128,19 +124,11 @@ async fn every_client_error_is_a_problem_naming_the_field() {
     }
 
     // Nothing stored changed.
-    let rows_after: (i64, i64, i64) = sqlx::query_as(
-        "SELECT (SELECT COUNT(*) FROM assessments), (SELECT COUNT(*) FROM results), (SELECT COUNT(*) FROM permits)",
-    )
-    .fetch_one(&db)
-    .await
-    .unwrap();
+    let rows_after: (i64, i64, i64) = db.one(q("SELECT (SELECT COUNT(*) FROM assessments), (SELECT COUNT(*) FROM results), (SELECT COUNT(*) FROM permits)",)).await;
     assert_eq!(rows_before, rows_after);
     let (_, after, _) = s.get(&format!("/v1/assessments/{good}")).await;
     assert_eq!(before, after);
-    let ok: String = sqlx::query_scalar("PRAGMA integrity_check")
-        .fetch_one(&db)
-        .await
-        .unwrap();
+    let ok = db.integrity().await;
     assert_eq!(ok, "ok");
     s.stop().await;
 }
@@ -174,25 +162,20 @@ async fn idempotency_keys() {
     assert_eq!(st, 202);
     // A retry while the first request is still in flight: 409.
     let db = s.db().await;
-    sqlx::query(
-        // Idempotency keys are per API key: reserve it for the test client's key.
-        "INSERT INTO idempotency_keys (principal, key, request_hash, state, created_at) \
-         SELECT id, 'key-3', ?, 'in_flight', '2100-01-01T00:00:00.000000Z' FROM api_keys \
-         WHERE name = 'test approver'",
+    // Idempotency keys are per API key: reserve it for the test client's key.
+    let hash = pontoon::permit::short_hash(beam_request(8.0).to_string().as_bytes(), 16);
+    db.execute(
+        q(
+            "INSERT INTO idempotency_keys (principal, key, request_hash, state, created_at) \
+           SELECT id, 'key-3', $1, 'in_flight', '2100-01-01T00:00:00.000000Z' FROM api_keys \
+           WHERE name = 'test approver'",
+        )
+        .bind(&hash),
     )
-    .bind(pontoon::permit::short_hash(
-        beam_request(8.0).to_string().as_bytes(),
-        16,
-    ))
-    .execute(&db)
-    .await
-    .unwrap();
+    .await;
     let (st, v, h) = post("key-3", beam_request(8.0)).await;
     assert_problem(st, 409, &v, &h, "Idempotency-Key");
-    let n: i64 = sqlx::query_scalar("SELECT COUNT(*) FROM assessments")
-        .fetch_one(&db)
-        .await
-        .unwrap();
+    let n: i64 = db.scalar(q("SELECT COUNT(*) FROM assessments")).await;
     assert_eq!(n, 2, "one job per accepted key");
     // The length limit is the one the served document publishes (minLength/maxLength of the
     // header parameter), and it holds for the value as sent: quotes do not make a value over
@@ -224,10 +207,7 @@ async fn idempotency_keys() {
     let (st, _, h) = post(&"t".repeat(max), beam_request(10.0)).await;
     assert_eq!(st, 202);
     assert_eq!(h["idempotent-replayed"], "true");
-    let n: i64 = sqlx::query_scalar("SELECT COUNT(*) FROM assessments")
-        .fetch_one(&db)
-        .await
-        .unwrap();
+    let n: i64 = db.scalar(q("SELECT COUNT(*) FROM assessments")).await;
     assert_eq!(n, 4, "no job for a key over the limit");
     s.stop().await;
 }

@@ -11,6 +11,7 @@ use std::time::{Duration, Instant};
 
 use pontoon::config::SolveHook;
 use pontoon::limits;
+use pontoon::store::db::{q, qf};
 use serde_json::{Value, json};
 use service_common::*;
 
@@ -104,10 +105,7 @@ async fn the_axle_poison_pill_is_refused_with_the_column_limits() {
     );
     assert_healthy(&s).await;
     let db = s.db().await;
-    let n: i64 = sqlx::query_scalar("SELECT COUNT(*) FROM assessments")
-        .fetch_one(&db)
-        .await
-        .unwrap();
+    let n: i64 = db.scalar(q("SELECT COUNT(*) FROM assessments")).await;
     assert_eq!(n, 0, "nothing refused was queued");
     s.stop().await;
 }
@@ -281,11 +279,11 @@ async fn concurrent_submitters_never_overshoot_the_queue_limit() {
         "{codes:?}"
     );
     let db = s.db().await;
-    let queued: i64 =
-        sqlx::query_scalar("SELECT COUNT(*) FROM assessments WHERE status = 'queued'")
-            .fetch_one(&db)
-            .await
-            .unwrap();
+    let queued: i64 = db
+        .scalar(q(
+            "SELECT COUNT(*) FROM assessments WHERE status = 'queued'",
+        ))
+        .await;
     assert_eq!(queued, LIMIT as i64);
     s.stop().await;
 }
@@ -328,10 +326,7 @@ async fn a_full_queue_answers_503_with_retry_after() {
     assert_eq!(h.get("retry-after").unwrap(), "7");
     assert!(v["detail"].as_str().unwrap().contains("limit is 3"), "{v}");
     let db = s.db().await;
-    let n: i64 = sqlx::query_scalar("SELECT COUNT(*) FROM assessments")
-        .fetch_one(&db)
-        .await
-        .unwrap();
+    let n: i64 = db.scalar(q("SELECT COUNT(*) FROM assessments")).await;
     assert_eq!(n, 4, "the refused submission queued nothing");
     release.store(true, Ordering::SeqCst);
     for id in std::iter::once(&first).chain(&queued) {
@@ -461,10 +456,7 @@ async fn content_type_host_and_cors_hygiene() {
     let (st, v, h) = s.get("/v1/assessments?bridge=").await;
     assert_problem(st, 400, &v, &h, "bridge");
     let db = s.db().await;
-    let n: i64 = sqlx::query_scalar("SELECT COUNT(*) FROM assessments")
-        .fetch_one(&db)
-        .await
-        .unwrap();
+    let n: i64 = db.scalar(q("SELECT COUNT(*) FROM assessments")).await;
     assert_eq!(n, 0);
     s.stop().await;
 
@@ -522,20 +514,13 @@ async fn a_permit_check_answer_is_bounded_by_the_number_of_permits() {
     // Clone the job and its permit 3,000 times; the clones cover only up to 10 km/h and
     // stay valid longer than the real one (so they sort first).
     let db = s.db().await;
-    let cols = |table: &'static str| {
-        let db = db.clone();
-        async move {
-            let rows: Vec<(String,)> = sqlx::query_as(sqlx::AssertSqlSafe(format!(
-                "SELECT name FROM pragma_table_info('{table}')"
-            )))
-            .fetch_all(&db)
-            .await
-            .unwrap();
-            rows.into_iter().map(|r| r.0).collect::<Vec<_>>()
-        }
+    let a_cols = db.columns("assessments").await;
+    let p_cols = db.columns("permits").await;
+    let capped = if db.is_sqlite() {
+        "json_set(coverage_json, '$.max_speed_kmh', 10.0)"
+    } else {
+        "CAST(jsonb_set(CAST(coverage_json AS JSONB), '{max_speed_kmh}', '10.0') AS TEXT)"
     };
-    let a_cols = cols("assessments").await;
-    let p_cols = cols("permits").await;
     let select = |cols: &[String], over: &[(&str, &str)]| {
         cols.iter()
             .map(|c| {
@@ -547,40 +532,34 @@ async fn a_permit_check_answer_is_bounded_by_the_number_of_permits() {
             .join(", ")
     };
     let n = "WITH RECURSIVE n(i) AS (SELECT 1 UNION ALL SELECT i + 1 FROM n WHERE i < 3000)";
-    sqlx::query(sqlx::AssertSqlSafe(format!(
-        "{n} INSERT INTO assessments ({}) SELECT {} FROM assessments, n WHERE id = ?1",
-        a_cols.join(", "),
-        select(&a_cols, &[("id", "'clone-' || i")])
-    )))
-    .bind(&id)
-    .execute(&db)
-    .await
-    .unwrap();
-    sqlx::query(sqlx::AssertSqlSafe(format!(
-        "{n} INSERT INTO permits ({}) SELECT {} FROM permits, n WHERE id = ?1",
-        p_cols.join(", "),
-        select(
-            &p_cols,
-            &[
-                ("id", "'pmt-clone-' || i"),
-                ("assessment_id", "'clone-' || i"),
-                ("max_speed_kmh", "10.0"),
-                (
-                    "coverage_json",
-                    "json_set(coverage_json, '$.max_speed_kmh', 10.0)"
-                ),
-                ("valid_until", "'2999-01-01T00:00:00.000000Z'"),
-            ]
-        )
-    )))
-    .bind(&permit_id)
-    .execute(&db)
-    .await
-    .unwrap();
-    let count: i64 = sqlx::query_scalar("SELECT COUNT(*) FROM permits")
-        .fetch_one(&db)
-        .await
-        .unwrap();
+    db.execute(
+        qf(format!(
+            "{n} INSERT INTO assessments ({}) SELECT {} FROM assessments, n WHERE id = $1",
+            a_cols.join(", "),
+            select(&a_cols, &[("id", "'clone-' || i")])
+        ))
+        .bind(&id),
+    )
+    .await;
+    db.execute(
+        qf(format!(
+            "{n} INSERT INTO permits ({}) SELECT {} FROM permits, n WHERE id = $1",
+            p_cols.join(", "),
+            select(
+                &p_cols,
+                &[
+                    ("id", "'pmt-clone-' || i"),
+                    ("assessment_id", "'clone-' || i"),
+                    ("max_speed_kmh", "10.0"),
+                    ("coverage_json", capped),
+                    ("valid_until", "'2999-01-01T00:00:00.000000Z'"),
+                ]
+            )
+        ))
+        .bind(&permit_id),
+    )
+    .await;
+    let count: i64 = db.scalar(q("SELECT COUNT(*) FROM permits")).await;
     assert_eq!(count, 3001);
 
     // Not covered (15 km/h is above every clone's 10 km/h and not the real permit's 20):
@@ -622,25 +601,18 @@ async fn result_retention_keeps_a_valid_permits_evidence() {
     assert_eq!(v["status"], "cancelled", "{v}");
     s.stop().await;
 
-    let url = format!("sqlite://{}", s.db_path.display());
-    let store = pontoon::store::SqliteStore::open(&url).await.unwrap();
+    let store = pontoon::store::open(&s.database_url).await.unwrap();
     let day = Duration::from_secs(86_400);
     // Two days on: both past a one-day retention; the GO's permit (72 h) is still valid.
     let now = chrono::Utc::now() + chrono::Duration::days(2);
-    pontoon::jobs::upkeep::expire_results(&store, now, day)
+    pontoon::jobs::upkeep::expire_results(store.as_ref(), now, day)
         .await
         .unwrap();
     let db = s.db().await;
     let counts = |id: String| {
-        let db = db.clone();
+        let db = &db;
         async move {
-            sqlx::query_as::<_, (i64, i64)>(
-                "SELECT (SELECT COUNT(*) FROM assessments WHERE id = ?1), (SELECT COUNT(*) FROM results WHERE assessment_id = ?1)",
-            )
-            .bind(id)
-            .fetch_one(&db)
-            .await
-            .unwrap()
+            db.one::<(i64, i64)>(q("SELECT (SELECT COUNT(*) FROM assessments WHERE id = $1), (SELECT COUNT(*) FROM results WHERE assessment_id = $1)",).bind(&id)).await
         }
     };
     assert_eq!(
@@ -651,14 +623,11 @@ async fn result_retention_keeps_a_valid_permits_evidence() {
     assert_eq!(counts(nogo.clone()).await, (0, 0), "no permit: job deleted");
     // Five days on the permit has expired: its results go, the job row stays for the permit.
     let now = chrono::Utc::now() + chrono::Duration::days(5);
-    pontoon::jobs::upkeep::expire_results(&store, now, day)
+    pontoon::jobs::upkeep::expire_results(store.as_ref(), now, day)
         .await
         .unwrap();
     assert_eq!(counts(go.clone()).await, (1, 0));
-    let permits: i64 = sqlx::query_scalar("SELECT COUNT(*) FROM permits")
-        .fetch_one(&db)
-        .await
-        .unwrap();
+    let permits: i64 = db.scalar(q("SELECT COUNT(*) FROM permits")).await;
     assert_eq!(permits, 1, "permits are never deleted by retention");
     store.close().await;
 }
@@ -784,10 +753,7 @@ async fn physically_absurd_bridges_and_placements_are_refused_before_queueing() 
         .await;
     assert_problem(st, 422, &v, &h, "bridge.material.g_pa");
     let db = s.db().await;
-    let n: i64 = sqlx::query_scalar("SELECT COUNT(*) FROM assessments")
-        .fetch_one(&db)
-        .await
-        .unwrap();
+    let n: i64 = db.scalar(q("SELECT COUNT(*) FROM assessments")).await;
     assert_eq!(n, 0, "nothing was queued");
     let good = s.submit(&with_material(steel)).await;
     assert_eq!(

@@ -7,29 +7,26 @@ mod service_common;
 
 use std::time::Duration;
 
+use pontoon::store::db::q;
 use service_common::*;
 
-async fn count(db: &sqlx::SqlitePool, sql: &'static str, id: &str) -> i64 {
-    sqlx::query_scalar(sql)
-        .bind(id)
-        .fetch_one(db)
-        .await
-        .unwrap()
+async fn count(db: &TestDb, sql: &'static str, id: &str) -> i64 {
+    db.scalar(q(sql).bind(id)).await
 }
 
 /// One permit and one result row per case solved (the bounding cases and the refinement
 /// solves between grid speeds): the job's outcome was stored once, not twice.
-async fn assert_ran_exactly_once(db: &sqlx::SqlitePool, id: &str, done: &serde_json::Value) {
+async fn assert_ran_exactly_once(db: &TestDb, id: &str, done: &serde_json::Value) {
     let permits = count(
         db,
-        "SELECT COUNT(*) FROM permits WHERE assessment_id = ?",
+        "SELECT COUNT(*) FROM permits WHERE assessment_id = $1",
         id,
     )
     .await;
     assert_eq!(permits, 1, "permits for {id}");
     let results = count(
         db,
-        "SELECT COUNT(*) FROM results WHERE assessment_id = ?",
+        "SELECT COUNT(*) FROM results WHERE assessment_id = $1",
         id,
     )
     .await;
@@ -49,12 +46,9 @@ async fn a_job_queued_across_a_restart_runs_after_it() {
     server.stop().await;
 
     let db = server.db().await;
-    let (status, attempts): (String, i64) =
-        sqlx::query_as("SELECT status, attempts FROM assessments WHERE id = ?")
-            .bind(&id)
-            .fetch_one(&db)
-            .await
-            .unwrap();
+    let (status, attempts): (String, i64) = db
+        .one(q("SELECT status, attempts FROM assessments WHERE id = $1").bind(&id))
+        .await;
     assert_eq!(
         status, "queued",
         "a stopped server hands its running job back"
@@ -89,12 +83,9 @@ async fn a_job_whose_worker_died_is_rerun_once_to_completion() {
     assert_eq!(done["attempts"], 2, "requeued once, claimed again");
     let db = server.db().await;
     assert_ran_exactly_once(&db, &id, &done).await;
-    let owner: Option<String> =
-        sqlx::query_scalar("SELECT lease_owner FROM assessments WHERE id = ?")
-            .bind(&id)
-            .fetch_one(&db)
-            .await
-            .unwrap();
+    let owner: Option<String> = db
+        .scalar(q("SELECT lease_owner FROM assessments WHERE id = $1").bind(&id))
+        .await;
     assert!(owner.is_none());
     server.stop().await;
 }
@@ -120,7 +111,7 @@ async fn a_job_that_lost_its_worker_three_times_fails() {
     assert_eq!(
         count(
             &db,
-            "SELECT COUNT(*) FROM permits WHERE assessment_id = ?",
+            "SELECT COUNT(*) FROM permits WHERE assessment_id = $1",
             &id
         )
         .await,
@@ -131,15 +122,15 @@ async fn a_job_that_lost_its_worker_three_times_fails() {
 
 /// Leaves job `id` as a worker killed mid-run would: running, leased to a worker that no longer
 /// exists, the lease long expired, after `attempts` claims.
-async fn orphan(db: &sqlx::SqlitePool, id: &str, attempts: i64) {
-    sqlx::query(
-        "UPDATE assessments SET status = 'running', lease_owner = 'dead-worker', \
-         lease_expires_at = '2000-01-01T00:00:00.000000Z', attempts = ?, progress = 0.4, \
-         started_at = '2000-01-01T00:00:00.000000Z' WHERE id = ?",
+async fn orphan(db: &TestDb, id: &str, attempts: i64) {
+    db.execute(
+        q(
+            "UPDATE assessments SET status = 'running', lease_owner = 'dead-worker', \
+         lease_expires_at = '2000-01-01T00:00:00.000000Z', attempts = $1, progress = 0.4, \
+         started_at = '2000-01-01T00:00:00.000000Z' WHERE id = $2",
+        )
+        .bind(attempts)
+        .bind(id),
     )
-    .bind(attempts)
-    .bind(id)
-    .execute(db)
-    .await
-    .unwrap();
+    .await;
 }

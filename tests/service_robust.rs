@@ -10,6 +10,7 @@ mod service_common;
 
 use std::time::Duration;
 
+use pontoon::store::db::q;
 use serde_json::{Value, json};
 use service_common::*;
 
@@ -172,13 +173,13 @@ async fn a_nominal_only_permit_is_refused_by_check() {
     signer.seal(&mut p);
     drop(store);
     let db = server.db().await;
-    sqlx::query("UPDATE permits SET coverage_json = ?1, signature = ?2 WHERE id = ?3")
-        .bind(&p.coverage_json)
-        .bind(&p.seal.signature)
-        .bind(&permit_id)
-        .execute(&db)
-        .await
-        .unwrap();
+    db.execute(
+        q("UPDATE permits SET coverage_json = $1, signature = $2 WHERE id = $3")
+            .bind(&p.coverage_json)
+            .bind(&p.seal.signature)
+            .bind(&permit_id),
+    )
+    .await;
     drop(db);
     server.restart(2).await;
     let (_, refused, _) = server.get(check).await;

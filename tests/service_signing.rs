@@ -8,6 +8,7 @@ mod service_common;
 use std::process::Command;
 use std::time::Duration;
 
+use pontoon::store::db::q;
 use serde_json::Value;
 use service_common::*;
 
@@ -81,12 +82,9 @@ async fn check_honours_only_signed_unaltered_permits() {
 
     // In the database: widen the speed band (both the column and the coverage check reads).
     let db = s.db().await;
-    let original: (String, f64) =
-        sqlx::query_as("SELECT coverage_json, max_speed_kmh FROM permits WHERE id = ?")
-            .bind(&permit)
-            .fetch_one(&db)
-            .await
-            .unwrap();
+    let original: (String, f64) = db
+        .one(q("SELECT coverage_json, max_speed_kmh FROM permits WHERE id = $1").bind(&permit))
+        .await;
     let widened = original
         .0
         .replace("\"max_speed_kmh\":20.0", "\"max_speed_kmh\":60.0");
@@ -95,12 +93,12 @@ async fn check_honours_only_signed_unaltered_permits() {
         "the coverage names the band: {}",
         original.0
     );
-    sqlx::query("UPDATE permits SET max_speed_kmh = 60, coverage_json = ? WHERE id = ?")
-        .bind(&widened)
-        .bind(&permit)
-        .execute(&db)
-        .await
-        .unwrap();
+    db.execute(
+        q("UPDATE permits SET max_speed_kmh = 60, coverage_json = $1 WHERE id = $2")
+            .bind(&widened)
+            .bind(&permit),
+    )
+    .await;
     for speed in [20.0, 40.0] {
         let (_, c, _) = s.get(&check(speed)).await;
         assert_eq!(c["covered"], false, "altered permit honoured: {c}");
@@ -111,64 +109,46 @@ async fn check_honours_only_signed_unaltered_permits() {
     assert_eq!(p2["signature"]["valid"], false, "{p2}");
 
     // Put it back: honoured again. Then extend its validity: refused.
-    sqlx::query("UPDATE permits SET max_speed_kmh = ?, coverage_json = ? WHERE id = ?")
-        .bind(original.1)
-        .bind(&original.0)
-        .bind(&permit)
-        .execute(&db)
-        .await
-        .unwrap();
+    db.execute(
+        q("UPDATE permits SET max_speed_kmh = $1, coverage_json = $2 WHERE id = $3")
+            .bind(original.1)
+            .bind(&original.0)
+            .bind(&permit),
+    )
+    .await;
     let (_, c, _) = s.get(&check(20.0)).await;
     assert_eq!(c["covered"], true, "{c}");
-    sqlx::query("UPDATE permits SET valid_until = '2099-01-01T00:00:00.000000Z' WHERE id = ?")
-        .bind(&permit)
-        .execute(&db)
-        .await
-        .unwrap();
+    db.execute(
+        q("UPDATE permits SET valid_until = '2099-01-01T00:00:00.000000Z' WHERE id = $1")
+            .bind(&permit),
+    )
+    .await;
     let (_, c, _) = s.get(&check(20.0)).await;
     assert_eq!(c["covered"], false, "{c}");
 
     // A permit inserted by hand for a class never assessed: no signature, or a copied one.
-    sqlx::query(
-        "INSERT INTO assessments (id, status, request_json, bridge_key, vehicle_id, vehicle_label, \
+    db.execute(q("INSERT INTO assessments (id, status, request_json, bridge_key, vehicle_id, vehicle_label, \
          convoy_count, spacing_m, eccentricity_m, verify_envelope, case_count, created_at, updated_at) \
          SELECT 'forged', 'succeeded', request_json, 'ribbon-84-hinged-steel', 'veh-forged', 'MLC70T', \
-         1, spacing_m, 0, 1, 1, created_at, updated_at FROM assessments WHERE id = ?",
-    )
-    .bind(&id)
-    .execute(&db)
-    .await
-    .unwrap();
+         1, spacing_m, 0, TRUE, 1, created_at, updated_at FROM assessments WHERE id = $1",).bind(&id)).await;
     for copy_signature in [false, true] {
         let sig = match copy_signature {
             false => None,
             true => Some(
-                sqlx::query_scalar::<_, String>("SELECT signature FROM permits WHERE id = ?")
-                    .bind(&permit)
-                    .fetch_one(&db)
-                    .await
-                    .unwrap(),
+                db.scalar::<String>(q("SELECT signature FROM permits WHERE id = $1").bind(&permit))
+                    .await,
             ),
         };
-        sqlx::query("DELETE FROM permits WHERE id = 'pmt-forged'")
-            .execute(&db)
-            .await
-            .unwrap();
-        sqlx::query(
-            "INSERT INTO permits (id, assessment_id, bridge_key, vehicle_id, vehicle_label, vehicle_class, \
+        db.execute(q("DELETE FROM permits WHERE id = 'pmt-forged'"))
+            .await;
+        db.execute(q("INSERT INTO permits (id, assessment_id, bridge_key, vehicle_id, vehicle_label, vehicle_class, \
              min_speed_kmh, max_speed_kmh, spacing_m, max_vehicles, min_eccentricity_m, max_eccentricity_m, \
              min_current_ms, max_current_ms, freeboard_utilisation, freeboard_limit, coverage_json, \
              issued_at, valid_until, solver_version, signing_key_id, signature) \
              SELECT 'pmt-forged', 'forged', 'ribbon-84-hinged-steel', 'veh-forged', 'MLC70T', 'MLC70T', \
              0.1, 100, spacing_m, 1, -5, 5, 0, 5, 0.1, 0.8, \
              '{\"min_speed_kmh\":0.1,\"max_speed_kmh\":100.0,\"speed_grid_kmh\":null,\"min_eccentricity_m\":-5.0,\"max_eccentricity_m\":5.0,\"min_current_ms\":0.0,\"max_current_ms\":5.0,\"vehicle_counts\":[1],\"spacing_m\":30.5,\"vehicles_per_unit\":1}', \
-             issued_at, '2099-01-01T00:00:00.000000Z', solver_version, signing_key_id, ? FROM permits WHERE id = ?",
-        )
-        .bind(&sig)
-        .bind(&permit)
-        .execute(&db)
-        .await
-        .unwrap();
+             issued_at, '2099-01-01T00:00:00.000000Z', solver_version, signing_key_id, $1 FROM permits WHERE id = $2",).bind(&sig).bind(&permit)).await;
         let (_, c, _) = s
             .get("/v1/permits/check?bridge=ribbon-84-hinged-steel&vehicle=MLC70T&speed_kmh=10")
             .await;
@@ -277,7 +257,7 @@ async fn a_lost_signing_key_is_not_replaced_silently() {
     let key_file = s.dir.path().join("pontoon.signing-key");
     std::fs::remove_file(&key_file).unwrap();
     let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
-    let err = pontoon::api::start(test_config(&s.db_path, 1), listener)
+    let err = pontoon::api::start(test_config_at(&s.database_url, s.dir.path(), 1), listener)
         .await
         .err()
         .expect("a start without the key file is refused");
@@ -296,7 +276,7 @@ async fn a_lost_signing_key_is_not_replaced_silently() {
         "no key was created by the refused start"
     );
 
-    let mut config = test_config(&s.db_path, 1);
+    let mut config = test_config_at(&s.database_url, s.dir.path(), 1);
     config.new_signing_key = true;
     let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
     let running = pontoon::api::start(config, listener).await.expect("starts");

@@ -6,6 +6,7 @@ mod service_common;
 
 use std::time::{Duration, Instant};
 
+use pontoon::store::db::q;
 use serde_json::{Value, json};
 use service_common::*;
 
@@ -229,36 +230,17 @@ async fn a_study_survives_a_restart() {
     // like a crashed worker's: running, another owner, its lease expired.
     server.stop().await;
     let db = server.db().await;
-    let before: Vec<(i64, String)> = sqlx::query_as(
-        "SELECT line_index, finished_at FROM study_lines WHERE study_id = ? AND status = 'done'",
-    )
-    .bind(&id)
-    .fetch_all(&db)
-    .await
-    .unwrap();
+    let before: Vec<(i64, String)> = db.all(q("SELECT line_index, finished_at FROM study_lines WHERE study_id = $1 AND status = 'done'",).bind(&id)).await;
     assert_eq!(before.len(), 1, "{before:?}");
-    let crashed = sqlx::query(
-        "UPDATE study_lines SET status = 'running', lease_owner = 'dead-worker', attempts = 1, \
-         lease_expires_at = '2000-01-01T00:00:00.000000Z' WHERE study_id = ? AND line_index = \
-         (SELECT MIN(line_index) FROM study_lines WHERE study_id = ? AND status = 'queued')",
-    )
-    .bind(&id)
-    .bind(&id)
-    .execute(&db)
-    .await
-    .unwrap();
-    assert_eq!(crashed.rows_affected(), 1);
+    let crashed = db.execute(q("UPDATE study_lines SET status = 'running', lease_owner = 'dead-worker', attempts = 1, \
+         lease_expires_at = '2000-01-01T00:00:00.000000Z' WHERE study_id = $1 AND line_index = \
+         (SELECT MIN(line_index) FROM study_lines WHERE study_id = $2 AND status = 'queued')",).bind(&id).bind(&id)).await;
+    assert_eq!(crashed, 1);
 
     server.restart(2).await;
     let done = wait_study(&server, &id, Duration::from_secs(300)).await;
     assert_eq!(done["status"], "succeeded", "{done}");
-    let after: Vec<(i64, String)> = sqlx::query_as(
-        "SELECT line_index, finished_at FROM study_lines WHERE study_id = ? AND status = 'done'",
-    )
-    .bind(&id)
-    .fetch_all(&db)
-    .await
-    .unwrap();
+    let after: Vec<(i64, String)> = db.all(q("SELECT line_index, finished_at FROM study_lines WHERE study_id = $1 AND status = 'done'",).bind(&id)).await;
     assert_eq!(after.len(), 2);
     for b in &before {
         assert!(after.contains(b), "line {b:?} was run again: {after:?}");
@@ -270,12 +252,6 @@ async fn a_study_survives_a_restart() {
         .iter()
         .filter(|c| !c["max_speed_kmh"].is_null())
         .count() as i64;
-    let permits: i64 = sqlx::query_scalar(
-        "SELECT COUNT(*) FROM audit WHERE action = 'permit.issue' AND detail LIKE 'for study ' || ? || '%'",
-    )
-    .bind(&id)
-    .fetch_one(&db)
-    .await
-    .unwrap();
+    let permits: i64 = db.scalar(q("SELECT COUNT(*) FROM audit WHERE action = 'permit.issue' AND detail LIKE 'for study ' || $1 || '%'",).bind(&id)).await;
     assert_eq!(permits, permitted);
 }

@@ -8,7 +8,7 @@ mod store_common;
 
 use pontoon::store::db::{Backend, Exec, q};
 use pontoon::store::*;
-use store_common::{Fixture, fixture_sqlite, iso};
+use store_common::{Fixture, fixture_pg, fixture_sqlite, iso};
 
 fn job(id: &str, t: &str) -> NewAssessment {
     NewAssessment {
@@ -501,6 +501,15 @@ macro_rules! contract {
                 }
             )*
         }
+        mod postgres {
+            $(
+                #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+                async fn $name() {
+                    let Some(f) = super::fixture_pg().await else { return };
+                    super::$name(&f).await;
+                }
+            )*
+        }
     };
 }
 
@@ -514,6 +523,7 @@ contract!(
     idempotency_reservations,
     an_outcome_entry_gains_its_detail_once,
     concurrent_admissions_never_overshoot_the_queue_limit,
+    concurrent_claims_take_each_unit_once,
 );
 
 /// Four stores opening one fresh SQLite file at once all open it, on the schema this build
@@ -532,4 +542,185 @@ async fn sqlite_stores_opened_at_once_on_a_fresh_file_all_open() {
         assert!(s.schema_state().await.unwrap().up_to_date());
         s.close().await;
     }
+}
+
+/// Many workers claiming at once each get a different unit, and every unit is claimed:
+/// 400 queued assessments, 16 claim loops (PostgreSQL: `FOR UPDATE SKIP LOCKED`; SQLite: the
+/// one writer).
+async fn concurrent_claims_take_each_unit_once<B: Backend>(f: &Fixture<B>) {
+    let s = &f.store;
+    for i in 0..400 {
+        s.create_assessment(&job(&format!("a{i:03}"), &iso(i)), None, &ROOM)
+            .await
+            .unwrap();
+    }
+    let mut loops = tokio::task::JoinSet::new();
+    for w in 0..16 {
+        let s = s.clone();
+        loops.spawn(async move {
+            let mut mine = Vec::new();
+            while let Some(c) = s
+                .claim(&Kind::ALL, &format!("n/w{w}"), &iso(500), &iso(530))
+                .await
+                .unwrap()
+            {
+                mine.push(c.lease.unit);
+            }
+            mine
+        });
+    }
+    let mut all: Vec<Unit> = loops.join_all().await.into_iter().flatten().collect();
+    assert_eq!(all.len(), 400);
+    all.sort_by_key(|u| format!("{u}"));
+    all.dedup();
+    assert_eq!(all.len(), 400, "no unit claimed twice");
+}
+
+/// PostgreSQL: a unit queued through one node's store wakes the idle workers another node's
+/// store listens for (`LISTEN`/`NOTIFY`), within a second.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn postgres_queued_work_wakes_listeners_on_other_nodes() {
+    let Some(url) = store_common::pg::fresh_database().await else {
+        return;
+    };
+    let a = PgStore::open(&url).await.unwrap();
+    let b = PgStore::open(&url).await.unwrap();
+    let wake = std::sync::Arc::new(tokio::sync::Notify::new());
+    let listener = a.listen_for_work(wake.clone()).expect("PostgreSQL listens");
+    // The listener subscribes in the background; queue until a notification arrives.
+    let mut woke = false;
+    for i in 0..20 {
+        b.create_assessment(&job(&format!("a{i}"), T0), None, &ROOM)
+            .await
+            .unwrap();
+        if tokio::time::timeout(std::time::Duration::from_millis(500), wake.notified())
+            .await
+            .is_ok()
+        {
+            woke = true;
+            break;
+        }
+    }
+    assert!(woke, "no notification reached the other store");
+    listener.abort();
+}
+
+/// PostgreSQL: four stores opening one fresh database at once all open on the expected schema
+/// (sqlx's advisory lock around the migrations).
+#[tokio::test(flavor = "multi_thread", worker_threads = 4)]
+async fn postgres_stores_opened_at_once_on_a_fresh_database_all_open() {
+    let Some(url) = store_common::pg::fresh_database().await else {
+        return;
+    };
+    let mut opens = tokio::task::JoinSet::new();
+    for _ in 0..4 {
+        let url = url.clone();
+        opens.spawn(async move { PgStore::open(&url).await });
+    }
+    for s in opens.join_all().await {
+        let s = s.expect("every open succeeds");
+        assert!(s.schema_state().await.unwrap().up_to_date());
+        s.close().await;
+    }
+}
+
+/// The two dialects' migrations are kept in step: the same versions, and after all of them
+/// the same tables with the same columns, each column's type the other's counterpart
+/// (INTEGER ↔ BIGINT or BOOLEAN, REAL ↔ DOUBLE PRECISION, TEXT ↔ TEXT), the same nullability,
+/// and the same indexes.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn both_dialects_migrations_are_kept_in_step() {
+    let versions = |m: &sqlx::migrate::Migrator| -> Vec<(i64, String)> {
+        m.iter()
+            .map(|m| (m.version, m.description.to_string()))
+            .collect()
+    };
+    assert_eq!(
+        versions(&pontoon::store::sqlite::MIGRATOR),
+        versions(&pontoon::store::postgres::MIGRATOR)
+    );
+    let Some(pg) = fixture_pg().await else {
+        return;
+    };
+    let lite = fixture_sqlite().await;
+    type Col = (String, String, String, bool);
+    let tables: Vec<(String,)> = lite
+        .store
+        .backend()
+        .r()
+        .all(q(
+            "SELECT name FROM sqlite_master WHERE type = 'table' AND name NOT LIKE 'sqlite_%' \
+             AND name <> '_sqlx_migrations' ORDER BY name",
+        ))
+        .await
+        .unwrap();
+    let mut sqlite_cols: Vec<Col> = Vec::new();
+    for (t,) in &tables {
+        let cols: Vec<(String, String, bool)> = lite
+            .store
+            .backend()
+            .r()
+            .all(pontoon::store::db::qf(format!(
+                "SELECT name, type, \"notnull\" = 0 AND pk = 0 FROM pragma_table_info('{t}')"
+            )))
+            .await
+            .unwrap();
+        for (c, ty, nullable) in cols {
+            let ty = match ty.as_str() {
+                "INTEGER" => "integer",
+                "REAL" => "real",
+                "TEXT" => "text",
+                other => panic!("{t}.{c}: SQLite type {other}"),
+            };
+            sqlite_cols.push((t.clone(), c, ty.into(), nullable));
+        }
+    }
+    let pg_cols: Vec<(String, String, String, String)> = pg
+        .store
+        .backend()
+        .r()
+        .all(q(
+            "SELECT table_name::TEXT, column_name::TEXT, data_type::TEXT, is_nullable::TEXT \
+             FROM information_schema.columns WHERE table_schema = 'public' \
+             AND table_name <> '_sqlx_migrations' ORDER BY table_name, ordinal_position",
+        ))
+        .await
+        .unwrap();
+    let mut pg_cols: Vec<Col> = pg_cols
+        .into_iter()
+        .map(|(t, c, ty, nullable)| {
+            let ty = match ty.as_str() {
+                "bigint" | "boolean" => "integer",
+                "double precision" => "real",
+                "text" => "text",
+                other => panic!("{t}.{c}: PostgreSQL type {other}"),
+            };
+            (t, c, ty.to_string(), nullable == "YES")
+        })
+        .collect();
+    // SQLite's column order is the order of its ALTERs, like PostgreSQL's; compare as sets.
+    sqlite_cols.sort();
+    pg_cols.sort();
+    assert_eq!(sqlite_cols, pg_cols);
+    let lite_idx: Vec<(String,)> = lite
+        .store
+        .backend()
+        .r()
+        .all(q(
+            "SELECT name FROM sqlite_master WHERE type = 'index' AND sql IS NOT NULL ORDER BY name",
+        ))
+        .await
+        .unwrap();
+    let pg_idx: Vec<(String,)> = pg
+        .store
+        .backend()
+        .r()
+        .all(q(
+            "SELECT indexname::TEXT FROM pg_indexes WHERE schemaname = 'public' \
+             AND indexname NOT LIKE '%_pkey' AND indexname NOT LIKE '%_key' \
+             AND tablename <> '_sqlx_migrations' ORDER BY indexname",
+        ))
+        .await
+        .unwrap();
+    assert_eq!(lite_idx, pg_idx);
 }

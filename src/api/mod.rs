@@ -36,7 +36,7 @@ use tower_http::trace::TraceLayer;
 
 use crate::config::Config;
 use crate::jobs::{JobsHandle, Pool};
-use crate::store::{SqliteStore, Store};
+use crate::store::Store;
 
 /// State every handler gets.
 #[derive(Clone)]
@@ -288,7 +288,7 @@ pub async fn start(config: Config, listener: TcpListener) -> Result<Running, Ser
     }
     let openapi = Arc::new(openapi::document().map_err(ServeError::OpenApi)?);
     let key_path = config.signing_key_path().map_err(ServeError::Signing)?;
-    let shared: Arc<dyn Store> = Arc::new(SqliteStore::open(&config.database_url).await?);
+    let shared: Arc<dyn Store> = crate::store::open(&config.database_url).await?;
     let store = shared.clone();
     let (signer, created) = match load_signer(shared.as_ref(), &config, &key_path).await {
         Ok(s) => s,

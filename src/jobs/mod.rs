@@ -91,6 +91,7 @@ impl JobsHandle {
 pub struct Pool {
     pub handle: Arc<JobsHandle>,
     tasks: Vec<JoinHandle<()>>,
+    listener: Option<JoinHandle<()>>,
     shutdown: watch::Sender<bool>,
 }
 
@@ -143,10 +144,13 @@ impl Pool {
             };
             tasks.push(tokio::spawn(w.run()));
         }
-        tasks.push(tokio::spawn(upkeep_loop(store, config.clone(), rx)));
+        tasks.push(tokio::spawn(upkeep_loop(store.clone(), config.clone(), rx)));
+        // Work queued by any node wakes this node's idle workers (PostgreSQL's NOTIFY).
+        let listener = store.listen_for_work(handle.wake.clone());
         Pool {
             handle,
             tasks,
+            listener,
             shutdown: tx,
         }
     }
@@ -156,6 +160,9 @@ impl Pool {
         let _ = self.shutdown.send(true);
         for t in self.tasks {
             let _ = t.await;
+        }
+        if let Some(l) = self.listener {
+            l.abort();
         }
     }
 }

@@ -188,6 +188,15 @@ pub trait Backend: Send + Sync + 'static {
     async fn try_lock_upkeep(tx: &mut Self::Tx) -> StoreResult<bool>;
     /// Inside `tx`: tell idle workers on every node that work was queued (at commit).
     async fn notify_work(tx: &mut Self::Tx) -> StoreResult<()>;
+    /// Wake `wake`'s waiters whenever any node queues work (PostgreSQL: `LISTEN`); `None`
+    /// where workers poll.
+    fn listen(
+        &self,
+        wake: std::sync::Arc<tokio::sync::Notify>,
+    ) -> Option<tokio::task::JoinHandle<()>> {
+        let _ = wake;
+        None
+    }
     /// Close the pools.
     async fn close(&self);
 }

@@ -10,6 +10,7 @@
 
 pub mod db;
 pub mod lease;
+pub mod postgres;
 pub mod sql;
 pub mod sqlite;
 pub mod studies;
@@ -21,8 +22,23 @@ use serde::{Deserialize, Serialize};
 pub use lease::{
     Claim, Completed, Expired, Kind, Lease, LineFinished, Progress, Queue, Renewal, Unit,
 };
+pub use postgres::PgStore;
 pub use sql::SqlStore;
 pub use sqlite::SqliteStore;
+
+/// Open the store `url` names (`sqlite://…` or `postgres://…`), migrating it.
+pub async fn open(url: &str) -> StoreResult<std::sync::Arc<dyn Store>> {
+    if is_postgres(url) {
+        Ok(std::sync::Arc::new(PgStore::open(url).await?))
+    } else {
+        Ok(std::sync::Arc::new(SqliteStore::open(url).await?))
+    }
+}
+
+/// Whether `url` names a PostgreSQL database.
+pub fn is_postgres(url: &str) -> bool {
+    url.starts_with("postgres://") || url.starts_with("postgresql://")
+}
 pub use studies::{NewStudy, StudyCancel, StudyFilter, StudyPermitRow, StudyRecord, StudyStore};
 
 /// Timestamps as stored: RFC 3339 UTC with microseconds, which sorts lexically.
@@ -364,6 +380,12 @@ pub trait Store: Queue + StudyStore + Send + Sync + 'static {
     async fn schema_state(&self) -> StoreResult<SchemaState>;
     /// Close the connections (SQLite: checkpoints the WAL).
     async fn close(&self);
+    /// Wake `wake`'s waiters whenever any node queues work, from a background task (`None`
+    /// where workers find new work by polling alone).
+    fn listen_for_work(
+        &self,
+        wake: std::sync::Arc<tokio::sync::Notify>,
+    ) -> Option<tokio::task::JoinHandle<()>>;
 
     // --- bridges -------------------------------------------------------------------------
     /// Register a bridge (audited as `actor`); `Conflict` if the id is taken.

@@ -1,20 +1,31 @@
 //! Shared helpers for the service integration tests: a real server on 127.0.0.1:0 with a
-//! fresh SQLite file, and a small HTTP client that authenticates with an approver key made
+//! fresh database, and a small HTTP client that authenticates with an approver key made
 //! through the library before the first start (so the server creates no key of its own).
+//!
+//! The database is a fresh SQLite file, or with `PONTOON_TEST_DATABASE=postgres` a fresh
+//! database of a real PostgreSQL server this test binary starts (`store_common/pg.rs`): the
+//! same suite runs against both backends. [`TestServer::db`] gives the tests that inspect or
+//! edit rows a connection to either, through the store's own query layer.
 #![allow(dead_code)]
 
 pub mod nodes;
+#[path = "../store_common/pg.rs"]
+pub mod pg;
 
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use pontoon::api::Running;
 use pontoon::config::Config;
+use pontoon::store::db::{Backend, Exec, FromRows, Q, q, qf};
 use serde_json::{Value, json};
 
 pub struct TestServer {
     pub running: Option<Running>,
     pub base: String,
+    /// The database's URL (`sqlite://…` or `postgres://…`).
+    pub database_url: String,
+    /// The SQLite file (on PostgreSQL: a path nothing uses).
     pub db_path: PathBuf,
     pub dir: tempfile::TempDir,
     /// Sends `Authorization: Bearer <approver key>` on every request.
@@ -23,7 +34,25 @@ pub struct TestServer {
     pub key: String,
 }
 
-pub fn test_config(db: &std::path::Path, workers: usize) -> Config {
+/// Whether this run's service tests use PostgreSQL (`PONTOON_TEST_DATABASE=postgres`).
+pub fn on_postgres() -> bool {
+    std::env::var("PONTOON_TEST_DATABASE").is_ok_and(|v| v == "postgres")
+}
+
+/// A fresh database for a test whose files live in `dir`: `dir/pontoon.db`, or a new database
+/// of the PostgreSQL server.
+pub async fn fresh_database(dir: &std::path::Path) -> String {
+    if on_postgres() {
+        pg::fresh_database()
+            .await
+            .expect("PONTOON_TEST_DATABASE=postgres needs the PostgreSQL binaries")
+    } else {
+        format!("sqlite://{}", dir.join("pontoon.db").display())
+    }
+}
+
+/// The tests' settings on database `url`, the signing key in `dir`.
+pub fn test_config_at(url: &str, dir: &std::path::Path, workers: usize) -> Config {
     Config {
         workers,
         lease: Duration::from_secs(3),
@@ -33,58 +62,132 @@ pub fn test_config(db: &std::path::Path, workers: usize) -> Config {
         // Tests poll fast; the limiter has its own tests.
         rate_limit_per_s: 10_000.0,
         rate_limit_burst: 10_000.0,
-        ..Config::for_database_file(db)
+        database_url: url.to_string(),
+        signing_key_file: Some(dir.join("pontoon.signing-key")),
+        ..Config::default()
+    }
+}
+
+async fn fresh(dir: tempfile::TempDir) -> TestServer {
+    let database_url = fresh_database(dir.path()).await;
+    let key = create_key(&database_url, "approver", "test approver").await;
+    TestServer {
+        running: None,
+        base: String::new(),
+        db_path: dir.path().join("pontoon.db"),
+        database_url,
+        dir,
+        client: client_with(&key),
+        key,
     }
 }
 
 pub async fn start(workers: usize) -> TestServer {
-    let dir = tempfile::tempdir().expect("tempdir");
-    let db_path = dir.path().join("pontoon.db");
-    let key = create_key(&db_path, "approver", "test approver").await;
-    let mut s = TestServer {
-        running: None,
-        base: String::new(),
-        db_path,
-        dir,
-        client: client_with(&key),
-        key,
-    };
+    let mut s = fresh(tempfile::tempdir().expect("tempdir")).await;
     s.restart(workers).await;
     s
 }
 
 /// A server whose configuration `tweak` adjusts (limits, hooks); not kept across restarts.
 pub async fn start_with(workers: usize, tweak: impl FnOnce(&mut Config)) -> TestServer {
-    let dir = tempfile::tempdir().expect("tempdir");
-    let db_path = dir.path().join("pontoon.db");
-    let key = create_key(&db_path, "approver", "test approver").await;
-    let mut config = test_config(&db_path, workers);
+    let mut s = fresh(tempfile::tempdir().expect("tempdir")).await;
+    let mut config = test_config_at(&s.database_url, s.dir.path(), workers);
     tweak(&mut config);
     let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
     let running = pontoon::api::start(config, listener)
         .await
         .expect("server starts");
-    TestServer {
-        base: format!("http://{}", running.addr),
-        running: Some(running),
-        db_path,
-        dir,
-        client: client_with(&key),
-        key,
-    }
+    s.base = format!("http://{}", running.addr);
+    s.running = Some(running);
+    s
 }
 
-/// Create an API key in the database file through the library; returns the token.
-pub async fn create_key(db: &std::path::Path, role: &str, name: &str) -> String {
-    let store = pontoon::store::SqliteStore::open(&format!("sqlite://{}", db.display()))
-        .await
-        .expect("store opens");
+/// Create an API key in database `url` through the library; returns the token.
+pub async fn create_key(url: &str, role: &str, name: &str) -> String {
+    let store = pontoon::store::open(url).await.expect("store opens");
     let role = pontoon::auth::Role::parse(role).expect("a role");
-    let (_, token) = pontoon::api::auth::create_key(&store, name, role, "test")
+    let (_, token) = pontoon::api::auth::create_key(store.as_ref(), name, role, "test")
         .await
         .expect("key created");
     store.close().await;
     token
+}
+
+/// A connection to a test's database, either backend, through the store's query layer
+/// (`pontoon::store::db::q` with `$N` placeholders).
+pub enum TestDb {
+    Sqlite(pontoon::store::SqliteStore),
+    Postgres(pontoon::store::PgStore),
+}
+
+impl TestDb {
+    pub async fn open(url: &str) -> TestDb {
+        if pontoon::store::is_postgres(url) {
+            TestDb::Postgres(pontoon::store::PgStore::open(url).await.unwrap())
+        } else {
+            TestDb::Sqlite(pontoon::store::SqliteStore::open(url).await.unwrap())
+        }
+    }
+    pub fn is_sqlite(&self) -> bool {
+        matches!(self, TestDb::Sqlite(_))
+    }
+    pub async fn execute(&self, q: Q<'_>) -> u64 {
+        match self {
+            TestDb::Sqlite(s) => s.backend().w().execute(q).await,
+            TestDb::Postgres(s) => s.backend().w().execute(q).await,
+        }
+        .unwrap()
+    }
+    pub async fn all<T: FromRows>(&self, q: Q<'_>) -> Vec<T> {
+        match self {
+            TestDb::Sqlite(s) => s.backend().w().all(q).await,
+            TestDb::Postgres(s) => s.backend().w().all(q).await,
+        }
+        .unwrap()
+    }
+    pub async fn one<T: FromRows>(&self, q: Q<'_>) -> T {
+        match self {
+            TestDb::Sqlite(s) => s.backend().w().one(q).await,
+            TestDb::Postgres(s) => s.backend().w().one(q).await,
+        }
+        .unwrap()
+    }
+    pub async fn scalar<T: Send>(&self, q: Q<'_>) -> T
+    where
+        (T,): FromRows,
+    {
+        self.one::<(T,)>(q).await.0
+    }
+    /// A table's column names.
+    pub async fn columns(&self, table: &str) -> Vec<String> {
+        let sql = if self.is_sqlite() {
+            format!("SELECT name FROM pragma_table_info('{table}')")
+        } else {
+            format!(
+                "SELECT column_name::TEXT FROM information_schema.columns \
+                 WHERE table_name = '{table}' ORDER BY ordinal_position"
+            )
+        };
+        self.all::<(String,)>(qf(sql))
+            .await
+            .into_iter()
+            .map(|c| c.0)
+            .collect()
+    }
+    /// SQLite's `PRAGMA integrity_check` ("ok"); PostgreSQL keeps its own (always "ok" here).
+    pub async fn integrity(&self) -> String {
+        if self.is_sqlite() {
+            self.scalar(q("PRAGMA integrity_check")).await
+        } else {
+            "ok".into()
+        }
+    }
+    pub async fn close(&self) {
+        match self {
+            TestDb::Sqlite(s) => s.close().await,
+            TestDb::Postgres(s) => s.close().await,
+        }
+    }
 }
 
 /// A client that sends `key` as its bearer token.
@@ -105,7 +208,8 @@ impl TestServer {
     pub async fn restart(&mut self, workers: usize) {
         assert!(self.running.is_none(), "stop first");
         let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
-        let running = pontoon::api::start(test_config(&self.db_path, workers), listener)
+        let config = test_config_at(&self.database_url, self.dir.path(), workers);
+        let running = pontoon::api::start(config, listener)
             .await
             .expect("server starts");
         self.base = format!("http://{}", running.addr);
@@ -162,17 +266,9 @@ impl TestServer {
         }
     }
 
-    /// A direct connection to the database file (to inspect or to simulate crashes).
-    pub async fn db(&self) -> sqlx::SqlitePool {
-        sqlx::sqlite::SqlitePoolOptions::new()
-            .max_connections(1)
-            .connect_with(
-                sqlx::sqlite::SqliteConnectOptions::new()
-                    .filename(&self.db_path)
-                    .busy_timeout(Duration::from_secs(10)),
-            )
-            .await
-            .unwrap()
+    /// A direct connection to the database (to inspect or to simulate crashes).
+    pub async fn db(&self) -> TestDb {
+        TestDb::open(&self.database_url).await
     }
 }
 

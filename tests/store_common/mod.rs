@@ -2,7 +2,10 @@
 //! PostgreSQL database, and timestamps as the store writes them.
 #![allow(dead_code)]
 
+pub mod pg;
+
 use pontoon::store::SqlStore;
+use pontoon::store::postgres::Postgres;
 use pontoon::store::sqlite::Sqlite;
 
 /// A store and what keeps its database alive.
@@ -18,6 +21,16 @@ pub async fn fixture_sqlite() -> Fixture<Sqlite> {
         store: std::sync::Arc::new(pontoon::store::SqliteStore::open(&url).await.unwrap()),
         _dir: dir,
     }
+}
+
+/// A store on a fresh database of the test binary's PostgreSQL server (`None`: skipped, see
+/// [`pg`]).
+pub async fn fixture_pg() -> Option<Fixture<Postgres>> {
+    let url = pg::fresh_database().await?;
+    Some(Fixture {
+        store: std::sync::Arc::new(pontoon::store::PgStore::open(&url).await.unwrap()),
+        _dir: tempfile::tempdir().unwrap(),
+    })
 }
 
 /// `secs` seconds after 2025-01-01T00:00:00Z, as the store writes times.

@@ -57,6 +57,13 @@ impl<B: Backend> Store for SqlStore<B> {
         SqlStore::close(self).await;
     }
 
+    fn listen_for_work(
+        &self,
+        wake: std::sync::Arc<tokio::sync::Notify>,
+    ) -> Option<tokio::task::JoinHandle<()>> {
+        self.db.listen(wake)
+    }
+
     async fn insert_bridge(&self, b: &BridgeRecord, actor: &str) -> StoreResult<()> {
         let mut tx = self.db.begin().await?;
         let r = tx
