@@ -69,7 +69,7 @@ paths:
       responses:
         '401': {$ref: '#/components/responses/Unauthenticated'}
         '403': {$ref: '#/components/responses/Forbidden'}
-        '429': {$ref: '#/components/responses/RateLimited'}
+        '429': {$ref: '#/components/responses/RateLimitedOrKeyQueueFull'}
         '202':
           description: Queued.
           headers:
@@ -231,8 +231,11 @@ paths:
 
         Every line's most demanding assessments are planned and priced before the study is
         queued: at most 64 classes, 4 currents (0–5 m/s), 12 spacings (1–1000 m), 400 lines,
-        20,000 assessments and 8·10¹² work units per study; speed_step_kmh 1–10,
-        max_speed_kmh up to 120 (docs/service.md, "Capacity studies").
+        20,000 assessments and 4·10¹³ work units per study; speed_step_kmh 1–10,
+        max_speed_kmh up to 120 (docs/service.md, "Capacity studies"). A key may hold
+        PONTOON_MAX_QUEUED_CROSSINGS_PER_KEY (default 250,000) expected crossings queued or
+        running: a study needing more alone is a 422, one that would pass it beside the key's
+        other work a 429 with Retry-After.
       parameters:
         - name: Idempotency-Key
           in: header
@@ -256,7 +259,7 @@ paths:
       responses:
         '401': {$ref: '#/components/responses/Unauthenticated'}
         '403': {$ref: '#/components/responses/Forbidden'}
-        '429': {$ref: '#/components/responses/RateLimited'}
+        '429': {$ref: '#/components/responses/RateLimitedOrKeyQueueFull'}
         '202':
           description: Queued.
           headers:
@@ -648,23 +651,42 @@ paths:
     get:
       tags: [permits]
       operationId: getPermitSigningKey
-      summary: The public key permits are signed with
+      summary: The public key this node signs with, and every key a permit may still be verified with
+      description: Several nodes may each sign with their own key, and a rotated key keeps
+        verifying what it signed. `keys` lists every key not revoked that is either current
+        (not retired) or retired with a permit it signed still valid, newest first (at most
+        100); a permit names its key in `signature.key_id`.
       responses:
         '401': {$ref: '#/components/responses/Unauthenticated'}
         '403': {$ref: '#/components/responses/Forbidden'}
         '429': {$ref: '#/components/responses/RateLimited'}
         '200':
-          description: The Ed25519 public key.
+          description: The Ed25519 public keys.
           content:
             application/json:
               schema:
                 type: object
-                required: [algorithm, key_id, public_key]
+                required: [algorithm, key_id, public_key, keys]
                 properties:
                   algorithm: {type: string, enum: [Ed25519]}
                   key_id: {type: string, example: 'ed25519:d2dc3091dfeffe08'}
                   public_key: {type: string, description: Base64 of the 32-byte public key.}
                   encoding: {type: string}
+                  keys:
+                    type: array
+                    maxItems: 100
+                    items:
+                      type: object
+                      required: [key_id, public_key, algorithm, created_at]
+                      properties:
+                        key_id: {type: string}
+                        public_key: {type: string}
+                        algorithm: {type: string, enum: [Ed25519]}
+                        created_at: {type: string, format: date-time}
+                        retired_at:
+                          type: [string, 'null']
+                          format: date-time
+                          description: Set once rotated away; it signs nothing new.
   /v1/keys:
     get:
       tags: [access]
@@ -791,7 +813,7 @@ paths:
       tags: [service]
       operationId: ready
       security: []
-      summary: Readiness (database reachable, migrations applied, workers alive)
+      summary: Readiness (database reachable, migrations applied, workers alive) and this node's role
       responses:
         '200':
           description: Ready; `checks.workers` shows the pool's counters.
@@ -801,8 +823,66 @@ paths:
                 type: object
                 properties:
                   status: {type: string, enum: [ready]}
+                  role: {$ref: '#/components/schemas/NodeRole'}
+                  node:
+                    type: object
+                    properties:
+                      id: {type: string}
+                      role: {$ref: '#/components/schemas/NodeRole'}
+                      build: {type: string, description: The solver build id (crate version and a hash of the executable).}
+                      started_at: {type: string, format: date-time}
                   checks: {type: object}
         '503': {$ref: '#/components/responses/Problem'}
+  /v1/nodes:
+    get:
+      tags: [service]
+      operationId: listNodes
+      summary: The live nodes on this service's database (approver)
+      description: Every node (`pontoon serve`, `serve --workers 0`, `pontoon worker`) that is not
+        stopped and heartbeated within one lease (`live_within_s`), oldest first, at most 500,
+        with its build, workers and the units its workers hold leases on.
+      responses:
+        '401': {$ref: '#/components/responses/Unauthenticated'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '429': {$ref: '#/components/responses/RateLimited'}
+        '200':
+          description: The live nodes.
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [items, live_within_s]
+                properties:
+                  live_within_s: {type: number}
+                  items:
+                    type: array
+                    maxItems: 500
+                    items:
+                      type: object
+                      required: [id, role, build, workers, holding]
+                      properties:
+                        id: {type: string}
+                        role: {$ref: '#/components/schemas/NodeRole'}
+                        build: {type: string}
+                        hostname: {type: string}
+                        pid: {type: integer}
+                        addr: {type: [string, 'null'], description: 'Where an API node listens.'}
+                        workers: {type: integer}
+                        signing_key_id: {type: [string, 'null']}
+                        started_at: {type: string, format: date-time}
+                        heartbeat_at: {type: string, format: date-time}
+                        this_node: {type: boolean, description: The node that answered.}
+                        holding:
+                          type: array
+                          items:
+                            type: object
+                            properties:
+                              kind: {type: string, enum: [assessment, line]}
+                              id: {type: string, description: 'The assessment id, or the line''s study id.'}
+                              line_index: {type: [integer, 'null']}
+                              lease_owner: {type: string}
+                              lease_expires_at: {type: string, format: date-time}
+                              attempts: {type: integer}
   /v1/openapi.json:
     get:
       tags: [service]
@@ -852,6 +932,14 @@ components:
       content:
         application/problem+json:
           schema: {$ref: '#/components/schemas/Problem'}
+    RateLimitedOrKeyQueueFull:
+      description: The key's rate limit is used up, or the key holds as many crossings
+        queued or running as one key may (PONTOON_MAX_QUEUED_CROSSINGS_PER_KEY).
+      headers:
+        Retry-After: {schema: {type: integer}, description: Seconds before retrying.}
+      content:
+        application/problem+json:
+          schema: {$ref: '#/components/schemas/Problem'}
     RateLimited:
       description: The key's rate limit is used up.
       headers:
@@ -865,6 +953,11 @@ components:
         application/problem+json:
           schema: {$ref: '#/components/schemas/Problem'}
   schemas:
+    NodeRole:
+      type: string
+      enum: [api+workers, api, worker]
+      description: '`pontoon serve` (the API and workers), `serve --workers 0` (the API only),
+        `pontoon worker` (workers only).'
     Problem:
       type: object
       required: [type, title, status, detail]

@@ -45,6 +45,9 @@ pub struct Config {
     pub job_timeout: Duration,
     /// Queued jobs beyond which submissions get 503 + `Retry-After` (`PONTOON_MAX_QUEUED`).
     pub max_queued: u64,
+    /// Crossings one API key may hold queued or running (`PONTOON_MAX_QUEUED_CROSSINGS_PER_KEY`):
+    /// its assessments' bounds and its studies' unfinished lines' estimates.
+    pub max_key_crossings: u64,
     /// `Retry-After` sent with a 503 for a full queue [s].
     pub queue_full_retry_after_s: u64,
     /// Time from when the server waits for a request (new or kept-alive connection) to the end
@@ -109,6 +112,7 @@ impl Default for Config {
             rate_limit_burst: 200.0,
             job_timeout: Duration::from_secs(crate::limits::DEFAULT_JOB_TIMEOUT_S),
             max_queued: crate::limits::DEFAULT_MAX_QUEUED,
+            max_key_crossings: crate::limits::DEFAULT_MAX_KEY_CROSSINGS,
             queue_full_retry_after_s: 30,
             header_read_timeout: Duration::from_secs(10),
             body_read_timeout: Duration::from_secs(30),
@@ -182,6 +186,9 @@ impl Config {
         if self.max_queued == 0 {
             return Err("the queue-depth limit must be at least 1".into());
         }
+        if self.max_key_crossings == 0 {
+            return Err("the crossings one key may hold queued must be at least 1".into());
+        }
         if self.max_connections == 0 || self.max_connections > 65_536 {
             return Err(format!(
                 "max connections must be 1 to 65536, got {}",
@@ -210,9 +217,7 @@ impl Config {
                 self.rate_limit_per_s, self.rate_limit_burst
             ));
         }
-        if !self.database_url.starts_with("sqlite:")
-            && !crate::store::is_postgres(&self.database_url)
-        {
+        if !self.database_url.starts_with("sqlite:") && !is_postgres(&self.database_url) {
             return Err(format!(
                 "database url must start with sqlite: (one file, the embedded default) or postgres:// (a deployment of several nodes), got {:?}",
                 self.database_url
@@ -229,6 +234,11 @@ pub fn parse_list(s: &str) -> Vec<String> {
         .filter(|x| !x.is_empty())
         .map(str::to_string)
         .collect()
+}
+
+/// Whether `url` names a PostgreSQL database.
+pub fn is_postgres(url: &str) -> bool {
+    url.starts_with("postgres://") || url.starts_with("postgresql://")
 }
 
 /// The file of a `sqlite:` URL (`None` for in-memory databases).

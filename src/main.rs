@@ -37,8 +37,22 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
-    /// Run the HTTP job service (API, durable SQLite queue, worker pool).
+    /// Run a node of the HTTP job service: the API and a worker pool (`--workers 0`: the API
+    /// only), on a SQLite file or a PostgreSQL database shared with other nodes.
     Serve(Box<ServeArgs>),
+    /// Run a worker node: a worker pool and upkeep on the service's database, no HTTP port
+    /// (takes `serve`'s flags; those of the HTTP side do nothing here).
+    Worker(Box<ServeArgs>),
+    /// Manage the permit signing keys every node verifies with.
+    SigningKey {
+        #[command(subcommand)]
+        command: SigningKeyCommand,
+        #[command(flatten)]
+        db: DbArgs,
+        /// The signing key file (default: beside a SQLite database).
+        #[arg(long, env = "PONTOON_SIGNING_KEY_FILE")]
+        signing_key_file: Option<std::path::PathBuf>,
+    },
     /// Manage API keys in the service's database.
     Keys {
         #[command(subcommand)]
@@ -139,10 +153,23 @@ enum KeysCommand {
 }
 
 #[derive(Subcommand)]
+enum SigningKeyCommand {
+    /// List the keys a permit may still be verified with.
+    List,
+    /// Replace the key in the key file with a new one: the old file is kept beside it as
+    /// `<file>.<old key id>.retired`, the old key retired (what it signed still verifies), the
+    /// new one registered. Restart the nodes that read this file so they sign with it.
+    Rotate,
+    /// Revoke a key by id (retired or not): every permit it signed is refused from now on.
+    Revoke { key_id: String },
+}
+
+#[derive(Subcommand)]
 enum PermitsCommand {
     /// Verify an exported permit (`GET /v1/permits/{id}/document`) against the service's
-    /// public key (`GET /v1/permit-signing-key` body, or the base64 key). Exit 0 only if the
-    /// signature holds, the permit is not revoked and it is valid now.
+    /// public keys (`GET /v1/permit-signing-key` body: the key each signature names is taken
+    /// from its list; or one base64 key). Exit 0 only if the signature holds, the permit is not
+    /// revoked and it is valid now.
     Verify {
         file: String,
         /// File holding the public key.
@@ -207,9 +234,14 @@ struct LimitArgs {
     /// Wall time one job may solve before it is failed (e.g. 1h, 20m).
     #[arg(long, env = "PONTOON_JOB_TIMEOUT", default_value = "1h", value_parser = pontoon::config::parse_duration)]
     job_timeout: std::time::Duration,
-    /// Queued jobs beyond which submissions get 503 + Retry-After.
+    /// Queued submissions (assessments and studies) beyond which submissions get 503 +
+    /// Retry-After.
     #[arg(long, env = "PONTOON_MAX_QUEUED", default_value_t = pontoon::limits::DEFAULT_MAX_QUEUED)]
     max_queued: u64,
+    /// Crossings one API key may hold queued or running; past it its submissions get 429 +
+    /// Retry-After.
+    #[arg(long, env = "PONTOON_MAX_QUEUED_CROSSINGS_PER_KEY", default_value_t = pontoon::limits::DEFAULT_MAX_KEY_CROSSINGS)]
+    max_queued_crossings_per_key: u64,
     /// Time to receive a request's header, from when the server waits for it.
     #[arg(long, env = "PONTOON_HEADER_TIMEOUT", default_value = "10s", value_parser = pontoon::config::parse_duration)]
     header_timeout: std::time::Duration,
@@ -284,6 +316,12 @@ fn main() -> ExitCode {
             ExitCode::SUCCESS
         }
         Command::Serve(args) => serve(*args),
+        Command::Worker(args) => worker(*args),
+        Command::SigningKey {
+            command,
+            db,
+            signing_key_file,
+        } => signing_key(command, &db.database_url, signing_key_file),
         Command::Keys { command, db } => keys(command, &db.database_url),
         Command::Permits {
             command: PermitsCommand::Verify { file, key },
@@ -416,11 +454,20 @@ fn verify_permit(file: &str, key: &str) -> ExitCode {
         Ok(text)
     };
     let result = (|| {
-        let public =
-            pontoon::signing::parse_public_key(&read(key)?).map_err(|e| format!("{key}: {e}"))?;
+        let keys =
+            pontoon::signing::parse_public_keys(&read(key)?).map_err(|e| format!("{key}: {e}"))?;
         let exported = pontoon::signing::parse_strict(&read(file)?)
             .map_err(|e| format!("{file} is not a strictly formed JSON document: {e}"))?;
-        pontoon::signing::verify_export(&public, &exported)
+        // The key each signature names, from the keys given (a bare key stands for any);
+        // when none is named so, the file's own key (`public_key`, listed last), which the
+        // envelope check then holds the named id to.
+        let lookup = |id: Option<&str>| {
+            keys.iter()
+                .find(|(k, _)| k.is_none() || k.as_deref() == id)
+                .or(keys.last())
+                .map(|(_, public)| *public)
+        };
+        pontoon::signing::verify_export_with(&lookup, &exported)
     })();
     match result {
         Ok(v) => {
@@ -491,12 +538,12 @@ fn backup(file: &std::path::Path, url: &str) -> ExitCode {
     }
 }
 
-fn serve(args: ServeArgs) -> ExitCode {
+fn init_logging(format: LogFormat) {
     use tracing_subscriber::EnvFilter;
     let filter = EnvFilter::try_from_default_env()
         .unwrap_or_else(|_| EnvFilter::new("info,sqlx=warn,tower_http=info"));
     let builder = tracing_subscriber::fmt().with_env_filter(filter);
-    match args.log_format {
+    match format {
         LogFormat::Human => builder.init(),
         LogFormat::Json => builder
             .json()
@@ -504,8 +551,11 @@ fn serve(args: ServeArgs) -> ExitCode {
             .with_current_span(true)
             .init(),
     }
+}
+
+fn config_of(args: ServeArgs) -> pontoon::config::Config {
     let defaults = pontoon::config::Config::default();
-    let config = pontoon::config::Config {
+    pontoon::config::Config {
         database_url: args.database_url,
         workers: args.workers.unwrap_or(defaults.workers),
         permit_validity: args.permit_validity,
@@ -513,6 +563,7 @@ fn serve(args: ServeArgs) -> ExitCode {
         heartbeat: defaults.heartbeat.min(args.lease / 3),
         job_timeout: args.limits.job_timeout,
         max_queued: args.limits.max_queued,
+        max_key_crossings: args.limits.max_queued_crossings_per_key,
         header_read_timeout: args.limits.header_timeout,
         body_read_timeout: args.limits.body_timeout,
         idle_timeout: args.limits.idle_timeout,
@@ -528,16 +579,28 @@ fn serve(args: ServeArgs) -> ExitCode {
         rate_limit_per_s: args.rate_limit_per_s,
         rate_limit_burst: args.rate_limit_burst,
         ..defaults
-    };
-    let rt = match tokio::runtime::Runtime::new() {
-        Ok(rt) => rt,
+    }
+}
+
+fn multi_thread_runtime() -> Option<tokio::runtime::Runtime> {
+    match tokio::runtime::Runtime::new() {
+        Ok(rt) => Some(rt),
         Err(e) => {
             eprintln!("error: cannot start the runtime: {e}");
-            return ExitCode::FAILURE;
+            None
         }
+    }
+}
+
+fn serve(args: ServeArgs) -> ExitCode {
+    init_logging(args.log_format);
+    let addr = args.addr;
+    let config = config_of(args);
+    let Some(rt) = multi_thread_runtime() else {
+        return ExitCode::FAILURE;
     };
     let result = rt.block_on(async move {
-        let listener = pontoon::api::server::bind(args.addr)?;
+        let listener = pontoon::api::server::bind(addr)?;
         pontoon::api::serve(config, listener, shutdown_signal())
             .await
             .map_err(std::io::Error::other)
@@ -546,6 +609,93 @@ fn serve(args: ServeArgs) -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             tracing::error!(error = %e, "pontoon serve failed");
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn worker(args: ServeArgs) -> ExitCode {
+    init_logging(args.log_format);
+    let config = config_of(args);
+    let Some(rt) = multi_thread_runtime() else {
+        return ExitCode::FAILURE;
+    };
+    match rt.block_on(pontoon::jobs::node::run_worker(config, shutdown_signal())) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            tracing::error!(error = %e, "pontoon worker failed");
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn signing_key(
+    command: SigningKeyCommand,
+    url: &str,
+    file: Option<std::path::PathBuf>,
+) -> ExitCode {
+    let Some(rt) = runtime() else {
+        return ExitCode::FAILURE;
+    };
+    let config = pontoon::config::Config {
+        database_url: url.to_string(),
+        signing_key_file: file,
+        ..Default::default()
+    };
+    let r = rt.block_on(async {
+        let store = pontoon::store::open(url)
+            .await
+            .map_err(|e| format!("cannot open {url}: {e}"))?;
+        let now = pontoon::store::timestamp(chrono::Utc::now());
+        let r = match command {
+            SigningKeyCommand::List => {
+                for k in store
+                    .valid_signing_keys(&now, 1000)
+                    .await
+                    .map_err(|e| e.to_string())?
+                {
+                    println!(
+                        "{}\t{}\tcreated {}{}",
+                        k.key_id,
+                        k.public_key,
+                        k.created_at,
+                        k.retired_at
+                            .map(|t| format!(", retired {t}"))
+                            .unwrap_or_default()
+                    );
+                }
+                Ok(())
+            }
+            SigningKeyCommand::Rotate => {
+                let path = config.signing_key_path()?;
+                pontoon::jobs::node::rotate_signing_key(store.as_ref(), &path, "cli")
+                    .await
+                    .map(|(old, new)| {
+                        eprintln!(
+                            "signing key rotated: {new} signs from now on (restart the nodes that read {}); {old} is retired and still verifies what it signed",
+                            path.display()
+                        );
+                    })
+            }
+            SigningKeyCommand::Revoke { key_id } => {
+                match store.revoke_signing_key(&key_id, &now, "cli").await {
+                    Ok(true) => {
+                        eprintln!("revoked {key_id}: permits it signed are refused from now on");
+                        Ok(())
+                    }
+                    Ok(false) => Err(format!("no key {key_id:?}, or it was revoked already")),
+                    Err(e) => Err(e.to_string()),
+                }
+            }
+        };
+        store.close().await;
+        r
+    });
+    match r {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
             eprintln!("error: {e}");
             ExitCode::FAILURE
         }

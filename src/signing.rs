@@ -407,13 +407,22 @@ fn verify_value(
 
 /// Check a stored permit's signature (and its revocation's, if revoked) with `public`.
 pub fn verify_record(public: &VerifyingKey, p: &PermitRecord) -> Result<(), String> {
+    verify_record_with(public, public, p)
+}
+
+/// [`verify_record`] with the permit's key and the key that signed its revocation.
+pub fn verify_record_with(
+    permit_key: &VerifyingKey,
+    revocation_key: &VerifyingKey,
+    p: &PermitRecord,
+) -> Result<(), String> {
     let doc = PermitDocument::from_record(p)?;
     let v = serde_json::to_value(&doc).expect("document serialises");
-    verify_value(public, PERMIT_FORMAT, &v, p.seal.signature.as_deref())?;
+    verify_value(permit_key, PERMIT_FORMAT, &v, p.seal.signature.as_deref())?;
     if let Some(r) = RevocationDocument::from_record(p) {
         let rv = serde_json::to_value(&r).expect("revocation serialises");
         verify_value(
-            public,
+            revocation_key,
             REVOCATION_FORMAT,
             &rv,
             p.seal.revocation_signature.as_deref(),
@@ -421,6 +430,56 @@ pub fn verify_record(public: &VerifyingKey, p: &PermitRecord) -> Result<(), Stri
         .map_err(|e| format!("revocation: {e}"))?;
     }
     Ok(())
+}
+
+/// A key a service knows: its public half and whether it was revoked.
+#[derive(Debug, Clone)]
+pub struct KnownKey {
+    pub public: VerifyingKey,
+    pub revoked_at: Option<String>,
+}
+
+/// The keys a service verifies permits with, by key id: every node's signing key, current or
+/// retired (several nodes may each sign with their own; a rotated key keeps verifying what it
+/// signed), and the revoked ones, which verify nothing.
+#[derive(Debug, Clone, Default)]
+pub struct Keyring {
+    pub keys: std::collections::HashMap<String, KnownKey>,
+}
+
+impl Keyring {
+    fn key(&self, id: Option<&str>, what: &str) -> Result<&VerifyingKey, String> {
+        let Some(id) = id else {
+            return Err(format!("its {what} names no signing key"));
+        };
+        match self.keys.get(id) {
+            None => Err(format!(
+                "its {what} was signed with key {id}, which this service does not know"
+            )),
+            Some(KnownKey {
+                revoked_at: Some(at),
+                ..
+            }) => Err(format!(
+                "its {what} was signed with key {id}, which was revoked at {at}"
+            )),
+            Some(k) => Ok(&k.public),
+        }
+    }
+
+    /// Check a stored permit (and its revocation) with the keys its rows name.
+    pub fn verify(&self, p: &PermitRecord) -> Result<(), String> {
+        let permit_key = self.key(p.seal.signing_key_id.as_deref(), "permit")?;
+        let revocation_key = match (&p.seal.revoked_at, &p.seal.revocation_key_id) {
+            (Some(_), Some(id)) => self.key(Some(id), "revocation")?,
+            _ => permit_key,
+        };
+        verify_record_with(permit_key, revocation_key, p).map_err(|e| {
+            format!(
+                "{e} (signed with key {})",
+                p.seal.signing_key_id.as_deref().unwrap_or("none")
+            )
+        })
+    }
 }
 
 /// The service's signing key.
@@ -573,6 +632,7 @@ pub fn export(p: &PermitRecord) -> Result<Value, String> {
         serde_json::json!({
             "document": r,
             "signature": p.seal.revocation_signature,
+            "key_id": p.seal.revocation_key_id.as_ref().or(p.seal.signing_key_id.as_ref()),
         })
     });
     Ok(serde_json::json!({
@@ -583,6 +643,33 @@ pub fn export(p: &PermitRecord) -> Result<Value, String> {
         "signature": p.seal.signature,
         "revocation": revocation,
     }))
+}
+
+/// The public keys a text gives, by key id: the JSON body of `GET /v1/permit-signing-key`
+/// (its `keys`, every key still valid, then its own `key_id` / `public_key`, last), or one bare
+/// base64 key (`None` for its id: it stands for any).
+pub fn parse_public_keys(text: &str) -> Result<Vec<(Option<String>, VerifyingKey)>, String> {
+    let Ok(v) = serde_json::from_str::<Value>(text.trim()) else {
+        return Ok(vec![(None, parse_public_key(text)?)]);
+    };
+    let mut out = Vec::new();
+    let entries = v
+        .get("keys")
+        .and_then(Value::as_array)
+        .cloned()
+        .unwrap_or_default();
+    for e in entries.iter().chain(std::iter::once(&v)) {
+        if let (Some(id), Some(b64)) = (
+            e.get("key_id").and_then(Value::as_str),
+            e.get("public_key").and_then(Value::as_str),
+        ) {
+            out.push((Some(id.to_string()), parse_public_key(b64)?));
+        }
+    }
+    if out.is_empty() {
+        return Err("the JSON has no \"key_id\" and \"public_key\"".into());
+    }
+    Ok(out)
 }
 
 /// A public key from text: base64 of the 32 raw bytes, or the JSON body of
@@ -637,6 +724,15 @@ fn only_fields(v: &Value, what: &str, allowed: &[&str]) -> Result<(), String> {
 /// `key_id` that is not `public`'s (the envelope is not signed, so it must agree with what
 /// is).
 pub fn verify_export(public: &VerifyingKey, exported: &Value) -> Result<Verified, String> {
+    verify_export_with(&|_| Some(*public), exported)
+}
+
+/// [`verify_export`] with the key each signature names (`key_id` of the export, and of its
+/// revocation), looked up by `key` (several nodes may each sign with their own key).
+pub fn verify_export_with(
+    key: &dyn Fn(Option<&str>) -> Option<VerifyingKey>,
+    exported: &Value,
+) -> Result<Verified, String> {
     only_fields(
         exported,
         "the file",
@@ -665,6 +761,16 @@ pub fn verify_export(public: &VerifyingKey, exported: &Value) -> Result<Verified
             ));
         }
     }
+    let named = |v: &Value, what: &str| {
+        let id = v.get("key_id").and_then(Value::as_str);
+        key(id).ok_or_else(|| {
+            format!(
+                "no public key given for the {what}'s key {}",
+                id.unwrap_or("(none named)")
+            )
+        })
+    };
+    let public = &named(exported, "permit")?;
     let ours = key_id(public);
     match exported.get("key_id").and_then(Value::as_str) {
         Some(k) if k == ours => {}
@@ -695,12 +801,24 @@ pub fn verify_export(public: &VerifyingKey, exported: &Value) -> Result<Verified
     let revoked = match exported.get("revocation") {
         None | Some(Value::Null) => None,
         Some(r) => {
-            only_fields(r, "the revocation", &["document", "signature"])?;
+            only_fields(r, "the revocation", &["document", "signature", "key_id"])?;
             let rv = r.get("document").ok_or("revocation without a document")?;
             let rd: RevocationDocument = serde_json::from_value(rv.clone())
                 .map_err(|e| format!("the revocation is malformed: {e}"))?;
+            // The revoking node's key (a permit's own key may be another node's).
+            let revocation_key = match r.get("key_id") {
+                Some(Value::String(_)) => named(r, "revocation")?,
+                _ => *public,
+            };
+            if let Some(Value::String(k)) = r.get("key_id")
+                && *k != key_id(&revocation_key)
+            {
+                return Err(format!(
+                    "the revocation's key_id {k:?} is not the id of the key given for it"
+                ));
+            }
             verify_value(
-                public,
+                &revocation_key,
                 REVOCATION_FORMAT,
                 rv,
                 r.get("signature").and_then(Value::as_str),

@@ -234,9 +234,11 @@ async fn verify_reads_strictly_and_checks_the_envelope() {
 
 /// Issue 27, item 7: a restart without the signing key file created a new key, reported
 /// ready, and refused every earlier permit as "altered". Now, while a permit signed by the
-/// lost key is valid, the real server refuses to start (naming the file, the key and the
-/// switch); with `new_signing_key` (PONTOON_NEW_SIGNING_KEY) it starts with a new key, and
-/// `check` refuses the old permit naming the key it was signed with.
+/// lost key is valid and no running node holds that key, the real server refuses to start
+/// (naming the file, the key and the switch); with `new_signing_key` (PONTOON_NEW_SIGNING_KEY)
+/// it starts with a new key, the old permit still verifies with the lost key's public half in
+/// the keyring (issue 29), and once that key is revoked `check` refuses the old permit naming
+/// the key it was signed with.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_lost_signing_key_is_not_replaced_silently() {
     let mut s = start(1).await;
@@ -284,6 +286,19 @@ async fn a_lost_signing_key_is_not_replaced_silently() {
     assert!(running.signing_key.1, "a new key file was created");
     s.base = format!("http://{}", running.addr);
     s.running = Some(running);
+    // The keyring kept the lost key's public half: what it signed still verifies (issue 29).
+    let (st, c, _) = s.get(&check).await;
+    assert_eq!((st, &c["covered"]), (200, &serde_json::json!(true)), "{c}");
+    // Revoked (it may have leaked rather than been lost): refused, naming the key.
+    let store = pontoon::store::open(&s.database_url).await.unwrap();
+    let now = pontoon::store::timestamp(chrono::Utc::now());
+    assert!(
+        store
+            .revoke_signing_key(&old_key, &now, "test")
+            .await
+            .unwrap()
+    );
+    store.close().await;
     let (st, c, _) = s.get(&check).await;
     assert_eq!(st, 200, "{c}");
     assert_eq!(c["covered"], false, "{c}");

@@ -28,6 +28,7 @@ fn job(id: &str, t: &str) -> NewAssessment {
         case_count: 1,
         created_at: t.into(),
         created_by: None,
+        crossings: 1,
     }
 }
 
@@ -77,7 +78,10 @@ fn study(id: &str, t: &str, lines: i64) -> NewStudy {
 const T0: &str = "2025-01-01T00:00:00.000000Z";
 
 /// Room for every submission these tests make.
-const ROOM: Admission = Admission { max_queued: 1000 };
+const ROOM: Admission = Admission {
+    max_queued: 1000,
+    max_key_crossings: 1_000_000,
+};
 
 /// A lease's holder claimed at t = 0 for 30 s, then stalled: after upkeep requeued the unit
 /// and another worker claimed it (generation 2), every write of the first — heartbeat,
@@ -467,7 +471,10 @@ async fn an_outcome_entry_gains_its_detail_once<B: Backend>(f: &Fixture<B>) {
 /// against 1,000). The count and the insert are one step, so exactly the limit is queued.
 async fn concurrent_admissions_never_overshoot_the_queue_limit<B: Backend>(f: &Fixture<B>) {
     let s = &f.store;
-    let limit = Admission { max_queued: 20 };
+    let limit = Admission {
+        max_queued: 20,
+        ..ROOM
+    };
     let mut tasks = tokio::task::JoinSet::new();
     for i in 0..64 {
         let s = s.clone();
@@ -489,6 +496,202 @@ async fn concurrent_admissions_never_overshoot_the_queue_limit<B: Backend>(f: &F
         s.create_study(&study("st", T0, 2), None, &limit).await,
         Err(StoreError::QueueFull { queued: 20, .. })
     ));
+}
+
+fn key(id: &str, public: &str, t: &str) -> SigningKeyRecord {
+    SigningKeyRecord {
+        key_id: id.into(),
+        public_key: public.into(),
+        created_at: t.into(),
+        created_by: Some("n1".into()),
+        retired_at: None,
+        revoked_at: None,
+        revoked_by: None,
+    }
+}
+
+/// The node table: a registered node is live while its heartbeat is within the window, holds
+/// the units its workers (`<id>/w<n>`) lease, and leaves the list when stopped; old rows are
+/// forgotten.
+async fn nodes_register_heartbeat_and_hold_units<B: Backend>(f: &Fixture<B>) {
+    let s = &f.store;
+    let node = |id: &str, role: &str| NodeRecord {
+        id: id.into(),
+        role: role.into(),
+        build: "b".into(),
+        hostname: "h".into(),
+        pid: 1,
+        addr: None,
+        workers: 2,
+        signing_key_id: None,
+        started_at: T0.into(),
+        heartbeat_at: T0.into(),
+        stopped_at: None,
+    };
+    s.register_node(&node("aaaa", "worker")).await.unwrap();
+    s.register_node(&node("bbbb", "api")).await.unwrap();
+    assert!(s.heartbeat_node("aaaa", &iso(20)).await.unwrap());
+    let live = s.live_nodes(&iso(10), 10).await.unwrap();
+    assert_eq!(
+        live.iter().map(|n| n.id.as_str()).collect::<Vec<_>>(),
+        ["aaaa"]
+    );
+    s.create_assessment(&job("a", T0), None, &ROOM)
+        .await
+        .unwrap();
+    s.create_study(&study("st", T0, 1), None, &ROOM)
+        .await
+        .unwrap();
+    s.claim(&Kind::ALL, "aaaa/w0", &iso(21), &iso(51))
+        .await
+        .unwrap()
+        .unwrap();
+    s.claim(&Kind::ALL, "aaaa/w1", &iso(21), &iso(51))
+        .await
+        .unwrap()
+        .unwrap();
+    let held = s.held_units("aaaa").await.unwrap();
+    let kinds: Vec<(&str, &str, Option<i64>)> = held
+        .iter()
+        .map(|h| (h.kind.as_str(), h.id.as_str(), h.line_index))
+        .collect();
+    assert_eq!(kinds, [("assessment", "a", None), ("line", "st", Some(0))]);
+    assert!(s.held_units("bbbb").await.unwrap().is_empty());
+    s.stop_node("aaaa", &iso(30)).await.unwrap();
+    assert!(!s.heartbeat_node("aaaa", &iso(31)).await.unwrap());
+    assert!(s.live_nodes(&iso(10), 10).await.unwrap().is_empty());
+    assert_eq!(
+        s.purge_nodes(&iso(25)).await.unwrap(),
+        1,
+        "bbbb, last seen at 0"
+    );
+}
+
+/// The keyring: a key registers once (a second registration keeps the first row); a retired
+/// key is listed while a permit it signed is valid; a revoked one never.
+async fn signing_keys_register_retire_and_revoke<B: Backend>(f: &Fixture<B>) {
+    let s = &f.store;
+    let k1 = s.register_signing_key(&key("k1", "P1", T0)).await.unwrap();
+    assert_eq!(k1, key("k1", "P1", T0));
+    let again = s
+        .register_signing_key(&key("k1", "P2", &iso(5)))
+        .await
+        .unwrap();
+    assert_eq!(again.public_key, "P1", "the first registration stands");
+    s.register_signing_key(&key("k2", "P2", &iso(10)))
+        .await
+        .unwrap();
+    let ids = |v: Vec<SigningKeyRecord>| v.into_iter().map(|k| k.key_id).collect::<Vec<_>>();
+    assert_eq!(
+        ids(s.valid_signing_keys(&iso(20), 10).await.unwrap()),
+        ["k2", "k1"]
+    );
+    // k1 signed a permit valid until 2025-01-04.
+    s.create_assessment(&job("a", T0), None, &ROOM)
+        .await
+        .unwrap();
+    let c = s
+        .claim(&Kind::ALL, "w", T0, &iso(30))
+        .await
+        .unwrap()
+        .unwrap();
+    let mut done = completion("p1", "a");
+    done.permit.as_mut().unwrap().seal.signing_key_id = Some("k1".into());
+    s.complete(&c.lease, &iso(1), &done).await.unwrap();
+    assert!(s.retire_signing_key("k1", &iso(20), "cli").await.unwrap());
+    assert!(!s.retire_signing_key("k1", &iso(21), "cli").await.unwrap());
+    assert_eq!(
+        ids(s.valid_signing_keys(&iso(30), 10).await.unwrap()),
+        ["k2", "k1"]
+    );
+    // After the permit expires the retired key is no longer listed.
+    let later = "2025-01-05T00:00:00.000000Z";
+    assert_eq!(ids(s.valid_signing_keys(later, 10).await.unwrap()), ["k2"]);
+    assert!(s.revoke_signing_key("k2", &iso(40), "cli").await.unwrap());
+    assert_eq!(
+        ids(s.valid_signing_keys(&iso(41), 10).await.unwrap()),
+        ["k1"]
+    );
+    let k2 = s.signing_key("k2").await.unwrap().unwrap();
+    assert_eq!(
+        (k2.revoked_at.as_deref(), k2.revoked_by.as_deref()),
+        (Some(iso(40).as_str()), Some("cli"))
+    );
+    let audit = s
+        .list_audit(&AuditFilter {
+            limit: 10,
+            ..AuditFilter::default()
+        })
+        .await
+        .unwrap();
+    let actions: Vec<&str> = audit.iter().map(|a| a.action.as_str()).collect();
+    assert!(actions.contains(&"signing_key.retire") && actions.contains(&"signing_key.revoke"));
+}
+
+/// What one key holds is bounded: an assessment counts its crossings while queued or running,
+/// a study its unfinished lines' estimates; another key is not affected; finished work frees
+/// its share.
+async fn one_key_holds_at_most_its_share<B: Backend>(f: &Fixture<B>) {
+    let s = &f.store;
+    let share = Admission {
+        max_queued: 1000,
+        max_key_crossings: 100,
+    };
+    let mine = |id: &str, crossings: i64| NewAssessment {
+        created_by: Some("key-a".into()),
+        crossings,
+        ..job(id, T0)
+    };
+    s.create_assessment(&mine("a1", 60), None, &share)
+        .await
+        .unwrap();
+    let r = s.create_assessment(&mine("a2", 41), None, &share).await;
+    assert!(
+        matches!(
+            r,
+            Err(StoreError::KeyQueueFull {
+                held: 60,
+                adding: 41,
+                limit: 100
+            })
+        ),
+        "{r:?}"
+    );
+    // A study of estimates 10 + 11 + 12 = 33 fits beside 60.
+    let st = NewStudy {
+        created_by: Some("key-a".into()),
+        ..study("st", T0, 3)
+    };
+    s.create_study(&st, None, &share).await.unwrap();
+    // Another key has its own share.
+    let theirs = NewAssessment {
+        created_by: Some("key-b".into()),
+        crossings: 90,
+        ..job("b1", T0)
+    };
+    s.create_assessment(&theirs, None, &share).await.unwrap();
+    // Finishing the assessment frees its 60; a finished line frees its estimate.
+    let c = s
+        .claim(&[Kind::Assessment], "w", T0, &iso(30))
+        .await
+        .unwrap()
+        .unwrap();
+    assert_eq!(c.lease.unit, Unit::Assessment("a1".into()));
+    s.fail(&c.lease, &iso(1), "x").await.unwrap();
+    let l = s
+        .claim(&[Kind::Line], "w", &iso(2), &iso(32))
+        .await
+        .unwrap()
+        .unwrap();
+    s.finish_line(&l.lease, &iso(3), "{}", 1, 0).await.unwrap();
+    // Held now: the study's lines 0 and 1 (10 + 11 = 21); 79 more fit, 80 do not.
+    assert!(matches!(
+        s.create_assessment(&mine("a3", 80), None, &share).await,
+        Err(StoreError::KeyQueueFull { held: 21, .. })
+    ));
+    s.create_assessment(&mine("a4", 79), None, &share)
+        .await
+        .unwrap();
 }
 
 macro_rules! contract {
@@ -524,7 +727,60 @@ contract!(
     an_outcome_entry_gains_its_detail_once,
     concurrent_admissions_never_overshoot_the_queue_limit,
     concurrent_claims_take_each_unit_once,
+    nodes_register_heartbeat_and_hold_units,
+    signing_keys_register_retire_and_revoke,
+    one_key_holds_at_most_its_share,
 );
+
+/// PostgreSQL: every node draws from one rate-limit bucket per key (burst 3 at 0.5/s: two
+/// stores together get 3 requests at once, the fourth waits 2 s — the token bucket of
+/// `auth::RateLimiter`, whose own test gives the same numbers); SQLite keeps none.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn postgres_nodes_share_one_rate_limit_bucket_per_key() {
+    let lite = fixture_sqlite().await;
+    assert_eq!(
+        lite.store
+            .take_rate_token("k", 0.5, 3.0, 100.0)
+            .await
+            .unwrap(),
+        None
+    );
+    let Some(url) = store_common::pg::fresh_database().await else {
+        return;
+    };
+    let a = PgStore::open(&url).await.unwrap();
+    let b = PgStore::open(&url).await.unwrap();
+    let t = 1_000.0;
+    assert_eq!(
+        a.take_rate_token("k", 0.5, 3.0, t).await.unwrap(),
+        Some(Ok(()))
+    );
+    assert_eq!(
+        b.take_rate_token("k", 0.5, 3.0, t).await.unwrap(),
+        Some(Ok(()))
+    );
+    assert_eq!(
+        a.take_rate_token("k", 0.5, 3.0, t).await.unwrap(),
+        Some(Ok(()))
+    );
+    let Some(Err(wait)) = b.take_rate_token("k", 0.5, 3.0, t).await.unwrap() else {
+        panic!("the fourth request at once is refused");
+    };
+    assert!((wait - 2.0).abs() < 1e-9, "{wait}");
+    // Another key has its own bucket; half a second later... two seconds later one is back.
+    assert_eq!(
+        b.take_rate_token("other", 0.5, 3.0, t).await.unwrap(),
+        Some(Ok(()))
+    );
+    assert_eq!(
+        a.take_rate_token("k", 0.5, 3.0, t + 2.0).await.unwrap(),
+        Some(Ok(()))
+    );
+    assert!(matches!(
+        b.take_rate_token("k", 0.5, 3.0, t + 2.0).await.unwrap(),
+        Some(Err(_))
+    ));
+}
 
 /// Four stores opening one fresh SQLite file at once all open it, on the schema this build
 /// carries (the migrations ran once, under the lock file).
@@ -627,7 +883,8 @@ async fn postgres_stores_opened_at_once_on_a_fresh_database_all_open() {
 /// The two dialects' migrations are kept in step: the same versions, and after all of them
 /// the same tables with the same columns, each column's type the other's counterpart
 /// (INTEGER ↔ BIGINT or BOOLEAN, REAL ↔ DOUBLE PRECISION, TEXT ↔ TEXT), the same nullability,
-/// and the same indexes.
+/// and the same indexes — but for `rate_buckets`, the per-key rate limit only PostgreSQL
+/// keeps (SQLite nodes keep it in memory; `migrations/20261224100000_cluster.sql`).
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn both_dialects_migrations_are_kept_in_step() {
     let versions = |m: &sqlx::migrate::Migrator| -> Vec<(i64, String)> {
@@ -682,7 +939,8 @@ async fn both_dialects_migrations_are_kept_in_step() {
         .all(q(
             "SELECT table_name::TEXT, column_name::TEXT, data_type::TEXT, is_nullable::TEXT \
              FROM information_schema.columns WHERE table_schema = 'public' \
-             AND table_name <> '_sqlx_migrations' ORDER BY table_name, ordinal_position",
+             AND table_name NOT IN ('_sqlx_migrations', 'rate_buckets') \
+             ORDER BY table_name, ordinal_position",
         ))
         .await
         .unwrap();
@@ -717,8 +975,8 @@ async fn both_dialects_migrations_are_kept_in_step() {
         .r()
         .all(q(
             "SELECT indexname::TEXT FROM pg_indexes WHERE schemaname = 'public' \
-             AND indexname NOT LIKE '%_pkey' AND indexname NOT LIKE '%_key' \
-             AND tablename <> '_sqlx_migrations' ORDER BY indexname",
+             AND indexname NOT IN (SELECT conname FROM pg_constraint) \
+             AND tablename NOT IN ('_sqlx_migrations', 'rate_buckets') ORDER BY indexname",
         ))
         .await
         .unwrap();

@@ -277,15 +277,42 @@ fn queue_full(ctx: &ApiContext, queued: i64) -> Error {
 pub(super) fn admission(ctx: &ApiContext) -> Admission {
     Admission {
         max_queued: i64::try_from(ctx.config.max_queued).unwrap_or(i64::MAX),
+        max_key_crossings: i64::try_from(ctx.config.max_key_crossings).unwrap_or(i64::MAX),
     }
 }
 
-/// A store error of a submission as the API answers it (a full queue: 503 + Retry-After).
+/// A store error of a submission as the API answers it: a full queue is a 503, a key that
+/// holds its share a 429, both with `Retry-After`.
 pub(super) fn refused(ctx: &ApiContext, e: StoreError) -> Error {
     match e {
         StoreError::QueueFull { queued, .. } => queue_full(ctx, queued),
+        StoreError::KeyQueueFull {
+            held,
+            adding,
+            limit,
+        } => Error::KeyQueueFull {
+            message: format!(
+                "this key holds {held} crossings queued or running and this submission adds up to {adding}; one key may hold {limit} (PONTOON_MAX_QUEUED_CROSSINGS_PER_KEY): retry when some of its work has finished"
+            ),
+            retry_after_s: ctx.config.queue_full_retry_after_s,
+        },
         e => e.into(),
     }
+}
+
+/// A submission that alone needs more crossings than one key may hold can never be admitted:
+/// a 422 naming `field`, before it is queued.
+pub(super) fn within_key_share(ctx: &ApiContext, crossings: i64, field: &str) -> Result<(), Error> {
+    let limit = ctx.config.max_key_crossings;
+    if u64::try_from(crossings).unwrap_or(u64::MAX) > limit {
+        return Err(Error::Validation(vec![crate::scenario::FieldError {
+            field: field.into(),
+            message: format!(
+                "the submission needs up to {crossings} crossings; one key may hold at most {limit} queued or running (PONTOON_MAX_QUEUED_CROSSINGS_PER_KEY)"
+            ),
+        }]));
+    }
+    Ok(())
 }
 
 /// A named bridge that is not a preset may be a registered one: its stored spec (snapshotted
@@ -318,7 +345,7 @@ async fn submission(
     let lookup = |name: &str| crate::presets::bridge(name).or_else(|| snapshot.clone());
     // Work bounded before a job is queued (crate::limits).
     let p = crate::jobs::admit(&req, &lookup).map_err(|e| Error::Validation(e.errors))?;
-    Ok(NewAssessment {
+    let new = NewAssessment {
         // The body as submitted (the idempotency hash and the view show it).
         request_json: body.to_string(),
         created_by: Some(owner.key_id.clone()),
@@ -331,7 +358,9 @@ async fn submission(
                 .map(|s| serde_json::to_string(s).expect("spec serialises")),
             timestamp(Utc::now()),
         )
-    })
+    };
+    within_key_share(ctx, new.crossings, "verify_envelope")?;
+    Ok(new)
 }
 
 fn queued_record(a: &NewAssessment) -> AssessmentRecord {

@@ -123,9 +123,9 @@ pub async fn authenticate(State(ctx): State<ApiContext>, mut req: Request, next:
         Ok(p) => p,
         Err(e) => return e.into_response(),
     };
-    if let Err(wait) = ctx.limiter.take(&p.key_id, Instant::now()) {
+    if let Err(wait_s) = take_token(&ctx, &p.key_id).await {
         return Error::RateLimited {
-            retry_after_s: wait.as_secs_f64().ceil().max(1.0) as u64,
+            retry_after_s: wait_s.ceil().max(1.0) as u64,
         }
         .into_response();
     }
@@ -142,6 +142,28 @@ pub async fn authenticate(State(ctx): State<ApiContext>, mut req: Request, next:
     }
     req.extensions_mut().insert(p);
     next.run(req).await
+}
+
+/// Charge one request to `key`'s token bucket: the one every node shares where the store keeps
+/// it (PostgreSQL), else this process's. A store that cannot be asked fails open to this
+/// process's bucket (logged), rather than refusing every request.
+async fn take_token(ctx: &ApiContext, key: &str) -> Result<(), f64> {
+    let c = &ctx.config;
+    if c.rate_limit_per_s > 0.0 {
+        let now_s = Utc::now().timestamp_micros() as f64 / 1e6;
+        match ctx
+            .store
+            .take_rate_token(key, c.rate_limit_per_s, c.rate_limit_burst, now_s)
+            .await
+        {
+            Ok(Some(r)) => return r,
+            Ok(None) => {}
+            Err(e) => tracing::warn!(error = %e, "shared rate limit unavailable; limiting here"),
+        }
+    }
+    ctx.limiter
+        .take(key, Instant::now())
+        .map_err(|wait| wait.as_secs_f64())
 }
 
 /// Create a key in `store` and return its token (shown once). Used by the route, the CLI and

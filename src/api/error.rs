@@ -58,6 +58,9 @@ pub enum Error {
     /// The key's rate limit is used up (429 with `Retry-After`).
     #[error("rate limited")]
     RateLimited { retry_after_s: u64 },
+    /// The key holds as much queued work as one key may (429 with `Retry-After`).
+    #[error("key queue full: {message}")]
+    KeyQueueFull { message: String, retry_after_s: u64 },
     #[error("internal error: {0}")]
     Internal(String),
 }
@@ -171,6 +174,13 @@ impl Error {
                 message.clone(),
                 vec![field("queue", message.clone())],
             ),
+            Error::KeyQueueFull { message, .. } => (
+                StatusCode::TOO_MANY_REQUESTS,
+                "key-queue-full",
+                "Too much work queued for this key",
+                message.clone(),
+                vec![field("queue", message.clone())],
+            ),
             Error::RequestTimeout(m) => (
                 StatusCode::REQUEST_TIMEOUT,
                 "request-timeout",
@@ -269,7 +279,7 @@ impl IntoResponse for Error {
                 r.headers_mut()
                     .insert(header::RETRY_AFTER, HeaderValue::from(*retry_after_s));
             }
-            Error::Overloaded { retry_after_s, .. } => {
+            Error::Overloaded { retry_after_s, .. } | Error::KeyQueueFull { retry_after_s, .. } => {
                 r.headers_mut()
                     .insert(header::RETRY_AFTER, HeaderValue::from(*retry_after_s));
             }

@@ -171,6 +171,8 @@ pub enum ServeError {
     Io(#[from] std::io::Error),
     #[error("signing key: {0}")]
     Signing(String),
+    #[error("{0}")]
+    Node(String),
 }
 
 /// A running service.
@@ -215,69 +217,6 @@ pub fn check_auth_address(auth: bool, addr: SocketAddr) -> Result<(), String> {
     Ok(())
 }
 
-/// Valid permits a start looks at for their signing keys (the message names a few).
-const KEY_CHECK_PERMITS: i64 = 1000;
-
-/// The signing key: read from `path`, or created there. A missing key file while permits
-/// signed by another key are still valid means the key was lost (or the file moved): that
-/// start is refused unless `config.new_signing_key` says to create a new one (those permits
-/// are then refused by `check`, naming their key). A key file whose key signed none of the
-/// valid permits is only warned about.
-async fn load_signer(
-    store: &dyn Store,
-    config: &Config,
-    path: &std::path::Path,
-) -> Result<(crate::signing::Signer, bool), ServeError> {
-    let now = crate::store::timestamp(chrono::Utc::now());
-    let valid = store
-        .list_permits(&crate::store::PermitFilter {
-            valid_at: Some(now),
-            limit: KEY_CHECK_PERMITS,
-            ..Default::default()
-        })
-        .await?;
-    let key_ids = |except: Option<&str>| {
-        let mut ids: Vec<&str> = valid
-            .iter()
-            .filter_map(|p| p.seal.signing_key_id.as_deref())
-            .filter(|k| Some(*k) != except)
-            .collect();
-        ids.sort_unstable();
-        ids.dedup();
-        ids
-    };
-    let orphans = |except: Option<&str>| {
-        valid
-            .iter()
-            .filter(|p| p.seal.signing_key_id.as_deref() != except)
-            .count()
-    };
-    if !path.exists() && !valid.is_empty() {
-        let (n, ids) = (orphans(None), key_ids(None));
-        let more = if valid.len() as i64 >= KEY_CHECK_PERMITS {
-            " or more"
-        } else {
-            ""
-        };
-        if !config.new_signing_key {
-            return Err(ServeError::Signing(format!(
-                "the signing key file {} is missing, but {n}{more} permit(s) signed with key {} are still valid: restore the key file (PONTOON_SIGNING_KEY_FILE), or start with --new-signing-key (PONTOON_NEW_SIGNING_KEY=1) to create a new key, after which those permits are refused",
-                path.display(),
-                ids.join(", ")
-            )));
-        }
-        tracing::warn!(path = %path.display(), permits = n, old_keys = %ids.join(", "), "the signing key file is missing: creating a new key as told (PONTOON_NEW_SIGNING_KEY); permits signed with the old key will be refused");
-    }
-    let (signer, created) =
-        crate::signing::Signer::load_or_create(path).map_err(ServeError::Signing)?;
-    if created {
-        tracing::warn!(path = %path.display(), key_id = signer.key_id(), "created a new permit signing key; back it up");
-    } else if orphans(Some(signer.key_id())) > 0 {
-        tracing::warn!(path = %path.display(), key_id = signer.key_id(), permits = orphans(Some(signer.key_id())), other_keys = %key_ids(Some(signer.key_id())).join(", "), "valid permits were signed with another key than the key file's; they are refused");
-    }
-    Ok((signer, created))
-}
-
 /// Open the store, start the workers and serve on `listener` in the background.
 pub async fn start(config: Config, listener: TcpListener) -> Result<Running, ServeError> {
     config.check().map_err(ServeError::Config)?;
@@ -287,18 +226,20 @@ pub async fn start(config: Config, listener: TcpListener) -> Result<Running, Ser
         tracing::warn!(%addr, "AUTHENTICATION IS OFF: every request acts as an approver. Local development only.");
     }
     let openapi = Arc::new(openapi::document().map_err(ServeError::OpenApi)?);
-    let key_path = config.signing_key_path().map_err(ServeError::Signing)?;
-    let shared: Arc<dyn Store> = crate::store::open(&config.database_url).await?;
+    let started = crate::jobs::node::start(
+        &config,
+        crate::jobs::node::Role::of_server(config.workers),
+        Some(addr),
+    )
+    .await
+    .map_err(ServeError::Node)?;
+    let (shared, signer, pool, signing_key) = (
+        started.store,
+        started.signer,
+        started.pool,
+        started.signing_key,
+    );
     let store = shared.clone();
-    let (signer, created) = match load_signer(shared.as_ref(), &config, &key_path).await {
-        Ok(s) => s,
-        Err(e) => {
-            store.close().await;
-            return Err(e);
-        }
-    };
-    let signing_key = (signer.key_id().to_string(), created);
-    let signer = Arc::new(signer);
     let bootstrap_key = match config.auth {
         true => auth::create_first_key(shared.as_ref()).await?.map(|(k, token)| {
             tracing::warn!(key = %k.id, "no API keys: created an approver key (shown once on stderr)");
@@ -306,7 +247,6 @@ pub async fn start(config: Config, listener: TcpListener) -> Result<Running, Ser
         }),
         false => None,
     };
-    let pool = Pool::start(shared.clone(), &config, signer.clone()).await;
     let limiter = Arc::new(crate::auth::RateLimiter::new(
         config.rate_limit_per_s,
         config.rate_limit_burst,

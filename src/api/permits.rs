@@ -21,6 +21,7 @@ use super::{ApiContext, Routes};
 use crate::auth::Principal;
 use crate::permit::{Coverage, Crossing};
 use crate::scenario::MAX_SPEED_KMH;
+use crate::signing::{Keyring, KnownKey};
 use crate::store::{Cursor, PermitFilter, PermitQuery, PermitRecord, timestamp};
 
 pub fn routes() -> Routes {
@@ -34,8 +35,41 @@ pub fn routes() -> Routes {
         .add("GET", "/v1/permit-signing-key", get(signing_key))
 }
 
-fn view(ctx: &ApiContext, p: &PermitRecord, now: &str) -> Value {
-    let signature = match ctx.signer.verify(p) {
+/// The keys `permits` (and their revocations) name, from the keyring every node registers its
+/// signing key in: read afresh for each request, so a revoked key is refused from its commit.
+pub(super) async fn keyring<'a>(
+    ctx: &ApiContext,
+    permits: impl IntoIterator<Item = &'a PermitRecord>,
+) -> Result<Keyring, Error> {
+    let mut ids: Vec<&str> = permits
+        .into_iter()
+        .flat_map(|p| [&p.seal.signing_key_id, &p.seal.revocation_key_id])
+        .filter_map(|k| k.as_deref())
+        .collect();
+    ids.sort_unstable();
+    ids.dedup();
+    let mut ring = Keyring::default();
+    for id in ids {
+        let Some(k) = ctx.store.signing_key(id).await? else {
+            continue;
+        };
+        let Ok(public) = crate::signing::parse_public_key(&k.public_key) else {
+            tracing::warn!(key = %id, "a stored signing key is not a public key");
+            continue;
+        };
+        ring.keys.insert(
+            k.key_id,
+            KnownKey {
+                public,
+                revoked_at: k.revoked_at,
+            },
+        );
+    }
+    Ok(ring)
+}
+
+fn view(keys: &Keyring, p: &PermitRecord, now: &str) -> Value {
+    let signature = match keys.verify(p) {
         Ok(()) => json!({"key_id": p.seal.signing_key_id, "valid": true}),
         Err(why) => json!({"key_id": p.seal.signing_key_id, "valid": false, "problem": why}),
     };
@@ -96,26 +130,38 @@ async fn show(
 ) -> Result<Response, Error> {
     let p = find(&ctx, &id).await?;
     if super::html::wants_html(&headers) {
-        return page_of(&ctx, &p);
+        return page_of(&ctx, &p).await;
     }
-    Ok(axum::Json(view(&ctx, &p, &timestamp(Utc::now()))).into_response())
+    let keys = keyring(&ctx, [&p]).await?;
+    Ok(axum::Json(view(&keys, &p, &timestamp(Utc::now()))).into_response())
 }
 
 /// The printable permit (one A4 sheet) with its verification data.
 async fn page(State(ctx): State<ApiContext>, Path(id): Path<String>) -> Result<Response, Error> {
     let p = find(&ctx, &id).await?;
-    page_of(&ctx, &p)
+    page_of(&ctx, &p).await
 }
 
-fn page_of(ctx: &ApiContext, p: &PermitRecord) -> Result<Response, Error> {
+async fn page_of(ctx: &ApiContext, p: &PermitRecord) -> Result<Response, Error> {
     let doc = crate::signing::PermitDocument::from_record(p)
         .map_err(|e| Error::Internal(format!("permit {} cannot be rendered: {e}", p.id)))?;
+    let keys = keyring(ctx, [p]).await?;
+    // The key that signed it, as the keyring knows it (this node's own if it names none known).
+    let (key_id, public) = p
+        .seal
+        .signing_key_id
+        .as_ref()
+        .and_then(|id| keys.keys.get(id).map(|k| (id.clone(), k.public)))
+        .unwrap_or_else(|| (ctx.signer.key_id().to_string(), ctx.signer.public()));
     let v = crate::report::permit::Verification {
-        key_id: ctx.signer.key_id().to_string(),
-        fingerprint_sha256: crate::permit::short_hash(ctx.signer.public().as_bytes(), 32),
-        public_key_b64: ctx.signer.public_b64(),
+        key_id,
+        fingerprint_sha256: crate::permit::short_hash(public.as_bytes(), 32),
+        public_key_b64: base64::Engine::encode(
+            &base64::engine::general_purpose::STANDARD,
+            public.as_bytes(),
+        ),
         signature_b64: p.seal.signature.clone(),
-        signature: ctx.signer.verify(p),
+        signature: keys.verify(p),
         valid_now: valid_now(p, &timestamp(Utc::now())),
         revoked_at: p.seal.revoked_at.clone(),
         revocation_reason: p.seal.revocation_reason.clone(),
@@ -135,14 +181,30 @@ async fn document(
     Ok(axum::Json(v).into_response())
 }
 
-async fn signing_key(State(ctx): State<ApiContext>) -> Response {
-    axum::Json(json!({
+/// Keys listed at most by `GET /v1/permit-signing-key`.
+const MAX_KEYS_LISTED: i64 = 100;
+
+/// The key this node signs with, and every key a permit may still be verified with: each
+/// node's current key, and retired keys while a permit they signed is valid (revoked keys are
+/// not listed).
+async fn signing_key(State(ctx): State<ApiContext>) -> Result<Response, Error> {
+    let now = timestamp(Utc::now());
+    let keys = ctx.store.valid_signing_keys(&now, MAX_KEYS_LISTED).await?;
+    let keys: Vec<Value> = keys
+        .into_iter()
+        .map(|k| {
+            json!({"key_id": k.key_id, "public_key": k.public_key, "algorithm": "Ed25519",
+                   "created_at": k.created_at, "retired_at": k.retired_at})
+        })
+        .collect();
+    Ok(axum::Json(json!({
         "algorithm": "Ed25519",
         "key_id": ctx.signer.key_id(),
         "public_key": ctx.signer.public_b64(),
         "encoding": "base64 of the 32-byte public key (RFC 8032)",
+        "keys": keys,
     }))
-    .into_response()
+    .into_response())
 }
 
 #[derive(serde::Deserialize)]
@@ -188,6 +250,7 @@ async fn revoke(
     p.seal.revoked_by = Some(who.key_id.clone());
     p.seal.revocation_reason = Some(reason.to_string());
     p.seal.revocation_signature = ctx.signer.sign_revocation(&p);
+    p.seal.revocation_key_id = Some(ctx.signer.key_id().to_string());
     if !ctx.store.revoke_permit(&p, &who.key_id).await? {
         return Err(Error::conflict(
             "id",
@@ -196,7 +259,8 @@ async fn revoke(
     }
     tracing::info!(permit = %id, by = %who.key_id, "permit revoked");
     let p = find(&ctx, &id).await?;
-    Ok(axum::Json(view(&ctx, &p, &timestamp(Utc::now()))).into_response())
+    let keys = keyring(&ctx, [&p]).await?;
+    Ok(axum::Json(view(&keys, &p, &timestamp(Utc::now()))).into_response())
 }
 
 async fn list(State(ctx): State<ApiContext>, RawQuery(q): RawQuery) -> Result<Response, Error> {
@@ -237,7 +301,8 @@ async fn list(State(ctx): State<ApiContext>, RawQuery(q): RawQuery) -> Result<Re
             })
         })
         .flatten();
-    let items: Vec<Value> = shown.iter().map(|p| view(&ctx, p, &now)).collect();
+    let keys = keyring(&ctx, shown).await?;
+    let items: Vec<Value> = shown.iter().map(|p| view(&keys, p, &now)).collect();
     Ok(axum::Json(json!({"items": items, "next_page_token": next})).into_response())
 }
 
@@ -285,15 +350,20 @@ async fn check(State(ctx): State<ApiContext>, RawQuery(q): RawQuery) -> Result<R
         vehicle_count: count,
     };
     let candidates = ctx.store.covering_permits(&query, CHECK_CANDIDATES).await?;
+    let nearest = ctx
+        .store
+        .valid_permits(&bridge, &vehicle, &now, CHECK_REASONS)
+        .await?;
+    let keys = keyring(&ctx, candidates.iter().chain(&nearest)).await?;
     let mut reasons = Vec::new();
     let mut listed = std::collections::HashSet::new();
     for permit in &candidates {
-        let why = refusal(&ctx, permit, &bridge, &crossing)?;
+        let why = refusal(&keys, permit, &bridge, &crossing)?;
         if why.is_empty() {
             return Ok(axum::Json(json!({
                 "covered": true,
                 "crossing": crossing,
-                "permit": view(&ctx, permit, &now),
+                "permit": view(&keys, permit, &now),
             }))
             .into_response());
         }
@@ -302,10 +372,6 @@ async fn check(State(ctx): State<ApiContext>, RawQuery(q): RawQuery) -> Result<R
             reasons.push(format!("permit {}: {}", permit.id, why.join("; ")));
         }
     }
-    let nearest = ctx
-        .store
-        .valid_permits(&bridge, &vehicle, &now, CHECK_REASONS)
-        .await?;
     if candidates.is_empty() && nearest.is_empty() {
         reasons.push(format!(
             "no valid permit for bridge {bridge:?} and vehicle {vehicle:?}"
@@ -316,7 +382,7 @@ async fn check(State(ctx): State<ApiContext>, RawQuery(q): RawQuery) -> Result<R
             break;
         }
         if listed.insert(permit.id.clone()) {
-            let why = refusal(&ctx, permit, &bridge, &crossing)?;
+            let why = refusal(&keys, permit, &bridge, &crossing)?;
             reasons.push(format!("permit {}: {}", permit.id, why.join("; ")));
         }
     }
@@ -346,13 +412,13 @@ const CHECK_REASONS: i64 = 5;
 
 /// Why `permit` does not cover `crossing` (empty: it covers it).
 fn refusal(
-    ctx: &ApiContext,
+    keys: &Keyring,
     permit: &PermitRecord,
     bridge: &str,
     crossing: &Crossing,
 ) -> Result<Vec<String>, Error> {
-    // Honour only what this service signed, unchanged since.
-    if let Err(why) = ctx.signer.verify(permit) {
+    // Honour only what this service's keys signed, unchanged since.
+    if let Err(why) = keys.verify(permit) {
         tracing::warn!(permit = %permit.id, problem = %why, "permit refused: signature");
         return Ok(vec![format!("refused, {why}")]);
     }

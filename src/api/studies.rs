@@ -15,7 +15,7 @@ use serde_json::{Value, json};
 
 use super::assessments::{
     accepted, admission, bridge_snapshot, idempotency_key, may_cancel, name_root_field,
-    queue_has_room, refused, reserve, with_retry_after,
+    queue_has_room, refused, reserve, with_retry_after, within_key_share,
 };
 use super::error::Error;
 use super::extract::{JsonBody, Params, decode_token, encode_token};
@@ -141,6 +141,11 @@ async fn submission(ctx: &ApiContext, body: &Value, owner: &Principal) -> Result
     .await
     .map_err(|e| Error::Internal(format!("study admission: {e}")))?
     .map_err(|e| Error::Validation(e.errors))?;
+    let crossings = expected
+        .iter()
+        .map(|&e| e as i64)
+        .fold(0i64, i64::saturating_add);
+    within_key_share(ctx, crossings, "vehicle_classes")?;
     Ok(NewStudy {
         id: uuid::Uuid::new_v4().to_string(),
         request_json: body.to_string(),

@@ -7,9 +7,10 @@
 //! all of its size) is kept apart, written and read only for readers that ask for it
 //! ([`Detail::Full`], assessments); a study stores and reads the rest ([`Detail::Summary`]).
 //!
-//! The solver build's id is the crate version with the executable's length and modification
-//! time: any rebuild of the binary starts a fresh cache, so an outcome is never reused by a
-//! solver that might compute it differently (docs/service.md, *Outcome cache*).
+//! The solver build's id is the crate version with a hash of the running executable's bytes:
+//! every node running the same binary shares the cache (a cluster of one image), and any
+//! other build starts a fresh one, so an outcome is never reused by a solver that might
+//! compute it differently (docs/service.md, *Outcome cache*).
 //!
 //! Beside the outcomes, the cache memoises a study's assessments ([`crate::study::SummaryMemo`]):
 //! the key is the SHA-256 of the solver build's id and the whole plan — the request as
@@ -34,24 +35,37 @@ use crate::plan::{Plan, Summary};
 use crate::request::ScenarioRequest;
 use crate::store::{Store, timestamp};
 
-/// The id of this solver build (see the module docs).
+/// The id of this solver build (see the module docs): the crate version and the SHA-256 of
+/// the running executable's bytes (`/proc/self/exe`, which is the image this process runs
+/// even if the file was replaced since; else the executable's path). Two nodes running the
+/// same binary share outcomes; any other binary — another commit, toolchain or build
+/// setting — shares none.
 pub fn solver_build() -> &'static str {
     static ID: OnceLock<String> = OnceLock::new();
     ID.get_or_init(|| {
-        let exe = std::env::current_exe()
-            .and_then(std::fs::metadata)
-            .map(|m| {
-                let t = m
-                    .modified()
-                    .ok()
-                    .and_then(|t| t.duration_since(std::time::UNIX_EPOCH).ok())
-                    .map_or(0, |d| d.as_nanos());
-                format!("{}-{t}", m.len())
-            })
+        let exe = executable_hash()
             // Unknown executable: a per-process id, so nothing is ever shared.
-            .unwrap_or_else(|_| uuid::Uuid::new_v4().to_string());
+            .unwrap_or_else(|_| format!("unknown-{}", uuid::Uuid::new_v4().simple()));
         format!("{}+{exe}", crate::signing::SOLVER_VERSION)
     })
+}
+
+/// `sha256:` and the first 32 hex digits of the running executable's SHA-256.
+fn executable_hash() -> std::io::Result<String> {
+    use std::io::Read;
+    let mut f = std::fs::File::open("/proc/self/exe")
+        .or_else(|_| std::env::current_exe().and_then(std::fs::File::open))?;
+    let mut h = Sha256::new();
+    let mut buf = vec![0u8; 1 << 20];
+    loop {
+        let n = f.read(&mut buf)?;
+        if n == 0 {
+            break;
+        }
+        h.update(&buf[..n]);
+    }
+    let hex: String = h.finalize().iter().map(|b| format!("{b:02x}")).collect();
+    Ok(format!("sha256:{}", &hex[..32]))
 }
 
 /// The cache key of one crossing. A lone vehicle's clear gap is left out: the solver reads
@@ -314,6 +328,23 @@ impl crate::study::SummaryMemo for Cache {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The build id is the crate version and the leading 128 bits of the SHA-256 of this
+    /// executable's bytes, as `sha256sum` (an independent implementation) computes them.
+    #[test]
+    fn the_build_id_is_a_hash_of_the_executables_bytes() {
+        let exe = std::env::current_exe().unwrap();
+        let out = std::process::Command::new("sha256sum")
+            .arg(&exe)
+            .output()
+            .expect("sha256sum (coreutils)");
+        let hex = String::from_utf8(out.stdout).unwrap();
+        let hex = hex.split_whitespace().next().unwrap();
+        assert_eq!(
+            solver_build(),
+            format!("{}+sha256:{}", crate::signing::SOLVER_VERSION, &hex[..32])
+        );
+    }
 
     fn scenario(body: &str) -> Scenario {
         crate::request::parse_request(body)

@@ -9,6 +9,7 @@
 //! cancellation requests. A worker that dies leaves an expiring lease; upkeep requeues it.
 
 pub mod cache;
+pub mod node;
 pub mod plan;
 pub mod study;
 pub mod upkeep;
@@ -68,6 +69,8 @@ impl PoolStats {
 /// Shared between the API and the workers.
 pub struct JobsHandle {
     pub stats: Arc<PoolStats>,
+    /// This process as a node of the service.
+    pub node: node::Node,
     wake: Arc<Notify>,
     /// Cancellation flags of the units this process is working on.
     running: Arc<Mutex<HashMap<Unit, Arc<AtomicBool>>>>,
@@ -107,12 +110,13 @@ struct Worker {
 }
 
 impl Pool {
-    /// Run upkeep once, then start the workers and the upkeep timer.
-    /// Permits are signed with `signer`.
+    /// Run upkeep once, then start the workers, the upkeep timer and the node's heartbeat
+    /// (the node is registered already). Permits are signed with `signer`.
     pub async fn start(
         store: Arc<dyn Store>,
         config: &Config,
         signer: Arc<crate::signing::Signer>,
+        node: node::Node,
     ) -> Pool {
         upkeep::run_all(
             store.as_ref(),
@@ -126,11 +130,11 @@ impl Pool {
                 configured: config.workers,
                 ..Default::default()
             }),
+            node: node.clone(),
             wake: Arc::new(Notify::new()),
             running: Arc::new(Mutex::new(HashMap::new())),
         });
         let (tx, rx) = watch::channel(false);
-        let instance = uuid::Uuid::new_v4().simple().to_string();
         let mut tasks = Vec::new();
         for n in 0..config.workers {
             let w = Worker {
@@ -139,11 +143,17 @@ impl Pool {
                 config: config.clone(),
                 handle: handle.clone(),
                 shutdown: rx.clone(),
-                owner: format!("{}/w{n}", &instance[..12]),
+                owner: format!("{}/w{n}", node.id),
                 prepared: Arc::default(),
             };
             tasks.push(tokio::spawn(w.run()));
         }
+        tasks.push(tokio::spawn(node::heartbeat(
+            store.clone(),
+            node.id.clone(),
+            config.heartbeat,
+            rx.clone(),
+        )));
         tasks.push(tokio::spawn(upkeep_loop(store.clone(), config.clone(), rx)));
         // Work queued by any node wakes this node's idle workers (PostgreSQL's NOTIFY).
         let listener = store.listen_for_work(handle.wake.clone());

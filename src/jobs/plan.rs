@@ -201,5 +201,6 @@ pub fn new_assessment(
         case_count: p.cases.len() as i64,
         created_at,
         created_by: None,
+        crossings: (p.cases.len() + p.refinement_bound().iter().map(|r| r.1).sum::<usize>()) as i64,
     }
 }

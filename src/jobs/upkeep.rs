@@ -84,6 +84,14 @@ pub async fn expire_outcomes(
     Ok(n)
 }
 
+/// Nodes forget their row a day after their last heartbeat (the table stays small however
+/// often nodes come and go).
+pub async fn expire_nodes(store: &dyn Store, now: DateTime<Utc>) -> StoreResult<u64> {
+    store
+        .purge_nodes(&timestamp(now - chrono::Duration::days(1)))
+        .await
+}
+
 /// All steps, in order.
 pub async fn run_all(
     store: &dyn Store,
@@ -91,8 +99,9 @@ pub async fn run_all(
     idempotency_ttl: Duration,
     result_retention: Duration,
 ) {
-    let steps: [(&str, StoreResult<u64>); 4] = [
+    let steps: [(&str, StoreResult<u64>); 5] = [
         ("expire_leases", expire_leases(store, now).await),
+        ("expire_nodes", expire_nodes(store, now).await),
         (
             "expire_idempotency_keys",
             expire_idempotency_keys(store, now, idempotency_ttl).await,

@@ -109,6 +109,38 @@ impl<'a> Q<'a> {
     pub fn sql(&self) -> &str {
         &self.sql
     }
+    /// Debug builds: every argument has its placeholder and every placeholder its argument
+    /// (SQLite would bind a missing one as NULL and ignore an extra one silently).
+    pub(crate) fn check_arity(&self) {
+        debug_assert_eq!(
+            highest_placeholder(&self.sql),
+            self.args.len(),
+            "placeholders and arguments of: {}",
+            self.sql
+        );
+    }
+}
+
+/// The highest `$N` outside single-quoted literals.
+fn highest_placeholder(sql: &str) -> usize {
+    let (mut max, mut quoted) = (0, false);
+    let b = sql.as_bytes();
+    let mut i = 0;
+    while i < b.len() {
+        match b[i] {
+            b'\'' => quoted = !quoted,
+            b'$' if !quoted => {
+                let digits = b[i + 1..].iter().take_while(|c| c.is_ascii_digit()).count();
+                if let Ok(n) = sql[i + 1..i + 1 + digits].parse::<usize>() {
+                    max = max.max(n);
+                }
+                i += digits;
+            }
+            _ => {}
+        }
+        i += 1;
+    }
+    max
 }
 
 /// Rows every adapter can decode (the record types derive `sqlx::FromRow`; tuples of
@@ -197,6 +229,18 @@ pub trait Backend: Send + Sync + 'static {
         let _ = wake;
         None
     }
+    /// The rate limit shared by every node (see `Store::take_rate_token`); `None` where the
+    /// process keeps it.
+    async fn take_rate_token(
+        &self,
+        key: &str,
+        per_s: f64,
+        burst: f64,
+        now_s: f64,
+    ) -> StoreResult<Option<Result<(), f64>>> {
+        let _ = (key, per_s, burst, now_s);
+        Ok(None)
+    }
     /// Close the pools.
     async fn close(&self);
 }
@@ -207,6 +251,7 @@ macro_rules! exec_for {
         fn build<'q>(
             q: Q<'q>,
         ) -> sqlx::query::Query<'static, $db, <$db as sqlx::Database>::Arguments> {
+            q.check_arity();
             let mut query = sqlx::query(sqlx::AssertSqlSafe(q.sql));
             for a in q.args {
                 query = match a {
@@ -286,3 +331,29 @@ macro_rules! exec_for {
     };
 }
 pub(crate) use exec_for;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn placeholders_are_counted_outside_literals() {
+        assert_eq!(highest_placeholder("SELECT 1"), 0);
+        assert_eq!(highest_placeholder("SELECT $2, $1 WHERE a = $1"), 2);
+        assert_eq!(
+            highest_placeholder("SELECT '$9', json_set(x, '$.a', $3)"),
+            3
+        );
+        assert_eq!(highest_placeholder("SELECT $12, $3"), 12);
+        q("SELECT $1, $2").bind(1i64).bind("a").check_arity();
+    }
+
+    #[test]
+    #[should_panic(expected = "placeholders and arguments")]
+    fn an_argument_without_its_placeholder_is_caught() {
+        q("INSERT INTO t (a) VALUES ($1)")
+            .bind(1i64)
+            .bind(2i64)
+            .check_arity();
+    }
+}

@@ -35,10 +35,7 @@ pub async fn open(url: &str) -> StoreResult<std::sync::Arc<dyn Store>> {
     }
 }
 
-/// Whether `url` names a PostgreSQL database.
-pub fn is_postgres(url: &str) -> bool {
-    url.starts_with("postgres://") || url.starts_with("postgresql://")
-}
+pub use crate::config::is_postgres;
 pub use studies::{NewStudy, StudyCancel, StudyFilter, StudyPermitRow, StudyRecord, StudyStore};
 
 /// Timestamps as stored: RFC 3339 UTC with microseconds, which sorts lexically.
@@ -59,6 +56,12 @@ pub enum StoreError {
     /// Admission refused: the queue holds `queued` submissions, the limit is `limit`.
     #[error("the queue is full: {queued} submissions queued, the limit is {limit}")]
     QueueFull { queued: i64, limit: i64 },
+    /// Admission refused: the submitting key holds `held` crossings queued or running, this
+    /// submission would add `adding`, the limit per key is `limit`.
+    #[error(
+        "the key holds {held} crossings queued or running; this submission adds {adding}; the limit per key is {limit}"
+    )]
+    KeyQueueFull { held: i64, adding: i64, limit: i64 },
 }
 
 /// What a submission must fit, checked in the same transaction that queues it (so concurrent
@@ -67,6 +70,9 @@ pub enum StoreError {
 pub struct Admission {
     /// Submissions (assessments and studies) waiting in the queue, over every key.
     pub max_queued: i64,
+    /// Crossings one key may hold queued or running (its assessments' bounds and its studies'
+    /// unfinished lines' estimates), this submission's included.
+    pub max_key_crossings: i64,
 }
 
 pub type StoreResult<T> = Result<T, StoreError>;
@@ -136,6 +142,9 @@ pub struct NewAssessment {
     pub created_at: String,
     /// The API key id that submitted it (its owner).
     pub created_by: Option<String>,
+    /// The most crossings it can solve (its cases and refinement bound): what its owner holds
+    /// while it is queued or running.
+    pub crossings: i64,
 }
 
 /// A stored job.
@@ -233,6 +242,8 @@ pub struct PermitSeal {
     pub revoked_by: Option<String>,
     pub revocation_reason: Option<String>,
     pub revocation_signature: Option<String>,
+    /// The key that signed the revocation (`None`: the permit's own).
+    pub revocation_key_id: Option<String>,
 }
 
 /// Everything a succeeded job writes, in one transaction.
@@ -373,6 +384,50 @@ pub struct AuditFilter {
     pub limit: i64,
 }
 
+/// A node of the service as stored: one row per process start.
+#[derive(Debug, Clone, PartialEq, Serialize, sqlx::FromRow)]
+pub struct NodeRecord {
+    pub id: String,
+    /// `api+workers` (`pontoon serve`), `api` (`serve --workers 0`), `worker` (`pontoon worker`).
+    pub role: String,
+    pub build: String,
+    pub hostname: String,
+    pub pid: i64,
+    pub addr: Option<String>,
+    pub workers: i64,
+    pub signing_key_id: Option<String>,
+    pub started_at: String,
+    pub heartbeat_at: String,
+    pub stopped_at: Option<String>,
+}
+
+/// A unit a node's worker holds a lease on.
+#[derive(Debug, Clone, PartialEq, Serialize, sqlx::FromRow)]
+pub struct HeldUnit {
+    /// `assessment` or `line`.
+    pub kind: String,
+    /// The assessment's id, or the line's study id.
+    pub id: String,
+    pub line_index: Option<i64>,
+    pub lease_owner: String,
+    pub lease_expires_at: String,
+    pub attempts: i64,
+}
+
+/// A permit signing key's public half as stored.
+#[derive(Debug, Clone, PartialEq, Serialize, sqlx::FromRow)]
+pub struct SigningKeyRecord {
+    pub key_id: String,
+    /// Base64 of the 32-byte Ed25519 public key.
+    pub public_key: String,
+    pub created_at: String,
+    /// The node that registered it first.
+    pub created_by: Option<String>,
+    pub retired_at: Option<String>,
+    pub revoked_at: Option<String>,
+    pub revoked_by: Option<String>,
+}
+
 /// The service's persistence.
 #[async_trait]
 pub trait Store: Queue + StudyStore + Send + Sync + 'static {
@@ -481,4 +536,41 @@ pub trait Store: Queue + StudyStore + Send + Sync + 'static {
     /// Mark a permit revoked with its signed revocation (audited); `false` if it was already
     /// revoked or does not exist.
     async fn revoke_permit(&self, p: &PermitRecord, actor: &str) -> StoreResult<bool>;
+    /// Take one request token of `key` at `now_s` (seconds since the epoch) from the rate
+    /// limit shared by every node: `Some(Ok)` taken, `Some(Err(wait_s))` refused for that
+    /// long, `None` if this store keeps no rate-limit state (SQLite: the process limits).
+    async fn take_rate_token(
+        &self,
+        key: &str,
+        per_s: f64,
+        burst: f64,
+        now_s: f64,
+    ) -> StoreResult<Option<Result<(), f64>>>;
+
+    // --- nodes and signing keys (several nodes on one database) --------------------------
+    /// Record a node that just started.
+    async fn register_node(&self, n: &NodeRecord) -> StoreResult<()>;
+    /// The node's heartbeat; `false` if it has no row (forgotten by upkeep) or was stopped.
+    async fn heartbeat_node(&self, id: &str, now: &str) -> StoreResult<bool>;
+    /// The node stopped cleanly.
+    async fn stop_node(&self, id: &str, now: &str) -> StoreResult<()>;
+    /// Nodes not stopped whose heartbeat is at or after `since`, oldest first, at most `limit`.
+    async fn live_nodes(&self, since: &str, limit: i64) -> StoreResult<Vec<NodeRecord>>;
+    /// The units whose lease owner is one of node `id`'s workers (`<id>/…`).
+    async fn held_units(&self, node_id: &str) -> StoreResult<Vec<HeldUnit>>;
+    /// Upkeep: forget nodes whose heartbeat is older than `before`.
+    async fn purge_nodes(&self, before: &str) -> StoreResult<u64>;
+    /// Record a signing key's public half (once; a second registration of one key id keeps
+    /// the first row) and return the stored row.
+    async fn register_signing_key(&self, k: &SigningKeyRecord) -> StoreResult<SigningKeyRecord>;
+    /// The signing key `key_id`, if known.
+    async fn signing_key(&self, key_id: &str) -> StoreResult<Option<SigningKeyRecord>>;
+    /// Keys a permit may still be verified with at `now`: not revoked, and not retired or
+    /// with a permit signed by it still valid. Newest first, at most `limit`.
+    async fn valid_signing_keys(&self, now: &str, limit: i64)
+    -> StoreResult<Vec<SigningKeyRecord>>;
+    /// Retire a key (it signs no new permit; what it signed still verifies), audited.
+    async fn retire_signing_key(&self, key_id: &str, now: &str, actor: &str) -> StoreResult<bool>;
+    /// Revoke a key: permits signed by it no longer verify. Audited.
+    async fn revoke_signing_key(&self, key_id: &str, now: &str, actor: &str) -> StoreResult<bool>;
 }

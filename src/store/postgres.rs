@@ -141,6 +141,43 @@ impl Backend for Postgres {
     fn listen(&self, wake: Arc<tokio::sync::Notify>) -> Option<tokio::task::JoinHandle<()>> {
         Some(listen(self.pool.clone(), wake))
     }
+    /// The generic cell rate algorithm (the token bucket of `auth::RateLimiter` as one row
+    /// per key): each key's theoretical arrival time `tat`; a request at `t` is allowed while
+    /// `max(tat, t) ≤ t + τ`, τ = (burst − 1)/rate, and moves `tat` on by 1/rate — one
+    /// statement, so every API node draws from the same bucket.
+    async fn take_rate_token(
+        &self,
+        key: &str,
+        per_s: f64,
+        burst: f64,
+        now_s: f64,
+    ) -> StoreResult<Option<Result<(), f64>>> {
+        let interval = 1.0 / per_s;
+        let tau = (burst.max(1.0) - 1.0) * interval;
+        let taken: Option<(f64,)> = self
+            .w()
+            .optional(
+                super::db::q(
+                    "INSERT INTO rate_buckets (key_id, tat_s) VALUES ($1, $2 + $3) \
+                     ON CONFLICT (key_id) DO UPDATE \
+                     SET tat_s = GREATEST(rate_buckets.tat_s, $2) + $3 \
+                     WHERE GREATEST(rate_buckets.tat_s, $2) <= $2 + $4 RETURNING tat_s",
+                )
+                .bind(key)
+                .bind(now_s)
+                .bind(interval)
+                .bind(tau),
+            )
+            .await?;
+        if taken.is_some() {
+            return Ok(Some(Ok(())));
+        }
+        let tat: f64 = self
+            .r()
+            .scalar(super::db::q("SELECT tat_s FROM rate_buckets WHERE key_id = $1").bind(key))
+            .await?;
+        Ok(Some(Err((tat - (now_s + tau)).max(0.0))))
+    }
     async fn close(&self) {
         self.pool.close().await;
     }

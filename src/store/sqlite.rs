@@ -40,12 +40,18 @@ impl SqliteStore {
             .synchronous(SqliteSynchronous::Normal)
             .busy_timeout(Duration::from_secs(10))
             .foreign_keys(true);
+        // The first connection of a fresh file switches it to WAL and the migrations create
+        // its tables: both under the lock, so a second process starting at once waits for
+        // them instead of finding the file locked or half made.
+        let lock = setup_lock(url).await?;
         let writer = SqlitePoolOptions::new()
             .max_connections(1)
             .min_connections(1)
             .connect_with(base.clone().create_if_missing(true))
             .await?;
-        migrate(url, &writer).await?;
+        let migrated = MIGRATOR.run(&writer).await;
+        drop(lock);
+        migrated?;
         let readers = SqlitePoolOptions::new()
             .max_connections(4)
             .connect_with(base.read_only(true))
@@ -54,30 +60,28 @@ impl SqliteStore {
     }
 }
 
-/// Run the migrations holding an exclusive lock on `<database>.migrate-lock` (SQLite's
-/// migrator takes no lock of its own: two processes starting at once would both create the
-/// first tables, and one would exit). An in-memory database has no second process.
-async fn migrate(url: &str, writer: &SqlitePool) -> StoreResult<()> {
+/// An exclusive lock on `<database>.migrate-lock`, held while a process opens and migrates
+/// the file (SQLite's migrator takes no lock of its own: two processes starting at once on a
+/// fresh file would both create the first tables, and one would exit). An in-memory database
+/// has no second process.
+async fn setup_lock(url: &str) -> StoreResult<Option<std::fs::File>> {
     let Some(db) = crate::config::database_file(url) else {
-        return Ok(MIGRATOR.run(writer).await?);
+        return Ok(None);
     };
     let mut path = db.into_os_string();
     path.push(".migrate-lock");
-    let lock = tokio::task::spawn_blocking(move || {
+    tokio::task::spawn_blocking(move || {
         let f = std::fs::OpenOptions::new()
             .create(true)
             .truncate(false)
             .write(true)
             .open(&path)?;
         f.lock()?;
-        Ok::<_, std::io::Error>(f)
+        Ok::<_, std::io::Error>(Some(f))
     })
     .await
     .map_err(|e| StoreError::Corrupt(format!("migration lock task: {e}")))?
-    .map_err(|e| StoreError::Corrupt(format!("cannot lock the migration lock file: {e}")))?;
-    let r = MIGRATOR.run(writer).await;
-    drop(lock);
-    Ok(r?)
+    .map_err(|e| StoreError::Corrupt(format!("cannot lock the migration lock file: {e}")))
 }
 
 #[async_trait]

@@ -16,7 +16,8 @@ pub struct NewStudy {
     pub bridge_spec_json: Option<String>,
     pub bridge_key: String,
     pub line_count: i64,
-    /// Each line's expected crossings (`study::expected_cases`), by line index.
+    /// Each line's expected crossings (`study::expected_cases`), by line index: what its
+    /// owner holds while the line is not done.
     pub line_case_estimates: Vec<u64>,
     pub created_at: String,
     pub created_by: Option<String>,

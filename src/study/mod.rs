@@ -1181,7 +1181,9 @@ mod tests {
 
     /// The issue's `pontoon card --bridge ribbon-84-hinged-steel --current 1.5` (the default
     /// card, 32 classes × 3 conditions, in a 1.5 m/s current) is admitted under the study
-    /// limit, and the same card in four currents is not (the limit still bounds a study). Each
+    /// limit, and so is the same card in four currents (issue 29: the request a planner makes
+    /// before the river rises); the limit still bounds a study: that card on a five times
+    /// finer time step is refused. Each
     /// assessment is priced from its own plan: the 18-speed normal line's refinement bound is
     /// Σ over k = 2..18 of ⌈k/2⌉ × 11 solves per plan line (⌈k/2⌉ maxima, each 2·5 halvings of
     /// 2.5 km/h to 0.1 km/h and the vertex; one speed alone has no bracket) = 89 × 11, not
@@ -1190,10 +1192,16 @@ mod tests {
     fn the_default_card_in_a_current_is_admitted() {
         let lookup = |n: &str| crate::presets::bridge(n);
         assert!(admit(&study(r#", "currents_ms": [1.5]"#), &lookup).is_ok());
-        let four = admit(&study(r#", "currents_ms": [0.5, 1, 1.5, 2]"#), &lookup).unwrap_err();
+        let four = r#", "currents_ms": [0, 0.5, 1, 1.5]"#;
+        assert!(admit(&study(four), &lookup).is_ok());
+        let finer = admit(
+            &study(&format!(r#"{four}, "analysis": {{"time_step_s": 0.002}}"#)),
+            &lookup,
+        )
+        .unwrap_err();
         assert!(
-            four.errors[0].message.contains("max_work_units_per_study"),
-            "{four:?}"
+            finer.errors[0].message.contains("max_work_units_per_study"),
+            "{finer:?}"
         );
         let normal: usize = (2..=18).map(|k: usize| k.div_ceil(2) * 11).sum();
         assert_eq!(normal, 89 * 11);

@@ -3,6 +3,7 @@
 //! (`super::db`). Where a transaction reads a row before it changes it, the read carries the
 //! backend's `FOR_UPDATE` (nothing on SQLite, whose write transaction holds the database).
 
+mod cluster;
 mod queue;
 mod studies;
 
@@ -211,7 +212,7 @@ impl<B: Backend> Store for SqlStore<B> {
         admission: &Admission,
     ) -> StoreResult<()> {
         let mut tx = self.db.begin().await?;
-        admit::<B>(&mut tx, admission).await?;
+        admit::<B>(&mut tx, admission, a.created_by.as_deref(), a.crossings).await?;
         insert_assessment(&mut tx, a, "queued", None).await?;
         audit(
             &mut tx,
@@ -636,6 +637,56 @@ impl<B: Backend> Store for SqlStore<B> {
         tx.commit().await?;
         Ok(done)
     }
+
+    async fn take_rate_token(
+        &self,
+        key: &str,
+        per_s: f64,
+        burst: f64,
+        now_s: f64,
+    ) -> StoreResult<Option<Result<(), f64>>> {
+        self.db.take_rate_token(key, per_s, burst, now_s).await
+    }
+
+    async fn register_node(&self, n: &NodeRecord) -> StoreResult<()> {
+        self.register_node_row(n).await
+    }
+    async fn heartbeat_node(&self, id: &str, now: &str) -> StoreResult<bool> {
+        self.heartbeat_node_row(id, now).await
+    }
+    async fn stop_node(&self, id: &str, now: &str) -> StoreResult<()> {
+        self.stop_node_row(id, now).await
+    }
+    async fn live_nodes(&self, since: &str, limit: i64) -> StoreResult<Vec<NodeRecord>> {
+        self.live_node_rows(since, limit).await
+    }
+    async fn held_units(&self, node_id: &str) -> StoreResult<Vec<HeldUnit>> {
+        self.held_unit_rows(node_id).await
+    }
+    async fn purge_nodes(&self, before: &str) -> StoreResult<u64> {
+        self.purge_node_rows(before).await
+    }
+    async fn register_signing_key(&self, k: &SigningKeyRecord) -> StoreResult<SigningKeyRecord> {
+        self.register_key_row(k).await
+    }
+    async fn signing_key(&self, key_id: &str) -> StoreResult<Option<SigningKeyRecord>> {
+        self.key_row(key_id).await
+    }
+    async fn valid_signing_keys(
+        &self,
+        now: &str,
+        limit: i64,
+    ) -> StoreResult<Vec<SigningKeyRecord>> {
+        self.valid_key_rows(now, limit).await
+    }
+    async fn retire_signing_key(&self, key_id: &str, now: &str, actor: &str) -> StoreResult<bool> {
+        self.mark_key(key_id, now, actor, "retired_at", "signing_key.retire")
+            .await
+    }
+    async fn revoke_signing_key(&self, key_id: &str, now: &str, actor: &str) -> StoreResult<bool> {
+        self.mark_key(key_id, now, actor, "revoked_at", "signing_key.revoke")
+            .await
+    }
 }
 
 /// Submissions waiting in the queue.
@@ -645,13 +696,41 @@ const QUEUED: &str = "SELECT (SELECT COUNT(*) FROM assessments WHERE status = 'q
 /// The admission check, inside the transaction that then queues the submission: no other
 /// admission runs between this count and that insert (SQLite: the write transaction holds
 /// the database; PostgreSQL: an advisory lock held to commit).
-pub(crate) async fn admit<B: Backend>(tx: &mut B::Tx, a: &Admission) -> StoreResult<()> {
+/// `owner` (the submitting key, if any) adds `adding` crossings.
+pub(crate) async fn admit<B: Backend>(
+    tx: &mut B::Tx,
+    a: &Admission,
+    owner: Option<&str>,
+    adding: i64,
+) -> StoreResult<()> {
     B::serialize_admissions(tx).await?;
     let queued: i64 = tx.scalar(q(QUEUED)).await?;
     if queued >= a.max_queued {
         return Err(StoreError::QueueFull {
             queued,
             limit: a.max_queued,
+        });
+    }
+    let Some(owner) = owner else {
+        return Ok(());
+    };
+    let held: i64 = tx
+        .scalar(
+            q(
+                "SELECT (SELECT CAST(COALESCE(SUM(crossings), 0) AS BIGINT) FROM assessments \
+               WHERE created_by = $1 AND status IN ('queued', 'running')) \
+               + (SELECT CAST(COALESCE(SUM(l.case_estimate), 0) AS BIGINT) FROM study_lines l \
+               JOIN studies s ON s.id = l.study_id WHERE s.created_by = $1 \
+               AND s.status IN ('queued', 'running') AND l.status <> 'done')",
+            )
+            .bind(owner),
+        )
+        .await?;
+    if held + adding > a.max_key_crossings {
+        return Err(StoreError::KeyQueueFull {
+            held,
+            adding,
+            limit: a.max_key_crossings,
         });
     }
     Ok(())
@@ -671,9 +750,10 @@ pub(crate) async fn insert_assessment(
             "INSERT INTO assessments (id, status, request_json, bridge_spec_json, bridge_key, \
            vehicle_id, vehicle_label, vehicle_class, convoy_count, spacing_m, speed_kmh, \
            eccentricity_m, current_ms, verify_envelope, case_count, progress, verdict, \
-           summary_json, created_at, started_at, finished_at, updated_at, created_by) \
+           summary_json, created_at, started_at, finished_at, updated_at, created_by, \
+           crossings) \
            VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $14, $15, $16, $17, \
-           $18, $19, $20, $20, $19, $21)",
+           $18, $19, $20, $20, $19, $21, $22)",
         )
         .bind(&a.id)
         .bind(status)
@@ -695,7 +775,8 @@ pub(crate) async fn insert_assessment(
         .bind(summary_json)
         .bind(&a.created_at)
         .bind(done.then_some(a.created_at.as_str()))
-        .bind(&a.created_by),
+        .bind(&a.created_by)
+        .bind(a.crossings),
     )
     .await?;
     Ok(())

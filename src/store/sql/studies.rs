@@ -112,8 +112,13 @@ impl<B: Backend> StudyStore for SqlStore<B> {
         idempotent: Option<&IdempotentResponse>,
         admission: &Admission,
     ) -> StoreResult<()> {
+        let adding = s
+            .line_case_estimates
+            .iter()
+            .map(|&e| i64::try_from(e).unwrap_or(i64::MAX))
+            .fold(0i64, i64::saturating_add);
         let mut tx = self.db.begin().await?;
-        admit::<B>(&mut tx, admission).await?;
+        admit::<B>(&mut tx, admission, s.created_by.as_deref(), adding).await?;
         tx.execute(
             q(
                 "INSERT INTO studies (id, status, request_json, bridge_spec_json, bridge_key, \
