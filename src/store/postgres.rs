@@ -40,14 +40,21 @@ pub struct Postgres {
 /// The store on a PostgreSQL database.
 pub type PgStore = SqlStore<Postgres>;
 
+/// See [`PgStore::open`].
+const IDLE_IN_TRANSACTION: &str = "10s";
+
 /// Connections a node opens at most: its workers' writes and heartbeats, its HTTP handlers'
 /// reads, its listener (which holds one of its own).
 const MAX_CONNECTIONS: u32 = 32;
 
 impl PgStore {
-    /// Connect and migrate.
+    /// Connect and migrate. Every session this node opens has PostgreSQL end a transaction
+    /// it leaves idle for [`IDLE_IN_TRANSACTION`] (the store's transactions take milliseconds):
+    /// a node cut off from the database mid-transaction releases its row locks then, instead of
+    /// holding them until TCP notices.
     pub async fn open(url: &str) -> StoreResult<Self> {
-        let opts = PgConnectOptions::from_str(url)?;
+        let opts = PgConnectOptions::from_str(url)?
+            .options([("idle_in_transaction_session_timeout", IDLE_IN_TRANSACTION)]);
         let pool = PgPoolOptions::new()
             .max_connections(MAX_CONNECTIONS)
             .acquire_timeout(Duration::from_secs(30))
@@ -62,46 +69,44 @@ impl PgStore {
 /// the pool closes. A lost connection is reopened (notifications sent meanwhile are missed;
 /// the workers' idle poll picks that work up).
 fn listen(pool: PgPool, wake: Arc<tokio::sync::Notify>) -> tokio::task::JoinHandle<()> {
-    {
-        tokio::spawn(async move {
-            loop {
-                if pool.is_closed() {
-                    return;
-                }
-                let mut listener = match PgListener::connect_with(&pool).await {
-                    Ok(l) => l,
-                    Err(e) => {
-                        tracing::warn!(error = %e, "work listener cannot connect; retrying");
-                        tokio::time::sleep(Duration::from_secs(1)).await;
-                        continue;
-                    }
-                };
-                if let Err(e) = listener.listen(WORK_CHANNEL).await {
-                    tracing::warn!(error = %e, "LISTEN failed; retrying");
+    tokio::spawn(async move {
+        loop {
+            if pool.is_closed() {
+                return;
+            }
+            let mut listener = match PgListener::connect_with(&pool).await {
+                Ok(l) => l,
+                Err(e) => {
+                    tracing::warn!(error = %e, "work listener cannot connect; retrying");
                     tokio::time::sleep(Duration::from_secs(1)).await;
                     continue;
                 }
-                loop {
-                    match listener.try_recv().await {
-                        Ok(Some(_)) => {
-                            // Every idle worker races for the new work (the losers find none
-                            // and wait again); the stored permit covers a worker on its way
-                            // to waiting.
-                            wake.notify_waiters();
-                            wake.notify_one();
-                        }
-                        // The connection dropped: the listener reconnects on the next call.
-                        Ok(None) => continue,
-                        Err(e) => {
-                            tracing::warn!(error = %e, "work listener failed; reconnecting");
-                            tokio::time::sleep(Duration::from_secs(1)).await;
-                            break;
-                        }
+            };
+            if let Err(e) = listener.listen(WORK_CHANNEL).await {
+                tracing::warn!(error = %e, "LISTEN failed; retrying");
+                tokio::time::sleep(Duration::from_secs(1)).await;
+                continue;
+            }
+            loop {
+                match listener.try_recv().await {
+                    Ok(Some(_)) => {
+                        // Every idle worker races for the new work (the losers find none
+                        // and wait again); the stored permit covers a worker on its way
+                        // to waiting.
+                        wake.notify_waiters();
+                        wake.notify_one();
+                    }
+                    // The connection dropped: the listener reconnects on the next call.
+                    Ok(None) => continue,
+                    Err(e) => {
+                        tracing::warn!(error = %e, "work listener failed; reconnecting");
+                        tokio::time::sleep(Duration::from_secs(1)).await;
+                        break;
                     }
                 }
             }
-        })
-    }
+        }
+    })
 }
 
 #[async_trait]

@@ -8,6 +8,7 @@
 //! edit rows a connection to either, through the store's own query layer.
 #![allow(dead_code)]
 
+pub mod netns;
 pub mod nodes;
 #[path = "../store_common/pg.rs"]
 pub mod pg;

@@ -5,6 +5,10 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
+use serde_json::{Value, json};
+
+use super::split;
+
 pub const BIN: &str = env!("CARGO_BIN_EXE_pontoon");
 
 /// A free TCP port on 127.0.0.1.
@@ -31,17 +35,37 @@ impl Node {
     /// Spawn `pontoon <args…>` against `database_url`, logging to `log`. For `serve`, an
     /// `--addr` on a free port is added and [`Node::base`] set.
     pub fn spawn(database_url: &str, args: &[&str], env: &[(&str, &str)], log: &Path) -> Node {
+        Node::spawn_in(None, "127.0.0.1", database_url, args, env, log)
+    }
+
+    /// [`Node::spawn`] inside network namespace `netns` (`ip netns exec`), an API node
+    /// listening on `host`.
+    pub fn spawn_in(
+        netns: Option<&str>,
+        host: &str,
+        database_url: &str,
+        args: &[&str],
+        env: &[(&str, &str)],
+        log: &Path,
+    ) -> Node {
         let out = std::fs::OpenOptions::new()
             .create(true)
             .append(true)
             .open(log)
             .unwrap();
-        let mut cmd = Command::new(BIN);
+        let mut cmd = match netns {
+            Some(ns) => {
+                let mut c = Command::new("ip");
+                c.args(["netns", "exec", ns, BIN]);
+                c
+            }
+            None => Command::new(BIN),
+        };
         cmd.args(args);
         let base = (args.first() == Some(&"serve")).then(|| {
             let port = free_port();
-            cmd.args(["--addr", &format!("127.0.0.1:{port}")]);
-            format!("http://127.0.0.1:{port}")
+            cmd.args(["--addr", &format!("{host}:{port}")]);
+            format!("http://{host}:{port}")
         });
         cmd.env("PONTOON_DATABASE_URL", database_url)
             .env("PONTOON_LOG_FORMAT", "json")
@@ -113,4 +137,105 @@ impl Drop for Node {
             self.kill();
         }
     }
+}
+
+/// An approver key made with `pontoon keys create` on `database_url` (which migrates it).
+pub fn create_key(database_url: &str) -> String {
+    let out = Command::new(BIN)
+        .args([
+            "keys",
+            "create",
+            "--role",
+            "approver",
+            "--name",
+            "node test",
+        ])
+        .env("PONTOON_DATABASE_URL", database_url)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout).unwrap().trim().to_string()
+}
+
+/// A node's JSON log lines.
+pub fn log_events(log: &Path) -> Vec<Value> {
+    std::fs::read_to_string(log)
+        .unwrap_or_default()
+        .lines()
+        .filter_map(|l| serde_json::from_str::<Value>(l).ok())
+        .collect()
+}
+
+/// The ids of the spans named `span` in which a node logged `message`.
+pub fn logged(log: &Path, message: &str, span: &str) -> Vec<String> {
+    log_events(log)
+        .into_iter()
+        .filter(|v| v["message"] == message && v["span"]["name"] == span)
+        .filter_map(|v| v["span"]["id"].as_str().map(str::to_string))
+        .collect()
+}
+
+/// The units a worker node holds, from `GET /v1/nodes`: (kind, id, line index).
+pub async fn holding(
+    c: &reqwest::Client,
+    api: &Node,
+    pid: u32,
+) -> Vec<(String, String, Option<i64>)> {
+    let (st, v, _) = split(c.get(api.url("/v1/nodes")).send().await.unwrap()).await;
+    assert_eq!(st, 200, "{v}");
+    v["items"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|n| n["pid"].as_u64() == Some(u64::from(pid)))
+        .flat_map(|n| n["holding"].as_array().cloned().unwrap_or_default())
+        .map(|h| {
+            (
+                h["kind"].as_str().unwrap().to_string(),
+                h["id"].as_str().unwrap().to_string(),
+                h["line_index"].as_i64(),
+            )
+        })
+        .collect()
+}
+
+/// Poll a study until it is finished.
+pub async fn wait_study(c: &reqwest::Client, api: &Node, id: &str, timeout: Duration) -> Value {
+    let t0 = Instant::now();
+    loop {
+        let (_, v, _) = split(
+            c.get(api.url(&format!("/v1/capacity-studies/{id}")))
+                .send()
+                .await
+                .unwrap(),
+        )
+        .await;
+        if ["succeeded", "failed", "cancelled"].contains(&v["status"].as_str().unwrap_or("")) {
+            return v;
+        }
+        assert!(t0.elapsed() < timeout, "study {id} unfinished: {v}");
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+}
+
+/// The study both node tests run: four lines (class × normal to 10 km/h on the hinged
+/// bridge), seconds of work each.
+pub fn four_lines() -> Value {
+    json!({"bridge": "ribbon-84-hinged-steel",
+           "vehicle_classes": ["MLC30T", "MLC50T", "MLC70T", "MLC40W"],
+           "conditions": ["normal"], "max_speed_kmh": 10})
+}
+
+/// Whether `GET /v1/nodes` lists a node of process `pid`.
+pub async fn nodes_with_pid(c: &reqwest::Client, api: &Node, pid: u32) -> bool {
+    let (_, v, _) = split(c.get(api.url("/v1/nodes")).send().await.unwrap()).await;
+    v["items"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|n| n["pid"].as_u64() == Some(u64::from(pid)))
 }

@@ -58,8 +58,12 @@ fn uid_of(user: &str) -> Option<(u32, u32)> {
 
 /// What [`Cluster::start`] runs under and listens on.
 pub struct Options {
-    /// `listen_addresses` (default 127.0.0.1).
+    /// The address this process reaches the server at (default 127.0.0.1).
     pub host: String,
+    /// `listen_addresses` (default: `host`).
+    pub listen: Option<String>,
+    /// Lines added to `pg_hba.conf` (default: none; trust on 127.0.0.1 and the socket).
+    pub hba: Vec<String>,
     /// A command to run the server under (e.g. `ip netns exec ns`), before `runuser`.
     pub wrap: Vec<String>,
 }
@@ -68,6 +72,8 @@ impl Default for Options {
     fn default() -> Self {
         Self {
             host: "127.0.0.1".into(),
+            listen: None,
+            hba: Vec::new(),
             wrap: Vec::new(),
         }
     }
@@ -101,11 +107,13 @@ impl Cluster {
         }
         let c = Cluster {
             port: free_port(),
-            host: opts.host,
+            host: opts.host.clone(),
             dir,
             bin,
             prefix,
         };
+        // First, so the folder goes whatever happens next.
+        c.watchdog();
         c.run(
             "initdb",
             &[
@@ -120,12 +128,20 @@ impl Cluster {
                 "--no-sync",
             ],
         );
-        c.watchdog();
+        if !opts.hba.is_empty() {
+            let hba = c.data().join("pg_hba.conf");
+            let mut text = std::fs::read_to_string(&hba).unwrap();
+            for line in &opts.hba {
+                text.push_str(line);
+                text.push('\n');
+            }
+            std::fs::write(&hba, text).unwrap();
+        }
         let settings = format!(
-            "-p {} -c listen_addresses={} -k {} -c fsync=off -c synchronous_commit=off \
+            "-p {} -c listen_addresses='{}' -k {} -c fsync=off -c synchronous_commit=off \
              -c full_page_writes=off -c max_connections=600 -c shared_buffers=64MB",
             c.port,
-            c.host,
+            opts.listen.as_deref().unwrap_or(&c.host),
             c.dir.display()
         );
         c.run(
@@ -214,7 +230,12 @@ impl Cluster {
 
     /// The URL of database `db`.
     pub fn url(&self, db: &str) -> String {
-        format!("postgres://postgres@{}:{}/{db}", self.host, self.port)
+        self.url_at(&self.host, db)
+    }
+
+    /// The URL of database `db` at another of the server's addresses.
+    pub fn url_at(&self, host: &str, db: &str) -> String {
+        format!("postgres://postgres@{host}:{}/{db}", self.port)
     }
 
     /// A new empty database; its URL.
@@ -230,6 +251,24 @@ impl Cluster {
             .unwrap();
         c.close().await.unwrap();
         self.url(&name)
+    }
+}
+
+/// A server a test started itself stops when the test drops it (the shared one lives until the
+/// binary exits, and its watchdog stops it).
+impl Drop for Cluster {
+    fn drop(&mut self) {
+        let _ = self
+            .command("pg_ctl")
+            .args([
+                "-D",
+                self.data().to_str().unwrap(),
+                "stop",
+                "-m",
+                "immediate",
+            ])
+            .output();
+        let _ = std::fs::remove_dir_all(&self.dir);
     }
 }
 
