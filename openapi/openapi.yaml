@@ -770,8 +770,9 @@ paths:
           in: query
           schema:
             type: string
-            enum: [assessment.submit, assessment.cancel, permit.issue, permit.revoke,
-                   bridge.register, key.create, key.revoke]
+            enum: [assessment.submit, assessment.cancel, study.submit, study.cancel,
+                   permit.issue, permit.revoke, bridge.register, key.create, key.revoke,
+                   signing_key.retire, signing_key.revoke]
         - name: actor
           in: query
           description: An API key id, `cli` or `system`.

@@ -6,89 +6,31 @@
 mod service_common;
 
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
+use std::process::Command;
 use std::time::{Duration, Instant};
 
 use serde_json::{Value, json};
+use service_common::nodes::{BIN, FAST, Node};
 use service_common::{beam_request, client_with, slow_request, split};
-
-const BIN: &str = env!("CARGO_BIN_EXE_pontoon");
-
-struct Proc {
-    child: Child,
-    base: String,
-}
 
 fn db_url(db: &Path) -> String {
     format!("sqlite://{}", db.display())
 }
 
-fn free_port() -> u16 {
-    std::net::TcpListener::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port()
-}
-
-fn create_key(db: &Path) -> String {
-    let out = Command::new(BIN)
-        .args([
-            "keys",
-            "create",
-            "--role",
-            "approver",
-            "--name",
-            "crash test",
-        ])
-        .env("PONTOON_DATABASE_URL", db_url(db))
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+/// `pontoon serve` with two workers on the database file `db`, logging to `log`, up.
+async fn serve(db: &Path, log: &Path) -> Node {
+    let mut n = Node::spawn(
+        &db_url(db),
+        &["serve", "--workers", "2"]
+            .iter()
+            .chain(&FAST)
+            .copied()
+            .collect::<Vec<_>>(),
+        &[],
+        log,
     );
-    String::from_utf8(out.stdout).unwrap().trim().to_string()
-}
-
-async fn serve(db: &Path, log: &Path) -> Proc {
-    let port = free_port();
-    let log = std::fs::OpenOptions::new()
-        .create(true)
-        .append(true)
-        .open(log)
-        .unwrap();
-    let child = Command::new(BIN)
-        .args([
-            "serve",
-            "--addr",
-            &format!("127.0.0.1:{port}"),
-            "--workers",
-            "2",
-        ])
-        .args(["--lease", "3s", "--upkeep-interval", "500ms"])
-        .env("PONTOON_DATABASE_URL", db_url(db))
-        .env("PONTOON_LOG_FORMAT", "json")
-        .stdout(Stdio::from(log.try_clone().unwrap()))
-        .stderr(Stdio::from(log))
-        .spawn()
-        .unwrap();
-    let base = format!("http://127.0.0.1:{port}");
-    let t0 = Instant::now();
-    loop {
-        if let Ok(r) = reqwest::get(format!("{base}/v1/health")).await
-            && r.status() == 200
-        {
-            break;
-        }
-        assert!(
-            t0.elapsed() < Duration::from_secs(30),
-            "server did not come up"
-        );
-        tokio::time::sleep(Duration::from_millis(50)).await;
-    }
-    Proc { child, base }
+    n.ready(Duration::from_secs(30)).await;
+    n
 }
 
 async fn get(c: &reqwest::Client, url: String) -> Value {
@@ -117,25 +59,6 @@ async fn wait_all(c: &reqwest::Client, base: &str, ids: &[String]) -> Vec<Value>
     out
 }
 
-fn sigterm(p: &mut Proc) -> std::process::ExitStatus {
-    let st = Command::new("kill")
-        .args(["-TERM", &p.child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(st.success());
-    let t0 = Instant::now();
-    loop {
-        if let Some(s) = p.child.try_wait().unwrap() {
-            return s;
-        }
-        assert!(
-            t0.elapsed() < Duration::from_secs(60),
-            "no exit after SIGTERM"
-        );
-        std::thread::sleep(Duration::from_millis(50));
-    }
-}
-
 async fn open(db: &Path) -> sqlx::SqlitePool {
     sqlx::sqlite::SqlitePoolOptions::new()
         .max_connections(1)
@@ -162,7 +85,7 @@ fn dir() -> (tempfile::TempDir, PathBuf, PathBuf) {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn sigkill_mid_run_then_restart_completes_every_job_once() {
     let (_d, db, log) = dir();
-    let key = create_key(&db);
+    let key = service_common::nodes::create_key(&db_url(&db));
     let c = client_with(&key);
     let mut p = serve(&db, &log).await;
     let mut ids = Vec::new();
@@ -177,7 +100,7 @@ async fn sigkill_mid_run_then_restart_completes_every_job_once() {
     ];
     for b in bodies {
         let (st, v, _) = split(
-            c.post(format!("{}/v1/assessments", p.base))
+            c.post(p.url("/v1/assessments"))
                 .json(&b)
                 .send()
                 .await
@@ -190,19 +113,18 @@ async fn sigkill_mid_run_then_restart_completes_every_job_once() {
     // Kill while the first slow job is part-way through.
     let t0 = Instant::now();
     loop {
-        let v = get(&c, format!("{}/v1/assessments/{}", p.base, ids[0])).await;
+        let v = get(&c, p.url(&format!("/v1/assessments/{}", ids[0]))).await;
         if v["status"] == "running" && v["progress"].as_f64().unwrap() > 0.0 {
             break;
         }
         assert!(t0.elapsed() < Duration::from_secs(120), "never ran: {v}");
         tokio::time::sleep(Duration::from_millis(50)).await;
     }
-    p.child.kill().unwrap(); // SIGKILL
-    p.child.wait().unwrap();
+    p.kill(); // SIGKILL
 
     let mut p = serve(&db, &log).await;
-    let done = wait_all(&c, &p.base, &ids).await;
-    let status = sigterm(&mut p);
+    let done = wait_all(&c, p.base.as_deref().unwrap(), &ids).await;
+    let status = p.sigterm();
     assert!(status.success(), "clean exit after SIGTERM: {status:?}");
 
     let db = open(&db).await;
@@ -269,11 +191,11 @@ async fn sigkill_mid_run_then_restart_completes_every_job_once() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn sigterm_hands_work_back_and_backup_runs_alongside() {
     let (d, db, log) = dir();
-    let key = create_key(&db);
+    let key = service_common::nodes::create_key(&db_url(&db));
     let c = client_with(&key);
     let mut p = serve(&db, &log).await;
     let (st, v, _) = split(
-        c.post(format!("{}/v1/assessments", p.base))
+        c.post(p.url("/v1/assessments"))
             .json(&slow_request())
             .send()
             .await
@@ -284,7 +206,7 @@ async fn sigterm_hands_work_back_and_backup_runs_alongside() {
     let id = v["id"].as_str().unwrap().to_string();
     let t0 = Instant::now();
     loop {
-        let v = get(&c, format!("{}/v1/assessments/{id}", p.base)).await;
+        let v = get(&c, p.url(&format!("/v1/assessments/{id}"))).await;
         if v["status"] == "running" {
             break;
         }
@@ -320,7 +242,7 @@ async fn sigterm_hands_work_back_and_backup_runs_alongside() {
     assert_eq!(scalar(&b, "SELECT COUNT(*) FROM api_keys").await, 1);
     b.close().await;
 
-    let status = sigterm(&mut p);
+    let status = p.sigterm();
     assert!(status.success(), "{status:?}");
     let db = open(&db).await;
     let (st, attempts): (String, i64) =

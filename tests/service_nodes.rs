@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 
 use pontoon::store::db::q;
 use service_common::nodes::{
-    FAST, Node, create_key, four_lines, holding, logged, nodes_with_pid, wait_study,
+    FAST, Node, create_key, four_lines, holding, logged, nodes_with_pid, submit_study, wait_study,
 };
 use service_common::{TestDb, beam_request, client_with, split};
 
@@ -207,16 +207,7 @@ async fn a_worker_node_killed_mid_study_loses_nothing_and_duplicates_nothing() {
     let mut w1 = node(&url, d.path(), "w1", &["worker", "--workers", "1"]);
     let mut w2 = node(&url, d.path(), "w2", &["worker", "--workers", "1"]);
     let c = client_with(&key);
-    let (st, v, _) = split(
-        c.post(api.url("/v1/capacity-studies"))
-            .json(&four_lines())
-            .send()
-            .await
-            .unwrap(),
-    )
-    .await;
-    assert_eq!(st, 202, "{v}");
-    let id = v["id"].as_str().unwrap().to_string();
+    let id = submit_study(&c, &api, &four_lines()).await;
     // Both nodes at work; then kill the first.
     let t0 = Instant::now();
     let lost = loop {

@@ -16,9 +16,11 @@ use std::time::{Duration, Instant};
 
 use pontoon::store::db::q;
 use service_common::netns::{Net, unavailable};
-use service_common::nodes::{FAST, Node, create_key, four_lines, holding, log_events, wait_study};
+use service_common::nodes::{
+    FAST, Node, create_key, four_lines, holding, log_events, submit_study, wait_study,
+};
 use service_common::pg::{Cluster, Options};
-use service_common::{TestDb, client_with, split};
+use service_common::{TestDb, client_with};
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 #[ignore = "needs root for network namespaces; .ci/run runs it with --ignored as root"]
@@ -93,16 +95,7 @@ async fn a_cut_off_worker_writes_nothing_late_and_the_study_is_an_uninterrupted_
         &["worker", "--workers", "1"],
     );
     let c = client_with(&key);
-    let (st, v, _) = split(
-        c.post(api.url("/v1/capacity-studies"))
-            .json(&four_lines())
-            .send()
-            .await
-            .unwrap(),
-    )
-    .await;
-    assert_eq!(st, 202, "{v}");
-    let id = v["id"].as_str().unwrap().to_string();
+    let id = submit_study(&c, &api, &four_lines()).await;
 
     // Cut w1 off while it holds a line.
     let t0 = Instant::now();

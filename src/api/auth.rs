@@ -330,14 +330,18 @@ fn audit_view(a: &AuditRecord) -> Value {
 }
 
 /// The audit actions recorded.
-pub const AUDIT_ACTIONS: [&str; 7] = [
+pub const AUDIT_ACTIONS: [&str; 11] = [
     "assessment.submit",
     "assessment.cancel",
+    "study.submit",
+    "study.cancel",
     "permit.issue",
     "permit.revoke",
     "bridge.register",
     "key.create",
     "key.revoke",
+    "signing_key.retire",
+    "signing_key.revoke",
 ];
 
 async fn audit(State(ctx): State<ApiContext>, RawQuery(q): RawQuery) -> Result<Response, Error> {

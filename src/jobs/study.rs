@@ -71,6 +71,7 @@ impl Worker {
     }
 
     pub(super) async fn run_line(&mut self, claim: Claim) {
+        info!("line claimed");
         let lease = claim.lease.clone();
         let Unit::Line {
             study: study_id,

@@ -239,3 +239,17 @@ pub async fn nodes_with_pid(c: &reqwest::Client, api: &Node, pid: u32) -> bool {
         .iter()
         .any(|n| n["pid"].as_u64() == Some(u64::from(pid)))
 }
+
+/// Submit study `body` to API node `api`; its id.
+pub async fn submit_study(c: &reqwest::Client, api: &Node, body: &Value) -> String {
+    let (st, v, _) = split(
+        c.post(api.url("/v1/capacity-studies"))
+            .json(body)
+            .send()
+            .await
+            .unwrap(),
+    )
+    .await;
+    assert_eq!(st, 202, "{v}");
+    v["id"].as_str().unwrap().to_string()
+}
