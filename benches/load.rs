@@ -15,7 +15,6 @@
 //! `cargo bench --bench load` (or `LOAD_SECONDS=5 LOAD_DATABASE=postgres cargo bench --bench load`;
 //! `LOAD_RATE_LIMIT=0` runs without the rate limiter).
 
-#[allow(dead_code)]
 #[path = "../tests/store_common/pg.rs"]
 mod pg;
 

@@ -10,7 +10,6 @@
 //!
 //! `cargo bench --bench nodes` (minutes: each layout solves the whole card).
 
-#[allow(dead_code)]
 #[path = "../tests/service_common/mod.rs"]
 mod service_common;
 

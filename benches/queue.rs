@@ -11,7 +11,6 @@
 //!
 //! `cargo bench --bench queue`.
 
-#[allow(dead_code)]
 #[path = "../tests/store_common/pg.rs"]
 mod pg;
 

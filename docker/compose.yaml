@@ -56,6 +56,10 @@ services:
     environment:
       PONTOON_DATABASE_URL: postgres://pontoon:${PONTOON_DB_PASSWORD}@db/pontoon
       PONTOON_WORKERS: "2"
+      # A new container is a new worker with a new key file; permits that workers since
+      # gone signed keep verifying (the keyring holds their public halves), so creating a key
+      # is what the operator wants here (docs/service.md, "Signed permits").
+      PONTOON_NEW_SIGNING_KEY: "1"
     volumes:
       - worker-keys:/data
     depends_on:

@@ -233,7 +233,7 @@ paths:
         queued: at most 64 classes, 4 currents (0–5 m/s), 12 spacings (1–1000 m), 400 lines,
         20,000 assessments and 4·10¹³ work units per study; speed_step_kmh 1–10,
         max_speed_kmh up to 120 (docs/service.md, "Capacity studies"). A key may hold
-        PONTOON_MAX_QUEUED_CROSSINGS_PER_KEY (default 250,000) expected crossings queued or
+        PONTOON_MAX_QUEUED_CROSSINGS_PER_KEY (default 300,000) expected crossings queued or
         running: a study needing more alone is a 422, one that would pass it beside the key's
         other work a 429 with Retry-After.
       parameters:

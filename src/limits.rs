@@ -70,10 +70,9 @@ pub const MAX_STUDY_LINES: usize = 400;
 /// Assessments one study can make (every line's grid speeds and its convoy spacings).
 pub const MAX_STUDY_ASSESSMENTS: usize = 20_000;
 /// Work units of one study (`study::admit`'s bound): a ceiling on what one request may ask
-/// for, 800 times the per-job limit. The robust search's bound (the plan again twice and
-/// single solves: `plan::robust::bound`) and the default card of the hinged bridge in four
-/// currents (0, 0.5, 1, 1.5 m/s), which an ordinary planner must be able to submit, both fit
-/// under it. What protects the queue is [`DEFAULT_MAX_KEY_CROSSINGS`]: the work one key may
+/// for, 800 times the per-job limit. The default card of the hinged bridge in four currents
+/// (0, 0.5, 1, 1.5 m/s), which an ordinary planner must be able to submit, is 1.4·10¹³ with
+/// the robust search's bound (the plan again twice and single solves: `plan::robust::bound`). What protects the queue is [`DEFAULT_MAX_KEY_CROSSINGS`]: the work one key may
 /// hold queued at once.
 pub const MAX_WORK_UNITS_PER_STUDY: f64 = 4.0e13;
 
@@ -84,10 +83,10 @@ pub const DEFAULT_MAX_QUEUED: u64 = 1000;
 /// Default crossings one API key may hold queued or running
 /// (`PONTOON_MAX_QUEUED_CROSSINGS_PER_KEY`): an assessment counts its cases and its
 /// refinement bound, a study its unfinished lines' expected crossings. About two default cards
-/// of the hinged bridge in four currents (117,810 expected crossings each), so one planner's
+/// of the hinged bridge in four currents (147,450 expected crossings each), so one planner's
 /// request before the river rises is admitted while no one key can fill the queue for
 /// everyone else.
-pub const DEFAULT_MAX_KEY_CROSSINGS: u64 = 250_000;
+pub const DEFAULT_MAX_KEY_CROSSINGS: u64 = 300_000;
 
 /// One limit a request exceeds: the request field to change and a message naming the limit
 /// and the request's value.

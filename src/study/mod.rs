@@ -1182,8 +1182,8 @@ mod tests {
     /// The issue's `pontoon card --bridge ribbon-84-hinged-steel --current 1.5` (the default
     /// card, 32 classes × 3 conditions, in a 1.5 m/s current) is admitted under the study
     /// limit, and so is the same card in four currents (issue 29: the request a planner makes
-    /// before the river rises); the limit still bounds a study: that card on a five times
-    /// finer time step is refused. Each
+    /// before the river rises: 1.4·10¹³ work units with the robust search's bound); the limit
+    /// still bounds a study: that card on a 0.003 s time step (4.0·10¹³) is refused. Each
     /// assessment is priced from its own plan: the 18-speed normal line's refinement bound is
     /// Σ over k = 2..18 of ⌈k/2⌉ × 11 solves per plan line (⌈k/2⌉ maxima, each 2·5 halvings of
     /// 2.5 km/h to 0.1 km/h and the vertex; one speed alone has no bracket) = 89 × 11, not
@@ -1195,7 +1195,7 @@ mod tests {
         let four = r#", "currents_ms": [0, 0.5, 1, 1.5]"#;
         assert!(admit(&study(four), &lookup).is_ok());
         let finer = admit(
-            &study(&format!(r#"{four}, "analysis": {{"time_step_s": 0.002}}"#)),
+            &study(&format!(r#"{four}, "analysis": {{"time_step_s": 0.003}}"#)),
             &lookup,
         )
         .unwrap_err();
