@@ -204,10 +204,18 @@ impl Estimate {
 /// one client cannot take the budget, and still the 64 connections `benches/load.rs` opens.
 pub const DEFAULT_MAX_CONNECTIONS_PER_PEER: usize = 64;
 /// The probe lane (`api::server`): connections accepted beyond the connection limits, each
-/// answering one request, `/v1/health` and `/v1/ready` only. A newcomer evicts the oldest
-/// that has sent nothing, so a probe is safe until this many connections arrive after it
-/// before its first byte: sized for that, not for the probes' own number.
+/// answering one request, `/v1/health` and `/v1/ready` only. When it is full, a newcomer with
+/// a request waiting evicts the oldest that has sent nothing; one without waits for its first
+/// byte first ([`PROBE_AUDITIONS`]), so idle sockets that reconnect as fast as they are closed
+/// cannot turn the lane over before a probe has written its request.
 pub const PROBE_CONNECTIONS: usize = 256;
+/// Connections that found the probe lane full and wait for their first byte before they may
+/// take an idle connection's slot in it (`api::server`); past it a newcomer is closed at once.
+/// With the lane, a flood of idle connections from one client must exceed its
+/// `PONTOON_MAX_CONNECTIONS_PER_PEER` + 256 + 512 sockets before a probe can find no room.
+pub const PROBE_AUDITIONS: usize = 512;
+/// How long such a connection may take to send its first byte [ms].
+pub const PROBE_AUDITION_MS: u64 = 500;
 /// Probe-lane connections with a request under way (a byte received) one client address may
 /// hold; past it that client's further connections are closed at once.
 pub const PROBE_CONNECTIONS_PER_PEER: usize = 8;

@@ -6,9 +6,12 @@
 //! - the probe lane: a connection that finds its client's share or the whole budget spent is
 //!   still accepted into a lane of its own (`limits::PROBE_CONNECTIONS`) that answers one
 //!   request: `/v1/health` and `/v1/ready` as usual, anything else `503` with `Retry-After`.
-//!   Its header must arrive within `limits::PROBE_HEADER_TIMEOUT_S`; a full lane makes room
-//!   for a newcomer by closing its oldest connection that has not sent a byte, so sockets held
-//!   open without a request cannot keep a probe out, however many there are; a client with
+//!   Its header must arrive within `limits::PROBE_HEADER_TIMEOUT_S`. A full lane makes room
+//!   for a newcomer with a request by closing its oldest connection that has not sent a byte;
+//!   a newcomer without one first waits for its first byte (`limits::PROBE_AUDITIONS` of
+//!   them at most, `limits::PROBE_AUDITION_MS` each), so idle sockets that reconnect as fast
+//!   as they are closed neither keep a probe out nor evict it before its request arrives,
+//!   unless there are more of them than the lane and the auditions together; a client with
 //!   `limits::PROBE_CONNECTIONS_PER_PEER` lane requests under way gets no more lane;
 //! - `header_read_timeout`: from when the server starts waiting for a request — on a new
 //!   connection or between requests on a kept-alive one — to the end of its header;
@@ -42,7 +45,10 @@ use tokio::net::{TcpListener, TcpStream};
 use tokio::sync::{oneshot, watch};
 use tokio::task::JoinSet;
 
-use crate::limits::{PROBE_CONNECTIONS, PROBE_CONNECTIONS_PER_PEER, PROBE_HEADER_TIMEOUT_S};
+use crate::limits::{
+    PROBE_AUDITION_MS, PROBE_AUDITIONS, PROBE_CONNECTIONS, PROBE_CONNECTIONS_PER_PEER,
+    PROBE_HEADER_TIMEOUT_S,
+};
 
 /// What the loop bounds.
 #[derive(Debug, Clone, Copy)]
@@ -115,6 +121,21 @@ struct Admission {
     /// The probe lane, oldest first.
     probes: VecDeque<ProbeEntry>,
     next_id: u64,
+    /// Connections waiting for their first byte before they may take a full lane's slot.
+    auditions: usize,
+}
+
+/// What admission decided for a new connection.
+#[derive(Debug)]
+enum Admit {
+    /// Serve it on `Slot`; a probe-lane slot comes with the receiver that fires when a newer
+    /// connection evicts it.
+    Serve(Slot, Option<oneshot::Receiver<()>>),
+    /// The lane is full and the connection has sent nothing yet: wait for its first byte
+    /// (at most `PROBE_AUDITION_MS`), then admit it again as a connection with a request.
+    Audition,
+    /// No room: close it at once.
+    Refuse,
 }
 
 impl Admission {
@@ -128,13 +149,13 @@ impl Admission {
         started: Arc<AtomicBool>,
         limits: &ConnectionLimits,
         stats: &ConnectionStats,
-    ) -> Option<(Slot, Option<oneshot::Receiver<()>>)> {
+    ) -> Admit {
         let held = self.peers.get(&peer).map_or(0, |c| c.0);
         let peer_room = limits.max_per_peer == 0 || held < limits.max_per_peer;
         if self.main < limits.max_connections && peer_room {
             self.main += 1;
             self.peers.entry(peer).or_default().0 += 1;
-            return Some((Slot::Main, None));
+            return Admit::Serve(Slot::Main, None);
         }
         // The probe lane. A client with its share of the lane's requests under way gets no
         // more; otherwise a full lane makes room by evicting its oldest connection that has
@@ -146,9 +167,20 @@ impl Admission {
             .count();
         if busy >= PROBE_CONNECTIONS_PER_PEER {
             stats.refused.fetch_add(1, Ordering::Relaxed);
-            return None;
+            return Admit::Refuse;
         }
         if self.probes.len() >= PROBE_CONNECTIONS {
+            // Only a connection with a request takes a full lane's slot: were an idle newcomer
+            // to evict, closed connections that reconnect at once would turn the lane over
+            // faster than a loaded client writes its request after connecting.
+            if !started.load(Ordering::Relaxed) {
+                if self.auditions < PROBE_AUDITIONS {
+                    self.auditions += 1;
+                    return Admit::Audition;
+                }
+                stats.refused.fetch_add(1, Ordering::Relaxed);
+                return Admit::Refuse;
+            }
             let Some(i) = self.probes.iter().position(|e| {
                 if e.started.load(Ordering::Relaxed) {
                     return false;
@@ -158,7 +190,7 @@ impl Admission {
                 !waiting
             }) else {
                 stats.refused.fetch_add(1, Ordering::Relaxed);
-                return None;
+                return Admit::Refuse;
             };
             let e = self.probes.remove(i).expect("index from the lane");
             self.leave_probe(e.peer);
@@ -176,7 +208,7 @@ impl Admission {
             evict: tx,
         });
         self.peers.entry(peer).or_default().1 += 1;
-        Some((Slot::Probe(id), Some(rx)))
+        Admit::Serve(Slot::Probe(id), Some(rx))
     }
 
     fn leave_probe(&mut self, peer: IpAddr) {
@@ -207,6 +239,27 @@ impl Admission {
                 }
             }
         }
+    }
+}
+
+/// Peek at `fd` without blocking: the bytes waiting (at most 1), 0 if the peer closed,
+/// `WouldBlock` if nothing has arrived.
+fn peek(fd: RawFd) -> io::Result<usize> {
+    let mut b = [0u8; 1];
+    // SAFETY: `fd` is the open socket of a `TcpStream` the caller holds; recv with MSG_PEEK
+    // and MSG_DONTWAIT reads nothing out of it and never blocks; `b` is a valid 1-byte buffer.
+    let n = unsafe {
+        libc::recv(
+            fd,
+            b.as_mut_ptr().cast(),
+            1,
+            libc::MSG_PEEK | libc::MSG_DONTWAIT,
+        )
+    };
+    if n < 0 {
+        Err(io::Error::last_os_error())
+    } else {
+        Ok(n as usize)
     }
 }
 
@@ -295,17 +348,114 @@ pub async fn serve(
         let peer = peer_key(remote.ip());
         let fd = stream.as_raw_fd();
         let started = Arc::new(AtomicBool::new(fd_has_bytes(fd)));
-        let slot = admission.lock().expect("admission lock").admit(
+        let admitted = admission.lock().expect("admission lock").admit(
             peer,
             fd,
             started.clone(),
             &limits,
             &stats,
         );
-        let Some((slot, evicted)) = slot else {
-            drop(stream);
-            continue;
+        let conn = Conn {
+            stream,
+            peer,
+            started,
+            app: app.clone(),
+            probe_app: probe_app.clone(),
+            limits: limits.clone(),
+            stats: stats.clone(),
+            admission: admission.clone(),
+            stop: stop_rx.clone(),
         };
+        match admitted {
+            Admit::Refuse => drop(conn),
+            Admit::Serve(slot, evicted) => {
+                conns.spawn(conn.serve(slot, evicted));
+            }
+            Admit::Audition => {
+                conns.spawn(conn.audition());
+            }
+        }
+    }
+    let _ = stop_tx.send(true);
+    let _ = tokio::time::timeout(limits.drain, async {
+        while conns.join_next().await.is_some() {}
+    })
+    .await;
+    conns.abort_all();
+    Ok(())
+}
+
+/// An accepted connection and what serving it needs.
+struct Conn {
+    stream: TcpStream,
+    peer: IpAddr,
+    started: Arc<AtomicBool>,
+    app: Router,
+    probe_app: Router,
+    limits: ConnectionLimits,
+    stats: Arc<ConnectionStats>,
+    admission: Arc<Mutex<Admission>>,
+    stop: watch::Receiver<bool>,
+}
+
+impl Conn {
+    /// Wait (at most `PROBE_AUDITION_MS`) for the connection's first byte, then admit it again
+    /// as a connection with a request; one that sends nothing in time is closed.
+    async fn audition(self) {
+        let fd = self.stream.as_raw_fd();
+        let sent = tokio::time::timeout(Duration::from_millis(PROBE_AUDITION_MS), async {
+            loop {
+                if self.stream.readable().await.is_err() {
+                    return false;
+                }
+                match self
+                    .stream
+                    .try_io(tokio::io::Interest::READABLE, || peek(fd))
+                {
+                    // Bytes waiting, or 0: the peer closed.
+                    Ok(n) => return n > 0,
+                    Err(e) if e.kind() == io::ErrorKind::WouldBlock => continue,
+                    Err(_) => return false,
+                }
+            }
+        })
+        .await
+        .unwrap_or(false);
+        let admitted = {
+            let mut a = self.admission.lock().expect("admission lock");
+            a.auditions -= 1;
+            if sent {
+                self.started.store(true, Ordering::Relaxed);
+                a.admit(
+                    self.peer,
+                    fd,
+                    self.started.clone(),
+                    &self.limits,
+                    &self.stats,
+                )
+            } else {
+                Admit::Refuse
+            }
+        };
+        if let Admit::Serve(slot, evicted) = admitted {
+            self.serve(slot, evicted).await;
+        }
+    }
+
+    /// Serve the connection on `slot` until it ends, is evicted from the lane, idles out or the
+    /// server stops; then give its slot back.
+    async fn serve(self, slot: Slot, evicted: Option<oneshot::Receiver<()>>) {
+        let Conn {
+            stream,
+            peer,
+            started,
+            app,
+            probe_app,
+            limits,
+            stats,
+            admission,
+            mut stop,
+        } = self;
         let _ = stream.set_nodelay(true);
         let probe = slot != Slot::Main;
         let (open, max_open) = if probe {
@@ -315,83 +465,69 @@ pub async fn serve(
         };
         let now = open.fetch_add(1, Ordering::SeqCst) + 1;
         max_open.fetch_max(now, Ordering::SeqCst);
-        let app = if probe {
-            probe_app.clone()
+        let app = if probe { probe_app } else { app };
+        let io = IdleIo::new(stream, started);
+        let last = io.last.clone();
+        let t0 = io.started_at;
+        let mut builder = hyper::server::conn::http1::Builder::new();
+        builder.timer(TokioTimer::new());
+        if probe {
+            builder
+                .keep_alive(false)
+                .header_read_timeout(Duration::from_secs(PROBE_HEADER_TIMEOUT_S));
         } else {
-            app.clone()
-        };
-        let (stats, admission, mut stop) = (stats.clone(), admission.clone(), stop_rx.clone());
-        conns.spawn(async move {
-            let io = IdleIo::new(stream, started);
-            let last = io.last.clone();
-            let t0 = io.started_at;
-            let mut builder = hyper::server::conn::http1::Builder::new();
-            builder.timer(TokioTimer::new());
-            if probe {
-                builder
-                    .keep_alive(false)
-                    .header_read_timeout(Duration::from_secs(PROBE_HEADER_TIMEOUT_S));
-            } else {
-                builder.header_read_timeout(limits.header_read_timeout);
-            }
-            let conn = builder.serve_connection(TokioIo::new(io), TowerToHyperService::new(app));
-            tokio::pin!(conn);
-            let evicted = async move {
-                match evicted {
-                    Some(rx) => {
-                        let _ = rx.await;
-                    }
-                    None => std::future::pending().await,
+            builder.header_read_timeout(limits.header_read_timeout);
+        }
+        let conn = builder.serve_connection(TokioIo::new(io), TowerToHyperService::new(app));
+        tokio::pin!(conn);
+        let evicted = async move {
+            match evicted {
+                Some(rx) => {
+                    let _ = rx.await;
                 }
-            };
-            tokio::pin!(evicted);
-            let mut closing = false;
-            loop {
-                let idle_for = Duration::from_millis(
-                    (t0.elapsed().as_millis() as u64).saturating_sub(last.load(Ordering::Relaxed)),
-                );
-                let wait = limits.idle_timeout.saturating_sub(idle_for);
-                tokio::select! {
-                    r = conn.as_mut() => {
-                        if let Err(e) = r {
-                            tracing::debug!(error = %e, "connection ended with an error");
-                        }
-                        break;
+                None => std::future::pending().await,
+            }
+        };
+        tokio::pin!(evicted);
+        let mut closing = false;
+        loop {
+            let idle_for = Duration::from_millis(
+                (t0.elapsed().as_millis() as u64).saturating_sub(last.load(Ordering::Relaxed)),
+            );
+            let wait = limits.idle_timeout.saturating_sub(idle_for);
+            tokio::select! {
+                r = conn.as_mut() => {
+                    if let Err(e) = r {
+                        tracing::debug!(error = %e, "connection ended with an error");
                     }
-                    _ = &mut evicted => {
-                        tracing::debug!("closing an idle probe-lane connection for a newer one");
-                        break;
-                    }
-                    _ = tokio::time::sleep(wait), if !closing => {
-                        let idle_for = (t0.elapsed().as_millis() as u64)
-                            .saturating_sub(last.load(Ordering::Relaxed));
-                        if idle_for >= limits.idle_timeout.as_millis() as u64 {
-                            tracing::debug!("closing an idle connection");
-                            conn.as_mut().graceful_shutdown();
-                            closing = true;
-                        }
-                    }
-                    _ = tokio::time::sleep(limits.idle_timeout), if closing => break,
-                    _ = stop.changed(), if !closing => {
+                    break;
+                }
+                _ = &mut evicted => {
+                    tracing::debug!("closing an idle probe-lane connection for a newer one");
+                    break;
+                }
+                _ = tokio::time::sleep(wait), if !closing => {
+                    let idle_for = (t0.elapsed().as_millis() as u64)
+                        .saturating_sub(last.load(Ordering::Relaxed));
+                    if idle_for >= limits.idle_timeout.as_millis() as u64 {
+                        tracing::debug!("closing an idle connection");
                         conn.as_mut().graceful_shutdown();
                         closing = true;
                     }
                 }
+                _ = tokio::time::sleep(limits.idle_timeout), if closing => break,
+                _ = stop.changed(), if !closing => {
+                    conn.as_mut().graceful_shutdown();
+                    closing = true;
+                }
             }
-            open_of(&stats, probe).fetch_sub(1, Ordering::SeqCst);
-            admission
-                .lock()
-                .expect("admission lock")
-                .release(peer, slot);
-        });
+        }
+        open_of(&stats, probe).fetch_sub(1, Ordering::SeqCst);
+        admission
+            .lock()
+            .expect("admission lock")
+            .release(peer, slot);
     }
-    let _ = stop_tx.send(true);
-    let _ = tokio::time::timeout(limits.drain, async {
-        while conns.join_next().await.is_some() {}
-    })
-    .await;
-    conns.abort_all();
-    Ok(())
 }
 
 fn open_of(stats: &ConnectionStats, probe: bool) -> &AtomicU64 {
