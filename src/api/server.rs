@@ -361,7 +361,7 @@ pub async fn serve(
             started,
             app: app.clone(),
             probe_app: probe_app.clone(),
-            limits: limits.clone(),
+            limits,
             stats: stats.clone(),
             admission: admission.clone(),
             stop: stop_rx.clone(),
