@@ -155,14 +155,8 @@ async fn a_nominal_only_permit_is_refused_by_check() {
 
     // The same permit as a release before robust verdicts would have signed it.
     server.stop().await;
-    let store =
-        pontoon::store::SqliteStore::open(&format!("sqlite://{}", server.db_path.display()))
-            .await
-            .unwrap();
-    let mut p = pontoon::store::Store::get_permit(&store, &permit_id)
-        .await
-        .unwrap()
-        .unwrap();
+    let store = pontoon::store::open(&server.database_url).await.unwrap();
+    let mut p = store.get_permit(&permit_id).await.unwrap().unwrap();
     let mut cov: Value = serde_json::from_str(&p.coverage_json).unwrap();
     cov.as_object_mut().unwrap().remove("robust");
     p.coverage_json = serde_json::to_string(&cov).unwrap();
