@@ -15,7 +15,7 @@ use crate::fem::model::{Mode, Scenario};
 use crate::fem::vehicle::Column;
 use crate::limits::{Estimate, Exceeded};
 
-/// Longest automatic time step [s] (`fem::analysis::default_time_step`).
+/// Longest automatic time step [s] (`fem::prepared::default_time_step`).
 const MAX_AUTO_STEP_S: f64 = 0.01;
 
 /// Nodes and elements of the bridge mesh.

@@ -69,8 +69,8 @@ pub fn water_states(
 
 #[cfg(test)]
 mod tests {
-    use crate::fem::analysis::prepare;
     use crate::fem::model::Scenario;
+    use crate::fem::prepared::prepare;
     use crate::fem::{Control, Outcome, assess_prepared};
     use serde_json::{Value, json};
 

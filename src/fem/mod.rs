@@ -46,13 +46,15 @@ pub mod wetted;
 pub mod wheels;
 
 mod analysis;
+mod prepared;
 mod report;
 mod statics;
 pub mod verdict;
 mod water;
 
-pub use analysis::{PreparedBridge, PreparedBridges, assess, assess_prepared, prepare};
+pub use analysis::{assess, assess_prepared};
 pub use model::Scenario;
+pub use prepared::{PreparedBridge, PreparedBridges, prepare};
 pub use result::{Outcome, OutcomeDetail, Verdict};
 
 /// Test helper: the bridge a crossing request (JSON) names, prepared as a solve prepares it.

@@ -1,9 +1,9 @@
 //! Unit shaping at the solver's output edge: the recorders' SI envelopes and peaks become the
 //! [`Outcome`] contract (kN, kN·m, t, km/h — units in every name), converted here once.
 
-use super::analysis::PreparedBridge;
 use super::element::dof;
 use super::model::{Body, Mode as RunMode, Scenario, Vehicle};
+use super::prepared::PreparedBridge;
 use super::recorder::{self, Recorder};
 use super::result::*;
 use super::verdict::Freeboard;

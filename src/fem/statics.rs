@@ -1,10 +1,10 @@
 //! The quasi-static twin of a crossing: the column's static axle loads placed on the bridge
 //! and solved through K⁻¹ (with lift-off's active set when the hull rises out of the water).
 
-use super::analysis::PreparedBridge;
 use super::buoyancy::LiftOff;
 use super::mesh::BridgeModel;
 use super::newmark::Contact;
+use super::prepared::PreparedBridge;
 use super::recorder::{self, ElementLoad};
 use super::vehicle::Column;
 

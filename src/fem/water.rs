@@ -1,9 +1,9 @@
 //! The current's coupling to a crossing: drag and torque on the deflected bridge, the lateral
 //! response, and the boats that hold the bridge against the current.
 
-use super::analysis::PreparedBridge;
 use super::current::CurrentLoads;
 use super::model::{Boat, Current};
+use super::prepared::PreparedBridge;
 use super::recorder::LateralRecorder;
 
 /// The current's loads and the lateral response, beside the vertical crossing.
