@@ -1,5 +1,5 @@
 //! Assesses heavy crossings of the hinged bridges whose hull lifts out of the water (the dry
-//! hull's added mass leaving and re-joining the structure, `fem::wetted`), for profilers:
+//! hull's added mass leaving and re-joining the structure, `fem::water::wetted`), for profilers:
 //! `valgrind --tool=callgrind target/release/examples/dry_hull 0` runs the first case alone;
 //! no argument runs them all. Prints each case's steps, verdict and wall time.
 const CASES: [&str; 4] = [

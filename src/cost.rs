@@ -11,8 +11,8 @@
 //!   the exact count again before it allocates ([`crate::fem`]);
 //! - steps of a static case: its placements (1 for a current-only study).
 
+use crate::fem::model::vehicle::Column;
 use crate::fem::model::{Mode, Scenario};
-use crate::fem::vehicle::Column;
 use crate::limits::{Estimate, Exceeded};
 
 /// Longest automatic time step [s] (`fem::prepared::default_time_step`).

@@ -8,14 +8,14 @@
 
 use crate::catalogue::{self, ClassRef, Overrides};
 use crate::conditions::{Applied, Condition, DEFAULT_SPACING_M};
-use crate::fem::current::{
-    DEFAULT_DRAG_COEFFICIENT, WATER_KINEMATIC_VISCOSITY_M2_S, ittc57_friction,
-};
-use crate::fem::element::added_mass_coefficient_for;
+use crate::fem::model::element::added_mass_coefficient_for;
 use crate::fem::model::{
     Analysis, Axle, Boat, Body, Bridge, Current, DEFAULT_BODY_FREQUENCY_HZ,
     DEFAULT_SUSPENSION_DAMPING_RATIO, G, Mode, Scenario, Vehicle, distribute_static_loads,
     generic_vehicle,
+};
+use crate::fem::water::current::{
+    DEFAULT_DRAG_COEFFICIENT, WATER_KINEMATIC_VISCOSITY_M2_S, ittc57_friction,
 };
 use crate::limits;
 use crate::request::{
@@ -414,7 +414,7 @@ impl ScenarioRequest {
             (&bridge, self.mode, &self.vehicle_positions_m)
             && !vehicles.is_empty()
         {
-            let column_m = crate::fem::vehicle::Column::new(&vehicles, spacing_m).length_m;
+            let column_m = crate::fem::model::vehicle::Column::new(&vehicles, spacing_m).length_m;
             let hi = b.length_m + column_m;
             for (i, x) in given.iter().enumerate().take(1000) {
                 if x.is_finite() && !(0.0..=hi).contains(x) {

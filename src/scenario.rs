@@ -3,10 +3,10 @@
 //! solver's model ([`crate::fem::model`]). Nothing inside the crate imports this module (it
 //! would close an import cycle); code in the crate names the module that owns each item.
 
-pub use crate::fem::current::{
+pub use crate::fem::model::element::added_mass_coefficient_for;
+pub use crate::fem::model::*;
+pub use crate::fem::water::current::{
     DEFAULT_DRAG_COEFFICIENT, WATER_KINEMATIC_VISCOSITY_M2_S, ittc57_friction,
 };
-pub use crate::fem::element::added_mass_coefficient_for;
-pub use crate::fem::model::*;
 pub use crate::request::*;
 pub use crate::resolve::*;

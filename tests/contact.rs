@@ -16,7 +16,7 @@ fn with_analysis(mut c: Value, analysis: Value) -> Value {
 /// solved implicitly every step): added mass kept, 0.83 m (utilisation 0.85) for MLC 70 tracked
 /// at 16 km/h and 0.71 m for the 50 t two-axle vehicle at 20 km/h; removed where dry, about
 /// 0.70 m (0.74) and 0.60 m. That model restores the added mass of a re-entering hull without
-/// the impulse that brings the water up to speed; Pontoon applies it (fem/wetted.rs), which
+/// the impulse that brings the water up to speed; Pontoon applies it (fem/water/wetted.rs), which
 /// adds a few per cent to the response: "removed" is held to within +6 % / −1 % of those
 /// numbers. The default time step (0.01 s) and half of it agree within 0.5 % (the issue's
 /// criterion).

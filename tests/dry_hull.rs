@@ -2,7 +2,7 @@
 //! *Water contact*).
 //!
 //! Two models were solved side by side: the added mass *removed* where the hull is out of the
-//! water and brought up to speed again on re-entry (`fem/wetted.rs`), and *kept* on a hull in
+//! water and brought up to speed again on re-entry (`fem/water/wetted.rs`), and *kept* on a hull in
 //! the air (the thesis' model, which never lets the hull leave the water). These tests check
 //! each against physics that does not share the stepper's assumptions:
 //!
@@ -22,10 +22,10 @@
 //! stepper is held to the "removed" closed forms here.
 
 use pontoon::fem::banded::SymBanded;
-use pontoon::fem::element::added_mass_coefficient_for;
+use pontoon::fem::integrator::newmark::CoupledStepper;
 use pontoon::fem::model::G;
-use pontoon::fem::newmark::CoupledStepper;
-use pontoon::fem::vehicle::Column;
+use pontoon::fem::model::element::added_mass_coefficient_for;
+use pontoon::fem::model::vehicle::Column;
 
 /// The ribbon bridge's section per metre of length (thesis Table 4.1): steel 812 kg/m, width
 /// 8.13 m, depth 1.12 m, fresh water; heave added mass c_m·π·ρ·(b/2)² with DNV-RP-C205's c_m

@@ -3,8 +3,8 @@
 //! allocates anything that large, instead of aborting the process. The sizes are the
 //! documented limits of `pontoon::limits`.
 
-use pontoon::fem::newmark::{CoupledStepper, StepperError};
-use pontoon::fem::vehicle::Column;
+use pontoon::fem::integrator::newmark::{CoupledStepper, StepperError};
+use pontoon::fem::model::vehicle::Column;
 use pontoon::fem::{Control, SolveError};
 use pontoon::limits;
 use pontoon::scenario::{Scenario, parse_request};

@@ -172,7 +172,7 @@ fn chapter_4_trends() {
 /// thesis' model of the dry hull (its added mass kept in the air) the bays swing so hard that
 /// they rise 2 m and axles leave the deck: on compliant tyres they land with nearly twice
 /// their static load (a free fall from 5 cm and more lands at over 1 m/s), beyond the 33 %
-/// dynamic load allowance (fem/wheels.rs): NO-GO for that reason, although the freeboard rule
+/// dynamic load allowance (fem/verdict/wheels.rs): NO-GO for that reason, although the freeboard rule
 /// alone (a deck deep enough) would pass. With the added mass leaving the dry hull (the
 /// default) the resonance is far weaker: the bays rise half a metre, no axle leaves the deck,
 /// and the crossing is GO on the freeboard rule.

@@ -6,8 +6,8 @@ mod common;
 use common::run;
 use pontoon::fem::Verdict;
 use pontoon::fem::banded::{SparseRow, SymBanded};
-use pontoon::fem::newmark::{Contact, CoupledStepper};
-use pontoon::fem::vehicle::Column;
+use pontoon::fem::integrator::newmark::{Contact, CoupledStepper};
+use pontoon::fem::model::vehicle::Column;
 use pontoon::scenario::{Axle, Body, Vehicle};
 use serde_json::json;
 
@@ -293,7 +293,7 @@ fn mlc70w_on_the_hinged_bridge_flies_and_is_go() {
 /// peak is the closed form's.
 #[test]
 fn a_landing_on_a_compliant_tyre_converges_to_the_closed_form() {
-    use pontoon::fem::vehicle::AxleRt;
+    use pontoon::fem::model::vehicle::AxleRt;
     let mu = 2000.0;
     let delta0 = 0.025;
     let kt = mu * G / delta0;
@@ -430,7 +430,7 @@ fn a_landing_on_a_compliant_tyre_converges_to_the_closed_form() {
     assert!(errors.windows(2).all(|e| e[1] < e[0]), "{errors:?}");
 }
 
-/// MLC 70W on the hinged steel bridge, by the physical limits (fem/wheels.rs): on its
+/// MLC 70W on the hinged steel bridge, by the physical limits (fem/verdict/wheels.rs): on its
 /// compliant tyres the geometric hang of its third axle over the hinge kinks that made the
 /// slow crossing NO-GO (issue 26: 11.8 mm above the deck for 1.24 s at 2.5 km/h on the thesis'
 /// rigid tyre, beyond the former 1.0 s airborne limit) is taken up by the tyres' 25 mm static

@@ -3,18 +3,19 @@
 //! (`water`), and hand the recorders to the verdict (`verdict`) and the unit shaping
 //! (`report`).
 
-use super::buoyancy::{Excursion, LiftOff};
+use super::integrator::newmark::CoupledStepper;
+use super::model::vehicle::Column;
 use super::model::{Boat, BuoyancyModel, DryAddedMass, Mode as RunMode, Scenario, WheelContact};
-use super::newmark::CoupledStepper;
+use super::outcome as report;
 use super::prepared::{PreparedBridge, default_time_step, numerical, prepare};
-use super::recorder::{ElementLoad, Recorder};
+use super::record::recorder::{ElementLoad, Recorder};
 use super::result::*;
 use super::statics::Loads;
-use super::vehicle::Column;
-use super::water::{Water, optimise_boat_forces};
-use super::wetted::WettedMass;
-use super::wheels::Separations;
-use super::{Control, SolveError, report, verdict};
+use super::verdict::wheels::Separations;
+use super::water::buoyancy::{Excursion, LiftOff};
+use super::water::coupling::{Water, optimise_boat_forces};
+use super::water::wetted::WettedMass;
+use super::{Control, SolveError, verdict};
 
 /// `Ok` if every value of a response is finite, else the crossing fails as a numerical error
 /// (never a GO). The envelope min/max helpers (recorder) pass over NaN without a trace, so
@@ -40,9 +41,9 @@ fn finite(x: &[f64], what: &str) -> Result<(), SolveError> {
     }
 }
 
-fn stepper_error(e: super::newmark::StepperError) -> SolveError {
+fn stepper_error(e: super::integrator::newmark::StepperError) -> SolveError {
     match e {
-        super::newmark::StepperError::TooLarge(m) => SolveError::Limit(m),
+        super::integrator::newmark::StepperError::TooLarge(m) => SolveError::Limit(m),
         other => numerical(other),
     }
 }
@@ -54,7 +55,7 @@ pub fn assess(s: &Scenario, ctl: &Control) -> Result<super::Outcome, SolveError>
 }
 
 /// Run a scenario on a prepared bridge. Where hull rises out of the water, its added mass
-/// leaves with the water and is brought up to speed again on re-entry (`fem/wetted.rs`), unless
+/// leaves with the water and is brought up to speed again on re-entry (`fem/water/wetted.rs`), unless
 /// the request pins `analysis.added_mass_when_dry: "kept"` (the thesis' model, for comparison
 /// only: docs/scenario.md, *Water contact*, gives the evidence against it).
 pub fn assess_prepared(
@@ -114,7 +115,7 @@ fn assess_with(
         return Ok(outcome(p, s, dry, r));
     }
     let mut c = Crossing::new(p, s, column, water)?;
-    // Added mass follows the wetted hull (fem/wetted.rs).
+    // Added mass follows the wetted hull (fem/water/wetted.rs).
     let mut wetted = (dry == DryAddedMass::Removed
         && s.analysis.buoyancy == BuoyancyModel::LiftOff)
         .then(|| WettedMass::new(model));
@@ -330,7 +331,7 @@ impl Crossing {
             stride: nsteps.div_ceil(2000).max(1),
             report_every: (nsteps / 100).max(1),
             static_stride: ((model.element_length / 8.0 / (v * h)).floor() as usize).max(1),
-            mid_dof: model.node_dofs[mid][super::element::dof::UY],
+            mid_dof: model.node_dofs[mid][super::model::element::dof::UY],
             bounce_dofs,
             next: 1,
             begun: false,
@@ -369,7 +370,7 @@ impl Crossing {
                     return Ok(());
                 }
                 self.begin(p, s);
-                // Added mass follows the wetted hull (fem/wetted.rs), from the shape at t.
+                // Added mass follows the wetted hull (fem/water/wetted.rs), from the shape at t.
                 if let Some(wm) = wetted.as_deref_mut()
                     && (self.dyn_lift.any_lifted() || wm.any_dry())
                     && wm.follow(self.dyn_lift.lifted())
@@ -568,9 +569,9 @@ fn outcome(p: &PreparedBridge, s: &Scenario, dry: DryAddedMass, r: Responses) ->
         unsettled_steps,
     } = r;
     // Outside the model's validity no GO is given (`wheels`, `contact::water_states`).
-    let mut invalid = super::wheels::unsettled(unsettled_steps).or_else(|| {
+    let mut invalid = super::verdict::wheels::unsettled(unsettled_steps).or_else(|| {
         (s.analysis.wheel_contact == WheelContact::Bilateral)
-            .then(|| super::wheels::pulled(min_contact))
+            .then(|| super::verdict::wheels::pulled(min_contact))
             .flatten()
     });
     if let Some(msg) = &invalid {
@@ -584,7 +585,7 @@ fn outcome(p: &PreparedBridge, s: &Scenario, dry: DryAddedMass, r: Responses) ->
         warnings.push(msg);
     }
     let dynamic = s.mode == RunMode::Dynamic;
-    let (hull_lifted_out, deck_submerged, why) = super::contact::water_states(
+    let (hull_lifted_out, deck_submerged, why) = super::water::validity::water_states(
         model,
         Excursion::merge(dyn_states.0, lift.lift),
         Excursion::merge(dyn_states.1, lift.submersion),

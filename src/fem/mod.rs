@@ -3,54 +3,49 @@
 //! No I/O, no async, no database: a validated [`Scenario`] goes in, an [`Outcome`] comes
 //! out; progress and cancellation come in through [`Control`].
 //!
-//! Layout (model → analysis → recorder, as in OpenSees):
+//! Layout (model → analysis → recorders, as in OpenSees; one folder per part of the method):
 //! - [`model`]: the solver's input — `Scenario`, `Bridge`, `Vehicle`, current, analysis
-//!   settings (SI); the request layer builds it, `fem` imports nothing from that layer.
-//! - [`element`]: the 12-DOF frame element, hinge condensation, water terms.
-//! - [`mesh`]: pontoon layout → nodes, elements, DOF blocks, banded global matrices.
-//! - [`banded`]: symmetric banded storage and Cholesky.
+//!   settings (SI); the request layer builds it, `fem` imports nothing from that layer. Inside
+//!   it the discretised model: [`model::element`] (the 12-DOF frame element, hinge
+//!   condensation, water terms), [`model::mesh`] (pontoon layout → nodes, elements, DOF blocks,
+//!   banded global matrices), [`model::vehicle`] (vehicle DOFs, axle placement, the coupling
+//!   terms).
+//! - [`banded`]: the system of equations — symmetric banded storage, products, and the
+//!   Cholesky factor with its `factor`, `update`, `solve` and `inverse` files.
 //! - [`modal`]: lowest modes by subspace iteration, Rayleigh coefficients.
-//! - [`current`]: water-current drag and torque on the deflected bridge, supporting boats.
-//! - [`buoyancy`]: lift-off — no buoyancy where the hull rises out of the water.
-//! - [`wetted`]: added mass only where the hull is in the water.
-//! - [`contact`]: the dry-hull added mass as a model uncertainty — both choices, the worse governs.
+//! - `prepared`: the prepared bridge (mesh, factored stiffness, modes, damping, self-weight)
+//!   and the automatic time step, shared by every crossing of a bridge.
+//! - [`integrator`]: the coupled Newmark stepper (knows nothing of pontoons), its Woodbury
+//!   coupling and the wheels' unilateral contact.
+//! - [`water`]: one-sided buoyancy (lift-off), wetted added mass, the current and the boats,
+//!   and the water model's range of validity.
+//! - [`record`]: recorders — envelopes, peaks, internal forces, the lateral recorder.
+//! - [`verdict`]: one crossing's freeboard verdict (draft + edge deflection against the limit)
+//!   and the limits on wheels that leave the deck ([`verdict::wheels`]).
 //! - [`mirror`]: a still-water crossing at −e is the mirror image of the one at +e.
-//! - [`vehicle`]: vehicle DOFs, axle placement and the coupling terms.
-//! - [`newmark`]: the coupled Newmark stepper (knows nothing of pontoons).
-//! - [`recorder`]: envelopes, histories, internal forces.
-//! - [`verdict`]: one crossing's freeboard verdict (draft + edge deflection against the limit).
-//! - [`wheels`]: axles that leave the deck — their separations and the limit on them.
 //! - [`result`]: the result contract.
 //!
-//! `analysis` drives a crossing (`prepare`, `assess_prepared`); beside it `statics` (the
-//! quasi-static twin), `water` (the current's coupling and the boats) and `report` (unit
-//! shaping into the [`Outcome`]).
+//! `analysis` drives a crossing (`assess`, `assess_prepared`); beside it `statics` (the
+//! quasi-static twin) and `outcome` (unit shaping of the recorders into the [`Outcome`]).
+//! No room imports another back (`tests/module_graph.rs`).
 
 // Numerical kernels index several arrays in lock-step, as the equations do.
 #![allow(clippy::needless_range_loop)]
 
 pub mod banded;
-pub mod buoyancy;
-pub mod contact;
-pub mod current;
-pub mod element;
-pub mod mesh;
+pub mod integrator;
 pub mod mirror;
 pub mod modal;
 pub mod model;
-pub mod newmark;
-pub mod recorder;
+pub mod record;
 pub mod result;
-pub mod vehicle;
-pub mod wetted;
-pub mod wheels;
+pub mod verdict;
+pub mod water;
 
 mod analysis;
+mod outcome;
 mod prepared;
-mod report;
 mod statics;
-pub mod verdict;
-mod water;
 
 pub use analysis::{assess, assess_prepared};
 pub use model::Scenario;

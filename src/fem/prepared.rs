@@ -2,15 +2,15 @@
 //! the factored stiffness, the lowest modes, Rayleigh damping, the self-weight state), and the
 //! automatic time step read from it. A room of its own, below the driver (`analysis`), the
 //! quasi-static twin (`statics`), the water's coupling (`water`) and the outcome shaping
-//! (`record::outcome`), which all read it: none of them imports the driver.
+//! (`outcome`), which all read it: none of them imports the driver.
 
 use super::SolveError;
 use super::banded::{BandedCholesky, DenseInverse};
-use super::mesh::BridgeModel;
 use super::modal::{self, Mode};
+use super::model::mesh::BridgeModel;
+use super::model::vehicle::Column;
 use super::model::{Analysis, Bridge, Scenario};
 use super::result::{Damping, ModeInfo};
-use super::vehicle::Column;
 
 /// Everything about a bridge that every crossing of it can reuse.
 #[derive(Debug, Clone)]
@@ -93,7 +93,7 @@ pub fn prepare(bridge: &Bridge, analysis: &Analysis) -> Result<PreparedBridge, S
     let mut self_weight = model.self_weight_load();
     k_factor.solve_in_place(&mut self_weight);
     let self_weight_draft_m = (0..model.nodes_x.len())
-        .map(|i| -model.node_value(&self_weight, i, super::element::dof::UY))
+        .map(|i| -model.node_value(&self_weight, i, super::model::element::dof::UY))
         .fold(0.0, f64::max);
 
     let mut warnings = Vec::new();
@@ -104,7 +104,7 @@ pub fn prepare(bridge: &Bridge, analysis: &Analysis) -> Result<PreparedBridge, S
         for (i, d) in model.vt.dofs.iter().enumerate() {
             let e = m.shape[i] * mphi[i];
             all += e;
-            if d.local == super::element::dof::RX {
+            if d.local == super::model::element::dof::RX {
                 roll += e;
             }
         }

@@ -266,7 +266,7 @@ impl Outcome {
     }
 }
 
-/// One flight of an axle's unsprung mass off the deck (fem/wheels.rs; docs/scenario.md).
+/// One flight of an axle's unsprung mass off the deck (fem/verdict/wheels.rs; docs/scenario.md).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct AxleSeparation {
     /// Index of the vehicle in the column (convoy copies counted) and of the axle in it
@@ -312,7 +312,7 @@ pub struct WaterState {
 }
 
 impl Outcome {
-    /// The one-sided water contact's part of the result (fem/contact.rs).
+    /// The one-sided water contact's part of the result (fem/water/validity.rs).
     pub fn with_water_contact(
         mut self,
         dry: Option<DryHullEcho>,

@@ -1,12 +1,12 @@
 //! The quasi-static twin of a crossing: the column's static axle loads placed on the bridge
 //! and solved through K⁻¹ (with lift-off's active set when the hull rises out of the water).
 
-use super::buoyancy::LiftOff;
-use super::mesh::BridgeModel;
-use super::newmark::Contact;
+use super::integrator::newmark::Contact;
+use super::model::mesh::BridgeModel;
+use super::model::vehicle::Column;
 use super::prepared::PreparedBridge;
-use super::recorder::{self, ElementLoad};
-use super::vehicle::Column;
+use super::record::recorder::{self, ElementLoad};
+use super::water::buoyancy::LiftOff;
 
 #[derive(Clone)]
 pub(super) struct Loads {

@@ -69,7 +69,7 @@ fn executable_hash() -> std::io::Result<String> {
 }
 
 /// The cache key of one crossing. A lone vehicle's clear gap is left out: the solver reads
-/// `spacing_m` only to place a vehicle behind the one before it (`fem::vehicle::Column::new`)
+/// `spacing_m` only to place a vehicle behind the one before it (`fem::model::vehicle::Column::new`)
 /// and otherwise only echoes it in the outcome, which [`Cache::solve`] sets from the scenario
 /// on a hit — so a single vehicle's crossing under caution (45.7 m gap) and under risk (no
 /// gap rule) is one crossing (`tests` below solve both and compare).

@@ -1,5 +1,5 @@
 //! One query layer over both databases, so the store's SQL and logic are written once
-//! ([`super::sql`]) and each adapter supplies only its connections and a few dialect words.
+//! (`store/sql/`) and each adapter supplies only its connections and a few dialect words.
 //!
 //! A query is its SQL in the subset SQLite and PostgreSQL share — `$1`-style placeholders
 //! (sqlx binds `$N` on SQLite too), `TRUE`/`FALSE`, `CASE` instead of the two-argument

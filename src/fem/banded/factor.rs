@@ -42,7 +42,7 @@ impl BandedCholesky {
         Ok(f)
     }
 
-    /// [`Self::factor_whole`] without [`Halves`]: every solve is one chain. For a factor used
+    /// [`Self::factor_whole`] without `Halves`: every solve is one chain. For a factor used
     /// for a few solves only (the quasi-static twin's active sets), where building the halves'
     /// columns costs more than they save.
     pub fn factor_one_chain(m: &SymBanded) -> Result<Self, NotPositiveDefinite> {

@@ -8,14 +8,14 @@
 //!
 //! One room per operation, as faer lays out a decomposition (`factor`, `solve`, `update`,
 //! `inverse`):
-//! - [`storage`]: `SymBanded` (the lower band), its diagonal blocks (`diagonal_blocks`).
-//! - [`products`]: `FullBand`, the time loop's products by diagonals; `SparseRow`.
-//! - [`cholesky`]: the factor's storage, `BandedCholesky`, and its two halves (`Halves`).
-//! - [`factor`]: factoring a matrix (whole band or block by block), row by row.
-//! - [`update`]: redoing a factor from a changed diagonal on (`update_diagonal`).
-//! - [`solve`]: the forward and backward substitutions, in one chain, two halves or a pair.
-//! - [`inverse`]: `DenseInverse`, rows of A⁻¹ solved when first read.
-//! - [`simd`]: the runtime choice of AVX2 and FMA for the kernels above.
+//! - `storage`: `SymBanded` (the lower band), its diagonal blocks (`diagonal_blocks`).
+//! - `products`: `FullBand`, the time loop's products by diagonals; `SparseRow`.
+//! - `cholesky`: the factor's storage, `BandedCholesky`, and its two halves (`Halves`).
+//! - `factor`: factoring a matrix (whole band or block by block), row by row.
+//! - `update`: redoing a factor from a changed diagonal on (`update_diagonal`).
+//! - `solve`: the forward and backward substitutions, in one chain, two halves or a pair.
+//! - `inverse`: `DenseInverse`, rows of A⁻¹ solved when first read.
+//! - `simd`: the runtime choice of AVX2 and FMA for the kernels above.
 //!
 //! No file imports another back (checked by `tests/module_graph.rs`): `storage` is the
 //! bottom; `products` and `cholesky` import it; `factor`, `solve` and `inverse` import the

@@ -232,7 +232,7 @@ pub struct Block {
 /// The diagonal blocks the matrices share (their union's pattern): every split between rows
 /// that no non-zero entry of any of them crosses, adjacent blocks of the same half-bandwidth
 /// merged. The bridge's vertical–torsional matrices come out as two blocks, heave–pitch at
-/// half-bandwidth 3 and roll at 1 (`fem/mesh.rs` numbers the roll DOFs after all heave and
+/// half-bandwidth 3 and roll at 1 (`fem/model/mesh.rs` numbers the roll DOFs after all heave and
 /// pitch DOFs, and the element matrices never couple them); a matrix that couples them is
 /// one block. Exact zeros only: the test is on the stored values, not on the model.
 pub fn diagonal_blocks(ms: &[&SymBanded]) -> Vec<Block> {

@@ -651,7 +651,7 @@ fn bits(x: &[f64]) -> Vec<u64> {
 /// A0 itself.
 #[test]
 fn split_solve_equals_whole_band_solve_on_every_preset() {
-    use crate::fem::element::dof;
+    use crate::fem::model::element::dof;
     for name in crate::presets::names() {
         let req = format!(
             r#"{{"bridge": "{name}", "vehicles": [{{"mass_t": 50, "axle_count": 2,
@@ -673,7 +673,7 @@ fn split_solve_equals_whole_band_solve_on_every_preset() {
                 }
             }
         }
-        let c = crate::fem::newmark::Constants::average_acceleration(0.005);
+        let c = crate::fem::integrator::newmark::Constants::average_acceleration(0.005);
         let (alpha, beta) = (p.damping.alpha_m, p.damping.beta_k);
         let (ck, cm) = c.effective_coefficients(alpha, beta);
         let a0 = vt.k.combine(ck, &vt.m, cm);
@@ -983,7 +983,7 @@ fn diagonal_update_equals_a_fresh_factor() {
 }
 
 /// The preset bridges' real matrices through a series of changes of the dry hull's added
-/// mass (fem/wetted.rs: stretches of hull going dry, more of it, another stretch, all of
+/// mass (fem/water/wetted.rs: stretches of hull going dry, more of it, another stretch, all of
 /// it, none): A0 = K + a0 M + a1 (α M + β K) updated on its diagonal, its factor updated by
 /// [`BandedCholesky::update_diagonal`] and M's product bands by [`FullBand::set_diagonal`]
 /// are bitwise what combining, factoring and pairing afresh give after every change; K's
@@ -997,10 +997,10 @@ fn mass_changes_on_every_preset_equal_fresh_factors() {
         );
         let p = crate::fem::prepared_from_request(&req);
         let vt = &p.model.vt;
-        let c = crate::fem::newmark::Constants::average_acceleration(0.01);
+        let c = crate::fem::integrator::newmark::Constants::average_acceleration(0.01);
         let (alpha, beta) = (p.damping.alpha_m, p.damping.beta_k);
         let (ck, cm) = (1.0 + c.a1 * beta, c.a0 + c.a1 * alpha);
-        let mut wm = crate::fem::wetted::WettedMass::new(&p.model);
+        let mut wm = crate::fem::water::wetted::WettedMass::new(&p.model);
         let mut m = vt.m.clone();
         let mut a0 = vt.k.combine(ck, &m, cm);
         let mut f = BandedCholesky::factor(&a0).unwrap();

@@ -10,7 +10,7 @@
 //! clear gap `spacing_m` behind the previous vehicle's last axle (the field convention; the
 //! thesis' eq. 3.48 measures front axle to front axle, reference README item 11).
 
-use super::model::{Body, TYRE_DAMPING_RATIO, TYRE_STATIC_DEFLECTION_M, Tyre, Vehicle};
+use crate::fem::model::{Body, TYRE_DAMPING_RATIO, TYRE_STATIC_DEFLECTION_M, Tyre, Vehicle};
 
 /// One axle of the column, ready for the stepper.
 #[derive(Debug, Clone, Copy)]

@@ -1,15 +1,15 @@
 //! One-sided water contact: the range of validity of the water model.
 //!
-//! Where hull rises out of the water the solver removes its buoyancy (`fem/buoyancy.rs`) and
-//! its added mass (`fem/wetted.rs`, brought up to speed again on re-entry: von Kármán's
+//! Where hull rises out of the water the solver removes its buoyancy (`fem/water/buoyancy.rs`) and
+//! its added mass (`fem/water/wetted.rs`, brought up to speed again on re-entry: von Kármán's
 //! momentum theory of water entry). The thesis' alternative — added mass kept on a hull in the
 //! air — is excluded by evidence (docs/scenario.md, *Water contact*; `tests/dry_hull.rs`) and
 //! stays available only pinned, for comparison (`analysis.added_mass_when_dry: "kept"`, never a
 //! permit). This module says where the model stops being valid.
 
-use super::buoyancy::Excursion;
-use super::mesh::BridgeModel;
-use super::result::WaterState;
+use crate::fem::model::mesh::BridgeModel;
+use crate::fem::result::WaterState;
+use crate::fem::water::buoyancy::Excursion;
 
 /// The range of validity of the water model (issue 10, part 2). Beyond it the reported
 /// deflections are not physical and the verdict is NO-GO:
@@ -144,7 +144,7 @@ mod tests {
     /// reuse factors (hits counted), or the comparison proves nothing.
     #[test]
     fn twin_factor_cache_changes_no_outcome() {
-        use crate::fem::buoyancy::{FACTOR_CACHE_CAPACITY, FACTOR_CACHE_STATS};
+        use crate::fem::water::buoyancy::{FACTOR_CACHE_CAPACITY, FACTOR_CACHE_STATS};
         let ctl = Control::default();
         let mut cases = dry_hull_cases();
         for mass_t in [150, 300] {

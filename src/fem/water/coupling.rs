@@ -1,14 +1,14 @@
 //! The current's coupling to a crossing: drag and torque on the deflected bridge, the lateral
 //! response, and the boats that hold the bridge against the current.
 
-use super::current::CurrentLoads;
-use super::model::{Boat, Current};
-use super::prepared::PreparedBridge;
-use super::recorder::LateralRecorder;
+use crate::fem::model::{Boat, Current};
+use crate::fem::prepared::PreparedBridge;
+use crate::fem::record::recorder::LateralRecorder;
+use crate::fem::water::current::CurrentLoads;
 
 /// The current's loads and the lateral response, beside the vertical crossing.
 #[derive(Clone)]
-pub(super) struct Water {
+pub(in crate::fem) struct Water {
     /// Loads on the dynamic state.
     pub dynamic: CurrentLoads,
     /// Loads on a static state (placements, the quasi-static twin).
@@ -112,7 +112,7 @@ pub fn optimise_boat_forces(p: &PreparedBridge, current: &Current, boats: &[Boat
         for j in 0..m {
             a[j * m + j] += 1e-12 * a[j * m + j].abs().max(1e-30);
         }
-        super::newmark::solve_dense_in_place(&mut a, &mut b, m);
+        crate::fem::integrator::newmark::solve_dense_in_place(&mut a, &mut b, m);
         f = b.iter().map(|x| x.max(0.0)).collect();
         let r: Vec<f64> = (0..n)
             .map(|i| (m0[i] + (0..m).map(|k| f[k] * g[k][i]).sum::<f64>()).abs())

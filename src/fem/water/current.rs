@@ -16,10 +16,10 @@
 //! Loads go on the lateral block (uz, θy) and the torsion DOFs of the vertical–torsional block as
 //! consistent nodal loads. Boats push upstream (−z) at their nearest node.
 
-use super::banded::SparseRow;
-use super::element::dof;
-use super::mesh::BridgeModel;
-use super::model::{Boat, Current, Profile};
+use crate::fem::banded::SparseRow;
+use crate::fem::model::element::dof;
+use crate::fem::model::mesh::BridgeModel;
+use crate::fem::model::{Boat, Current, Profile};
 
 /// Velocity at a station across the channel [m/s].
 pub fn velocity_at(c: &Current, bridge_length: f64, x: f64) -> f64 {
@@ -200,7 +200,7 @@ pub fn ittc57_friction(reynolds: f64) -> f64 {
 mod tests {
     use super::*;
     use crate::fem::banded::BandedCholesky;
-    use crate::fem::recorder;
+    use crate::fem::record::recorder;
     use crate::scenario::ScenarioRequest;
 
     /// During a crossing the current load grows over the pontoons the vehicle pushes down and

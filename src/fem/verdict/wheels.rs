@@ -1,5 +1,5 @@
 //! Wheels that leave the deck: the separations of one crossing, as the stepper's unilateral
-//! contact (fem/newmark.rs) produces them, and the physical limits the verdict puts on them
+//! contact (fem/integrator/newmark.rs) produces them, and the physical limits the verdict puts on them
 //! (issue 26; docs/scenario.md, *Wheels that leave the deck*, gives the sources).
 //!
 //! A crossing in which axles fly is judged by the freeboard rule plus what a flight does to
@@ -24,9 +24,9 @@
 //! On the thesis' rigid tyre (`Tyre::Rigid`, comparison only) a landing is an impulse and its
 //! force grows as 1/h; there the landing speed is limited instead ([`MAX_LANDING_SPEED_MS`]).
 
-use super::newmark::Wheel;
-use super::result::AxleSeparation;
-use super::vehicle::Column;
+use crate::fem::integrator::newmark::Wheel;
+use crate::fem::model::vehicle::Column;
+use crate::fem::result::AxleSeparation;
 
 /// AASHTO LRFD Bridge Design Specifications, 3.6.2.1: the dynamic load allowance on a design
 /// vehicle's static effect (33 % for all components but deck joints).

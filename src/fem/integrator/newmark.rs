@@ -31,8 +31,10 @@
 //! terms (v·N'·u, v²·N''·u) are neglected; for these bridges they change the contact force by
 //! well under 1 %.
 
-use super::banded::{BandedCholesky, DenseInverse, FullBand, NotPositiveDefinite, SymBanded, simd};
-use super::vehicle::Column;
+use crate::fem::banded::{
+    BandedCholesky, DenseInverse, FullBand, NotPositiveDefinite, SymBanded, simd,
+};
+use crate::fem::model::vehicle::Column;
 
 /// Newmark integration constants (γ = 1/2, β = 1/4: average acceleration, unconditionally
 /// stable, no numerical damping).
@@ -71,7 +73,7 @@ impl Constants {
     }
 }
 
-pub use super::banded::SparseRow;
+pub use crate::fem::banded::SparseRow;
 
 /// An axle on the deck during this step.
 #[derive(Debug, Clone, Copy)]
@@ -431,7 +433,7 @@ impl CoupledStepper {
     /// its body. A rigid tyre: e = a0 μ + α, κ = α (the unsprung mass moves with the deck
     /// point); a compliant one: e = α_t (a0 μ + α) / b, κ = α_t α / b, b = a0 μ + α + α_t (its
     /// limit for α_t → ∞ is the rigid tyre's).
-    fn coupling(&self, ax: &super::vehicle::AxleRt) -> (f64, f64) {
+    fn coupling(&self, ax: &crate::fem::model::vehicle::AxleRt) -> (f64, f64) {
         let c = self.c;
         let al = ax.k + c.a1 * ax.c;
         if ax.compliant() {
@@ -1117,7 +1119,7 @@ mod tests {
     /// What a change of mass leaves in the stepper is what a stepper built afresh on the new
     /// M holds, bitwise: A0 and its factor, M's and K's product bands, M itself. On every
     /// preset bridge with its real matrices, over a series of changes of the dry hull's added
-    /// mass (fem/wetted.rs) on the diagonal path, one that also changes an off-diagonal entry
+    /// mass (fem/water/wetted.rs) on the diagonal path, one that also changes an off-diagonal entry
     /// (the general path: everything built again) and back. A matrix that is not positive
     /// definite is refused with the error a fresh factorisation gives, on either path, and
     /// leaves the stepper as it was.
@@ -1147,7 +1149,7 @@ mod tests {
                 CoupledStepper::new(m, &vt.k, alpha, beta, h, Column::new(&[], 0.0)).unwrap()
             };
             let mut s = fresh(&vt.m);
-            let mut wm = crate::fem::wetted::WettedMass::new(&p.model);
+            let mut wm = crate::fem::water::wetted::WettedMass::new(&p.model);
             let ne = p.model.elements.len();
             let dry = |r: std::ops::Range<usize>| -> Vec<bool> {
                 (0..ne).map(|e| r.contains(&e)).collect()

@@ -19,9 +19,9 @@
 //! Both states are tracked ([`Excursion`]): how far, where and when the hull rose out of the
 //! water or the deck went under, and the stretch of bridge ever in that state.
 
-use super::banded::{BandedCholesky, SymBanded};
-use super::mesh::{BridgeModel, GatherRun};
-use super::model::BuoyancyModel;
+use crate::fem::banded::{BandedCholesky, SymBanded};
+use crate::fem::model::BuoyancyModel;
+use crate::fem::model::mesh::{BridgeModel, GatherRun};
 
 /// The furthest excursion into one state (hull out of the water, deck under water).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -323,7 +323,7 @@ impl LiftOff {
             let nn = self.node_pad.len();
             let (ns, nu) = (&mut self.node_sw[..nn], &mut self.node_u[..nn]);
             let runs = &self.node_runs;
-            super::banded::simd::dispatch(
+            crate::fem::banded::simd::dispatch(
                 #[inline(always)]
                 || {
                     for run in runs {
@@ -340,7 +340,7 @@ impl LiftOff {
                 &mut self.lifted[..ne],
                 &mut self.submerged[..ne],
             );
-            super::banded::simd::dispatch(
+            crate::fem::banded::simd::dispatch(
                 #[inline(always)]
                 || {
                     for e in 0..ne {

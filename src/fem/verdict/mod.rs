@@ -6,8 +6,10 @@
 //!
 //! Which of several crossings governs a request is the planner's rule, not this module's.
 
-use super::recorder::Peak;
-use super::result::Verdict;
+pub mod wheels;
+
+use crate::fem::record::recorder::Peak;
+use crate::fem::result::Verdict;
 
 /// One crossing's freeboard check.
 #[derive(Debug, Clone, PartialEq)]
@@ -24,7 +26,7 @@ pub struct Freeboard {
 
 /// The freeboard verdict. `edge_dynamic` is `None` for a static analysis. `invalid`: why the
 /// crossing lies outside the model's validity; `refused`: another rule the crossing breaks
-/// (wheels leaving the deck beyond their limit, fem/wheels.rs). Either is NO-GO.
+/// (wheels leaving the deck beyond their limit, fem/verdict/wheels.rs). Either is NO-GO.
 #[allow(clippy::too_many_arguments)]
 pub fn freeboard(
     draft_m: f64,

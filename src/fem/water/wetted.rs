@@ -2,7 +2,7 @@
 //!
 //! The heave and roll added mass of an element (lumped half to each node, `element::added_mass`)
 //! is the water that moves with the hull. Where the element's hull is out of the water — the
-//! same test as the buoyancy's active set, [`LiftOff`](super::buoyancy::LiftOff): mean total heave
+//! same test as the buoyancy's active set, [`LiftOff`](crate::fem::water::buoyancy::LiftOff): mean total heave
 //! above the unloaded waterline — there is no water to accelerate, so its lumps are taken out of
 //! the mass matrix, and with them their share α·M of the mass-proportional Rayleigh damping
 //! (C = α M + β K is rebuilt from the new M). The set is updated explicitly from the shape at the
@@ -13,13 +13,13 @@
 //!   the structure keeps its velocity.
 //! - hull re-entering the water: the water it must set moving starts at rest, so the structure
 //!   gives it the momentum m_a·v — a perfectly inelastic impact, applied as the impulse
-//!   −m_a·v over the next step ([`CoupledStepper::change_mass`](super::newmark::CoupledStepper::change_mass)).
+//!   −m_a·v over the next step ([`CoupledStepper::change_mass`](crate::fem::integrator::newmark::CoupledStepper::change_mass)).
 //!
 //! The energy lost on re-entry is the impact's (physically radiated by the water); a mass change
 //! never injects energy.
 
-use super::banded::SymBanded;
-use super::mesh::BridgeModel;
+use crate::fem::banded::SymBanded;
+use crate::fem::model::mesh::BridgeModel;
 
 /// The VT mass matrix with the added mass of the dry elements taken out.
 #[derive(Debug, Clone)]

@@ -6,10 +6,10 @@
 //! the mean of the two adjacent element ends; shear and torsion envelopes take both sides, so
 //! the jump under a load is kept.
 
-use super::banded::simd;
-use super::element::{Vec12, dof};
-use super::mesh::{BridgeModel, GatherRun, VT_LOCAL};
-use super::result::Envelope;
+use crate::fem::banded::simd;
+use crate::fem::model::element::{Vec12, dof};
+use crate::fem::model::mesh::{BridgeModel, GatherRun, VT_LOCAL};
+use crate::fem::result::Envelope;
 
 /// A downward point force acting on one element this step.
 #[derive(Debug, Clone, Copy)]
@@ -814,8 +814,8 @@ pub fn element_load(
 }
 
 /// Map a condensed local shape row of element `e` onto VT block DOFs.
-pub fn block_row(model: &BridgeModel, e: usize, shape: &Vec12) -> super::newmark::SparseRow {
-    let mut row = super::newmark::SparseRow::default();
+pub fn block_row(model: &BridgeModel, e: usize, shape: &Vec12) -> crate::fem::banded::SparseRow {
+    let mut row = crate::fem::banded::SparseRow::default();
     fill_block_row(model, e, shape, &mut row);
     row
 }
@@ -830,7 +830,7 @@ pub fn fill_block_row(
     model: &BridgeModel,
     e: usize,
     shape: &Vec12,
-    row: &mut super::newmark::SparseRow,
+    row: &mut crate::fem::banded::SparseRow,
 ) {
     let el = &model.elements[e];
     row.len = 0;
@@ -987,14 +987,14 @@ mod tests {
                     let mut expect = Vec::new();
                     for (k, slot) in el.map.iter().enumerate() {
                         if let Some(i) = slot
-                            && super::super::mesh::block_of(k)
-                                == super::super::mesh::Block::VerticalTorsional
+                            && crate::fem::model::mesh::block_of(k)
+                                == crate::fem::model::mesh::Block::VerticalTorsional
                             && shape[k] != 0.0
                         {
                             expect.push((*i, shape[k].to_bits()));
                         }
                     }
-                    let entries = |r: &crate::fem::newmark::SparseRow| -> Vec<(usize, u64)> {
+                    let entries = |r: &crate::fem::banded::SparseRow| -> Vec<(usize, u64)> {
                         (0..r.len).map(|j| (r.idx[j], r.val[j].to_bits())).collect()
                     };
                     assert_eq!(entries(&block_row(model, e, &shape)), expect, "{name} {e}");

@@ -1,14 +1,14 @@
 //! Unit shaping at the solver's output edge: the recorders' SI envelopes and peaks become the
 //! [`Outcome`] contract (kN, kN·m, t, km/h — units in every name), converted here once.
 
-use super::element::dof;
-use super::model::{Body, Mode as RunMode, Scenario, Vehicle};
-use super::prepared::PreparedBridge;
-use super::recorder::{self, Recorder};
-use super::result::*;
-use super::verdict::Freeboard;
-use super::water::Water;
-use super::wheels::Separations;
+use crate::fem::model::element::dof;
+use crate::fem::model::{Body, Mode as RunMode, Scenario, Vehicle};
+use crate::fem::prepared::PreparedBridge;
+use crate::fem::record::recorder::{self, Recorder};
+use crate::fem::result::*;
+use crate::fem::verdict::Freeboard;
+use crate::fem::verdict::wheels::Separations;
+use crate::fem::water::coupling::Water;
 
 /// What the driver measured beside the recorders (SI).
 pub(super) struct Run {

@@ -9,9 +9,9 @@
 //!
 //! Supports: at both shores translations and torsion are fixed, rotations about y and z free.
 
-use super::banded::SymBanded;
-use super::element::{self, Hinge, Mat12, Section, Vec12, WaterTerms, dof};
-use super::model::{Analysis, Bridge, G};
+use crate::fem::banded::SymBanded;
+use crate::fem::model::element::{self, Hinge, Mat12, Section, Vec12, WaterTerms, dof};
+use crate::fem::model::{Analysis, Bridge, G};
 
 /// The three independent DOF blocks.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]

@@ -6,6 +6,10 @@
 //! Vehicle construction helpers that are physics (the static axle loads of a body on springs,
 //! the generic vehicle from its mass) and their documented defaults live here too.
 
+pub mod element;
+pub mod mesh;
+pub mod vehicle;
+
 use serde::{Deserialize, Serialize};
 
 /// Gravitational acceleration used throughout (the thesis' value).
@@ -152,7 +156,7 @@ pub enum Tyre {
 #[serde(rename_all = "kebab-case")]
 pub enum WheelContact {
     /// One-sided: an axle whose contact force would turn negative leaves the deck, flies on its
-    /// suspension and lands again (fem/wheels.rs limits the flights).
+    /// suspension and lands again (fem/verdict/wheels.rs limits the flights).
     #[default]
     Unilateral,
     /// The thesis' assumption: the tyre never leaves the deck, pulling on it where it would;
