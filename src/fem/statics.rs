@@ -5,7 +5,7 @@ use super::integrator::newmark::Contact;
 use super::model::mesh::BridgeModel;
 use super::model::vehicle::Column;
 use super::prepared::PreparedBridge;
-use super::record::recorder::{self, ElementLoad};
+use super::record::loads::{self, ElementLoad};
 use super::water::buoyancy::LiftOff;
 
 #[derive(Clone)]
@@ -30,14 +30,14 @@ impl Loads {
         let mut k = 0;
         for (j, ax) in column.axles.iter().enumerate() {
             let x = x_lead - ax.behind_lead_m;
-            if let Some(l) = recorder::element_load(model, x, ecc, ax.p_static) {
+            if let Some(l) = loads::element_load(model, x, ecc, ax.p_static) {
                 if k < self.contacts.len() {
                     let ct = &mut self.contacts[k];
                     ct.axle = j;
-                    recorder::fill_block_row(model, l.element, &l.shape, &mut ct.row);
+                    loads::fill_block_row(model, l.element, &l.shape, &mut ct.row);
                     self.static_loads[k] = l;
                 } else {
-                    let row = recorder::block_row(model, l.element, &l.shape);
+                    let row = loads::block_row(model, l.element, &l.shape);
                     self.contacts.push(Contact { axle: j, row });
                     self.static_loads.push(l);
                 }

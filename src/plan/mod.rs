@@ -20,7 +20,7 @@ use serde::Serialize;
 
 use crate::conditions::{Applied, Condition};
 use crate::fem::model::{Mode, Scenario};
-use crate::fem::{self, Control, Outcome, SolveError, Verdict};
+use crate::fem::{self, Control, Outcome, SolveError};
 use crate::request::{
     BridgeRef, BridgeSpec, ConvoySpec, FieldError, ScenarioRequest, ValidationErrors,
 };
@@ -265,36 +265,9 @@ pub fn case_weight(case: &Case) -> f64 {
     }
 }
 
-/// The case that governs: any NO-GO beats every GO, then the highest freeboard utilisation
-/// (a non-finite utilisation counts as the worst); ties go to the lower index. The one
-/// worst-case rule of the project.
-pub fn governing(outcomes: &[&Outcome]) -> Option<usize> {
-    let rank = |o: &Outcome| {
-        (
-            o.verdict == Verdict::NoGo,
-            refine::key(o.freeboard_utilisation),
-        )
-    };
-    let mut best: Option<usize> = None;
-    for (i, o) in outcomes.iter().enumerate() {
-        match best {
-            None => best = Some(i),
-            Some(b) => {
-                let (nb, ub) = rank(outcomes[b]);
-                let (ni, ui) = rank(o);
-                if (ni && !nb) || (ni == nb && ui > ub) {
-                    best = Some(i);
-                }
-            }
-        }
-    }
-    best
-}
-
-/// Whether `a` governs over `b` by [`governing`] (`b` is the earlier case: ties keep it).
-pub fn is_worse(a: &Outcome, b: &Outcome) -> bool {
-    governing(&[b, a]) == Some(1)
-}
+/// The one worst-case rule, beside the verdict it ranks ([`fem::verdict::governing`]): the
+/// planner, the robust search and the studies call it through these names.
+pub use crate::fem::verdict::{governing, is_worse};
 
 /// One solved case.
 #[derive(Debug, Clone, Serialize)]

@@ -50,10 +50,8 @@ const SLACK_KMH: f64 = 1e-6;
 /// it would add nothing.
 const VERTEX_MIN_KMH: f64 = 1e-3;
 
-/// Ordering key of a utilisation: a non-finite value ranks above every finite one (worst).
-pub fn key(u: f64) -> f64 {
-    if u.is_finite() { u } else { f64::INFINITY }
-}
+/// Ordering key of a utilisation ([`crate::fem::verdict::utilisation_rank`]).
+pub use crate::fem::verdict::utilisation_rank as key;
 
 /// Brackets `(lo, hi)` around every local maximum of `points` (sorted by speed, `(speed,
 /// utilisation)`), at most ⌈n/2⌉ of them.

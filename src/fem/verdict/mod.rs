@@ -4,12 +4,13 @@
 //! maxima even where they occur at different nodes is conservative: it is never below the
 //! node-by-node total draft. Outside the model's validity no GO is given.
 //!
-//! Which of several crossings governs a request is the planner's rule, not this module's.
+//! Which of several crossings governs ([`governing`], [`is_worse`]) is ranked here too, the
+//! one worst-case rule of the project; the planner decides which crossings are solved.
 
 pub mod wheels;
 
 use crate::fem::record::recorder::Peak;
-use crate::fem::result::Verdict;
+use crate::fem::result::{Outcome, Verdict};
 
 /// One crossing's freeboard check.
 #[derive(Debug, Clone, PartialEq)]
@@ -93,6 +94,43 @@ pub fn freeboard(
         edge_m: edge,
         reason,
     }
+}
+
+/// Ordering key of a utilisation: a non-finite value ranks above every finite one (worst).
+pub fn utilisation_rank(u: f64) -> f64 {
+    if u.is_finite() { u } else { f64::INFINITY }
+}
+
+/// The case that governs: any NO-GO beats every GO, then the highest freeboard utilisation
+/// (a non-finite utilisation counts as the worst); ties go to the lower index. The one
+/// worst-case rule of the project: the planner picks its governing case by it
+/// (`plan::governing`) and the robust search its worst point (`plan::is_worse`).
+pub fn governing(outcomes: &[&Outcome]) -> Option<usize> {
+    let rank = |o: &Outcome| {
+        (
+            o.verdict == Verdict::NoGo,
+            utilisation_rank(o.freeboard_utilisation),
+        )
+    };
+    let mut best: Option<usize> = None;
+    for (i, o) in outcomes.iter().enumerate() {
+        match best {
+            None => best = Some(i),
+            Some(b) => {
+                let (nb, ub) = rank(outcomes[b]);
+                let (ni, ui) = rank(o);
+                if (ni && !nb) || (ni == nb && ui > ub) {
+                    best = Some(i);
+                }
+            }
+        }
+    }
+    best
+}
+
+/// Whether `a` governs over `b` by [`governing`] (`b` is the earlier case: ties keep it).
+pub fn is_worse(a: &Outcome, b: &Outcome) -> bool {
+    governing(&[b, a]) == Some(1)
 }
 
 #[cfg(test)]

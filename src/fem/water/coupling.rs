@@ -3,7 +3,7 @@
 
 use crate::fem::model::{Boat, Current};
 use crate::fem::prepared::PreparedBridge;
-use crate::fem::record::recorder::LateralRecorder;
+use crate::fem::record::lateral::LateralRecorder;
 use crate::fem::water::current::CurrentLoads;
 
 /// The current's loads and the lateral response, beside the vertical crossing.

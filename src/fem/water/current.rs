@@ -200,7 +200,7 @@ pub fn ittc57_friction(reynolds: f64) -> f64 {
 mod tests {
     use super::*;
     use crate::fem::banded::BandedCholesky;
-    use crate::fem::record::recorder;
+    use crate::fem::record::loads;
     use crate::scenario::ScenarioRequest;
 
     /// During a crossing the current load grows over the pontoons the vehicle pushes down and
@@ -220,8 +220,8 @@ mod tests {
         // A 60 t load at x: its static deflection (a heavy vehicle lifts the far bays of the
         // hinged bridge clear of the water).
         let deflect = |x: f64| {
-            let l = recorder::element_load(m, x, 0.0, 60_000.0 * 9.81).unwrap();
-            let row = recorder::block_row(m, l.element, &l.shape);
+            let l = loads::element_load(m, x, 0.0, 60_000.0 * 9.81).unwrap();
+            let row = loads::block_row(m, l.element, &l.shape);
             let mut u = vec![0.0; m.vt.n()];
             row.axpy(-l.force_down_n, &mut u);
             kf.solve_in_place(&mut u);
