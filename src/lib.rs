@@ -10,10 +10,13 @@
 //! - [`conditions`]: crossing conditions (normal, caution, risk): the rules.
 //! - [`plan`]: the one planner — bounding cases, refinement between grid speeds, the governing
 //!   case, the summary — for the CLI, the service and capacity studies.
-//! - [`fem`]: the solver — a pure library owning its input model ([`fem::model`]): mesh,
-//!   elements, modes, vehicles, Newmark, recorder, one crossing's verdict.
+//! - [`fem`]: the solver — a pure library owning its input model ([`fem::model`]: mesh,
+//!   elements, vehicles), in rooms that show the method: [`fem::banded`] (the system of
+//!   equations), [`fem::modal`], [`fem::integrator`] (Newmark), [`fem::water`],
+//!   [`fem::record`] (recorders), [`fem::verdict`] (one crossing's verdict and the one
+//!   worst-case rule).
 //! - [`permit`]: what a GO's permit covers and `check` (pure).
-//! - [`store`]: the job service's persistence: a trait and its SQLite adapter.
+//! - [`store`]: the job service's persistence: a trait and its SQLite and PostgreSQL adapters.
 //! - [`jobs`]: the worker pool (claim, lease, heartbeat, solve) and upkeep.
 //! - [`api`]: the HTTP API (`pontoon serve`): routers, problem+json errors, OpenAPI.
 //! - [`config`]: the service's typed configuration.
@@ -29,8 +32,9 @@
 //!
 //! Data flows one way: request JSON → [`request::ScenarioRequest`] → [`resolve`] →
 //! [`fem::model::Scenario`] → [`plan`] (cases) → [`fem`] (solve, one crossing's verdict) →
-//! [`plan::governing`] → [`plan::Summary`] → permit → store. The module import graph is acyclic
-//! (`tests/module_graph.rs`).
+//! [`plan::governing`] → [`plan::Summary`] → permit → store. The module import graph is acyclic,
+//! at the top and inside every folder (`tests/module_graph.rs`). The command line is
+//! `src/cli/`, in the binary.
 
 pub mod api;
 pub mod auth;

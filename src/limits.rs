@@ -34,8 +34,9 @@ pub const MAX_CONTACT_ENTRIES: u64 = 20_000_000;
 /// stored with the result.
 pub const MAX_OUTPUT_POINTS_PER_CASE: u64 = 500_000;
 /// Work units of one job: Σ over its cases of steps × (stepped DOFs + axles²). The reference
-/// crossing R1 is 4,720 × (503 + 4) ≈ 2.4·10⁶ units and takes ~80 ms; the limit is about
-/// half an hour of solving on one core at that rate.
+/// crossing R1 is 4,720 × (503 + 4) ≈ 2.4·10⁶ units; the limit is about 2·10⁴ R1s, half an
+/// hour of solving on one core at R1's measured rate (docs/performance.md, *Figures the
+/// code's comments used to carry*).
 pub const MAX_WORK_UNITS_PER_JOB: f64 = 5.0e10;
 
 /// Active-set passes of one time step of the unilateral wheel–deck contact (`fem::integrator::newmark`):

@@ -22,8 +22,8 @@ use crate::request::{BridgeSpec, FieldError, ValidationErrors};
 ///   in speed, `cost::case_steps`), so each spacing is priced at the top's plan, plus its
 ///   bounding cases once more, plus the plan of the same convoy at the line's slowest speed.
 ///
-/// Planning stops once the bound passes the study limit (the largest study the assessment
-/// limit lets through takes about 4 s of planning to the end, 2026-12-22).
+/// Planning stops once the bound passes the study limit (what the largest study costs to
+/// plan: docs/performance.md, *Figures the code's comments used to carry*).
 pub fn admit(
     study: &Study,
     lookup: &dyn Fn(&str) -> Option<BridgeSpec>,

@@ -99,8 +99,8 @@ impl BandedCholesky {
         }
         let mut h = self.halves.take().unwrap_or_default();
         // Under the dispatch, like the substitutions the columns come from: outside it every
-        // `mul_add` of `fwd_w`/`bwd_w` was a call to the library's `fma` (2.4 % of a card-like
-        // crossing's time, in its changes of mass). The same operations either way.
+        // `mul_add` of `fwd_w`/`bwd_w` is a call to the library's `fma` (docs/performance.md,
+        // *The halves' columns under the dispatch*). The same operations either way.
         simd::dispatch(
             #[inline(always)]
             || match self.bw {
