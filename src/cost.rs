@@ -156,14 +156,14 @@ pub fn check_with_refinement<'a>(
             format!(
                 "the request has analysis.time_step_s {h} s, analysis.tail_s {} s and speed_kmh {}: a longer time step, a shorter tail or a higher speed",
                 a.tail_s,
-                crate::resolve::fmt_num(first.speed_ms * 3.6)
+                crate::input::resolve::fmt_num(first.speed_ms * 3.6)
             ),
         ),
         (Mode::Dynamic, None) => (
             "speed_kmh",
             format!(
                 "the request has speed_kmh {} and analysis.tail_s {} s: a higher speed, a shorter tail or fewer vehicles",
-                crate::resolve::fmt_num(first.speed_ms * 3.6),
+                crate::input::resolve::fmt_num(first.speed_ms * 3.6),
                 a.tail_s
             ),
         ),
@@ -180,7 +180,7 @@ mod tests {
     #[test]
     fn a_refusal_shows_the_speed_as_given() {
         assert_ne!(30.0 / 3.6 * 3.6, 30.0, "the value this test is about");
-        let req = crate::request::parse_request(
+        let req = crate::input::request::parse_request(
             r#"{"bridge": "ribbon-84-hinged-steel", "speed_kmh": 30,
                 "vehicles": [{"vehicle_class": "MLC70T"}],
                 "analysis": {"time_step_s": 0.00001}}"#,

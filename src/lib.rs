@@ -1,6 +1,7 @@
 //! Pontoon decides whether a vehicle column may cross a floating (ribbon) bridge.
 //!
 //! # Layout
+//! The input layer, [`input`] (re-exported under its modules' former paths):
 //! - [`request`]: the crossing request (JSON) as users send it; parsing with field paths.
 //! - [`resolve`]: validation with field paths and allowed ranges, resolution into the solver's
 //!   model (SI).
@@ -8,6 +9,8 @@
 //! - [`catalogue`]: the STANAG 2021 hypothetical vehicles (MLC classes) as solver vehicles.
 //! - `forms`: field shapes shared by request types (a name or an object).
 //! - [`conditions`]: crossing conditions (normal, caution, risk): the rules.
+//!
+//! Above and below it:
 //! - [`plan`]: the one planner — bounding cases, refinement between grid speeds, the governing
 //!   case, the summary — for the CLI, the service and capacity studies.
 //! - [`fem`]: the solver — a pure library owning its input model ([`fem::model`]: mesh,
@@ -38,23 +41,20 @@
 
 pub mod api;
 pub mod auth;
-pub mod catalogue;
-pub mod conditions;
 pub mod config;
 pub mod cost;
 pub mod fem;
-mod forms;
+pub mod input;
 pub mod jobs;
 pub mod limits;
 pub mod permit;
 pub mod plan;
-pub mod presets;
 pub mod report;
-pub mod request;
-pub mod resolve;
 pub mod scenario;
 pub mod signing;
 pub mod store;
 pub mod study;
-pub mod uncertainty;
 pub mod validate;
+
+// The input layer's modules under their former paths, for tests, benches and tools.
+pub use input::{catalogue, conditions, presets, request, resolve, uncertainty};

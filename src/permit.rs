@@ -13,8 +13,8 @@ use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
 use crate::fem::model::{Bridge, Mode, Profile, Vehicle};
+use crate::input::request::{BridgeRef, ScenarioRequest};
 use crate::plan::cases::{Case, SPEED_GRID_KMH, TOLERANCE, bounding_cases, spacing_m};
-use crate::request::{BridgeRef, ScenarioRequest};
 
 pub use crate::plan::cases::{current_ms, verifies_envelope};
 
@@ -57,7 +57,7 @@ pub struct RobustCoverage {
     pub screened: bool,
     /// Every uncertain input's range as verified.
     #[serde(rename = "box")]
-    pub uncertainty: Vec<crate::uncertainty::InputRange>,
+    pub uncertainty: Vec<crate::input::uncertainty::InputRange>,
 }
 
 impl RobustCoverage {
@@ -343,9 +343,9 @@ pub fn bridge_hash(resolved: &Bridge) -> String {
 mod tests {
     use super::*;
     use crate::fem::Verdict;
+    use crate::input::request::parse_request;
     use crate::plan::cases::{bounding_cases as cases, speed_grid_kmh};
     use crate::plan::governing;
-    use crate::request::parse_request;
 
     /// A coverage as a robust GO leaves it (the box is what `check` reads only for presence).
     fn robust(c: Option<Coverage>) -> Coverage {
@@ -424,7 +424,7 @@ mod tests {
     /// permits issued for it, while its name does not enter.
     #[test]
     fn bridge_hash_follows_the_properties_not_the_name() {
-        let spec = crate::presets::bridge("ribbon-84-rigid-steel").unwrap();
+        let spec = crate::input::presets::bridge("ribbon-84-rigid-steel").unwrap();
         let b = crate::scenario::validate_bridge(&spec, "bridge").unwrap();
         let renamed = crate::scenario::Bridge {
             name: "other".into(),

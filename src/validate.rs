@@ -311,8 +311,8 @@ pub struct Report {
 pub const SUBSET: &[(&str, f64)] = &[("4.2", 30.0), ("4.5", 30.0), ("A.1", 1.0)];
 
 fn solve(v: Value) -> Result<Outcome, String> {
-    let req =
-        crate::request::request_from_value(v.clone()).map_err(|e| format!("request {v}: {e}"))?;
+    let req = crate::input::request::request_from_value(v.clone())
+        .map_err(|e| format!("request {v}: {e}"))?;
     let s = req.validate().map_err(|e| format!("request {v}: {e}"))?;
     fem::assess(&s, &Default::default()).map_err(|e| format!("request {v}: {e}"))
 }

@@ -316,18 +316,7 @@ fn the_module_import_graph_is_acyclic() {
     let c = cycles(&g);
     assert!(c.is_empty(), "import cycles: {c:?}\ngraph: {g:#?}");
     let above = [
-        "request",
-        "resolve",
-        "scenario",
-        "conditions",
-        "presets",
-        "catalogue",
-        "plan",
-        "permit",
-        "jobs",
-        "api",
-        "store",
-        "config",
+        "input", "scenario", "plan", "permit", "jobs", "api", "store", "config",
     ];
     assert!(
         above.iter().all(|m| !g["fem"].contains(*m)),
@@ -344,8 +333,7 @@ fn the_module_import_graph_is_acyclic() {
     );
     // Data flows one way: the planner sits above validation, below the service.
     for (from, to) in [
-        ("plan", "resolve"),
-        ("resolve", "request"),
+        ("plan", "input"),
         ("jobs", "plan"),
         ("api", "jobs"),
         ("study", "plan"),
@@ -376,6 +364,17 @@ fn every_folder_s_rooms_are_acyclic() {
         seen.push(dir.join("/"));
     }
     assert!(seen.iter().any(|d| d == "fem"), "{seen:?}");
+    // The input layer's own order: resolution reads the request, the request the catalogue.
+    let g = graph_of(&src, &["input".to_string()]);
+    for (from, to) in [
+        ("resolve", "request"),
+        ("request", "catalogue"),
+        ("presets", "request"),
+        ("uncertainty", "request"),
+    ] {
+        assert!(g[from].contains(to), "{from} → {to} expected: {g:#?}");
+    }
+    assert!(g["conditions"].is_empty(), "conditions is a leaf: {g:#?}");
 }
 
 /// The solver's rooms import each other as expected (the checker reads `super::` and

@@ -322,7 +322,7 @@ pub(super) async fn bridge_snapshot(
     bridge: &BridgeRef,
 ) -> Result<Option<BridgeSpec>, Error> {
     if let BridgeRef::Named(name) = bridge
-        && crate::presets::bridge(name).is_none()
+        && crate::input::presets::bridge(name).is_none()
         && let Some(b) = ctx.store.get_bridge(name).await?
     {
         return Ok(Some(serde_json::from_str(&b.spec_json).map_err(|e| {
@@ -342,7 +342,7 @@ async fn submission(
     let req = request_from_value(body.clone())
         .map_err(|e| Error::Validation(name_root_field(e.errors)))?;
     let snapshot = bridge_snapshot(ctx, &req.bridge).await?;
-    let lookup = |name: &str| crate::presets::bridge(name).or_else(|| snapshot.clone());
+    let lookup = |name: &str| crate::input::presets::bridge(name).or_else(|| snapshot.clone());
     // Work bounded before a job is queued (crate::limits).
     let p = crate::jobs::admit(&req, &lookup).map_err(|e| Error::Validation(e.errors))?;
     let new = NewAssessment {

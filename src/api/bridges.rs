@@ -110,7 +110,7 @@ async fn create(
     if !errors.is_empty() {
         return Err(Error::Validation(errors));
     }
-    if crate::presets::bridge(&id).is_some() {
+    if crate::input::presets::bridge(&id).is_some() {
         return Err(Error::conflict(
             "id",
             format!("{id:?} is a read-only preset; register under another id"),
@@ -132,7 +132,7 @@ async fn create(
 }
 
 async fn show(State(ctx): State<ApiContext>, Path(id): Path<String>) -> Result<Response, Error> {
-    if let Some(spec) = crate::presets::bridge(&id) {
+    if let Some(spec) = crate::input::presets::bridge(&id) {
         return Ok(axum::Json(preset_view(&id, &spec)).into_response());
     }
     let b = ctx.store.get_bridge(&id).await?.ok_or_else(|| {
@@ -140,7 +140,7 @@ async fn show(State(ctx): State<ApiContext>, Path(id): Path<String>) -> Result<R
             "id",
             format!(
                 "no bridge {id:?}: presets are {}",
-                crate::presets::names().join(", ")
+                crate::input::presets::names().join(", ")
             ),
         )
     })?;
@@ -160,7 +160,7 @@ async fn list(State(ctx): State<ApiContext>, RawQuery(q): RawQuery) -> Result<Re
     let token = p.str("page_token");
     p.finish()?;
     let after: Option<BridgeCursor> = decode_token(token, "bridges")?;
-    let presets = crate::presets::all();
+    let presets = crate::input::presets::all();
     let start = match &after {
         None => 0,
         Some(BridgeCursor {

@@ -426,8 +426,8 @@ fn refusal(
         .map_err(|e| Error::Internal(format!("permit {} coverage unreadable: {e}", permit.id)))?;
     let mut why = cov.check(crossing);
     // A preset's data may have changed since the permit was issued.
-    if let (Some(h), Some(spec)) = (&cov.bridge_hash, crate::presets::bridge(bridge))
-        && crate::resolve::validate_bridge(&spec, "bridge")
+    if let (Some(h), Some(spec)) = (&cov.bridge_hash, crate::input::presets::bridge(bridge))
+        && crate::input::resolve::validate_bridge(&spec, "bridge")
             .map(|b| crate::permit::bridge_hash(&b))
             .ok()
             .as_ref()

@@ -17,11 +17,11 @@ pub fn routes() -> Routes {
 }
 
 async fn list() -> Response {
-    Json(json!({"items": crate::catalogue::all()})).into_response()
+    Json(json!({"items": crate::input::catalogue::all()})).into_response()
 }
 
 async fn show(Path(id): Path<String>) -> Result<Response, Error> {
-    let class = crate::catalogue::get(&id).ok_or_else(|| {
+    let class = crate::input::catalogue::get(&id).ok_or_else(|| {
         Error::not_found(
             "id",
             format!("no vehicle class {id:?}; classes are MLC<n>T (tracked) or MLC<n>W (wheeled), see /v1/vehicle-classes"),

@@ -56,7 +56,7 @@ fn flip_torsion(e: &mut Envelope) {
 mod tests {
     use super::*;
     use crate::fem::{Control, assess_prepared, prepare};
-    use crate::request::parse_request;
+    use crate::input::request::parse_request;
 
     fn scenario_of(json: &str) -> Scenario {
         parse_request(json).unwrap().validate().unwrap()

@@ -31,8 +31,8 @@ use sha2::{Digest, Sha256};
 
 use crate::fem::model::Scenario;
 use crate::fem::{self, Control, Outcome, PreparedBridge, SolveError};
+use crate::input::request::ScenarioRequest;
 use crate::plan::{Plan, Summary};
-use crate::request::ScenarioRequest;
 use crate::store::{Store, timestamp};
 
 /// The id of this solver build (see the module docs): the crate version and the SHA-256 of
@@ -347,9 +347,9 @@ mod tests {
     }
 
     fn scenario(body: &str) -> Scenario {
-        crate::request::parse_request(body)
+        crate::input::request::parse_request(body)
             .unwrap()
-            .validate_with(&|n| crate::presets::bridge(n))
+            .validate_with(&|n| crate::input::presets::bridge(n))
             .unwrap()
     }
 

@@ -26,8 +26,8 @@ use tracing::{Instrument, error, info, info_span, warn};
 
 use crate::config::Config;
 use crate::fem::{Control, SolveError};
+use crate::input::request::{BridgeSpec, ScenarioRequest};
 use crate::plan::Solved;
-use crate::request::{BridgeSpec, ScenarioRequest};
 use crate::store::{
     Claim, Completed, Kind, Lease, Progress, Renewal, Store, StoreResult, Unit, timestamp,
 };
@@ -519,7 +519,7 @@ fn parse_plan(job: &Claim) -> Result<plan::Plan, String> {
         }
         None => None,
     };
-    let lookup = |name: &str| crate::presets::bridge(name).or_else(|| snapshot.clone());
+    let lookup = |name: &str| crate::input::presets::bridge(name).or_else(|| snapshot.clone());
     admit(&req, &lookup).map_err(|e| e.to_string())
 }
 

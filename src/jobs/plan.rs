@@ -6,9 +6,9 @@
 use chrono::{DateTime, Utc};
 
 use crate::fem::Verdict;
+use crate::input::request::{BridgeSpec, ScenarioRequest, ValidationErrors};
 use crate::permit::{self, VehicleIdentity};
 use crate::plan::{Solved, summarise};
-use crate::request::{BridgeSpec, ScenarioRequest, ValidationErrors};
 use crate::store::{CaseResult, Completion, NewAssessment, PermitRecord, timestamp};
 
 /// A validated job: the planner's cases and the names permits will use.

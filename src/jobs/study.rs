@@ -15,7 +15,7 @@ use tracing::{error, info, warn};
 use super::cache::{Cache, Detail};
 use super::{Ending, Worker};
 use crate::fem::{self, Control, SolveError};
-use crate::request::{BridgeSpec, ValidationErrors};
+use crate::input::request::{BridgeSpec, ValidationErrors};
 use crate::store::{Claim, LineFinished, NewAssessment, Progress, StudyPermitRow, Unit, timestamp};
 use crate::study::{self, LineResult, Study, StudyRequest};
 
@@ -24,7 +24,7 @@ pub type PreparedSlot = fem::PreparedBridges;
 
 /// Named bridges: presets, else the snapshot stored with the study.
 fn lookup(snapshot: Option<BridgeSpec>) -> impl Fn(&str) -> Option<BridgeSpec> + Send + Sync {
-    move |name: &str| crate::presets::bridge(name).or_else(|| snapshot.clone())
+    move |name: &str| crate::input::presets::bridge(name).or_else(|| snapshot.clone())
 }
 
 /// What a submission must pass to be queued: the study's own fields, and every line's most

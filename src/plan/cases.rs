@@ -17,7 +17,7 @@
 use serde::Serialize;
 
 use crate::fem::model::Mode;
-use crate::request::{ConvoySpec, DEFAULT_SPACING_M, ScenarioRequest};
+use crate::input::request::{ConvoySpec, DEFAULT_SPACING_M, ScenarioRequest};
 
 /// Spacing of the verified speed grid [km/h].
 pub const SPEED_GRID_KMH: f64 = 2.5;

@@ -18,13 +18,13 @@ pub mod summary;
 
 use serde::Serialize;
 
-use crate::conditions::{Applied, Condition};
 use crate::fem::model::{Mode, Scenario};
 use crate::fem::{self, Control, Outcome, SolveError};
-use crate::request::{
+use crate::input::conditions::{Applied, Condition};
+use crate::input::request::{
     BridgeRef, BridgeSpec, ConvoySpec, FieldError, ScenarioRequest, ValidationErrors,
 };
-use crate::uncertainty::{self, UncertaintyBox};
+use crate::input::uncertainty::{self, UncertaintyBox};
 use cases::{Case, TOLERANCE, bounding_cases, convoy_count};
 
 pub use summary::{CaseSummary, Summary, summarise};
@@ -41,7 +41,7 @@ pub struct Plan {
     /// The bounding cases, the requested crossing first, each with its resolved scenario (at
     /// the nominal inputs).
     pub cases: Vec<(Case, Scenario)>,
-    /// The uncertain inputs' box the verdict must hold across (`crate::uncertainty`).
+    /// The uncertain inputs' box the verdict must hold across (`crate::input::uncertainty`).
     pub uncertainty: UncertaintyBox,
     /// `None`: the plan at the nominal inputs. `Some(p)`: the same plan at point `p` of the box
     /// (the robust search's corners, [`robust::plan_at`]); each case's scenario is moved there
@@ -51,7 +51,7 @@ pub struct Plan {
 
 /// Validate `request` against the built-in presets and plan its cases.
 pub fn plan(request: &ScenarioRequest) -> Result<Plan, ValidationErrors> {
-    plan_with(request, &|name| crate::presets::bridge(name))
+    plan_with(request, &|name| crate::input::presets::bridge(name))
 }
 
 /// Validate `request` (named bridges resolved by `lookup`) and every case it implies.
@@ -116,7 +116,7 @@ pub fn plan_with(
 /// condition's rules were checked on the original request.
 pub fn explicit_request(
     req: &ScenarioRequest,
-    resolved: &crate::resolve::Resolved,
+    resolved: &crate::input::resolve::Resolved,
 ) -> ScenarioRequest {
     if resolved.condition.is_none() {
         return req.clone();
@@ -371,7 +371,10 @@ fn execute_nominal(
     // At a point of the box every scenario is moved there as it is solved; the cases, their
     // labels, the mirror pairs and the refinement are the nominal plan's.
     let mut moved = |s: &Scenario, c: &Control| match &plan.point {
-        Some(p) => outer(&crate::uncertainty::apply(s, &plan.uncertainty, p), c),
+        Some(p) => outer(
+            &crate::input::uncertainty::apply(s, &plan.uncertainty, p),
+            c,
+        ),
         None => outer(s, c),
     };
     let solve: &mut SolveCase<'_> = &mut moved;
@@ -516,7 +519,7 @@ fn execute_nominal(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::request::parse_request;
+    use crate::input::request::parse_request;
 
     fn req(extra: &str) -> ScenarioRequest {
         parse_request(&format!(

@@ -1,5 +1,5 @@
 //! The robust verdict (issue 26): a GO must hold across the inputs nobody measured
-//! (`crate::uncertainty`'s box), not only at their nominal values.
+//! (`crate::input::uncertainty`'s box), not only at their nominal values.
 //!
 //! The worst point of the box × the speed band is searched for, after the nominal plan:
 //!
@@ -53,7 +53,7 @@ use super::cases::TOLERANCE;
 use super::{Plan, SolveCase, Solved, SolvedCase, is_worse};
 use crate::fem::model::{Mode, Scenario};
 use crate::fem::{self, Control, Outcome, SolveError, Verdict};
-use crate::uncertainty::{Input, InputRange, UncertaintyBox, apply};
+use crate::input::uncertainty::{Input, InputRange, UncertaintyBox, apply};
 
 /// Rounds of the corner search (each solves the whole plan at a corner).
 pub const MAX_ROUNDS: usize = 2;
@@ -373,12 +373,18 @@ pub fn describe_point(p: &PointResult) -> String {
     } else {
         p.inputs
             .iter()
-            .map(|x| format!("{} {}", x.input.name(), crate::resolve::fmt_num(x.value)))
+            .map(|x| {
+                format!(
+                    "{} {}",
+                    x.input.name(),
+                    crate::input::resolve::fmt_num(x.value)
+                )
+            })
             .collect::<Vec<_>>()
             .join(", ")
     };
     let speed = p.speed_kmh.map_or(String::new(), |v| {
-        format!(" at {} km/h", crate::resolve::fmt_num(v))
+        format!(" at {} km/h", crate::input::resolve::fmt_num(v))
     });
     format!("{named} on case \"{}\"{speed}", p.case)
 }
@@ -788,14 +794,14 @@ mod tests {
                     min: 0.03,
                     nominal: 0.05,
                     max: 0.07,
-                    from: crate::uncertainty::RangeSource::Default,
+                    from: crate::input::uncertainty::RangeSource::Default,
                 },
                 InputRange {
                     input: Input::BridgeMassScale,
                     min: 0.95,
                     nominal: 1.0,
                     max: 1.05,
-                    from: crate::uncertainty::RangeSource::Default,
+                    from: crate::input::uncertainty::RangeSource::Default,
                 },
             ],
             nominal_only: false,

@@ -6,8 +6,8 @@ use serde_json::Value;
 
 use super::cases::Case;
 use super::{Plan, Solved, refine};
-use crate::conditions::Applied;
 use crate::fem::{Outcome, Verdict};
+use crate::input::conditions::Applied;
 
 /// One case in a summary.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -112,8 +112,8 @@ pub fn tornado_figure(r: &Robust) -> String {
                     Some(x) => format!(
                         "{} {}–{}",
                         b.input.name(),
-                        crate::resolve::fmt_num(x.min),
-                        crate::resolve::fmt_num(x.max)
+                        crate::input::resolve::fmt_num(x.min),
+                        crate::input::resolve::fmt_num(x.max)
                     ),
                     None => b.input.name().to_string(),
                 },
@@ -184,9 +184,9 @@ fn robust_section(r: &Robust) -> String {
                 false,
                 vec![
                     x.input.name().to_string(),
-                    crate::resolve::fmt_num(x.min),
-                    crate::resolve::fmt_num(x.nominal),
-                    crate::resolve::fmt_num(x.max),
+                    crate::input::resolve::fmt_num(x.min),
+                    crate::input::resolve::fmt_num(x.nominal),
+                    crate::input::resolve::fmt_num(x.max),
                     format!("{:?}", x.from).to_lowercase(),
                 ],
             )

@@ -14,7 +14,7 @@ use std::fmt::Write;
 use super::html::{esc, figure, num, page, table};
 use super::plot::{Chart, Series, line_chart};
 
-use crate::catalogue::Kind;
+use crate::input::catalogue::Kind;
 pub use crate::study::{CardClass, CardEntry, ClassResult, SpeedPoint, StudyResult};
 
 fn heaviest(h: &Option<CardClass>) -> String {
@@ -249,7 +249,7 @@ pub fn render(id: &str, bridge: &str, r: &StudyResult) -> String {
         &rows,
     ));
     // Conditions and currents in the order the card lists them.
-    let mut groups: Vec<(crate::conditions::Condition, f64)> = Vec::new();
+    let mut groups: Vec<(crate::input::conditions::Condition, f64)> = Vec::new();
     for c in &r.classes {
         let key = (c.condition, c.current_ms);
         if !groups.contains(&key) {

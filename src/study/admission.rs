@@ -2,10 +2,10 @@
 //! is queued.
 
 use super::request::{Line, Study, convoy_request};
-use crate::conditions::Condition;
+use crate::input::conditions::Condition;
+use crate::input::request::{BridgeSpec, FieldError, ValidationErrors};
 use crate::limits;
 use crate::plan;
-use crate::request::{BridgeSpec, FieldError, ValidationErrors};
 
 /// Plan every line's assessments so a study that cannot be solved is refused before it is
 /// queued, and bound the study's work by what those plans can cost (each with its refinement

@@ -54,12 +54,12 @@ pub use run::{
 mod tests {
     use super::*;
     use super::{admission::*, request::*};
-    use crate::catalogue;
-    use crate::conditions::Condition;
     use crate::fem::Control;
+    use crate::input::catalogue;
+    use crate::input::conditions::Condition;
 
+    use crate::input::request::ScenarioRequest;
     use crate::plan;
-    use crate::request::ScenarioRequest;
 
     fn study(extra: &str) -> Study {
         Study::new(
@@ -110,7 +110,7 @@ mod tests {
     /// 18 × the top's 9 × 11.
     #[test]
     fn the_default_card_in_a_current_is_admitted() {
-        let lookup = |n: &str| crate::presets::bridge(n);
+        let lookup = |n: &str| crate::input::presets::bridge(n);
         assert!(admit(&study(r#", "currents_ms": [1.5]"#), &lookup).is_ok());
         let four = r#", "currents_ms": [0, 0.5, 1, 1.5]"#;
         assert!(admit(&study(four), &lookup).is_ok());
@@ -147,7 +147,7 @@ mod tests {
     /// longest column) and at the line's slowest permitted speed as well as its top.
     #[test]
     fn the_work_bound_covers_every_assessment() {
-        let lookup = |n: &str| crate::presets::bridge(n);
+        let lookup = |n: &str| crate::input::presets::bridge(n);
         let cost = |r: &ScenarioRequest| {
             let p = plan::plan_with(r, &lookup).unwrap();
             crate::cost::estimate_with_refinement(
@@ -193,7 +193,7 @@ mod tests {
     /// on their own.)
     #[test]
     fn a_lower_speed_over_the_job_limits_refuses_the_study() {
-        let lookup = |n: &str| crate::presets::bridge(n);
+        let lookup = |n: &str| crate::input::presets::bridge(n);
         let top = study(
             r#", "vehicle_classes": ["MLC30T"], "conditions": ["normal"], "max_speed_kmh": 2, "speed_step_kmh": 2, "analysis": {"time_step_s": 5e-5}, "uncertainty": {"nominal_only": true}"#,
         );
@@ -210,7 +210,7 @@ mod tests {
     /// and reports it "not permitted" with the reason; a study of it alone is refused.
     #[test]
     fn a_class_refused_by_the_condition_is_not_permitted() {
-        let lookup = |n: &str| crate::presets::bridge(n);
+        let lookup = |n: &str| crate::input::presets::bridge(n);
         let s = study(
             r#", "vehicle_classes": ["MLC120T", "MLC30T"], "conditions": ["normal"], "max_speed_kmh": 5"#,
         );

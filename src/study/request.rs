@@ -3,13 +3,13 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::catalogue;
-use crate::conditions::Condition;
-use crate::limits;
-use crate::plan::cases::TOLERANCE;
-use crate::request::{
+use crate::input::catalogue;
+use crate::input::conditions::Condition;
+use crate::input::request::{
     AnalysisSpec, BridgeRef, ConvoySpec, FieldError, ScenarioRequest, ValidationErrors,
 };
+use crate::limits;
+use crate::plan::cases::TOLERANCE;
 
 /// Default grid step of a study [km/h] (the planner's own grid).
 pub const DEFAULT_SPEED_STEP_KMH: f64 = 2.5;
@@ -44,7 +44,7 @@ pub struct StudyRequest {
     pub analysis: AnalysisSpec,
     /// The uncertain inputs' ranges of every assessment (as in an assessment request).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub uncertainty: Option<crate::request::UncertaintySpec>,
+    pub uncertainty: Option<crate::input::request::UncertaintySpec>,
 }
 
 pub(super) fn is_default(a: &AnalysisSpec) -> bool {
@@ -186,7 +186,7 @@ impl Study {
             "max_speed_kmh".into(),
             top,
             limits::MIN_SPEED_KMH.max(step.min(limits::MAX_STUDY_SPEED_STEP_KMH)),
-            crate::request::MAX_SPEED_KMH,
+            crate::input::request::MAX_SPEED_KMH,
         );
         let mut spacings = request.spacings_m.clone().unwrap_or_default();
         if spacings.len() > limits::MAX_STUDY_SPACINGS {

@@ -6,8 +6,8 @@ use serde::{Deserialize, Serialize};
 use super::request::{Line, Study};
 use super::rule::{self, Step};
 use super::run::{LineResult, SpeedPoint};
-use crate::catalogue::{self, Kind};
-use crate::conditions::Condition;
+use crate::input::catalogue::{self, Kind};
+use crate::input::conditions::Condition;
 use crate::plan::cases::TOLERANCE;
 
 /// A column of one class at one grid spacing (the contract's `classes[].columns[]`).

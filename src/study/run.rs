@@ -5,12 +5,12 @@ use serde::{Deserialize, Serialize};
 
 use super::request::{Line, Study, convoy_request};
 use super::rule::{self, Step};
-use crate::conditions::Condition;
 use crate::fem::{Control, SolveError, Verdict};
+use crate::input::conditions::Condition;
+use crate::input::request::{BridgeSpec, ScenarioRequest};
 use crate::permit::{self, Coverage};
 use crate::plan::cases::TOLERANCE;
 use crate::plan::{self, SolveCase, Summary};
-use crate::request::{BridgeSpec, ScenarioRequest};
 
 /// One assessment as a study needs it: the planner's summary, the request with its condition
 /// made explicit, and the permit coverage a GO would carry.

@@ -652,7 +652,7 @@ fn bits(x: &[f64]) -> Vec<u64> {
 #[test]
 fn split_solve_equals_whole_band_solve_on_every_preset() {
     use crate::fem::model::element::dof;
-    for name in crate::presets::names() {
+    for name in crate::input::presets::names() {
         let req = format!(
             r#"{{"bridge": "{name}", "vehicles": [{{"mass_t": 50, "axle_count": 2,
             "axle_spacing_m": 6}}], "speed_kmh": 15,
@@ -990,7 +990,7 @@ fn diagonal_update_equals_a_fresh_factor() {
 /// bands stay what pairing with the new M gives.
 #[test]
 fn mass_changes_on_every_preset_equal_fresh_factors() {
-    for name in crate::presets::names() {
+    for name in crate::input::presets::names() {
         let req = format!(
             r#"{{"bridge": "{name}", "vehicles": [{{"mass_t": 50, "axle_count": 2,
             "axle_spacing_m": 6}}], "speed_kmh": 15}}"#

@@ -1137,7 +1137,7 @@ mod tests {
                 sym_bits(&s.k_sym),
             ]
         };
-        for name in crate::presets::names() {
+        for name in crate::input::presets::names() {
             let req = format!(
                 r#"{{"bridge": "{name}", "vehicles": [{{"vehicle_class": "MLC70T"}}],
                 "speed_kmh": 10}}"#

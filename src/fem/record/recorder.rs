@@ -801,7 +801,7 @@ mod tests {
     /// row that held another element's entries.
     #[test]
     fn block_rows_list_the_vt_dofs_in_local_order() {
-        for name in crate::presets::names() {
+        for name in crate::input::presets::names() {
             let req = format!(
                 r#"{{"bridge": "{name}", "vehicles": [{{"mass_t": 50}}], "speed_kmh": 15}}"#
             );

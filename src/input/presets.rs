@@ -2,7 +2,7 @@
 //!
 //! Presets are read-only; the service lists them beside registered bridges.
 
-use crate::request::{BridgeSpec, MaterialSpec, SectionSpec, WaterSpec};
+use crate::input::request::{BridgeSpec, MaterialSpec, SectionSpec, WaterSpec};
 
 /// Names of all presets, in listing order.
 pub fn names() -> Vec<&'static str> {
@@ -61,8 +61,8 @@ fn ribbon_84(name: &str, hinged: bool, aluminium: bool) -> BridgeSpec {
         mass_per_length_kg_m: if aluminium { None } else { Some(812.0) },
         water: WaterSpec::default(),
         // The Standard Ribbon Bridge's roadway (mlc-vehicles.md, "Ribbon bridge facts").
-        roadway_width_m: Some(crate::conditions::SRB_ROADWAY_WIDTH_M),
-        // The default box (`crate::uncertainty`): the presets' data are the thesis', with the
+        roadway_width_m: Some(crate::input::conditions::SRB_ROADWAY_WIDTH_M),
+        // The default box (`crate::input::uncertainty`): the presets' data are the thesis', with the
         // same allowances as any bridge.
         uncertainty: None,
     }

@@ -2,12 +2,12 @@
 //! mass, or a catalogue class (with the few fields that may accompany it).
 
 use super::checker::Checker;
-use crate::catalogue::{self, ClassRef, Overrides};
 use crate::fem::model::{
     Axle, Body, DEFAULT_BODY_FREQUENCY_HZ, DEFAULT_SUSPENSION_DAMPING_RATIO, G, Vehicle,
     distribute_static_loads, generic_vehicle,
 };
-use crate::request::VehicleSpec;
+use crate::input::catalogue::{self, ClassRef, Overrides};
+use crate::input::request::VehicleSpec;
 
 /// Which fields each vehicle model accepts (for "not used by this model" errors).
 pub(super) fn used_fields(v: &VehicleSpec) -> Vec<&'static str> {

@@ -22,7 +22,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::fem::model::Scenario;
-use crate::request::{FieldError, RangeSpec, UncertaintySpec};
+use crate::input::request::{FieldError, RangeSpec, UncertaintySpec};
 
 /// One uncertain input.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
@@ -334,9 +334,9 @@ mod tests {
     use super::*;
 
     fn scenario(body: &str) -> Scenario {
-        crate::request::parse_request(body)
+        crate::input::request::parse_request(body)
             .unwrap()
-            .validate_with(&|n| crate::presets::bridge(n))
+            .validate_with(&|n| crate::input::presets::bridge(n))
             .unwrap()
     }
 

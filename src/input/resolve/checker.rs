@@ -1,7 +1,7 @@
 //! The field-error collector every resolver writes into (`Checker`), and how a message shows
 //! a number.
 
-use crate::request::FieldError;
+use crate::input::request::FieldError;
 
 /// Collects field errors while walking a request.
 #[derive(Default)]

@@ -23,9 +23,9 @@ pub use bridge::{
 };
 pub(crate) use checker::fmt_num;
 
-use crate::conditions::{Applied, Condition};
 use crate::fem::model::Scenario;
-use crate::request::{ScenarioRequest, ValidationErrors};
+use crate::input::conditions::{Applied, Condition};
+use crate::input::request::{ScenarioRequest, ValidationErrors};
 
 /// A validated request: the scenario and every lateral position its crossing condition must be
 /// assessed at (the planner builds the cases from it).
@@ -41,7 +41,7 @@ pub struct Resolved {
 
 /// Validate and resolve against the built-in presets only.
 pub fn resolve(req: &ScenarioRequest) -> Result<Resolved, ValidationErrors> {
-    req.resolve_with(&|name| crate::presets::bridge(name))
+    req.resolve_with(&|name| crate::input::presets::bridge(name))
 }
 
 #[cfg(test)]
@@ -51,8 +51,8 @@ mod tests {
         Axle, Body, DEFAULT_BODY_FREQUENCY_HZ, DEFAULT_SUSPENSION_DAMPING_RATIO, G,
         distribute_static_loads, generic_vehicle,
     };
-    use crate::request::FieldError;
-    use crate::request::request_from_value;
+    use crate::input::request::FieldError;
+    use crate::input::request::request_from_value;
     use serde_json::json;
 
     fn errors(v: serde_json::Value) -> Vec<FieldError> {

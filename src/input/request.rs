@@ -7,12 +7,12 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::catalogue::ClassRef;
-use crate::conditions::Condition;
 use crate::fem::model::{BuoyancyModel, DryAddedMass, Mode, Profile, Tyre, WheelContact};
-use crate::forms::NameOr;
+use crate::input::catalogue::ClassRef;
+use crate::input::conditions::Condition;
+use crate::input::forms::NameOr;
 
-pub use crate::conditions::DEFAULT_SPACING_M;
+pub use crate::input::conditions::DEFAULT_SPACING_M;
 /// Largest accepted speed [km/h].
 pub const MAX_SPEED_KMH: f64 = 120.0;
 
@@ -80,11 +80,11 @@ pub struct ScenarioRequest {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub speed_kmh: Option<f64>,
     /// Lateral offset of the vehicles' centre line from the bridge axis (+ towards +z);
-    /// 0 when omitted. A `condition` sets it itself (see [`crate::conditions`]).
+    /// 0 when omitted. A `condition` sets it itself (see [`crate::input::conditions`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub eccentricity_m: Option<f64>,
     /// Crossing condition (`normal`, `caution`, `risk`): fills and checks speed, spacing and
-    /// lateral placement (see [`crate::conditions`]).
+    /// lateral placement (see [`crate::input::conditions`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub condition: Option<Condition>,
     #[serde(default)]
@@ -315,7 +315,7 @@ impl Default for WaterSpec {
 /// `force` (`mass_t`), `sprung` (`sprung_mass_t`, `unsprung_mass_t`, `stiffness_kn_m`,
 /// `damping_kns_m`), `rigid` (`body_mass_t`, `pitch_inertia_tm2`, `axles`), or no model with
 /// `mass_t`, `axle_count`, `axle_spacing_m` (filled with documented defaults). Or, instead of a
-/// model, a `vehicle_class` from [`crate::catalogue`] (with optional `mass_t`,
+/// model, a `vehicle_class` from [`crate::input::catalogue`] (with optional `mass_t`,
 /// `body_frequency_hz`, `suspension_damping_ratio`). `width_m` applies to every kind.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

@@ -79,7 +79,7 @@ use std::sync::OnceLock;
 use serde::{Deserialize, Serialize};
 
 use crate::fem::model::{Axle, Body, G, Vehicle, distribute_static_loads};
-use crate::forms::NameOr;
+use crate::input::forms::NameOr;
 
 /// One short ton (2000 lb) in tonnes.
 pub const SHORT_TON_T: f64 = 0.907_184_74;

@@ -6,19 +6,21 @@ use super::bridge::resolve_bridge;
 use super::checker::{Checker, fmt_num};
 use super::condition::apply_condition;
 use super::vehicle::resolve_vehicle;
-use crate::conditions::DEFAULT_SPACING_M;
 use crate::fem::model::element::added_mass_coefficient_for;
 use crate::fem::model::{Analysis, Boat, Bridge, Current, Mode, Scenario, Vehicle};
 use crate::fem::water::current::{
     DEFAULT_DRAG_COEFFICIENT, WATER_KINEMATIC_VISCOSITY_M2_S, ittc57_friction,
 };
+use crate::input::conditions::DEFAULT_SPACING_M;
+use crate::input::request::{
+    BridgeRef, BridgeSpec, MAX_SPEED_KMH, ScenarioRequest, ValidationErrors,
+};
 use crate::limits;
-use crate::request::{BridgeRef, BridgeSpec, MAX_SPEED_KMH, ScenarioRequest, ValidationErrors};
 
 impl ScenarioRequest {
     /// Validate and resolve against the built-in presets only.
     pub fn validate(&self) -> Result<Scenario, ValidationErrors> {
-        self.validate_with(&|name| crate::presets::bridge(name))
+        self.validate_with(&|name| crate::input::presets::bridge(name))
     }
 
     /// Validate and resolve; `lookup` resolves a bridge name (preset or registered id).
@@ -48,7 +50,7 @@ impl ScenarioRequest {
                         "bridge",
                         format!(
                             "unknown bridge {name:?}: use a preset ({}), a registered bridge id, or an inline bridge object",
-                            crate::presets::names().join(", ")
+                            crate::input::presets::names().join(", ")
                         ),
                     );
                     None

@@ -3,7 +3,7 @@
 
 use super::checker::Checker;
 use crate::fem::model::Bridge;
-use crate::request::{
+use crate::input::request::{
     BridgeSpec, CustomMaterial, MaterialSpec, ValidationErrors, WaterProps, WaterSpec,
 };
 

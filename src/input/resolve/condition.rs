@@ -2,9 +2,9 @@
 //! filled.
 
 use super::checker::{Checker, fmt_num};
-use crate::conditions::{Applied, Condition, DEFAULT_SPACING_M};
 use crate::fem::model::{Bridge, Mode, Vehicle};
-use crate::request::ScenarioRequest;
+use crate::input::conditions::{Applied, Condition, DEFAULT_SPACING_M};
+use crate::input::request::ScenarioRequest;
 
 /// Apply a condition's rules to a request (called from validation once the bridge
 /// and the vehicles are resolved). Explicit values are checked, missing ones filled.
@@ -99,7 +99,7 @@ pub(crate) fn apply_condition(
                     match v
                         .class_id
                         .as_deref()
-                        .and_then(crate::catalogue::get)
+                        .and_then(crate::input::catalogue::get)
                         .filter(|k| (v.total_mass_kg() / (k.mass_t * 1000.0) - 1.0).abs() < 1e-9)
                     {
                         Some(k) => top = top.max(k.mlc),
@@ -114,7 +114,7 @@ pub(crate) fn apply_condition(
                         ),
                     );
                 } else {
-                    let s = crate::catalogue::essential_speed_kmh(top);
+                    let s = crate::input::catalogue::essential_speed_kmh(top);
                     speed_kmh = Some(s);
                     filled.push(format!(
                         "speed_kmh = {} (condition \"{name}\": thesis Table 1.1 essential speed for MLC {top})",
