@@ -12,8 +12,8 @@ use std::hint::black_box;
 use std::time::Instant;
 
 /// R1 as the README and `examples/r1.rs` describe it (docs/examples/r1.json).
-fn r1() -> pontoon::scenario::Scenario {
-    pontoon::scenario::parse_request(include_str!("../docs/examples/r1.json"))
+fn r1() -> pontoon::fem::model::Scenario {
+    pontoon::request::parse_request(include_str!("../docs/examples/r1.json"))
         .unwrap()
         .validate()
         .unwrap()

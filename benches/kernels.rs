@@ -39,7 +39,7 @@ struct Case {
 }
 
 fn case(name: &'static str, request: &str, dense: bool) -> Case {
-    let s = pontoon::scenario::parse_request(request)
+    let s = pontoon::request::parse_request(request)
         .unwrap()
         .validate()
         .unwrap();

@@ -15,7 +15,7 @@ fn main() {
         if only.is_some_and(|o| o != k) {
             continue;
         }
-        let s = pontoon::scenario::parse_request(case)
+        let s = pontoon::request::parse_request(case)
             .unwrap()
             .validate()
             .unwrap();

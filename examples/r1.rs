@@ -1,7 +1,7 @@
 //! Runs the benchmark's reference case R1 (docs/examples/r1.json) once and prints its wall time,
 //! for profilers (`valgrind --tool=callgrind target/release/examples/r1`).
 fn main() {
-    let s = pontoon::scenario::parse_request(include_str!("../docs/examples/r1.json"))
+    let s = pontoon::request::parse_request(include_str!("../docs/examples/r1.json"))
         .unwrap()
         .validate()
         .unwrap();

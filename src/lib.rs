@@ -25,7 +25,6 @@
 //! - [`config`]: the service's typed configuration.
 //! - [`auth`]: API keys, roles, the route policy, rate limits (pure; HTTP side in `api::auth`).
 //! - [`signing`]: Ed25519 signatures over permits and revocations; offline verification.
-//! - [`scenario`]: re-exports of the former module, for tools and tests.
 //! - [`report`]: HTML pages (assessment report, printable permit, crossing card) with SVG plots.
 //! - [`validate`]: the validation report against thesis Chapter 4 (`pontoon validate`).
 //! - [`study`]: capacity studies — the crossing card on top of the planner (pure).
@@ -50,7 +49,6 @@ pub mod limits;
 pub mod permit;
 pub mod plan;
 pub mod report;
-pub mod scenario;
 pub mod signing;
 pub mod store;
 pub mod study;

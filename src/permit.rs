@@ -425,12 +425,12 @@ mod tests {
     #[test]
     fn bridge_hash_follows_the_properties_not_the_name() {
         let spec = crate::input::presets::bridge("ribbon-84-rigid-steel").unwrap();
-        let b = crate::scenario::validate_bridge(&spec, "bridge").unwrap();
-        let renamed = crate::scenario::Bridge {
+        let b = crate::input::resolve::validate_bridge(&spec, "bridge").unwrap();
+        let renamed = crate::fem::model::Bridge {
             name: "other".into(),
             ..b.clone()
         };
-        let heavier = crate::scenario::Bridge {
+        let heavier = crate::fem::model::Bridge {
             mass_per_length_kg_m: 900.0,
             ..b.clone()
         };

@@ -6,9 +6,10 @@
 
 use pontoon::catalogue::{self, Kind};
 use pontoon::conditions::Condition;
+use pontoon::fem::model::G;
 use pontoon::plan::{self, Solved, SolvedCase};
+use pontoon::request::{ScenarioRequest, ValidationErrors, request_from_value};
 use pontoon::resolve::{self, Resolved};
-use pontoon::scenario::{G, ScenarioRequest, ValidationErrors, request_from_value};
 use serde_json::{Value, json};
 
 /// mlc-vehicles.md, "Tracked hypothetical vehicles": (MLC, mass t).
@@ -515,7 +516,7 @@ fn every_example_in_docs_vehicles_md_plans() {
     let mut n = 0;
     for block in text.split("```json").skip(1) {
         let json = block.split("```").next().unwrap();
-        let r = pontoon::scenario::parse_request(json).unwrap_or_else(|e| panic!("{e}\n{json}"));
+        let r = pontoon::request::parse_request(json).unwrap_or_else(|e| panic!("{e}\n{json}"));
         let p = resolve::resolve(&r).unwrap_or_else(|e| panic!("{e}\n{json}"));
         assert!(p.condition.is_some(), "{json}");
         n += 1;
@@ -549,7 +550,7 @@ fn documented_eccentricity_limits_follow_from_the_widths() {
 #[test]
 fn only_the_catalogued_class_carries_its_id() {
     let resolve = |v: serde_json::Value| {
-        let req = pontoon::scenario::request_from_value(serde_json::json!({
+        let req = pontoon::request::request_from_value(serde_json::json!({
             "bridge": "ribbon-84-rigid-steel", "vehicles": [v], "speed_kmh": 10}))
         .unwrap();
         req.validate().unwrap().vehicles[0].class_id.clone()

@@ -8,7 +8,7 @@ fn scenario_doc_examples_validate() {
     let mut n = 0;
     for block in text.split("```json").skip(1) {
         let json = block.split("```").next().unwrap();
-        let req = pontoon::scenario::parse_request(json).unwrap_or_else(|e| panic!("{e}\n{json}"));
+        let req = pontoon::request::parse_request(json).unwrap_or_else(|e| panic!("{e}\n{json}"));
         req.validate().unwrap_or_else(|e| panic!("{e}\n{json}"));
         n += 1;
     }

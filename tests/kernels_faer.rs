@@ -16,7 +16,7 @@ fn prepared(bridge: &str) -> fem::PreparedBridge {
         r#"{{"bridge": "{bridge}", "vehicles": [{{"mass_t": 50, "axle_count": 2, "axle_spacing_m": 6}}],
             "speed_kmh": 15, "analysis": {{"element_length_m": 1.0}}}}"#
     );
-    let s = pontoon::scenario::parse_request(&req)
+    let s = pontoon::request::parse_request(&req)
         .unwrap()
         .validate()
         .unwrap();

@@ -6,8 +6,9 @@
 use proptest::prelude::*;
 use serde_json::{Map, Value, json};
 
+use pontoon::fem::model::Mode;
 use pontoon::limits;
-use pontoon::scenario::{Mode, request_from_value};
+use pontoon::request::request_from_value;
 
 /// Numbers that probe the edges: zero, the smallest subnormal, tiny, negative, huge, ordinary.
 fn num() -> impl Strategy<Value = Value> {
@@ -114,7 +115,7 @@ proptest! {
     /// Arbitrary text never panics the parser.
     #[test]
     fn parsing_any_text_never_panics(text in ".{0,200}") {
-        let _ = pontoon::scenario::parse_request(&text);
+        let _ = pontoon::request::parse_request(&text);
     }
 
     /// Validation never panics, and an accepted request is within every limit.

@@ -4,10 +4,11 @@
 //! documented limits of `pontoon::limits`.
 
 use pontoon::fem::integrator::newmark::{CoupledStepper, StepperError};
+use pontoon::fem::model::Scenario;
 use pontoon::fem::model::vehicle::Column;
 use pontoon::fem::{Control, SolveError};
 use pontoon::limits;
-use pontoon::scenario::{Scenario, parse_request};
+use pontoon::request::parse_request;
 use serde_json::json;
 
 /// A cheap valid scenario: a 20 m steel beam on water, one two-axle vehicle.

@@ -35,7 +35,7 @@ async fn permit_for_the_old_aluminium_mass_is_refused() {
     );
     old.mass_per_length_kg_m = Some(812.0);
     let old_hash =
-        pontoon::permit::bridge_hash(&pontoon::scenario::validate_bridge(&old, "bridge").unwrap());
+        pontoon::permit::bridge_hash(&pontoon::resolve::validate_bridge(&old, "bridge").unwrap());
     let db = server.db().await;
     let coverage: String = db
         .scalar(q("SELECT coverage_json FROM permits WHERE id = $1").bind(&permit_id))

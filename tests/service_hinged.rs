@@ -10,7 +10,7 @@ use serde_json::{Value, json};
 use service_common::*;
 
 fn solve_direct(body: &Value) -> Outcome {
-    let req = pontoon::scenario::request_from_value(body.clone()).unwrap();
+    let req = pontoon::request::request_from_value(body.clone()).unwrap();
     let s = req.validate().unwrap();
     pontoon::fem::assess(&s, &Default::default()).unwrap()
 }
@@ -199,7 +199,7 @@ async fn hinged_bridge_assessment_matches_the_solver_and_issues_the_permit() {
     // The suggested body is a valid request for exactly the asked crossing.
     let suggested = faster["assess"]["body"].clone();
     assert_eq!(suggested["speed_kmh"], 11.0);
-    let req = pontoon::scenario::request_from_value(suggested).unwrap();
+    let req = pontoon::request::request_from_value(suggested).unwrap();
     assert!(req.validate().is_ok());
     let (_, wide, _) = server.get(&check("speed_kmh=5&eccentricity_m=0.8")).await;
     assert_eq!(wide["covered"], false);

@@ -8,7 +8,7 @@ use pontoon::fem::Verdict;
 use pontoon::fem::banded::{SparseRow, SymBanded};
 use pontoon::fem::integrator::newmark::{Contact, CoupledStepper};
 use pontoon::fem::model::vehicle::Column;
-use pontoon::scenario::{Axle, Body, Vehicle};
+use pontoon::fem::model::{Axle, Body, Vehicle};
 use serde_json::json;
 
 const G: f64 = 9.81;

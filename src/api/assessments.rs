@@ -15,8 +15,8 @@ use super::error::Error;
 use super::extract::{JsonBody, Params, decode_token, encode_token};
 use super::{ApiContext, Routes};
 use crate::auth::{Principal, Role};
+use crate::input::request::{BridgeRef, BridgeSpec, FieldError, request_from_value};
 use crate::permit::{VehicleIdentity, short_hash};
-use crate::scenario::{BridgeRef, BridgeSpec, FieldError, request_from_value};
 use crate::store::{
     Admission, AssessmentFilter, AssessmentRecord, CancelOutcome, Cursor, IdempotentResponse,
     NewAssessment, Reservation, Status, StoreError, timestamp,
@@ -305,7 +305,7 @@ pub(super) fn refused(ctx: &ApiContext, e: StoreError) -> Error {
 pub(super) fn within_key_share(ctx: &ApiContext, crossings: i64, field: &str) -> Result<(), Error> {
     let limit = ctx.config.max_key_crossings;
     if u64::try_from(crossings).unwrap_or(u64::MAX) > limit {
-        return Err(Error::Validation(vec![crate::scenario::FieldError {
+        return Err(Error::Validation(vec![crate::input::request::FieldError {
             field: field.into(),
             message: format!(
                 "the submission needs up to {crossings} crossings; one key may hold at most {limit} queued or running (PONTOON_MAX_QUEUED_CROSSINGS_PER_KEY)"

@@ -245,21 +245,21 @@ async fn create_key_route(
 ) -> Result<Response, Error> {
     let nk: NewKey = serde_path_to_error::deserialize(body).map_err(|e| {
         let path = e.path().to_string();
-        Error::Validation(vec![crate::scenario::FieldError {
+        Error::Validation(vec![crate::input::request::FieldError {
             field: if path == "." { "body".into() } else { path },
             message: e.inner().to_string(),
         }])
     })?;
     let mut errors = Vec::new();
     if let Err(m) = check_key_name(&nk.name) {
-        errors.push(crate::scenario::FieldError {
+        errors.push(crate::input::request::FieldError {
             field: "name".into(),
             message: m,
         });
     }
     let role = Role::parse(&nk.role);
     if role.is_none() {
-        errors.push(crate::scenario::FieldError {
+        errors.push(crate::input::request::FieldError {
             field: "role".into(),
             message: format!(
                 "must be one of viewer, planner, approver, got {:?}",

@@ -13,7 +13,8 @@ use serde_json::{Value, json};
 use super::error::Error;
 use super::extract::{JsonBody, Params, decode_token, encode_token};
 use super::{ApiContext, Routes};
-use crate::scenario::{BridgeSpec, FieldError, validate_bridge};
+use crate::input::request::{BridgeSpec, FieldError};
+use crate::input::resolve::validate_bridge;
 use crate::store::{BridgeRecord, timestamp};
 
 pub fn routes() -> Routes {

@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
 use super::error::Error;
-use crate::scenario::FieldError;
+use crate::input::request::FieldError;
 
 /// A JSON body, decoded to a value (typed decoding is the handler's, with field paths).
 ///

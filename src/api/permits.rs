@@ -19,8 +19,8 @@ use super::error::Error;
 use super::extract::{JsonBody, Params, decode_token, encode_token};
 use super::{ApiContext, Routes};
 use crate::auth::Principal;
+use crate::input::request::MAX_SPEED_KMH;
 use crate::permit::{Coverage, Crossing};
-use crate::scenario::MAX_SPEED_KMH;
 use crate::signing::{Keyring, KnownKey};
 use crate::store::{Cursor, PermitFilter, PermitQuery, PermitRecord, timestamp};
 
@@ -221,7 +221,7 @@ async fn revoke(
 ) -> Result<Response, Error> {
     let r: Revoke = serde_path_to_error::deserialize(body).map_err(|e| {
         let path = e.path().to_string();
-        Error::Validation(vec![crate::scenario::FieldError {
+        Error::Validation(vec![crate::input::request::FieldError {
             field: if path == "." { "reason".into() } else { path },
             message: e.inner().to_string(),
         }])
@@ -230,7 +230,7 @@ async fn revoke(
     // whitespace around it.
     let reason = r.reason.trim();
     if reason.is_empty() || r.reason.chars().count() > 500 {
-        return Err(Error::Validation(vec![crate::scenario::FieldError {
+        return Err(Error::Validation(vec![crate::input::request::FieldError {
             field: "reason".into(),
             message: format!(
                 "must be 1 to 500 characters as sent, not all whitespace, got {} ({} without the whitespace around it)",
@@ -462,7 +462,7 @@ async fn assess_body(
     let bridge_value = if bridge.starts_with("inline-") {
         // Inline bridges are named by a hash; reuse the earlier request's bridge only if it
         // is this bridge.
-        match crate::scenario::request_from_value(Value::Object(old.clone()))
+        match crate::input::request::request_from_value(Value::Object(old.clone()))
             .ok()
             .and_then(|r| {
                 let s = r.validate().ok()?;
@@ -494,7 +494,7 @@ async fn assess_body(
     if c.vehicle_count > 1 || units_with_several {
         body.insert(
             "convoy".into(),
-            json!({"count": c.vehicle_count, "spacing_m": c.spacing_m.unwrap_or(crate::scenario::DEFAULT_SPACING_M)}),
+            json!({"count": c.vehicle_count, "spacing_m": c.spacing_m.unwrap_or(crate::input::request::DEFAULT_SPACING_M)}),
         );
     }
     body.insert("speed_kmh".into(), json!(c.speed_kmh));

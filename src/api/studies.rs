@@ -136,7 +136,7 @@ async fn submission(ctx: &ApiContext, body: &Value, owner: &Principal) -> Result
         let (study, expected) = crate::jobs::study::admit(&req, &lookup)?;
         let first = &study.lines[0];
         let p = crate::jobs::plan::plan(&study.request(first, first.speeds_kmh[0]), &lookup)?;
-        Ok::<_, crate::scenario::ValidationErrors>((study, expected, p.bridge_key))
+        Ok::<_, crate::input::request::ValidationErrors>((study, expected, p.bridge_key))
     })
     .await
     .map_err(|e| Error::Internal(format!("study admission: {e}")))?

@@ -55,7 +55,7 @@ pub use result::{Outcome, OutcomeDetail, Verdict};
 /// Test helper: the bridge a crossing request (JSON) names, prepared as a solve prepares it.
 #[cfg(test)]
 pub(crate) fn prepared_from_request(req: &str) -> PreparedBridge {
-    let s = crate::scenario::parse_request(req)
+    let s = crate::input::request::parse_request(req)
         .unwrap()
         .validate()
         .unwrap();

@@ -503,7 +503,7 @@ impl Worker {
 pub fn admit(
     request: &ScenarioRequest,
     lookup: &dyn Fn(&str) -> Option<BridgeSpec>,
-) -> Result<plan::Plan, crate::scenario::ValidationErrors> {
+) -> Result<plan::Plan, crate::input::request::ValidationErrors> {
     let p = plan::plan(request, lookup)?;
     p.within_limits()?;
     Ok(p)

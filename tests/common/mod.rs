@@ -2,7 +2,7 @@
 #![allow(dead_code)]
 
 use pontoon::fem::{self, Outcome};
-use pontoon::scenario::request_from_value;
+use pontoon::request::request_from_value;
 
 /// Validate and solve a scenario; panics with the validation errors if it is invalid.
 pub fn run(v: serde_json::Value) -> Outcome {

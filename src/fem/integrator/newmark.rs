@@ -985,7 +985,7 @@ pub fn solve_dense_in_place(a: &mut [f64], b: &mut [f64], m: usize) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scenario::{Axle, Body, Vehicle};
+    use crate::fem::model::{Axle, Body, Vehicle};
 
     /// A single-DOF oscillator (k, m) released from rest under a step load F: u(t) =
     /// F/k (1 − cos ωt). Average acceleration has no amplitude error and a period error of

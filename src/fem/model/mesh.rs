@@ -507,7 +507,7 @@ mod tests {
             );
         }
     }
-    use crate::scenario::ScenarioRequest;
+    use crate::input::request::ScenarioRequest;
 
     fn model(preset: &str) -> BridgeModel {
         let req: ScenarioRequest = serde_json::from_value(serde_json::json!({

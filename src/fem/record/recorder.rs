@@ -858,7 +858,7 @@ mod tests {
         let req = r#"{"bridge": "ribbon-84-hinged-steel",
             "vehicles": [{"mass_t": 50, "axle_count": 2, "axle_spacing_m": 6}],
             "speed_kmh": 15, "eccentricity_m": 0.4, "analysis": {"element_length_m": 1.0}}"#;
-        let s = crate::scenario::parse_request(req)
+        let s = crate::input::request::parse_request(req)
             .unwrap()
             .validate()
             .unwrap();

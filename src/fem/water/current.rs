@@ -201,7 +201,7 @@ mod tests {
     use super::*;
     use crate::fem::banded::BandedCholesky;
     use crate::fem::record::loads;
-    use crate::scenario::ScenarioRequest;
+    use crate::input::request::ScenarioRequest;
 
     /// During a crossing the current load grows over the pontoons the vehicle pushes down and
     /// vanishes where the bridge lifts clear: the load vector at two vehicle positions.

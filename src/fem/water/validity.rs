@@ -75,7 +75,7 @@ mod tests {
     use serde_json::{Value, json};
 
     fn scenario(v: Value) -> Scenario {
-        crate::scenario::request_from_value(v)
+        crate::input::request::request_from_value(v)
             .unwrap()
             .validate()
             .unwrap()
