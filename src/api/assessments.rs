@@ -342,7 +342,7 @@ async fn submission(
     let req = request_from_value(body.clone())
         .map_err(|e| Error::Validation(name_root_field(e.errors)))?;
     let snapshot = bridge_snapshot(ctx, &req.bridge).await?;
-    let lookup = |name: &str| crate::input::presets::bridge(name).or_else(|| snapshot.clone());
+    let lookup = crate::input::presets::or_snapshot(snapshot.clone());
     // Work bounded before a job is queued (crate::limits).
     let p = crate::jobs::admit(&req, &lookup).map_err(|e| Error::Validation(e.errors))?;
     let new = NewAssessment {

@@ -132,7 +132,7 @@ async fn submission(ctx: &ApiContext, body: &Value, owner: &Principal) -> Result
     // first line's plan for the bridge's key as permits name it.
     let snap = snapshot.clone();
     let (study, expected, bridge_key) = tokio::task::spawn_blocking(move || {
-        let lookup = |name: &str| crate::input::presets::bridge(name).or_else(|| snap.clone());
+        let lookup = crate::input::presets::or_snapshot(snap);
         let (study, expected) = crate::jobs::study::admit(&req, &lookup)?;
         let first = &study.lines[0];
         let p = crate::jobs::plan::plan(&study.request(first, first.speeds_kmh[0]), &lookup)?;

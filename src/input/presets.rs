@@ -17,6 +17,15 @@ pub fn bridge(name: &str) -> Option<BridgeSpec> {
         .map(|p| ribbon_84(p.0, p.1, p.2))
 }
 
+/// Named bridges as a submitted job resolves them: a preset, else the registered bridge's
+/// snapshot stored with the job. The one lookup the API's submissions, the worker's
+/// re-admission and a study's lines use.
+pub fn or_snapshot(
+    snapshot: Option<BridgeSpec>,
+) -> impl Fn(&str) -> Option<BridgeSpec> + Send + Sync {
+    move |name: &str| bridge(name).or_else(|| snapshot.clone())
+}
+
 /// All presets with their specs.
 pub fn all() -> Vec<(String, BridgeSpec)> {
     PRESETS

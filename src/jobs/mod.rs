@@ -519,7 +519,7 @@ fn parse_plan(job: &Claim) -> Result<plan::Plan, String> {
         }
         None => None,
     };
-    let lookup = |name: &str| crate::input::presets::bridge(name).or_else(|| snapshot.clone());
+    let lookup = crate::input::presets::or_snapshot(snapshot);
     admit(&req, &lookup).map_err(|e| e.to_string())
 }
 

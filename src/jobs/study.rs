@@ -22,10 +22,8 @@ use crate::study::{self, LineResult, Study, StudyRequest};
 /// A worker's prepared bridges (`fem::PreparedBridges`: by bridge and analysis).
 pub type PreparedSlot = fem::PreparedBridges;
 
-/// Named bridges: presets, else the snapshot stored with the study.
-fn lookup(snapshot: Option<BridgeSpec>) -> impl Fn(&str) -> Option<BridgeSpec> + Send + Sync {
-    move |name: &str| crate::input::presets::bridge(name).or_else(|| snapshot.clone())
-}
+// Named bridges: presets, else the snapshot stored with the study.
+use crate::input::presets::or_snapshot as lookup;
 
 /// What a submission must pass to be queued: the study's own fields, and every line's most
 /// demanding assessments planned and priced within `crate::limits` (`study::admit`). Returns
