@@ -62,6 +62,17 @@ pub(crate) fn prepared_from_request(req: &str) -> PreparedBridge {
     prepare(&s.bridge, &s.analysis).unwrap()
 }
 
+/// Test helper: every preset bridge's name with the bridge of the request `req(name)`,
+/// prepared as a solve prepares it.
+#[cfg(test)]
+pub(crate) fn each_preset_prepared(
+    req: impl Fn(&str) -> String,
+) -> impl Iterator<Item = (&'static str, PreparedBridge)> {
+    crate::input::presets::names()
+        .into_iter()
+        .map(move |name| (name, prepared_from_request(&req(name))))
+}
+
 use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Progress and cancellation hooks for a running solve.

@@ -652,13 +652,13 @@ fn bits(x: &[f64]) -> Vec<u64> {
 #[test]
 fn split_solve_equals_whole_band_solve_on_every_preset() {
     use crate::fem::model::element::dof;
-    for name in crate::input::presets::names() {
-        let req = format!(
+    for (name, p) in crate::fem::each_preset_prepared(|name| {
+        format!(
             r#"{{"bridge": "{name}", "vehicles": [{{"mass_t": 50, "axle_count": 2,
             "axle_spacing_m": 6}}], "speed_kmh": 15,
             "analysis": {{"element_length_m": 0.5, "time_step_s": 0.005}}}}"#
-        );
-        let p = crate::fem::prepared_from_request(&req);
+        )
+    }) {
         let vt = &p.model.vt;
         let n = vt.n();
         let roll: Vec<bool> = vt.dofs.iter().map(|d| d.local == dof::RX).collect();
@@ -990,12 +990,12 @@ fn diagonal_update_equals_a_fresh_factor() {
 /// bands stay what pairing with the new M gives.
 #[test]
 fn mass_changes_on_every_preset_equal_fresh_factors() {
-    for name in crate::input::presets::names() {
-        let req = format!(
+    for (name, p) in crate::fem::each_preset_prepared(|name| {
+        format!(
             r#"{{"bridge": "{name}", "vehicles": [{{"mass_t": 50, "axle_count": 2,
             "axle_spacing_m": 6}}], "speed_kmh": 15}}"#
-        );
-        let p = crate::fem::prepared_from_request(&req);
+        )
+    }) {
         let vt = &p.model.vt;
         let c = crate::fem::integrator::newmark::Constants::average_acceleration(0.01);
         let (alpha, beta) = (p.damping.alpha_m, p.damping.beta_k);

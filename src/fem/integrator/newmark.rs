@@ -1137,12 +1137,12 @@ mod tests {
                 sym_bits(&s.k_sym),
             ]
         };
-        for name in crate::input::presets::names() {
-            let req = format!(
+        for (name, p) in crate::fem::each_preset_prepared(|name| {
+            format!(
                 r#"{{"bridge": "{name}", "vehicles": [{{"vehicle_class": "MLC70T"}}],
                 "speed_kmh": 10}}"#
-            );
-            let p = crate::fem::prepared_from_request(&req);
+            )
+        }) {
             let (vt, h) = (&p.model.vt, 0.01);
             let (alpha, beta) = (p.damping.alpha_m, p.damping.beta_k);
             let fresh = |m: &SymBanded| {

@@ -801,11 +801,9 @@ mod tests {
     /// row that held another element's entries.
     #[test]
     fn block_rows_list_the_vt_dofs_in_local_order() {
-        for name in crate::input::presets::names() {
-            let req = format!(
-                r#"{{"bridge": "{name}", "vehicles": [{{"mass_t": 50}}], "speed_kmh": 15}}"#
-            );
-            let p = crate::fem::prepared_from_request(&req);
+        for (name, p) in crate::fem::each_preset_prepared(|name| {
+            format!(r#"{{"bridge": "{name}", "vehicles": [{{"mass_t": 50}}], "speed_kmh": 15}}"#)
+        }) {
             let model = &p.model;
             let mut reused = block_row(model, 0, &[1.0; 12]);
             for (e, el) in model.elements.iter().enumerate() {
@@ -858,11 +856,7 @@ mod tests {
         let req = r#"{"bridge": "ribbon-84-hinged-steel",
             "vehicles": [{"mass_t": 50, "axle_count": 2, "axle_spacing_m": 6}],
             "speed_kmh": 15, "eccentricity_m": 0.4, "analysis": {"element_length_m": 1.0}}"#;
-        let s = crate::input::request::parse_request(req)
-            .unwrap()
-            .validate()
-            .unwrap();
-        let p = crate::fem::prepare(&s.bridge, &s.analysis).unwrap();
+        let p = crate::fem::prepared_from_request(req);
         let model = &p.model;
         assert!(
             model
