@@ -102,15 +102,7 @@ async fn a_crossing_that_is_not_robust_is_no_go_everywhere() {
     let (st, v, _) = server.post("/v1/capacity-studies", &study).await;
     assert_eq!(st, 202, "{v}");
     let sid = v["id"].as_str().unwrap().to_string();
-    let t0 = std::time::Instant::now();
-    let done = loop {
-        let (_, v, _) = server.get(&format!("/v1/capacity-studies/{sid}")).await;
-        if v["status"] != "queued" && v["status"] != "running" {
-            break v;
-        }
-        assert!(t0.elapsed() < Duration::from_secs(300), "{v}");
-        tokio::time::sleep(Duration::from_millis(100)).await;
-    };
+    let done = server.wait_study(&sid, Duration::from_secs(300)).await;
     assert_eq!(done["status"], "succeeded", "{done}");
     let class = &done["result"]["classes"][0];
     assert_eq!(class["max_speed_kmh"], 15.0, "{class}");
@@ -226,15 +218,7 @@ async fn the_issues_caution_crossing_in_its_own_model() {
     let (st, v, _) = server.post("/v1/capacity-studies", &study).await;
     assert_eq!(st, 202, "{v}");
     let sid = v["id"].as_str().unwrap().to_string();
-    let t0 = std::time::Instant::now();
-    let done = loop {
-        let (_, v, _) = server.get(&format!("/v1/capacity-studies/{sid}")).await;
-        if v["status"] != "queued" && v["status"] != "running" {
-            break v;
-        }
-        assert!(t0.elapsed() < Duration::from_secs(300), "{v}");
-        tokio::time::sleep(Duration::from_millis(100)).await;
-    };
+    let done = server.wait_study(&sid, Duration::from_secs(300)).await;
     assert_eq!(done["status"], "succeeded", "{done}");
     let class = &done["result"]["classes"][0];
     assert_eq!(class["nogo_speed_kmh"], 10.0, "{class}");

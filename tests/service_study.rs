@@ -12,19 +12,6 @@ use service_common::*;
 
 const BRIDGE: &str = "ribbon-84-hinged-steel";
 
-async fn wait_study(s: &TestServer, id: &str, timeout: Duration) -> Value {
-    let t0 = Instant::now();
-    loop {
-        let (status, v, _) = s.get(&format!("/v1/capacity-studies/{id}")).await;
-        assert_eq!(status, 200, "{v}");
-        if ["succeeded", "failed", "cancelled"].contains(&v["status"].as_str().unwrap()) {
-            return v;
-        }
-        assert!(t0.elapsed() < timeout, "study {id} not finished: {v}");
-        tokio::time::sleep(Duration::from_millis(100)).await;
-    }
-}
-
 async fn submit_study(
     s: &TestServer,
     body: &Value,
@@ -123,7 +110,7 @@ async fn studies_agree_with_assessments_and_issue_permits() {
 
     let mut classes = Vec::new();
     for id in [&a, &b] {
-        let done = wait_study(&server, id, Duration::from_secs(300)).await;
+        let done = server.wait_study(id, Duration::from_secs(300)).await;
         assert_eq!(done["status"], "succeeded", "{done}");
         assert_eq!(done["progress"], 1.0);
         let result = &done["result"];
@@ -238,7 +225,7 @@ async fn a_study_survives_a_restart() {
     assert_eq!(crashed, 1);
 
     server.restart(2).await;
-    let done = wait_study(&server, &id, Duration::from_secs(300)).await;
+    let done = server.wait_study(&id, Duration::from_secs(300)).await;
     assert_eq!(done["status"], "succeeded", "{done}");
     let after: Vec<(i64, String)> = db.all(q("SELECT line_index, finished_at FROM study_lines WHERE study_id = $1 AND status = 'done'",).bind(&id)).await;
     assert_eq!(after.len(), 2);

@@ -267,6 +267,20 @@ impl TestServer {
         }
     }
 
+    /// Poll until the capacity study is finished; return its view.
+    pub async fn wait_study(&self, id: &str, timeout: Duration) -> Value {
+        let t0 = Instant::now();
+        loop {
+            let (status, v, _) = self.get(&format!("/v1/capacity-studies/{id}")).await;
+            assert_eq!(status, 200, "{v}");
+            if ["succeeded", "failed", "cancelled"].contains(&v["status"].as_str().unwrap()) {
+                return v;
+            }
+            assert!(t0.elapsed() < timeout, "study {id} not finished: {v}");
+            tokio::time::sleep(Duration::from_millis(100)).await;
+        }
+    }
+
     /// A direct connection to the database (to inspect or to simulate crashes).
     pub async fn db(&self) -> TestDb {
         TestDb::open(&self.database_url).await
