@@ -200,6 +200,28 @@ impl Estimate {
     }
 }
 
+/// Progress events of one assessment or capacity study: at most one per whole percent step
+/// (0–99 %; 100 % is the terminal event), written by a heartbeat that moves the progress past
+/// the last step reported, never twice for one step (a retried job reports no step again).
+pub const PROGRESS_EVENT_STEPS: i64 = 100;
+/// Events one `events` read returns (a stream reads on from the last one).
+pub const MAX_EVENTS_PER_READ: i64 = 500;
+/// Webhook subscriptions one API key may hold.
+pub const MAX_WEBHOOKS_PER_KEY: i64 = 20;
+/// Webhook subscriptions over all keys: an event fans out to at most this many deliveries.
+pub const MAX_WEBHOOKS: i64 = 200;
+/// Bytes of a subscription's `url`.
+pub const MAX_WEBHOOK_URL_BYTES: usize = 2048;
+/// Characters of a subscription's `description`.
+pub const MAX_WEBHOOK_DESCRIPTION_CHARS: usize = 500;
+/// Attempts of one delivery before its dead letter: the most `PONTOON_WEBHOOK_MAX_ATTEMPTS`
+/// may be, and the attempts a delivery log lists per delivery.
+pub const MAX_WEBHOOK_ATTEMPTS: u32 = 20;
+/// Bytes of a receiver's response read (the rest is not read; the connection is closed).
+pub const MAX_WEBHOOK_RESPONSE_BYTES: usize = 16 * 1024;
+/// Addresses one webhook host may resolve to that are checked (the first ones, in order).
+pub const MAX_WEBHOOK_ADDRESSES: usize = 16;
+
 /// Default of `PONTOON_MAX_CONNECTIONS_PER_PEER`: connections one client address (an IPv4
 /// address or an IPv6 /64) may hold of `PONTOON_MAX_CONNECTIONS` (512), an eighth of it, so
 /// one client cannot take the budget, and still the 64 connections `benches/load.rs` opens.

@@ -92,7 +92,7 @@ async fn a_worker_that_lost_its_lease_writes_nothing<B: Backend>(f: &Fixture<B>)
         .await
         .unwrap();
     let c = s
-        .claim(&Kind::ALL, "n1/w0", T0, &iso(30))
+        .claim(&Kind::JOBS, "n1/w0", T0, &iso(30))
         .await
         .unwrap()
         .unwrap();
@@ -102,7 +102,7 @@ async fn a_worker_that_lost_its_lease_writes_nothing<B: Backend>(f: &Fixture<B>)
     let e = s.expire(&later).await.unwrap();
     assert_eq!((e.failed, e.requeued), (0, 1));
     let c2 = s
-        .claim(&Kind::ALL, "n2/w0", &later, &iso(90))
+        .claim(&Kind::JOBS, "n2/w0", &later, &iso(90))
         .await
         .unwrap()
         .unwrap();
@@ -156,7 +156,7 @@ async fn an_expired_lease_writes_nothing_before_upkeep<B: Backend>(f: &Fixture<B
         .await
         .unwrap();
     let c = s
-        .claim(&Kind::ALL, "n1/w0", T0, &iso(30))
+        .claim(&Kind::JOBS, "n1/w0", T0, &iso(30))
         .await
         .unwrap()
         .unwrap();
@@ -189,7 +189,7 @@ async fn a_second_permit_for_one_assessment_is_refused<B: Backend>(f: &Fixture<B
         .await
         .unwrap();
     let c = s
-        .claim(&Kind::ALL, "w1", T0, &iso(30))
+        .claim(&Kind::JOBS, "w1", T0, &iso(30))
         .await
         .unwrap()
         .unwrap();
@@ -232,7 +232,7 @@ async fn leases_lost_three_times_fail_the_job<B: Backend>(f: &Fixture<B>) {
     for attempt in 1..=3 {
         let t = 60 * (attempt - 1);
         let c = s
-            .claim(&Kind::ALL, "w", &iso(t), &iso(t + 30))
+            .claim(&Kind::JOBS, "w", &iso(t), &iso(t + 30))
             .await
             .unwrap()
             .unwrap();
@@ -247,7 +247,7 @@ async fn leases_lost_three_times_fail_the_job<B: Backend>(f: &Fixture<B>) {
     assert_eq!(rec.status(), Status::Failed);
     assert!(rec.error.unwrap().contains("3 attempts"));
     assert!(
-        s.claim(&Kind::ALL, "w", &iso(200), &iso(230))
+        s.claim(&Kind::JOBS, "w", &iso(200), &iso(230))
             .await
             .unwrap()
             .is_none()
@@ -542,11 +542,11 @@ async fn nodes_register_heartbeat_and_hold_units<B: Backend>(f: &Fixture<B>) {
     s.create_study(&study("st", T0, 1), None, &ROOM)
         .await
         .unwrap();
-    s.claim(&Kind::ALL, "aaaa/w0", &iso(21), &iso(51))
+    s.claim(&Kind::JOBS, "aaaa/w0", &iso(21), &iso(51))
         .await
         .unwrap()
         .unwrap();
-    s.claim(&Kind::ALL, "aaaa/w1", &iso(21), &iso(51))
+    s.claim(&Kind::JOBS, "aaaa/w1", &iso(21), &iso(51))
         .await
         .unwrap()
         .unwrap();
@@ -591,7 +591,7 @@ async fn signing_keys_register_retire_and_revoke<B: Backend>(f: &Fixture<B>) {
         .await
         .unwrap();
     let c = s
-        .claim(&Kind::ALL, "w", T0, &iso(30))
+        .claim(&Kind::JOBS, "w", T0, &iso(30))
         .await
         .unwrap()
         .unwrap();
@@ -730,6 +730,7 @@ contract!(
     nodes_register_heartbeat_and_hold_units,
     signing_keys_register_retire_and_revoke,
     one_key_holds_at_most_its_share,
+    events_are_written_with_their_state_changes,
 );
 
 /// PostgreSQL: every node draws from one rate-limit bucket per key (burst 3 at 0.5/s: two
@@ -816,7 +817,7 @@ async fn concurrent_claims_take_each_unit_once<B: Backend>(f: &Fixture<B>) {
         loops.spawn(async move {
             let mut mine = Vec::new();
             while let Some(c) = s
-                .claim(&Kind::ALL, &format!("n/w{w}"), &iso(500), &iso(530))
+                .claim(&Kind::JOBS, &format!("n/w{w}"), &iso(500), &iso(530))
                 .await
                 .unwrap()
             {
@@ -981,4 +982,244 @@ async fn both_dialects_migrations_are_kept_in_step() {
         .await
         .unwrap();
     assert_eq!(lite_idx, pg_idx);
+}
+
+fn data(e: &Event) -> serde_json::Value {
+    serde_json::from_str(&e.payload_json).unwrap()
+}
+
+/// The event log (`store::events`): every state change writes its event in its own
+/// transaction, a resource's events in `seq` order; progress at most once per whole percent
+/// step (the rule of `limits::PROGRESS_EVENT_STEPS`); a fenced completion writes none; and a
+/// subscription's delivery is queued with the event, claimed under the one lease protocol,
+/// retried and logged.
+async fn events_are_written_with_their_state_changes<B: Backend>(f: &Fixture<B>) {
+    let s = &f.store;
+    let hook = Webhook {
+        record: WebhookRecord {
+            id: "wh_1".into(),
+            url: "http://127.0.0.1:9/hook".into(),
+            description: None,
+            secret: "whsec_c2VjcmV0".into(),
+            created_at: T0.into(),
+            created_by: "k1".into(),
+            updated_at: T0.into(),
+        },
+        event_types: vec!["assessment.succeeded".into(), "permit.issued".into()],
+    };
+    assert_eq!(
+        s.create_webhook(&hook, 1, 10).await.unwrap(),
+        WebhookCreated::Created
+    );
+    // The per-key bound (1) refuses a second of the same key.
+    let mut second = hook.clone();
+    second.record.id = "wh_2".into();
+    assert_eq!(
+        s.create_webhook(&second, 1, 10).await.unwrap(),
+        WebhookCreated::TooMany {
+            held: 1,
+            limit: 1,
+            per_key: true
+        }
+    );
+    s.create_assessment(&job("a", T0), None, &ROOM)
+        .await
+        .unwrap();
+    let c1 = s
+        .claim(&Kind::JOBS, "n1/w0", T0, &iso(30))
+        .await
+        .unwrap()
+        .unwrap();
+    // 0.423 → 42 %; 0.425 is the same step (no event); 0.5 → 50 %.
+    for (t, fraction) in [(1, 0.423), (2, 0.425), (3, 0.5)] {
+        s.renew(
+            &c1.lease,
+            &iso(t),
+            &iso(30),
+            Progress {
+                fraction,
+                ..Progress::default()
+            },
+        )
+        .await
+        .unwrap();
+    }
+    // The first worker stalls; upkeep requeues, a second worker claims (generation 2).
+    s.expire(&iso(31)).await.unwrap();
+    let c2 = s
+        .claim(&Kind::JOBS, "n2/w0", &iso(32), &iso(60))
+        .await
+        .unwrap()
+        .unwrap();
+    // The first worker's late success is fenced: no event, no delivery.
+    assert_eq!(
+        s.complete(&c1.lease, &iso(33), &completion("p0", "a"))
+            .await
+            .unwrap(),
+        Completed::LeaseLost
+    );
+    // Its transaction rolled back whole: no event, so no delivery for the subscription.
+    assert!(
+        s.list_deliveries("wh_1", None, 10)
+            .await
+            .unwrap()
+            .is_empty()
+    );
+    // A progress below the step already reported (the retry starts at 0) reports nothing.
+    s.renew(
+        &c2.lease,
+        &iso(34),
+        &iso(60),
+        Progress {
+            fraction: 0.3,
+            ..Progress::default()
+        },
+    )
+    .await
+    .unwrap();
+    let mut c = completion("p1", "a");
+    c.summary_json = r#"{"verdict":"GO","freeboard_utilisation":0.5,"freeboard_limit":0.8}"#.into();
+    assert_eq!(
+        s.complete(&c2.lease, &iso(35), &c).await.unwrap(),
+        Completed::Succeeded
+    );
+    let events = s
+        .events_for(ResourceKind::Assessment, "a", 0, 100)
+        .await
+        .unwrap();
+    let types: Vec<&str> = events.iter().map(|e| e.event_type.as_str()).collect();
+    assert_eq!(
+        types,
+        [
+            "assessment.queued",
+            "assessment.running",
+            "assessment.progress",
+            "assessment.progress",
+            "assessment.running",
+            "assessment.succeeded"
+        ]
+    );
+    assert!(events.windows(2).all(|w| w[0].seq < w[1].seq));
+    assert_eq!(data(&events[2])["progress_pct"], 42);
+    assert_eq!(data(&events[3])["progress_pct"], 50);
+    assert_eq!(data(&events[4])["attempt"], 2);
+    let done = data(&events[5]);
+    assert_eq!(done["verdict"], "GO");
+    assert_eq!(done["freeboard_utilisation"], 0.5);
+    assert_eq!(done["permit_id"], "p1");
+    // After a seq: only what follows.
+    let after = s
+        .events_for(ResourceKind::Assessment, "a", events[3].seq, 100)
+        .await
+        .unwrap();
+    assert_eq!(after, events[4..].to_vec());
+    let permit = s
+        .events_for(ResourceKind::Permit, "p1", 0, 100)
+        .await
+        .unwrap();
+    assert_eq!(permit.len(), 1);
+    assert_eq!(permit[0].event_type, "permit.issued");
+    assert!(
+        s.events_for(ResourceKind::Permit, "p0", 0, 100)
+            .await
+            .unwrap()
+            .is_empty()
+    );
+
+    // Two deliveries (the succeeded assessment and its permit), queued with their events.
+    let list = s.list_deliveries("wh_1", None, 10).await.unwrap();
+    assert_eq!(list.len(), 2);
+    assert!(list.iter().all(|d| d.status == "queued" && d.attempts == 0));
+    // Claimed under the lease protocol; a failed attempt is queued again and logged.
+    let d = s
+        .claim(&[Kind::Delivery], "n1/d0", &iso(40), &iso(70))
+        .await
+        .unwrap()
+        .unwrap();
+    let Unit::Delivery(id) = d.lease.unit.clone() else {
+        panic!("{:?}", d.lease.unit)
+    };
+    let target = s.delivery_target(&id).await.unwrap().unwrap();
+    assert_eq!(target.url, "http://127.0.0.1:9/hook");
+    let attempt = Attempt {
+        at: iso(41),
+        duration_ms: 3,
+        http_status: Some(500),
+        error: None,
+    };
+    assert!(
+        s.finish_delivery(&d.lease, &attempt, &DeliveryNext::RetryAt(iso(45)))
+            .await
+            .unwrap()
+    );
+    // The same lease again: fenced (the delivery is queued, not running under it).
+    assert!(
+        !s.finish_delivery(&d.lease, &attempt, &DeliveryNext::Succeeded)
+            .await
+            .unwrap()
+    );
+    // Not due before its time (44 s: the other delivery is; then none).
+    let other = s
+        .claim(&[Kind::Delivery], "n1/d0", &iso(44), &iso(70))
+        .await
+        .unwrap()
+        .unwrap();
+    assert_ne!(other.lease.unit, d.lease.unit);
+    assert!(
+        s.claim(&[Kind::Delivery], "n1/d0", &iso(44), &iso(70))
+            .await
+            .unwrap()
+            .is_none()
+    );
+    let again = s
+        .claim(&[Kind::Delivery], "n1/d0", &iso(45), &iso(70))
+        .await
+        .unwrap()
+        .unwrap();
+    assert_eq!(again.lease.unit, d.lease.unit);
+    assert_eq!(again.attempts, 2);
+    assert!(
+        s.finish_delivery(
+            &again.lease,
+            &Attempt {
+                at: iso(46),
+                http_status: Some(204),
+                ..attempt.clone()
+            },
+            &DeliveryNext::Succeeded
+        )
+        .await
+        .unwrap()
+    );
+    let log = s.delivery_attempts(&[id.clone()], 10).await.unwrap();
+    assert_eq!(
+        log.iter()
+            .map(|a| (a.attempt, a.http_status))
+            .collect::<Vec<_>>(),
+        [(1, Some(500)), (2, Some(204))]
+    );
+    // The other delivery's dispatcher stopped: upkeep queues it again at once.
+    s.expire(&iso(71)).await.unwrap();
+    let Unit::Delivery(other_id) = &other.lease.unit else {
+        panic!()
+    };
+    let o = s.get_delivery("wh_1", other_id).await.unwrap().unwrap();
+    assert_eq!((o.status.as_str(), o.attempts), ("queued", 1));
+    // A delivered one may be redelivered by hand: queued now, attempts afresh.
+    let r = s.redeliver("wh_1", &id, &iso(80), "k1").await.unwrap();
+    assert!(matches!(r, Redelivery::Queued(ref d) if d.status == "queued" && d.attempts == 0));
+    // Deleting the subscription takes its deliveries with it.
+    assert!(s.delete_webhook("wh_1", &iso(90), "k1").await.unwrap());
+    assert!(
+        s.list_deliveries("wh_1", None, 10)
+            .await
+            .unwrap()
+            .is_empty()
+    );
+    assert!(
+        s.claim(&[Kind::Delivery], "n1/d0", &iso(95), &iso(120))
+            .await
+            .unwrap()
+            .is_none()
+    );
 }

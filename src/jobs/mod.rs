@@ -234,7 +234,7 @@ impl Worker {
             let now = timestamp(Utc::now());
             match self
                 .store
-                .claim(&Kind::ALL, &self.owner, &now, &lease_until(&self.config))
+                .claim(&Kind::JOBS, &self.owner, &now, &lease_until(&self.config))
                 .await
             {
                 Ok(Some(claim)) => {
@@ -245,6 +245,8 @@ impl Worker {
                         Unit::Line { study, index } => {
                             info_span!("study", id = %study, line = index, attempt = claim.attempts)
                         }
+                        // Never claimed here (`Kind::JOBS`): the webhook dispatcher's.
+                        Unit::Delivery(id) => info_span!("delivery", id = %id),
                     };
                     self.run_unit(claim).instrument(span).await;
                 }
@@ -273,6 +275,10 @@ impl Worker {
         match claim.lease.unit {
             Unit::Assessment(_) => self.run_job(claim).await,
             Unit::Line { .. } => self.run_line(claim).await,
+            Unit::Delivery(_) => {
+                let now = timestamp(Utc::now());
+                let _ = self.store.release(&claim.lease, &now).await;
+            }
         }
     }
 
@@ -326,6 +332,7 @@ impl Worker {
         let hook_id = match &lease.unit {
             Unit::Assessment(id) => id.clone(),
             Unit::Line { study, index } => format!("{study}#{index}"),
+            Unit::Delivery(id) => id.clone(),
         };
         let flag = cancel.clone();
         let joined = tokio::task::spawn_blocking(move || {
@@ -363,7 +370,7 @@ impl Worker {
         }
         // A line's messages name it (its study shows them).
         let what = match &lease.unit {
-            Unit::Assessment(_) => String::new(),
+            Unit::Assessment(_) | Unit::Delivery(_) => String::new(),
             Unit::Line { index, .. } => format!("line {index}: "),
         };
         match joined {

@@ -1,5 +1,5 @@
 //! The one lease protocol for every unit of queued work: an assessment, a capacity study's
-//! line, and whatever comes next. A unit is claimed with a lease — an owner (one worker loop
+//! line, a webhook delivery. A unit is claimed with a lease — an owner (one worker loop
 //! of one node), a deadline, and a generation — renewed by heartbeats, and ended by exactly one
 //! of: complete (the unit's own result, [`Queue::complete`], [`Queue::finish_line`]), fail,
 //! cancelled (the worker saw a cancel request), release (handed back at shutdown, the attempt
@@ -22,25 +22,34 @@
 
 use async_trait::async_trait;
 
+use super::events::DeliveryNext;
 use super::{Completion, StoreResult};
 
-/// The kinds of queued work, in the order an idle worker takes them: an assessment (one
-/// request waiting) before a line of a study (one of many).
+/// The kinds of queued work. A job worker takes an assessment (one request waiting) before a
+/// line of a study (one of many); the webhook dispatcher takes deliveries.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Kind {
     Assessment,
     Line,
+    /// A webhook delivery (`store::events`), due once its `next_attempt_at` has come.
+    Delivery,
 }
 
 impl Kind {
-    pub const ALL: [Kind; 2] = [Kind::Assessment, Kind::Line];
+    /// The solving work a job worker claims, in order.
+    pub const JOBS: [Kind; 2] = [Kind::Assessment, Kind::Line];
 }
 
 /// One unit of work.
 #[derive(Debug, Clone, PartialEq, Eq, Hash)]
 pub enum Unit {
     Assessment(String),
-    Line { study: String, index: i64 },
+    Line {
+        study: String,
+        index: i64,
+    },
+    /// A webhook delivery by its id.
+    Delivery(String),
 }
 
 impl Unit {
@@ -48,6 +57,7 @@ impl Unit {
         match self {
             Unit::Assessment(_) => Kind::Assessment,
             Unit::Line { .. } => Kind::Line,
+            Unit::Delivery(_) => Kind::Delivery,
         }
     }
 }
@@ -57,6 +67,7 @@ impl std::fmt::Display for Unit {
         match self {
             Unit::Assessment(id) => write!(f, "assessment {id}"),
             Unit::Line { study, index } => write!(f, "study {study} line {index}"),
+            Unit::Delivery(id) => write!(f, "webhook delivery {id}"),
         }
     }
 }
@@ -77,7 +88,8 @@ pub struct Claim {
     pub lease: Lease,
     /// Claims of this unit so far, this one included.
     pub attempts: i64,
-    /// The stored request: the assessment's, or the line's study's.
+    /// The stored request: the assessment's, or the line's study's (a delivery: empty; its
+    /// target is `EventStore::delivery_target`'s).
     pub request_json: String,
     /// The snapshot of a registered bridge taken at submission.
     pub bridge_spec_json: Option<String>,
@@ -118,6 +130,17 @@ pub enum LineFinished {
     Lost,
     /// Stored; the study has `remaining` lines not done.
     Done { remaining: i64 },
+}
+
+/// One attempt of a webhook delivery, as its log keeps it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Attempt {
+    pub at: String,
+    pub duration_ms: i64,
+    /// The receiver's HTTP status, if it answered.
+    pub http_status: Option<i64>,
+    /// Why the attempt failed (refused address, connection, timeout, status, redirect).
+    pub error: Option<String>,
 }
 
 /// What one upkeep pass over the expired leases did, over every kind.
@@ -170,6 +193,15 @@ pub trait Queue: Send + Sync + 'static {
         solved: i64,
         reused: i64,
     ) -> StoreResult<LineFinished>;
-    /// Upkeep over every kind's leases whose deadline passed before `now`.
+    /// A delivery's attempt and what follows it (done, queued again, dead letter), logged in
+    /// one transaction, if the lease holds: `false` (nothing written) otherwise.
+    async fn finish_delivery(
+        &self,
+        lease: &Lease,
+        attempt: &Attempt,
+        next: &DeliveryNext,
+    ) -> StoreResult<bool>;
+    /// Upkeep over every kind's leases whose deadline passed before `now` (an expired
+    /// delivery is queued again at once: delivery is at least once).
     async fn expire(&self, now: &str) -> StoreResult<Expired>;
 }

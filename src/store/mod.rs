@@ -3,12 +3,14 @@
 //! (the embedded default, one file) and [`postgres`] (a deployment of several nodes).
 //!
 //! The trait speaks in domain records (assessments, results, permits, bridges, idempotency
-//! keys), never in SQL. Every state change of a job is one method and one transaction; queued
-//! work of every kind follows one lease protocol ([`lease`]).
+//! keys), never in SQL. Every state change of a job is one method and one transaction, which
+//! also writes its event and the event's webhook deliveries ([`events`]); queued work of every
+//! kind follows one lease protocol ([`lease`]).
 //!
 //! Time is passed in (`now`) rather than read inside, so upkeep and leases are testable.
 
 pub mod db;
+pub mod events;
 pub mod lease;
 pub mod postgres;
 pub mod sql;
@@ -19,8 +21,12 @@ use async_trait::async_trait;
 use chrono::{DateTime, Utc};
 use serde::{Deserialize, Serialize};
 
+pub use events::{
+    AttemptRecord, DeliveryNext, DeliveryRecord, DeliveryTarget, EVENT_TYPES, Event, EventStore,
+    Redelivery, ResourceKind, Webhook, WebhookCreated, WebhookRecord,
+};
 pub use lease::{
-    Claim, Completed, Expired, Kind, Lease, LineFinished, Progress, Queue, Renewal, Unit,
+    Attempt, Claim, Completed, Expired, Kind, Lease, LineFinished, Progress, Queue, Renewal, Unit,
 };
 pub use postgres::PgStore;
 pub use sql::SqlStore;
@@ -430,7 +436,7 @@ pub struct SigningKeyRecord {
 
 /// The service's persistence.
 #[async_trait]
-pub trait Store: Queue + StudyStore + Send + Sync + 'static {
+pub trait Store: Queue + StudyStore + EventStore + Send + Sync + 'static {
     /// The database answers and the schema is at the version this build expects.
     async fn schema_state(&self) -> StoreResult<SchemaState>;
     /// Close the connections (SQLite: checkpoints the WAL).

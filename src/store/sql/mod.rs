@@ -1,9 +1,12 @@
 //! The store, written once: [`Store`], [`StudyStore`] (`studies.rs`) and the lease protocol
-//! [`Queue`] (`queue.rs`) over any [`Backend`], in the SQL both SQLite and PostgreSQL speak
+//! [`Queue`] (`queue.rs`) and the event log with the webhooks' outbox [`EventStore`]
+//! (`events.rs`: every state change's event is written by its own transaction) over any
+//! [`Backend`], in the SQL both SQLite and PostgreSQL speak
 //! (`super::db`). Where a transaction reads a row before it changes it, the read carries the
 //! backend's `FOR_UPDATE` (nothing on SQLite, whose write transaction holds the database).
 
 mod cluster;
+mod events;
 mod queue;
 mod studies;
 
@@ -234,6 +237,15 @@ impl<B: Backend> Store for SqlStore<B> {
             tx.rollback().await?;
             return Err(no_longer_reserved(i));
         }
+        events::record(
+            &mut tx,
+            &a.created_at,
+            ResourceKind::Assessment,
+            &a.id,
+            "assessment.queued",
+            events::assessment_data(&a.id, "queued", serde_json::json!({})),
+        )
+        .await?;
         B::notify_work(&mut tx).await?;
         tx.commit().await?;
         Ok(())
@@ -461,6 +473,15 @@ impl<B: Backend> Store for SqlStore<B> {
                     .bind(id),
                 )
                 .await?;
+                events::record(
+                    &mut tx,
+                    now,
+                    ResourceKind::Assessment,
+                    id,
+                    "assessment.cancelled",
+                    events::assessment_data(id, "cancelled", serde_json::json!({})),
+                )
+                .await?;
                 0
             }
             Some(Status::Running) => {
@@ -631,6 +652,21 @@ impl<B: Backend> Store for SqlStore<B> {
                 "permit",
                 &p.id,
                 p.seal.revocation_reason.as_deref(),
+            )
+            .await?;
+            events::record(
+                &mut tx,
+                p.seal.revoked_at.as_deref().unwrap_or_default(),
+                ResourceKind::Permit,
+                &p.id,
+                "permit.revoked",
+                serde_json::json!({
+                    "permit_id": p.id,
+                    "assessment_id": p.assessment_id,
+                    "revoked_at": p.seal.revoked_at,
+                    "reason": p.seal.revocation_reason,
+                    "links": { "self": events::permit_link(&p.id) },
+                }),
             )
             .await?;
         }

@@ -3,13 +3,18 @@
 //! `lease_generation`, `lease_expires_at`); [`held`] is the one fencing predicate every
 //! worker write shares, and a unit's kind decides only its key and what its writes set.
 
+use super::events::{
+    assessment_data, permit_issued, progress_pct, record, study_data, summary_fields,
+};
 use super::*;
+use crate::store::events::{DeliveryNext, ResourceKind};
 
 /// The table of a unit's kind.
 fn table(unit: &Unit) -> &'static str {
     match unit {
         Unit::Assessment(_) => "assessments",
         Unit::Line { .. } => "study_lines",
+        Unit::Delivery(_) => "webhook_deliveries",
     }
 }
 
@@ -18,7 +23,7 @@ fn table(unit: &Unit) -> &'static str {
 /// [`bind_held`] after the statement's first `n - 1` arguments.
 fn held(unit: &Unit, n: usize) -> String {
     let (key, m) = match unit {
-        Unit::Assessment(_) => (format!("id = ${n}"), n + 1),
+        Unit::Assessment(_) | Unit::Delivery(_) => (format!("id = ${n}"), n + 1),
         Unit::Line { .. } => (
             format!("study_id = ${n} AND line_index = ${}", n + 1),
             n + 2,
@@ -34,7 +39,7 @@ fn held(unit: &Unit, n: usize) -> String {
 
 fn bind_held<'a>(mut query: Q<'a>, lease: &'a Lease, now: &'a str) -> Q<'a> {
     query = match &lease.unit {
-        Unit::Assessment(id) => query.bind(id),
+        Unit::Assessment(id) | Unit::Delivery(id) => query.bind(id),
         Unit::Line { study, index } => query.bind(study).bind(*index),
     };
     query.bind(&lease.owner).bind(lease.generation).bind(now)
@@ -53,9 +58,8 @@ impl<B: Backend> SqlStore<B> {
         now: &str,
         until: &str,
     ) -> StoreResult<Option<Claim>> {
-        let row: Option<(String, String, Option<String>, i64, i64)> = self
-            .db
-            .w()
+        let mut tx = self.db.begin().await?;
+        let row: Option<(String, String, Option<String>, i64, i64)> = tx
             .optional(
                 qf(format!(
                     "UPDATE assessments SET status = 'running', lease_owner = $1, \
@@ -71,7 +75,21 @@ impl<B: Backend> SqlStore<B> {
                 .bind(now),
             )
             .await?;
-        Ok(row.map(
+        let Some(row) = row else {
+            tx.rollback().await?;
+            return Ok(None);
+        };
+        record(
+            &mut tx,
+            now,
+            ResourceKind::Assessment,
+            &row.0,
+            "assessment.running",
+            assessment_data(&row.0, "running", serde_json::json!({ "attempt": row.3 })),
+        )
+        .await?;
+        tx.commit().await?;
+        Ok(Some(row).map(
             |(id, request_json, bridge_spec_json, attempts, generation)| Claim {
                 lease: Lease {
                     unit: Unit::Assessment(id),
@@ -117,15 +135,27 @@ impl<B: Backend> SqlStore<B> {
             .await?;
         // Only the study's first claim writes its row (concurrent claims of its other lines
         // do not queue behind one row lock).
-        tx.execute(
-            q(
-                "UPDATE studies SET status = 'running', started_at = COALESCE(started_at, $1), \
+        let started = tx
+            .execute(
+                q(
+                    "UPDATE studies SET status = 'running', started_at = COALESCE(started_at, $1), \
                updated_at = $1 WHERE id = $2 AND status = 'queued'",
+                )
+                .bind(now)
+                .bind(&study),
             )
-            .bind(now)
-            .bind(&study),
-        )
-        .await?;
+            .await?;
+        if started == 1 {
+            record(
+                &mut tx,
+                now,
+                ResourceKind::CapacityStudy,
+                &study,
+                "capacity_study.running",
+                study_data(&study, "running", serde_json::json!({})),
+            )
+            .await?;
+        }
         let (request_json, bridge_spec_json): (String, Option<String>) = tx
             .one(q("SELECT request_json, bridge_spec_json FROM studies WHERE id = $1").bind(&study))
             .await?;
@@ -141,6 +171,119 @@ impl<B: Backend> SqlStore<B> {
             bridge_spec_json,
         }))
     }
+    async fn claim_delivery(
+        &self,
+        owner: &str,
+        now: &str,
+        until: &str,
+    ) -> StoreResult<Option<Claim>> {
+        let row: Option<(String, i64, i64)> = self
+            .db
+            .w()
+            .optional(
+                qf(format!(
+                    "UPDATE webhook_deliveries SET status = 'running', lease_owner = $1, \
+                     lease_expires_at = $2, lease_generation = lease_generation + 1, \
+                     attempts = attempts + 1 \
+                     WHERE status = 'queued' AND id = (SELECT id FROM webhook_deliveries \
+                     WHERE status = 'queued' AND next_attempt_at <= $3 \
+                     ORDER BY next_attempt_at, id LIMIT 1{}) \
+                     RETURNING id, attempts, lease_generation",
+                    B::skip_locked("webhook_deliveries")
+                ))
+                .bind(owner)
+                .bind(until)
+                .bind(now),
+            )
+            .await?;
+        Ok(row.map(|(id, attempts, generation)| Claim {
+            lease: Lease {
+                unit: Unit::Delivery(id),
+                owner: owner.to_string(),
+                generation,
+            },
+            attempts,
+            request_json: String::new(),
+            bridge_spec_json: None,
+        }))
+    }
+
+    /// A line's heartbeat moved its study's progress past the last step reported: the
+    /// study's progress event (once per step, however many lines beat at once).
+    async fn study_progress_event(tx: &mut B::Tx, study: &str, now: &str) -> StoreResult<()> {
+        let (expected, progressed): (i64, i64) = tx
+            .one(
+                q("SELECT CAST(COALESCE(SUM(case_estimate), 0) AS BIGINT), \
+                   CAST(COALESCE(SUM(CASE WHEN status = 'done' THEN case_estimate \
+                   WHEN status = 'running' THEN (CASE WHEN cases_solved + cases_reused \
+                   < case_estimate THEN cases_solved + cases_reused ELSE case_estimate END) \
+                   ELSE 0 END), 0) AS BIGINT) FROM study_lines WHERE study_id = $1")
+                .bind(study),
+            )
+            .await?;
+        if expected <= 0 {
+            return Ok(());
+        }
+        let fraction = progressed as f64 / expected as f64;
+        let pct = progress_pct(fraction);
+        let moved = tx
+            .execute(
+                q("UPDATE studies SET progress_event_pct = $1 WHERE id = $2 \
+                   AND status = 'running' AND progress_event_pct < $1")
+                .bind(pct)
+                .bind(study),
+            )
+            .await?;
+        if moved == 1 {
+            record(
+                tx,
+                now,
+                ResourceKind::CapacityStudy,
+                study,
+                "capacity_study.progress",
+                study_data(
+                    study,
+                    "running",
+                    serde_json::json!({
+                        "progress": fraction,
+                        "progress_pct": pct,
+                        "cases_expected": expected,
+                        "cases_progressed": progressed,
+                    }),
+                ),
+            )
+            .await?;
+        }
+        Ok(())
+    }
+}
+
+/// An assessment's terminal event other than success (`failed` with its error, `cancelled`).
+async fn assessment_ended(
+    tx: &mut impl Exec,
+    now: &str,
+    id: &str,
+    status: &str,
+    error: Option<&str>,
+) -> StoreResult<()> {
+    let more = match error {
+        Some(e) => serde_json::json!({ "error": e }),
+        None => serde_json::json!({}),
+    };
+    let event_type = if status == "failed" {
+        "assessment.failed"
+    } else {
+        "assessment.cancelled"
+    };
+    record(
+        tx,
+        now,
+        ResourceKind::Assessment,
+        id,
+        event_type,
+        assessment_data(id, status, more),
+    )
+    .await
 }
 
 #[async_trait]
@@ -156,6 +299,7 @@ impl<B: Backend> Queue for SqlStore<B> {
             let c = match kind {
                 Kind::Assessment => self.claim_assessment(owner, now, until).await?,
                 Kind::Line => self.claim_line(owner, now, until).await?,
+                Kind::Delivery => self.claim_delivery(owner, now, until).await?,
             };
             if c.is_some() {
                 return Ok(c);
@@ -171,15 +315,16 @@ impl<B: Backend> Queue for SqlStore<B> {
         until: &str,
         p: Progress,
     ) -> StoreResult<Renewal> {
+        let mut tx = self.db.begin().await?;
         let cancel_requested: Option<(bool,)> = match &lease.unit {
-            Unit::Assessment(_) => {
-                self.db
-                    .w()
+            Unit::Assessment(id) => {
+                let row: Option<(bool, f64, i64)> = tx
                     .optional(bind_held(
                         qf(format!(
                             "UPDATE assessments SET lease_expires_at = $1, \
                              progress = CASE WHEN progress > $2 THEN progress ELSE $2 END, \
-                             updated_at = $3 WHERE {} RETURNING cancel_requested",
+                             updated_at = $3 WHERE {} \
+                             RETURNING cancel_requested, progress, progress_event_pct",
                             held(&lease.unit, 4)
                         ))
                         .bind(until)
@@ -188,11 +333,35 @@ impl<B: Backend> Queue for SqlStore<B> {
                         lease,
                         now,
                     ))
-                    .await?
+                    .await?;
+                if let Some((_, progress, reported)) = row {
+                    let pct = progress_pct(progress);
+                    if pct > reported {
+                        tx.execute(
+                            q("UPDATE assessments SET progress_event_pct = $1 WHERE id = $2")
+                                .bind(pct)
+                                .bind(id),
+                        )
+                        .await?;
+                        record(
+                            &mut tx,
+                            now,
+                            ResourceKind::Assessment,
+                            id,
+                            "assessment.progress",
+                            assessment_data(
+                                id,
+                                "running",
+                                serde_json::json!({ "progress": progress, "progress_pct": pct }),
+                            ),
+                        )
+                        .await?;
+                    }
+                }
+                row.map(|r| (r.0,))
             }
-            Unit::Line { .. } => {
-                self.db
-                    .w()
+            Unit::Line { study, .. } => {
+                let row: Option<(bool,)> = tx
                     .optional(bind_held(
                         qf(format!(
                             "UPDATE study_lines SET lease_expires_at = $1, cases_solved = $2, \
@@ -207,9 +376,27 @@ impl<B: Backend> Queue for SqlStore<B> {
                         lease,
                         now,
                     ))
-                    .await?
+                    .await?;
+                if matches!(row, Some((false,))) {
+                    Self::study_progress_event(&mut tx, study, now).await?;
+                }
+                row
+            }
+            Unit::Delivery(_) => {
+                tx.optional(bind_held(
+                    qf(format!(
+                        "UPDATE webhook_deliveries SET lease_expires_at = $1 WHERE {} \
+                         RETURNING FALSE",
+                        held(&lease.unit, 2)
+                    ))
+                    .bind(until),
+                    lease,
+                    now,
+                ))
+                .await?
             }
         };
+        tx.commit().await?;
         Ok(match cancel_requested {
             Some((cancel_requested,)) => Renewal::Held { cancel_requested },
             None => Renewal::Lost,
@@ -231,6 +418,7 @@ impl<B: Backend> Queue for SqlStore<B> {
             ))
             .bind(now),
             Unit::Line { .. } => qf(release("cases_solved = 0, cases_reused = 0", 1)),
+            Unit::Delivery(_) => qf(release("next_attempt_at = $1", 2)).bind(now),
         };
         let mut tx = self.db.begin().await?;
         let n = tx.execute(bind_held(query, lease, now)).await?;
@@ -243,22 +431,27 @@ impl<B: Backend> Queue for SqlStore<B> {
 
     async fn fail(&self, lease: &Lease, now: &str, error: &str) -> StoreResult<bool> {
         match &lease.unit {
-            Unit::Assessment(_) => Ok(self
-                .db
-                .w()
-                .execute(bind_held(
-                    qf(format!(
-                        "UPDATE assessments SET status = 'failed', error = $1, {CLEAR}, \
-                         finished_at = $2, updated_at = $2 WHERE {}",
-                        held(&lease.unit, 3)
+            Unit::Assessment(id) => {
+                let mut tx = self.db.begin().await?;
+                let n = tx
+                    .execute(bind_held(
+                        qf(format!(
+                            "UPDATE assessments SET status = 'failed', error = $1, {CLEAR}, \
+                             finished_at = $2, updated_at = $2 WHERE {}",
+                            held(&lease.unit, 3)
+                        ))
+                        .bind(error)
+                        .bind(now),
+                        lease,
+                        now,
                     ))
-                    .bind(error)
-                    .bind(now),
-                    lease,
-                    now,
-                ))
-                .await?
-                == 1),
+                    .await?;
+                if n == 1 {
+                    assessment_ended(&mut tx, now, id, "failed", Some(error)).await?;
+                }
+                tx.commit().await?;
+                Ok(n == 1)
+            }
             Unit::Line { study, .. } => {
                 let mut tx = self.db.begin().await?;
                 let n = tx
@@ -277,6 +470,22 @@ impl<B: Backend> Queue for SqlStore<B> {
                 tx.commit().await?;
                 Ok(n == 1)
             }
+            // A delivery that cannot be attempted at all: its dead letter.
+            Unit::Delivery(_) => Ok(self
+                .db
+                .w()
+                .execute(bind_held(
+                    qf(format!(
+                        "UPDATE webhook_deliveries SET status = 'failed', {CLEAR}, \
+                         finished_at = $1 WHERE {}",
+                        held(&lease.unit, 2)
+                    ))
+                    .bind(now),
+                    lease,
+                    now,
+                ))
+                .await?
+                == 1),
         }
     }
 
@@ -293,8 +502,22 @@ impl<B: Backend> Queue for SqlStore<B> {
                 "UPDATE study_lines SET status = 'queued', {CLEAR} WHERE {}",
                 held(&lease.unit, 1)
             )),
+            Unit::Delivery(_) => {
+                return Err(StoreError::Corrupt(format!(
+                    "{} cannot be cancelled",
+                    lease.unit
+                )));
+            }
         };
-        Ok(self.db.w().execute(bind_held(query, lease, now)).await? == 1)
+        let mut tx = self.db.begin().await?;
+        let n = tx.execute(bind_held(query, lease, now)).await?;
+        if n == 1
+            && let Unit::Assessment(id) = &lease.unit
+        {
+            assessment_ended(&mut tx, now, id, "cancelled", None).await?;
+        }
+        tx.commit().await?;
+        Ok(n == 1)
     }
 
     async fn complete(&self, lease: &Lease, now: &str, c: &Completion) -> StoreResult<Completed> {
@@ -331,6 +554,7 @@ impl<B: Backend> Queue for SqlStore<B> {
                 .bind(id),
             )
             .await?;
+            assessment_ended(&mut tx, now, id, "cancelled", None).await?;
             tx.commit().await?;
             return Ok(Completed::Cancelled);
         }
@@ -395,7 +619,32 @@ impl<B: Backend> Queue for SqlStore<B> {
                 )),
             )
             .await?;
+            record(
+                &mut tx,
+                now,
+                ResourceKind::Permit,
+                &p.id,
+                "permit.issued",
+                permit_issued(p, id),
+            )
+            .await?;
         }
+        let mut more = summary_fields(&c.summary_json, &c.verdict);
+        more["permit_id"] = c.permit.as_ref().map(|p| p.id.clone()).into();
+        more["links"] = serde_json::json!({
+            "self": super::events::assessment_link(id),
+            "result": format!("{}/result", super::events::assessment_link(id)),
+            "permit": c.permit.as_ref().map(|p| super::events::permit_link(&p.id)),
+        });
+        record(
+            &mut tx,
+            now,
+            ResourceKind::Assessment,
+            id,
+            "assessment.succeeded",
+            assessment_data(id, "succeeded", more),
+        )
+        .await?;
         tx.commit().await?;
         Ok(Completed::Succeeded)
     }
@@ -450,6 +699,59 @@ impl<B: Backend> Queue for SqlStore<B> {
         })
     }
 
+    async fn finish_delivery(
+        &self,
+        lease: &Lease,
+        a: &Attempt,
+        next: &DeliveryNext,
+    ) -> StoreResult<bool> {
+        let Unit::Delivery(id) = &lease.unit else {
+            return Err(StoreError::Corrupt(format!(
+                "{} is not a delivery",
+                lease.unit
+            )));
+        };
+        let (status, next_at, finished) = match next {
+            DeliveryNext::Succeeded => ("succeeded", a.at.as_str(), Some(a.at.as_str())),
+            DeliveryNext::RetryAt(t) => ("queued", t.as_str(), None),
+            DeliveryNext::Dead => ("failed", a.at.as_str(), Some(a.at.as_str())),
+        };
+        let mut tx = self.db.begin().await?;
+        let attempt: Option<(i64,)> = tx
+            .optional(bind_held(
+                qf(format!(
+                    "UPDATE webhook_deliveries SET status = $1, {CLEAR}, next_attempt_at = $2, \
+                     finished_at = $3 WHERE {} RETURNING attempts",
+                    held(&lease.unit, 4)
+                ))
+                .bind(status)
+                .bind(next_at)
+                .bind(finished),
+                lease,
+                &a.at,
+            ))
+            .await?;
+        let Some((attempt,)) = attempt else {
+            tx.rollback().await?;
+            return Ok(false);
+        };
+        tx.execute(
+            q(
+                "INSERT INTO webhook_attempts (delivery_id, attempt, at, duration_ms, http_status, \
+               error) VALUES ($1, $2, $3, $4, $5, $6)",
+            )
+            .bind(id)
+            .bind(attempt)
+            .bind(&a.at)
+            .bind(a.duration_ms)
+            .bind(a.http_status)
+            .bind(&a.error),
+        )
+        .await?;
+        tx.commit().await?;
+        Ok(true)
+    }
+
     async fn expire(&self, now: &str) -> StoreResult<Expired> {
         let mut tx = self.db.begin().await?;
         if !B::try_lock_upkeep(&mut tx).await? {
@@ -458,42 +760,54 @@ impl<B: Backend> Queue for SqlStore<B> {
             return Ok(Expired::default());
         }
         let expired = "status = 'running' AND lease_expires_at < $1";
-        let mut out = Expired {
-            cancelled: tx
-                .execute(
-                    qf(format!(
-                        "UPDATE assessments SET status = 'cancelled', {CLEAR}, finished_at = $1, \
-                         updated_at = $1 WHERE {expired} AND cancel_requested"
-                    ))
-                    .bind(now),
-                )
-                .await?,
-            ..Expired::default()
-        };
-        // Failed before the rest is requeued, so no unit is requeued past its last attempt.
-        out.failed = tx
-            .execute(
+        let cancelled: Vec<(String,)> = tx
+            .all(
                 qf(format!(
-                    "UPDATE assessments SET status = 'failed', {CLEAR}, \
-                     error = 'the worker running this job stopped responding on each of its ' \
-                     || attempts || ' attempts', finished_at = $1, updated_at = $1 \
-                     WHERE {expired} AND attempts >= max_attempts"
+                    "UPDATE assessments SET status = 'cancelled', {CLEAR}, finished_at = $1, \
+                     updated_at = $1 WHERE {expired} AND cancel_requested RETURNING id"
                 ))
                 .bind(now),
             )
             .await?;
-        out.failed += tx
-            .execute(
+        for (id,) in &cancelled {
+            assessment_ended(&mut tx, now, id, "cancelled", None).await?;
+        }
+        let mut out = Expired {
+            cancelled: cancelled.len() as u64,
+            ..Expired::default()
+        };
+        // Failed before the rest is requeued, so no unit is requeued past its last attempt.
+        let failed: Vec<(String, Option<String>)> = tx
+            .all(
+                qf(format!(
+                    "UPDATE assessments SET status = 'failed', {CLEAR}, \
+                     error = 'the worker running this job stopped responding on each of its ' \
+                     || attempts || ' attempts', finished_at = $1, updated_at = $1 \
+                     WHERE {expired} AND attempts >= max_attempts RETURNING id, error"
+                ))
+                .bind(now),
+            )
+            .await?;
+        for (id, error) in &failed {
+            assessment_ended(&mut tx, now, id, "failed", error.as_deref()).await?;
+        }
+        out.failed = failed.len() as u64;
+        let failed: Vec<(String, Option<String>)> = tx
+            .all(
                 qf(format!(
                     "UPDATE studies SET status = 'failed', finished_at = $1, updated_at = $1, \
                      error = 'the worker running one of its lines stopped responding on each \
                      of its attempts' WHERE status = 'running' AND id IN \
                      (SELECT study_id FROM study_lines WHERE {expired} \
-                     AND attempts >= max_attempts)"
+                     AND attempts >= max_attempts) RETURNING id, error"
                 ))
                 .bind(now),
             )
             .await?;
+        for (id, error) in &failed {
+            study_failed(&mut tx, now, id, error.as_deref().unwrap_or_default()).await?;
+        }
+        out.failed += failed.len() as u64;
         out.requeued = tx
             .execute(
                 qf(format!(
@@ -507,6 +821,17 @@ impl<B: Backend> Queue for SqlStore<B> {
             .execute(
                 qf(format!(
                     "UPDATE study_lines SET status = 'queued', {CLEAR} WHERE {expired}"
+                ))
+                .bind(now),
+            )
+            .await?;
+        // A delivery whose attempt's lease expired (its dispatcher stopped) is due at once: it
+        // may have reached the receiver, so it may arrive twice (at least once, same id).
+        out.requeued += tx
+            .execute(
+                qf(format!(
+                    "UPDATE webhook_deliveries SET status = 'queued', {CLEAR}, \
+                     next_attempt_at = $1 WHERE {expired}"
                 ))
                 .bind(now),
             )
@@ -526,7 +851,7 @@ pub(super) async fn fail_study(
     now: &str,
     error: &str,
 ) -> StoreResult<bool> {
-    Ok(tx
+    let n = tx
         .execute(
             q(
                 "UPDATE studies SET status = 'failed', error = $1, finished_at = $2, \
@@ -536,6 +861,22 @@ pub(super) async fn fail_study(
             .bind(now)
             .bind(id),
         )
-        .await?
-        == 1)
+        .await?;
+    if n == 1 {
+        study_failed(tx, now, id, error).await?;
+    }
+    Ok(n == 1)
+}
+
+/// A study's `capacity_study.failed` event.
+async fn study_failed(tx: &mut impl Exec, now: &str, id: &str, error: &str) -> StoreResult<()> {
+    record(
+        tx,
+        now,
+        ResourceKind::CapacityStudy,
+        id,
+        "capacity_study.failed",
+        study_data(id, "failed", serde_json::json!({ "error": error })),
+    )
+    .await
 }

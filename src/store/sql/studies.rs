@@ -1,6 +1,7 @@
 //! [`StudyStore`]: the outcome cache, the summary memo, studies and their completion. The
 //! lines' lease protocol is `queue.rs`'s.
 
+use super::events::{permit_issued, record, study_data};
 use super::*;
 
 /// The study's columns; its crossing counts are live: the finished lines' totals plus what each
@@ -176,6 +177,19 @@ impl<B: Backend> StudyStore for SqlStore<B> {
             tx.rollback().await?;
             return Err(no_longer_reserved(i));
         }
+        record(
+            &mut tx,
+            &s.created_at,
+            ResourceKind::CapacityStudy,
+            &s.id,
+            "capacity_study.queued",
+            study_data(
+                &s.id,
+                "queued",
+                serde_json::json!({ "line_count": s.line_count }),
+            ),
+        )
+        .await?;
         B::notify_work(&mut tx).await?;
         tx.commit().await?;
         Ok(())
@@ -246,6 +260,15 @@ impl<B: Backend> StudyStore for SqlStore<B> {
             )
             .await?;
             audit(&mut tx, now, actor, "study.cancel", "study", id, None).await?;
+            record(
+                &mut tx,
+                now,
+                ResourceKind::CapacityStudy,
+                id,
+                "capacity_study.cancelled",
+                study_data(id, "cancelled", serde_json::json!({})),
+            )
+            .await?;
         }
         let r: StudyRecord = tx.one(study_select("WHERE id = $1").bind(id)).await?;
         tx.commit().await?;
@@ -290,19 +313,19 @@ impl<B: Backend> StudyStore for SqlStore<B> {
         let mut tx = self.db.begin().await?;
         // The row lock this takes (PostgreSQL) makes a second completer wait, then find the
         // study no longer running: one result, one set of permits.
-        let owner: Option<(Option<String>,)> = tx
+        let owner: Option<(Option<String>, String)> = tx
             .optional(
                 q(
                     "UPDATE studies SET status = 'succeeded', result_json = $1, error = NULL, \
                    finished_at = $2, updated_at = $2 WHERE id = $3 AND status = 'running' \
-                   RETURNING created_by",
+                   RETURNING created_by, bridge_key",
                 )
                 .bind(result_json)
                 .bind(now)
                 .bind(id),
             )
             .await?;
-        let Some((owner,)) = owner else {
+        let Some((owner, bridge_key)) = owner else {
             tx.rollback().await?;
             return Ok(false);
         };
@@ -324,7 +347,36 @@ impl<B: Backend> StudyStore for SqlStore<B> {
                 )),
             )
             .await?;
+            record(
+                &mut tx,
+                now,
+                ResourceKind::Permit,
+                &p.id,
+                "permit.issued",
+                permit_issued(p, &a.id),
+            )
+            .await?;
         }
+        record(
+            &mut tx,
+            now,
+            ResourceKind::CapacityStudy,
+            id,
+            "capacity_study.succeeded",
+            study_data(
+                id,
+                "succeeded",
+                serde_json::json!({
+                    "bridge_key": bridge_key,
+                    "permit_count": permits.len(),
+                    "links": {
+                        "self": super::events::study_link(id),
+                        "card": format!("/v1/bridges/{bridge_key}/card"),
+                    },
+                }),
+            ),
+        )
+        .await?;
         tx.commit().await?;
         Ok(true)
     }
