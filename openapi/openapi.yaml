@@ -168,6 +168,46 @@ paths:
           content:
             application/problem+json:
               schema: {$ref: '#/components/schemas/Problem'}
+  /v1/assessments/{id}/events:
+    get:
+      tags: [assessments]
+      operationId: streamAssessmentEvents
+      summary: The assessment's events as a stream (`text/event-stream`)
+      description: |
+        Server-sent events from the service's event log: the assessment's status changes
+        (queued, running, succeeded, failed, cancelled), its progress (at most one event per whole percent) and, last, the final
+        event with the summary; then the stream ends. Each event's `id` is its sequence number
+        in the log: reconnect with `Last-Event-ID` set to the last id received and the stream
+        goes on after it, losing and repeating nothing (a browser's `EventSource` does this by
+        itself). Each event's `event` is its type and its `data` one JSON object,
+        `{"type": …, "timestamp": …, "data": {…}}` (the webhook body of the same event). A
+        comment line (`: heartbeat`) every `PONTOON_EVENT_HEARTBEAT` (15 s) keeps proxies open.
+        Readable by every role that reads the assessment; one key holds at most 8 open streams on
+        one node (429 with `Retry-After` beyond).
+      parameters:
+        - {$ref: '#/components/parameters/id'}
+        - {name: Last-Event-ID, in: header, required: false, description: Resume after this event id (a whole number ≥ 0)., schema: {type: string, pattern: '^[0-9]{1,18}$'}}
+      responses:
+        '401': {$ref: '#/components/responses/Unauthenticated'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '429':
+          description: The key's rate limit is used up, or it holds as many open event streams as one key may.
+          headers:
+            Retry-After: {schema: {type: integer}, description: Seconds until a request is allowed.}
+          content:
+            application/problem+json:
+              schema: {$ref: '#/components/schemas/Problem'}
+        '200':
+          description: The stream (`id`, `event` and `data` lines; `data` is one JSON object as described above).
+          content:
+            text/event-stream:
+              schema: {type: string}
+        '400': {$ref: '#/components/responses/Problem'}
+        '404':
+          description: No assessment with this id.
+          content:
+            application/problem+json:
+              schema: {$ref: '#/components/schemas/Problem'}
   /v1/assessments/{id}/result:
     get:
       tags: [assessments]
@@ -335,6 +375,46 @@ paths:
               schema: {$ref: '#/components/schemas/Study'}
         '404': {$ref: '#/components/responses/Problem'}
         '409': {$ref: '#/components/responses/Problem'}
+  /v1/capacity-studies/{id}/events:
+    get:
+      tags: [studies]
+      operationId: streamCapacityStudyEvents
+      summary: The capacity study's events as a stream (`text/event-stream`)
+      description: |
+        Server-sent events from the service's event log: the capacity study's status changes
+        (queued, running, succeeded, failed, cancelled), its progress (at most one event per whole percent) and, last, the final
+        event with the summary; then the stream ends. Each event's `id` is its sequence number
+        in the log: reconnect with `Last-Event-ID` set to the last id received and the stream
+        goes on after it, losing and repeating nothing (a browser's `EventSource` does this by
+        itself). Each event's `event` is its type and its `data` one JSON object,
+        `{"type": …, "timestamp": …, "data": {…}}` (the webhook body of the same event). A
+        comment line (`: heartbeat`) every `PONTOON_EVENT_HEARTBEAT` (15 s) keeps proxies open.
+        Readable by every role that reads the capacity study; one key holds at most 8 open streams on
+        one node (429 with `Retry-After` beyond).
+      parameters:
+        - {$ref: '#/components/parameters/id'}
+        - {name: Last-Event-ID, in: header, required: false, description: Resume after this event id (a whole number ≥ 0)., schema: {type: string, pattern: '^[0-9]{1,18}$'}}
+      responses:
+        '401': {$ref: '#/components/responses/Unauthenticated'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '429':
+          description: The key's rate limit is used up, or it holds as many open event streams as one key may.
+          headers:
+            Retry-After: {schema: {type: integer}, description: Seconds until a request is allowed.}
+          content:
+            application/problem+json:
+              schema: {$ref: '#/components/schemas/Problem'}
+        '200':
+          description: The stream (`id`, `event` and `data` lines; `data` is one JSON object as described above).
+          content:
+            text/event-stream:
+              schema: {type: string}
+        '400': {$ref: '#/components/responses/Problem'}
+        '404':
+          description: No capacity study with this id.
+          content:
+            application/problem+json:
+              schema: {$ref: '#/components/schemas/Problem'}
   /v1/capacity-studies/{id}/report:
     get:
       tags: [studies]

@@ -71,6 +71,8 @@ pub struct Config {
     /// Host header values accepted besides the listening address and localhost
     /// (`PONTOON_ALLOWED_HOSTS`, comma-separated host or host:port; `*` accepts any).
     pub allowed_hosts: Vec<String>,
+    /// How often an open event stream sends a heartbeat comment (`PONTOON_EVENT_HEARTBEAT`).
+    pub event_heartbeat: Duration,
     /// Tests only: called on the blocking thread before a job's solve. Not reachable from a
     /// request or the environment; lets a test make a solve panic.
     pub solve_hook: SolveHook,
@@ -122,6 +124,7 @@ impl Default for Config {
             result_retention: Duration::from_secs(30 * 86_400),
             cors_origins: Vec::new(),
             allowed_hosts: Vec::new(),
+            event_heartbeat: Duration::from_secs(15),
             solve_hook: SolveHook::default(),
         }
     }
@@ -200,6 +203,12 @@ impl Config {
             || self.idle_timeout.is_zero()
         {
             return Err("header, body and idle timeouts must be positive".into());
+        }
+        if self.event_heartbeat.is_zero() || self.event_heartbeat >= self.idle_timeout {
+            return Err(format!(
+                "the event-stream heartbeat ({:?}) must be positive and shorter than the idle timeout ({:?}), or the idle timeout closes quiet streams",
+                self.event_heartbeat, self.idle_timeout
+            ));
         }
         if self.result_retention < Duration::from_secs(3600) {
             return Err(format!(

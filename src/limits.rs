@@ -282,3 +282,10 @@ mod tests {
         );
     }
 }
+
+/// Event streams (`api::events`) one API key may hold open on one node; past it, 429.
+pub const MAX_EVENT_STREAMS_PER_KEY: usize = 8;
+/// How often an open event stream looks for new events in the log [ms].
+pub const EVENT_STREAM_POLL_MS: u64 = 250;
+/// Events an event stream reads from the log at once.
+pub const EVENT_STREAM_BATCH: i64 = 100;

@@ -61,6 +61,9 @@ pub enum Error {
     /// The key holds as much queued work as one key may (429 with `Retry-After`).
     #[error("key queue full: {message}")]
     KeyQueueFull { message: String, retry_after_s: u64 },
+    /// The key holds as many open event streams as one key may (429 with `Retry-After`).
+    #[error("too many event streams: {message}")]
+    TooManyStreams { message: String, retry_after_s: u64 },
     #[error("internal error: {0}")]
     Internal(String),
 }
@@ -219,6 +222,13 @@ impl Error {
                     format!("rate limit of this key reached; retry after {retry_after_s} s"),
                 )],
             ),
+            Error::TooManyStreams { message, .. } => (
+                StatusCode::TOO_MANY_REQUESTS,
+                "too-many-streams",
+                "Too many event streams",
+                message.clone(),
+                vec![field("Authorization", message.clone())],
+            ),
             Error::Internal(_) => (
                 StatusCode::INTERNAL_SERVER_ERROR,
                 "internal",
@@ -279,7 +289,9 @@ impl IntoResponse for Error {
                 r.headers_mut()
                     .insert(header::RETRY_AFTER, HeaderValue::from(*retry_after_s));
             }
-            Error::Overloaded { retry_after_s, .. } | Error::KeyQueueFull { retry_after_s, .. } => {
+            Error::Overloaded { retry_after_s, .. }
+            | Error::KeyQueueFull { retry_after_s, .. }
+            | Error::TooManyStreams { retry_after_s, .. } => {
                 r.headers_mut()
                     .insert(header::RETRY_AFTER, HeaderValue::from(*retry_after_s));
             }

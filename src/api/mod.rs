@@ -9,6 +9,7 @@ pub mod assessments;
 pub mod auth;
 pub mod bridges;
 pub mod error;
+pub mod events;
 pub mod extract;
 pub mod health;
 pub mod html;
@@ -48,6 +49,10 @@ pub struct ApiContext {
     /// Signs permits and revocations; verifies them before `check` honours one.
     pub signer: Arc<crate::signing::Signer>,
     pub limiter: Arc<crate::auth::RateLimiter>,
+    /// Open event streams per key (`events`).
+    pub streams: Arc<events::StreamCounts>,
+    /// Becomes `true` when the service begins to shut down (event streams end).
+    pub shutdown: tokio::sync::watch::Receiver<bool>,
 }
 
 /// A router that remembers which (method, path) pairs it serves, so the OpenAPI drift test
@@ -92,6 +97,7 @@ impl Default for Routes {
 pub fn routes() -> Routes {
     Routes::new()
         .merge(assessments::routes())
+        .merge(events::routes())
         .merge(studies::routes())
         .merge(bridges::routes())
         .merge(permits::routes())
@@ -185,6 +191,8 @@ pub struct Running {
     /// The permit signing key's id and whether this start created its file.
     pub signing_key: (String, bool),
     stop: tokio::sync::oneshot::Sender<()>,
+    /// Tells open event streams to end before the connections drain.
+    shutdown: tokio::sync::watch::Sender<bool>,
     http: JoinHandle<std::io::Result<()>>,
     pool: Pool,
     store: Arc<dyn Store>,
@@ -198,6 +206,7 @@ impl Running {
 
     /// Stop accepting requests, hand running jobs back to the queue, close the database.
     pub async fn stop(self) -> Result<(), ServeError> {
+        let _ = self.shutdown.send(true);
         let _ = self.stop.send(());
         let r = self.http.await.map_err(std::io::Error::other);
         self.pool.shutdown().await;
@@ -251,6 +260,7 @@ pub async fn start(config: Config, listener: TcpListener) -> Result<Running, Ser
         config.rate_limit_per_s,
         config.rate_limit_burst,
     ));
+    let (shutdown_tx, shutdown_rx) = tokio::sync::watch::channel(false);
     let ctx = ApiContext {
         store: shared,
         jobs: pool.handle.clone(),
@@ -258,6 +268,8 @@ pub async fn start(config: Config, listener: TcpListener) -> Result<Running, Ser
         openapi,
         signer,
         limiter,
+        streams: Arc::default(),
+        shutdown: shutdown_rx,
     };
     let (tx, rx) = tokio::sync::oneshot::channel::<()>();
     let limits = server::ConnectionLimits {
@@ -283,6 +295,7 @@ pub async fn start(config: Config, listener: TcpListener) -> Result<Running, Ser
         bootstrap_key,
         signing_key,
         stop: tx,
+        shutdown: shutdown_tx,
         http,
         pool,
         store,

@@ -76,6 +76,9 @@ pub(super) struct LimitArgs {
     /// A connection that moves no byte for this long is closed.
     #[arg(long, env = "PONTOON_IDLE_TIMEOUT", default_value = "60s", value_parser = pontoon::config::parse_duration)]
     idle_timeout: std::time::Duration,
+    /// How often an open event stream sends a heartbeat comment (shorter than the idle timeout).
+    #[arg(long, env = "PONTOON_EVENT_HEARTBEAT", default_value = "15s", value_parser = pontoon::config::parse_duration)]
+    event_heartbeat: std::time::Duration,
     /// Open connections served at once.
     #[arg(long, env = "PONTOON_MAX_CONNECTIONS", default_value_t = 512)]
     max_connections: usize,
@@ -135,6 +138,7 @@ pub(super) fn config_of(args: ServeArgs) -> pontoon::config::Config {
         header_read_timeout: args.limits.header_timeout,
         body_read_timeout: args.limits.body_timeout,
         idle_timeout: args.limits.idle_timeout,
+        event_heartbeat: args.limits.event_heartbeat,
         max_connections: args.limits.max_connections,
         max_connections_per_peer: args.limits.max_connections_per_peer,
         result_retention: args.limits.result_retention,
