@@ -4,7 +4,7 @@
 
 use axum::Extension;
 use axum::extract::{Path, RawQuery, State};
-use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
+use axum::http::{HeaderMap, StatusCode};
 use axum::response::{IntoResponse, Response};
 use axum::routing::{get, post};
 use chrono::Utc;
@@ -13,13 +13,17 @@ use serde_json::{Value, json};
 
 use super::error::Error;
 use super::extract::{JsonBody, Params, decode_token, encode_token};
+use super::submit::{
+    self, Submitted, bridge_snapshot, may_cancel, name_root_field, queue_has_room,
+    with_retry_after, within_key_share,
+};
 use super::{ApiContext, Routes};
-use crate::auth::{Principal, Role};
-use crate::input::request::{BridgeRef, BridgeSpec, FieldError, request_from_value};
-use crate::permit::{VehicleIdentity, short_hash};
+use crate::auth::Principal;
+use crate::input::request::request_from_value;
+use crate::permit::VehicleIdentity;
 use crate::store::{
     Admission, AssessmentFilter, AssessmentRecord, CancelOutcome, Cursor, IdempotentResponse,
-    NewAssessment, Reservation, Status, StoreError, timestamp,
+    NewAssessment, Status, StoreError, timestamp,
 };
 
 pub fn routes() -> Routes {
@@ -125,212 +129,7 @@ fn view(r: &AssessmentRecord) -> View {
     }
 }
 
-pub(super) fn with_retry_after(mut resp: Response, ctx: &ApiContext, status: Status) -> Response {
-    if !status.is_terminal() {
-        resp.headers_mut().insert(
-            header::RETRY_AFTER,
-            HeaderValue::from(ctx.config.retry_after_s),
-        );
-    }
-    resp
-}
-
-/// 202 Accepted with `Location: {base}/{id}` and `Retry-After` (assessments and studies).
-pub(super) fn accepted(
-    ctx: &ApiContext,
-    base: &str,
-    id: &str,
-    body: String,
-    replayed: bool,
-) -> Response {
-    let mut r = (StatusCode::ACCEPTED, body).into_response();
-    let h = r.headers_mut();
-    h.insert(
-        header::CONTENT_TYPE,
-        HeaderValue::from_static("application/json"),
-    );
-    if let Ok(v) = HeaderValue::from_str(&format!("{base}/{id}")) {
-        h.insert(header::LOCATION, v);
-    }
-    h.insert(
-        header::RETRY_AFTER,
-        HeaderValue::from(ctx.config.retry_after_s),
-    );
-    if replayed {
-        h.insert("idempotent-replayed", HeaderValue::from_static("true"));
-    }
-    r
-}
-
-/// Root-level serde errors have no path; name the field from the message when it does.
-pub(super) fn name_root_field(mut errs: Vec<FieldError>) -> Vec<FieldError> {
-    for e in &mut errs {
-        if e.field.is_empty() {
-            let quoted = e.message.split('`').nth(1).map(str::to_string);
-            e.field = match quoted {
-                Some(f)
-                    if e.message.starts_with("missing field")
-                        || e.message.starts_with("unknown field") =>
-                {
-                    f
-                }
-                _ => "body".into(),
-            };
-        }
-    }
-    errs
-}
-
-/// The longest `Idempotency-Key` header value accepted, in bytes as sent (openapi.yaml's
-/// `maxLength`).
-const MAX_IDEMPOTENCY_KEY_LEN: usize = 255;
-
-pub(super) fn idempotency_key(headers: &HeaderMap) -> Result<Option<String>, Error> {
-    let Some(v) = headers.get("idempotency-key") else {
-        return Ok(None);
-    };
-    let bad = || {
-        Error::bad_param(
-            "Idempotency-Key",
-            format!(
-                "must be 1 to {MAX_IDEMPOTENCY_KEY_LEN} characters as sent: visible ASCII, optionally in double quotes"
-            ),
-        )
-    };
-    let s = v.to_str().map_err(|_| bad())?;
-    // The published limit (openapi.yaml: minLength 1, maxLength 255) is on the value as
-    // received, so it is checked before the quotes come off: a 257-character `"…"` is refused,
-    // not accepted as the 255 characters inside it. (Whitespace around the value is not part
-    // of it, RFC 9110 section 5.5; hyper has already dropped it.)
-    if s.is_empty() || s.len() > MAX_IDEMPOTENCY_KEY_LEN {
-        return Err(bad());
-    }
-    // Structured-header form `"key"` or a bare token; both accepted.
-    let s = s.trim().trim_matches('"');
-    if s.is_empty() || !s.bytes().all(|b| b.is_ascii_graphic()) {
-        return Err(bad());
-    }
-    Ok(Some(s.to_string()))
-}
-
 const BASE: &str = "/v1/assessments";
-
-/// Reserve an `Idempotency-Key` for `body` (none: nothing to do). `Some(response)`: the
-/// stored 202 of the first request with this key and body, replayed (under `base`).
-pub(super) async fn reserve(
-    ctx: &ApiContext,
-    who: &Principal,
-    key: Option<&str>,
-    body: &Value,
-    base: &str,
-) -> Result<Option<Response>, Error> {
-    let Some(key) = key else {
-        return Ok(None);
-    };
-    // serde_json's maps are ordered by key, so this string is canonical.
-    let hash = short_hash(body.to_string().as_bytes(), 16);
-    match ctx
-        .store
-        .reserve_idempotency_key(&who.key_id, key, &hash, &timestamp(Utc::now()))
-        .await?
-    {
-        Reservation::Reserved => Ok(None),
-        Reservation::Replay { body, .. } => {
-            let id = serde_json::from_str::<Value>(&body)
-                .ok()
-                .and_then(|v| v.get("id").and_then(Value::as_str).map(str::to_string))
-                .unwrap_or_default();
-            Ok(Some(accepted(ctx, base, &id, body, true)))
-        }
-        Reservation::Mismatch => Err(Error::KeyReused(format!(
-            "key {key:?} was used with a different body; use a new key for a new request"
-        ))),
-        Reservation::InFlight => Err(Error::conflict(
-            "Idempotency-Key",
-            format!("a request with key {key:?} is still being processed; retry later"),
-        )),
-    }
-}
-
-/// Back-pressure: a full queue refuses new work before any of it is planned. (The store
-/// checks again in the transaction that queues it, [`admission`]: this early check only spares
-/// the planning.)
-pub(super) async fn queue_has_room(ctx: &ApiContext) -> Result<(), Error> {
-    let queued = ctx.store.queued_count().await?;
-    if queued >= ctx.config.max_queued as i64 {
-        return Err(queue_full(ctx, queued));
-    }
-    Ok(())
-}
-
-fn queue_full(ctx: &ApiContext, queued: i64) -> Error {
-    Error::Overloaded {
-        message: format!(
-            "{queued} jobs are queued; the queue-depth limit is {} (PONTOON_MAX_QUEUED): retry later",
-            ctx.config.max_queued
-        ),
-        retry_after_s: ctx.config.queue_full_retry_after_s,
-    }
-}
-
-/// What a submission must fit when the store queues it.
-pub(super) fn admission(ctx: &ApiContext) -> Admission {
-    Admission {
-        max_queued: i64::try_from(ctx.config.max_queued).unwrap_or(i64::MAX),
-        max_key_crossings: i64::try_from(ctx.config.max_key_crossings).unwrap_or(i64::MAX),
-    }
-}
-
-/// A store error of a submission as the API answers it: a full queue is a 503, a key that
-/// holds its share a 429, both with `Retry-After`.
-pub(super) fn refused(ctx: &ApiContext, e: StoreError) -> Error {
-    match e {
-        StoreError::QueueFull { queued, .. } => queue_full(ctx, queued),
-        StoreError::KeyQueueFull {
-            held,
-            adding,
-            limit,
-        } => Error::KeyQueueFull {
-            message: format!(
-                "this key holds {held} crossings queued or running and this submission adds up to {adding}; one key may hold {limit} (PONTOON_MAX_QUEUED_CROSSINGS_PER_KEY): retry when some of its work has finished"
-            ),
-            retry_after_s: ctx.config.queue_full_retry_after_s,
-        },
-        e => e.into(),
-    }
-}
-
-/// A submission that alone needs more crossings than one key may hold can never be admitted:
-/// a 422 naming `field`, before it is queued.
-pub(super) fn within_key_share(ctx: &ApiContext, crossings: i64, field: &str) -> Result<(), Error> {
-    let limit = ctx.config.max_key_crossings;
-    if u64::try_from(crossings).unwrap_or(u64::MAX) > limit {
-        return Err(Error::Validation(vec![crate::input::request::FieldError {
-            field: field.into(),
-            message: format!(
-                "the submission needs up to {crossings} crossings; one key may hold at most {limit} queued or running (PONTOON_MAX_QUEUED_CROSSINGS_PER_KEY)"
-            ),
-        }]));
-    }
-    Ok(())
-}
-
-/// A named bridge that is not a preset may be a registered one: its stored spec (snapshotted
-/// with the job), fetched before the synchronous validation.
-pub(super) async fn bridge_snapshot(
-    ctx: &ApiContext,
-    bridge: &BridgeRef,
-) -> Result<Option<BridgeSpec>, Error> {
-    if let BridgeRef::Named(name) = bridge
-        && crate::input::presets::bridge(name).is_none()
-        && let Some(b) = ctx.store.get_bridge(name).await?
-    {
-        return Ok(Some(serde_json::from_str(&b.spec_json).map_err(|e| {
-            Error::Internal(format!("stored bridge {name} unreadable: {e}"))
-        })?));
-    }
-    Ok(None)
-}
 
 /// Validate a submission into the row to enqueue.
 async fn submission(
@@ -393,45 +192,37 @@ fn queued_record(a: &NewAssessment) -> AssessmentRecord {
     }
 }
 
+impl Submitted for NewAssessment {
+    const BASE: &'static str = BASE;
+    async fn validate(ctx: &ApiContext, body: &Value, owner: &Principal) -> Result<Self, Error> {
+        submission(ctx, body, owner).await
+    }
+    fn id(&self) -> &str {
+        &self.id
+    }
+    fn queued_view(&self) -> String {
+        serde_json::to_string(&view(&queued_record(self))).expect("view serialises")
+    }
+    async fn queue(
+        &self,
+        ctx: &ApiContext,
+        idem: Option<&IdempotentResponse>,
+        admission: &Admission,
+    ) -> Result<(), StoreError> {
+        ctx.store.create_assessment(self, idem, admission).await
+    }
+    fn log_queued(&self) {
+        tracing::info!(assessment = %self.id, "assessment queued");
+    }
+}
+
 async fn create(
     State(ctx): State<ApiContext>,
     Extension(who): Extension<Principal>,
     headers: HeaderMap,
     JsonBody(body): JsonBody,
 ) -> Result<Response, Error> {
-    let key = idempotency_key(&headers)?;
-    if let Some(replay) = reserve(&ctx, &who, key.as_deref(), &body, BASE).await? {
-        return Ok(replay);
-    }
-    let outcome = async {
-        let new = submission(&ctx, &body, &who).await?;
-        let text = serde_json::to_string(&view(&queued_record(&new))).expect("view serialises");
-        let idem = key.as_ref().map(|k| IdempotentResponse {
-            principal: who.key_id.clone(),
-            key: k.clone(),
-            status: 202,
-            body: text.clone(),
-        });
-        ctx.store
-            .create_assessment(&new, idem.as_ref(), &admission(&ctx))
-            .await
-            .map_err(|e| refused(&ctx, e))?;
-        Ok::<_, Error>((new.id, text))
-    }
-    .await;
-    match outcome {
-        Ok((id, text)) => {
-            ctx.jobs.wake();
-            tracing::info!(assessment = %id, "assessment queued");
-            Ok(accepted(&ctx, BASE, &id, text, false))
-        }
-        Err(e) => {
-            if let Some(key) = &key {
-                ctx.store.release_idempotency_key(&who.key_id, key).await?;
-            }
-            Err(e)
-        }
-    }
+    submit::create::<NewAssessment>(&ctx, &who, &headers, &body).await
 }
 
 async fn find(ctx: &ApiContext, id: &str) -> Result<AssessmentRecord, Error> {
@@ -535,16 +326,6 @@ async fn result(
         );
     }
     Ok(axum::Json(v).into_response())
-}
-
-/// Planners cancel their own jobs; approvers any.
-pub(super) fn may_cancel(who: &Principal, owner: Option<&str>, what: &str) -> Result<(), Error> {
-    if !who.may(Role::Approver) && owner != Some(who.key_id.as_str()) {
-        return Err(Error::Forbidden(format!(
-            "{what} was submitted by another key; a planner may cancel only its own jobs (an approver may cancel any)"
-        )));
-    }
-    Ok(())
 }
 
 async fn cancel(

@@ -17,6 +17,7 @@ pub mod openapi;
 pub mod permits;
 pub mod server;
 pub mod studies;
+pub mod submit;
 pub mod vehicle_classes;
 
 use std::future::Future;

@@ -13,16 +13,17 @@ use chrono::Utc;
 use serde::Serialize;
 use serde_json::{Value, json};
 
-use super::assessments::{
-    accepted, admission, bridge_snapshot, idempotency_key, may_cancel, name_root_field,
-    queue_has_room, refused, reserve, with_retry_after, within_key_share,
-};
 use super::error::Error;
 use super::extract::{JsonBody, Params, decode_token, encode_token};
+use super::submit::{
+    self, Submitted, bridge_snapshot, may_cancel, name_root_field, queue_has_room,
+    with_retry_after, within_key_share,
+};
 use super::{ApiContext, Routes};
 use crate::auth::Principal;
 use crate::store::{
-    Cursor, IdempotentResponse, NewStudy, Status, StudyCancel, StudyFilter, StudyRecord, timestamp,
+    Admission, Cursor, IdempotentResponse, NewStudy, Status, StoreError, StudyCancel, StudyFilter,
+    StudyRecord, timestamp,
 };
 
 const BASE: &str = "/v1/capacity-studies";
@@ -184,45 +185,37 @@ fn queued_record(s: &NewStudy) -> StudyRecord {
     }
 }
 
+impl Submitted for NewStudy {
+    const BASE: &'static str = BASE;
+    async fn validate(ctx: &ApiContext, body: &Value, owner: &Principal) -> Result<Self, Error> {
+        submission(ctx, body, owner).await
+    }
+    fn id(&self) -> &str {
+        &self.id
+    }
+    fn queued_view(&self) -> String {
+        serde_json::to_string(&view(&queued_record(self))).expect("view serialises")
+    }
+    async fn queue(
+        &self,
+        ctx: &ApiContext,
+        idem: Option<&IdempotentResponse>,
+        admission: &Admission,
+    ) -> Result<(), StoreError> {
+        ctx.store.create_study(self, idem, admission).await
+    }
+    fn log_queued(&self) {
+        tracing::info!(study = %self.id, "capacity study queued");
+    }
+}
+
 async fn create(
     State(ctx): State<ApiContext>,
     Extension(who): Extension<Principal>,
     headers: HeaderMap,
     JsonBody(body): JsonBody,
 ) -> Result<Response, Error> {
-    let key = idempotency_key(&headers)?;
-    if let Some(replay) = reserve(&ctx, &who, key.as_deref(), &body, BASE).await? {
-        return Ok(replay);
-    }
-    let outcome = async {
-        let new = submission(&ctx, &body, &who).await?;
-        let text = serde_json::to_string(&view(&queued_record(&new))).expect("view serialises");
-        let idem = key.as_ref().map(|k| IdempotentResponse {
-            principal: who.key_id.clone(),
-            key: k.clone(),
-            status: 202,
-            body: text.clone(),
-        });
-        ctx.store
-            .create_study(&new, idem.as_ref(), &admission(&ctx))
-            .await
-            .map_err(|e| refused(&ctx, e))?;
-        Ok::<_, Error>((new.id, text))
-    }
-    .await;
-    match outcome {
-        Ok((id, text)) => {
-            ctx.jobs.wake();
-            tracing::info!(study = %id, "capacity study queued");
-            Ok(accepted(&ctx, BASE, &id, text, false))
-        }
-        Err(e) => {
-            if let Some(key) = &key {
-                ctx.store.release_idempotency_key(&who.key_id, key).await?;
-            }
-            Err(e)
-        }
-    }
+    submit::create::<NewStudy>(&ctx, &who, &headers, &body).await
 }
 
 async fn find(ctx: &ApiContext, id: &str) -> Result<StudyRecord, Error> {
