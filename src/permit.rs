@@ -186,6 +186,57 @@ pub fn coverage(req: &ScenarioRequest) -> Option<Coverage> {
     })
 }
 
+/// Issued, not expired and not revoked at `now` (timestamps in the store's one RFC 3339 form,
+/// which order as strings). The store's queries for valid permits apply the same window in
+/// SQL, so that an index picks the candidates; this is the rule they state.
+pub fn valid_at(issued_at: &str, valid_until: &str, revoked: bool, now: &str) -> bool {
+    issued_at <= now && now < valid_until && !revoked
+}
+
+/// A stored permit as the honour rule reads it.
+pub struct Held<'a> {
+    /// The signature's verdict on the stored row: `Err(why)` when this service's keys did not
+    /// sign it as it now reads (the signing module decides it; that module imports this one, so
+    /// the verdict comes in as a value).
+    pub signature: Result<(), &'a str>,
+    /// The permit's [`Coverage`] as stored (JSON).
+    pub coverage_json: &'a str,
+    /// The bridge it names: a preset's current data must still hash to what was assessed.
+    pub bridge: &'a str,
+}
+
+/// Why the coverage stored with a permit could not be read.
+#[derive(Debug, thiserror::Error)]
+#[error("coverage unreadable: {0}")]
+pub struct Unreadable(#[from] serde_json::Error);
+
+/// The honour rule: why a held permit does not cover `crossing` (empty: it covers it). A
+/// permit whose signature does not hold is refused outright, with that reason alone; then its
+/// coverage decides ([`Coverage::check`]), and a preset bridge whose data changed since the
+/// permit was issued refuses it too. (Which permits are held at all, the validity window, is
+/// [`valid_at`].)
+pub fn refusal(held: &Held, crossing: &Crossing) -> Result<Vec<String>, Unreadable> {
+    if let Err(why) = held.signature {
+        return Ok(vec![format!("refused, {why}")]);
+    }
+    let cov: Coverage = serde_json::from_str(held.coverage_json)?;
+    let mut why = cov.check(crossing);
+    let bridge = held.bridge;
+    // A preset's data may have changed since the permit was issued.
+    if let (Some(h), Some(spec)) = (&cov.bridge_hash, crate::input::presets::bridge(bridge))
+        && crate::input::resolve::validate_bridge(&spec, "bridge")
+            .map(|b| bridge_hash(&b))
+            .ok()
+            .as_ref()
+            != Some(h)
+    {
+        why.push(format!(
+            "preset {bridge:?} has changed since this permit was issued"
+        ));
+    }
+    Ok(why)
+}
+
 /// A crossing a planning tool asks about.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Crossing {

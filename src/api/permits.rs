@@ -20,7 +20,7 @@ use super::extract::{JsonBody, Params, decode_token, encode_token};
 use super::{ApiContext, Routes};
 use crate::auth::Principal;
 use crate::input::request::MAX_SPEED_KMH;
-use crate::permit::{Coverage, Crossing};
+use crate::permit::{Crossing, Held};
 use crate::signing::{Keyring, KnownKey};
 use crate::store::{Cursor, PermitFilter, PermitQuery, PermitRecord, timestamp};
 
@@ -113,7 +113,12 @@ fn view(keys: &Keyring, p: &PermitRecord, now: &str) -> Value {
 
 /// Issued, not expired, not revoked at `now` (the signature is checked separately).
 fn valid_now(p: &PermitRecord, now: &str) -> bool {
-    p.issued_at.as_str() <= now && now < p.valid_until.as_str() && p.seal.revoked_at.is_none()
+    crate::permit::valid_at(
+        &p.issued_at,
+        &p.valid_until,
+        p.seal.revoked_at.is_some(),
+        now,
+    )
 }
 
 async fn find(ctx: &ApiContext, id: &str) -> Result<PermitRecord, Error> {
@@ -410,7 +415,8 @@ const CHECK_CANDIDATES: i64 = 16;
 /// Permits a "not covered" answer gives reasons for.
 const CHECK_REASONS: i64 = 5;
 
-/// Why `permit` does not cover `crossing` (empty: it covers it).
+/// Why `permit` does not cover `crossing` (empty: it covers it): [`crate::permit::refusal`] on
+/// the signature's verdict of this service's keys.
 fn refusal(
     keys: &Keyring,
     permit: &PermitRecord,
@@ -418,26 +424,17 @@ fn refusal(
     crossing: &Crossing,
 ) -> Result<Vec<String>, Error> {
     // Honour only what this service's keys signed, unchanged since.
-    if let Err(why) = keys.verify(permit) {
+    let signature = keys.verify(permit);
+    if let Err(why) = &signature {
         tracing::warn!(permit = %permit.id, problem = %why, "permit refused: signature");
-        return Ok(vec![format!("refused, {why}")]);
     }
-    let cov: Coverage = serde_json::from_str(&permit.coverage_json)
-        .map_err(|e| Error::Internal(format!("permit {} coverage unreadable: {e}", permit.id)))?;
-    let mut why = cov.check(crossing);
-    // A preset's data may have changed since the permit was issued.
-    if let (Some(h), Some(spec)) = (&cov.bridge_hash, crate::input::presets::bridge(bridge))
-        && crate::input::resolve::validate_bridge(&spec, "bridge")
-            .map(|b| crate::permit::bridge_hash(&b))
-            .ok()
-            .as_ref()
-            != Some(h)
-    {
-        why.push(format!(
-            "preset {bridge:?} has changed since this permit was issued"
-        ));
-    }
-    Ok(why)
+    let held = Held {
+        signature: signature.as_ref().map(|_| ()).map_err(String::as_str),
+        coverage_json: &permit.coverage_json,
+        bridge,
+    };
+    crate::permit::refusal(&held, crossing)
+        .map_err(|e| Error::Internal(format!("permit {} {e}", permit.id)))
 }
 
 /// The POST body that would assess this crossing: the vehicles of the newest assessment of
