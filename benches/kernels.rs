@@ -45,7 +45,7 @@ fn case(name: &'static str, request: &str, dense: bool) -> Case {
         .unwrap();
     let p = fem::prepare(&s.bridge, &s.analysis).unwrap();
     let (m, k) = (p.model.vt.m.clone(), p.model.vt.k.clone());
-    let c = fem::integrator::newmark::Constants::average_acceleration(0.005);
+    let c = fem::integrator::constants::Constants::average_acceleration(0.005);
     let (alpha, beta) = (p.damping.alpha_m, p.damping.beta_k);
     let a0 = k.combine(1.0 + c.a1 * beta, &m, c.a0 + c.a1 * alpha);
     Case {

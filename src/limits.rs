@@ -39,7 +39,7 @@ pub const MAX_OUTPUT_POINTS_PER_CASE: u64 = 500_000;
 /// code's comments used to carry*).
 pub const MAX_WORK_UNITS_PER_JOB: f64 = 5.0e10;
 
-/// Active-set passes of one time step of the unilateral wheel–deck contact (`fem::integrator::newmark`):
+/// Active-set passes of one time step of the unilateral wheel–deck contact (`fem::integrator::wheels`):
 /// each pass after the first re-solves the step with axles separated or landed. Each axle
 /// changes state at most once per step, so a step needs at most one pass more than the axles
 /// that change in it; a step that has not settled within this many passes keeps its last

@@ -53,7 +53,7 @@ fn banded_solve_and_product_match_faer_sparse() {
         let (m, k) = (&p.model.vt.m, &p.model.vt.k);
         let n = m.n();
         // The time loop's effective matrix at h = 0.005 s.
-        let c = fem::integrator::newmark::Constants::average_acceleration(0.005);
+        let c = fem::integrator::constants::Constants::average_acceleration(0.005);
         let (alpha, beta) = (p.damping.alpha_m, p.damping.beta_k);
         let a0 = k.combine(1.0 + c.a1 * beta, m, c.a0 + c.a1 * alpha);
         let rhs: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin() * 1e4).collect();

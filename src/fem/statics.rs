@@ -1,7 +1,7 @@
 //! The quasi-static twin of a crossing: the column's static axle loads placed on the bridge
 //! and solved through K⁻¹ (with lift-off's active set when the hull rises out of the water).
 
-use super::integrator::newmark::Contact;
+use super::integrator::wheels::Contact;
 use super::model::mesh::BridgeModel;
 use super::model::vehicle::Column;
 use super::prepared::PreparedBridge;

@@ -673,7 +673,7 @@ fn split_solve_equals_whole_band_solve_on_every_preset() {
                 }
             }
         }
-        let c = crate::fem::integrator::newmark::Constants::average_acceleration(0.005);
+        let c = crate::fem::integrator::constants::Constants::average_acceleration(0.005);
         let (alpha, beta) = (p.damping.alpha_m, p.damping.beta_k);
         let (ck, cm) = c.effective_coefficients(alpha, beta);
         let a0 = vt.k.combine(ck, &vt.m, cm);
@@ -997,7 +997,7 @@ fn mass_changes_on_every_preset_equal_fresh_factors() {
         )
     }) {
         let vt = &p.model.vt;
-        let c = crate::fem::integrator::newmark::Constants::average_acceleration(0.01);
+        let c = crate::fem::integrator::constants::Constants::average_acceleration(0.01);
         let (alpha, beta) = (p.damping.alpha_m, p.damping.beta_k);
         let (ck, cm) = (1.0 + c.a1 * beta, c.a0 + c.a1 * alpha);
         let mut wm = crate::fem::water::wetted::WettedMass::new(&p.model);

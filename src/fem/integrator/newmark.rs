@@ -1,86 +1,22 @@
-//! Newmark average-acceleration stepping of a structure coupled to moving sprung bodies.
+//! Newmark average-acceleration stepping of a structure coupled to moving sprung bodies: the
+//! step itself ([`CoupledStepper::step`]: histories, the load, the passes of the active set,
+//! the Newmark update) and a change of mass between steps ([`CoupledStepper::change_mass`]).
 //!
 //! The structure is any linear system `M ü + C u̇ + K u = f` with banded symmetric M and K and
 //! Rayleigh damping C = α M + β K; the bodies attach to it through point *contacts*, each a
 //! sparse shape row N over the structure's DOFs that changes every step. This module knows
-//! nothing of pontoons or water.
-//!
-//! Per step the coupled system (thesis eqs. 3.42/3.46/3.48, generalised to N axles and M
-//! vehicles) is
-//!
-//! ```text
-//! [A0 + Σ (μ a0 + α_j) N_j N_jᵀ] d − Σ α_j N_j g_jᵀ y = r_b      A0 = K + a0 M + a1 C
-//! [a0 M_v + Σ α_j g_j g_jᵀ]     y − Σ α_j g_j N_jᵀ d = r_v      α_j = k_j + a1 c_j
-//! ```
-//!
-//! The body block is constant and tiny, so it is eliminated exactly; what is left is the
-//! constant banded A0 plus a low-rank update U S Uᵀ over the axles on the deck, solved with the
-//! Woodbury identity: one banded solve for the load and one per contact, then an m×m system.
-//! A0 is factored once; the loop allocates nothing.
-//!
-//! The wheel–deck contact is one-sided (issue 10, part 4): an axle whose contact force would
-//! turn negative separates, its unsprung mass flying on its suspension under gravity (one more
-//! DOF per separated axle, eliminated into its vehicle's body block), and lands again when the
-//! gap closes. Each step is solved with an active set, re-solved when an axle lifts off or
-//! lands (at most `limits::MAX_CONTACT_PASSES` passes). The tyre is rigid, as in the thesis: a
-//! landing is a perfectly inelastic impact whose momentum the deck receives over one step, so
-//! the landing speed and impulse converge with the time step and the landing force does not
-//! (docs/scenario.md, "Wheels that leave the deck").
-//!
-//! Simplification (as in the thesis' assembled equations): the contact point's convective
-//! terms (v·N'·u, v²·N''·u) are neglected; for these bridges they change the contact force by
-//! well under 1 %.
+//! nothing of pontoons or water. The bodies' coupling and its Woodbury solve are
+//! [`super::coupling`]; the wheels' unilateral contact, [`super::wheels`]. A0 is factored once;
+//! the loop allocates nothing.
 
 use crate::fem::banded::{
     BandedCholesky, DenseInverse, FullBand, NotPositiveDefinite, SymBanded, simd,
 };
 use crate::fem::model::vehicle::Column;
 
-/// Newmark integration constants (γ = 1/2, β = 1/4: average acceleration, unconditionally
-/// stable, no numerical damping).
-#[derive(Debug, Clone, Copy)]
-pub struct Constants {
-    pub h: f64,
-    pub a0: f64,
-    pub a1: f64,
-    pub a2: f64,
-    pub a3: f64,
-    pub a4: f64,
-    pub a5: f64,
-    pub a6: f64,
-    pub a7: f64,
-}
-
-impl Constants {
-    /// The effective matrix of a step with Rayleigh damping C = α M + β K:
-    /// A0 = K + a0 M + a1 C = (1 + a1 β) K + (a0 + a1 α) M, as the factors of K and M.
-    pub fn effective_coefficients(&self, alpha: f64, beta: f64) -> (f64, f64) {
-        (1.0 + self.a1 * beta, self.a0 + self.a1 * alpha)
-    }
-    pub fn average_acceleration(h: f64) -> Self {
-        let (gamma, beta) = (0.5, 0.25);
-        Self {
-            h,
-            a0: 1.0 / (beta * h * h),
-            a1: gamma / (beta * h),
-            a2: 1.0 / (beta * h),
-            a3: 1.0 / (2.0 * beta) - 1.0,
-            a4: gamma / beta - 1.0,
-            a5: h / 2.0 * (gamma / beta - 2.0),
-            a6: h * (1.0 - gamma),
-            a7: gamma * h,
-        }
-    }
-}
-
-pub use crate::fem::banded::SparseRow;
-
-/// An axle on the deck during this step.
-#[derive(Debug, Clone, Copy)]
-pub struct Contact {
-    pub axle: usize,
-    pub row: SparseRow,
-}
+use super::constants::Constants;
+use super::coupling::{Bodies, Woodbury, coefficients};
+use super::wheels::{Contact, OFF_DECK, Pass, Wheel, active_set_changes};
 
 /// Why a stepper could not be built.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -118,10 +54,8 @@ pub struct CoupledStepper {
     /// contacts read them and forgotten at a change of mass.
     eff_inv: Option<DenseInverse>,
     column: Column,
-    /// Per vehicle: its body block a0 M_v + Σ α g gᵀ over all its axles (row-major 2×2; 1×1
-    /// uses [0]) and the inverse in use (separated wheels eliminated into it).
-    avv: Vec<[f64; 4]>,
-    avv_inv: Vec<[f64; 4]>,
+    /// Per vehicle: its body block and the inverse in use.
+    bodies: Bodies,
     /// Per axle: the unilateral wheel–deck contact.
     wheels: Vec<Wheel>,
     unsettled_steps: usize,
@@ -139,17 +73,11 @@ pub struct CoupledStepper {
     hc: Vec<f64>,
     r: Vec<f64>,
     tmp: Vec<f64>,
-    z: Vec<Vec<f64>>,
     hmy: Vec<f64>,
     hcy: Vec<f64>,
     rv: Vec<f64>,
     wv: Vec<f64>,
-    small: Vec<f64>,
-    rhs: Vec<f64>,
-    s_mat: Vec<f64>,
-    uy0: Vec<f64>,
-    /// Uᵀ A0⁻¹ U over this pass's contacts (m × m).
-    utz: Vec<f64>,
+    woodbury: Woodbury,
     /// The contacts of axles not separated, this pass.
     active: Vec<Contact>,
     /// Per axle: its index in this step's contacts, or `OFF_DECK`.
@@ -190,27 +118,7 @@ impl CoupledStepper {
             DenseInverse::lazy(&eff)
         };
         let nb = column.n_body_dofs();
-        let mut avv = Vec::with_capacity(column.vehicle_dofs.len());
-        for &(d0, ndof) in &column.vehicle_dofs {
-            let mut a = [0.0; 4];
-            for i in 0..ndof {
-                a[i * 2 + i] += c.a0 * column.body_mass[d0 + i];
-            }
-            for ax in column
-                .axles
-                .iter()
-                .filter(|x| x.dof0 == d0 && x.ndof == ndof && ndof > 0)
-            {
-                let al = ax.k + c.a1 * ax.c;
-                for i in 0..ndof {
-                    for j in 0..ndof {
-                        a[i * 2 + j] += al * ax.g[i] * ax.g[j];
-                    }
-                }
-            }
-            avv.push(a);
-        }
-        let avv_inv = vec![[0.0; 4]; avv.len()];
+        let bodies = Bodies::new(&c, &column);
         let contact_force = column.axles.iter().map(|a| a.p_static).collect();
         let (m_full, k_full) = FullBand::pair(m, k);
         let mut stepper = Self {
@@ -229,8 +137,7 @@ impl CoupledStepper {
             eff_sym: eff_m,
             changed_rows: Vec::new(),
             eff_inv,
-            avv,
-            avv_inv,
+            bodies,
             wheels: vec![Wheel::default(); na],
             unsettled_steps: 0,
             d: vec![0.0; n],
@@ -244,16 +151,11 @@ impl CoupledStepper {
             hc: vec![0.0; n],
             r: vec![0.0; n],
             tmp: vec![0.0; n],
-            z: vec![vec![0.0; n]; na],
             hmy: vec![0.0; nb],
             hcy: vec![0.0; nb],
             rv: vec![0.0; nb],
             wv: vec![0.0; nb],
-            small: vec![0.0; na * na],
-            rhs: vec![0.0; na],
-            s_mat: vec![0.0; na * na],
-            uy0: vec![0.0; na],
-            utz: vec![0.0; na * na],
+            woodbury: Woodbury::new(n, na),
             active: Vec::with_capacity(na),
             row_of: vec![OFF_DECK; na],
             r_base: vec![0.0; n],
@@ -351,39 +253,6 @@ impl CoupledStepper {
         Ok(())
     }
 
-    /// out = A_vv⁻¹ r, vehicle by vehicle.
-    fn apply_avv_inv(&self, r: &[f64], out: &mut [f64]) {
-        for (vi, &(d0, nd)) in self.column.vehicle_dofs.iter().enumerate() {
-            let inv = &self.avv_inv[vi];
-            match nd {
-                0 => {}
-                1 => out[d0] = inv[0] * r[d0],
-                _ => {
-                    let (r0, r1) = (r[d0], r[d0 + 1]);
-                    out[d0] = inv[0] * r0 + inv[1] * r1;
-                    out[d0 + 1] = inv[2] * r0 + inv[3] * r1;
-                }
-            }
-        }
-    }
-
-    /// g_jᵀ A_vv⁻¹ g_k for two axles (zero unless on the same vehicle).
-    fn q(&self, j: usize, k: usize) -> f64 {
-        let (aj, ak) = (&self.column.axles[j], &self.column.axles[k]);
-        if aj.vehicle != ak.vehicle || aj.ndof == 0 {
-            return 0.0;
-        }
-        let inv = &self.avv_inv[aj.vehicle];
-        match aj.ndof {
-            1 => aj.g[0] * inv[0] * ak.g[0],
-            _ => {
-                let t0 = inv[0] * ak.g[0] + inv[1] * ak.g[1];
-                let t1 = inv[2] * ak.g[0] + inv[3] * ak.g[1];
-                aj.g[0] * t0 + aj.g[1] * t1
-            }
-        }
-    }
-
     /// The wheels: which axles are off the deck (or the ground) and where their unsprung
     /// masses are.
     pub fn wheels(&self) -> &[Wheel] {
@@ -396,53 +265,29 @@ impl CoupledStepper {
         self.unsettled_steps
     }
 
-    /// Recompute each vehicle's body block inverse with its wheels eliminated into it: a free
-    /// wheel (mass μ, suspension α = k + a1 c to the body) adds α g gᵀ − α² g gᵀ / (a0 μ + α)
-    /// instead of α g gᵀ; a wheel on a compliant tyre (α_t = k_t + a1 c_t to the deck point)
-    /// α g gᵀ − α² g gᵀ / (a0 μ + α + α_t); a wheel on a rigid tyre in contact rides the deck
-    /// point and adds α g gᵀ.
+    /// Each vehicle's body block inverse with its wheels, as they now are, eliminated into it.
     fn refresh_body_blocks(&mut self) {
-        let c = self.c;
-        for (vi, &(d0, ndof)) in self.column.vehicle_dofs.iter().enumerate() {
-            let mut a = self.avv[vi];
-            for (ax, wh) in self.column.axles.iter().zip(&self.wheels) {
-                if ax.dof0 != d0 || ax.ndof != ndof || ndof == 0 {
-                    continue;
-                }
-                let al = ax.k + c.a1 * ax.c;
-                let b = if wh.separated {
-                    c.a0 * ax.mu + al
-                } else if ax.compliant() {
-                    c.a0 * ax.mu + al + ax.kt + c.a1 * ax.ct
-                } else {
-                    continue;
-                };
-                let s = al * al / b;
-                for i in 0..ndof {
-                    for j in 0..ndof {
-                        a[i * 2 + j] -= s * ax.g[i] * ax.g[j];
-                    }
-                }
-            }
-            self.avv_inv[vi] = invert_body_block(a, ndof);
-        }
+        self.bodies.refresh(&self.c, &self.column, &self.wheels);
     }
 
-    /// An axle in contact's coefficients in the deck's equations once its wheel and body are
-    /// eliminated: `(e, κ)`, the deck point's own stiffness e N Nᵀ and the coupling −κ N gᵀ to
-    /// its body. A rigid tyre: e = a0 μ + α, κ = α (the unsprung mass moves with the deck
-    /// point); a compliant one: e = α_t (a0 μ + α) / b, κ = α_t α / b, b = a0 μ + α + α_t (its
-    /// limit for α_t → ∞ is the rigid tyre's).
-    fn coupling(&self, ax: &crate::fem::model::vehicle::AxleRt) -> (f64, f64) {
-        let c = self.c;
-        let al = ax.k + c.a1 * ax.c;
-        if ax.compliant() {
-            let at = ax.kt + c.a1 * ax.ct;
-            let b = c.a0 * ax.mu + al + at;
-            (at * (c.a0 * ax.mu + al) / b, at * al / b)
-        } else {
-            (ax.mu * c.a0 + al, al)
-        }
+    /// The last pass checked against the unilateral contact ([`active_set_changes`]).
+    fn active_set_changes(&mut self, contacts: &[Contact], apply: bool) -> bool {
+        let pass = Pass {
+            c: self.c,
+            axles: &self.column.axles,
+            row_of: &self.row_of,
+            contacts,
+            d: &self.d,
+            v: &self.v,
+            a: &self.a,
+            d_next: &self.r,
+            y: &self.y,
+            yv: &self.yv,
+            ya: &self.ya,
+            y_next: &self.y_next,
+            bilateral: self.bilateral,
+        };
+        active_set_changes(&mut self.wheels, &pass, apply)
     }
 
     /// Advance one step with the axles in `contacts` over the deck and an optional external
@@ -572,7 +417,7 @@ impl CoupledStepper {
             }
             ct.row.axpy(-load, &mut self.r);
         }
-        // Wheels with their own DOF, eliminated into the body block (refresh_body_blocks) and
+        // Wheels with their own DOF, eliminated into the body block (`Bodies::refresh`) and
         // its load:
         // - free: (a0 μ + α) w − α g·y = R_w, R_w = −P + μ hm_w + c (hc_w − g·hc_y);
         // - on a compliant tyre: (a0 μ + α + α_t) w − α g·y − α_t s = R_w, R_w = μ hm_w +
@@ -611,107 +456,26 @@ impl CoupledStepper {
             }
         }
         let mut wv = std::mem::take(&mut self.wv);
-        self.apply_avv_inv(&self.rv, &mut wv);
+        self.bodies.apply_inv(&self.column, &self.rv, &mut wv);
         for ct in &active {
             let ax = self.column.axles[ct.axle];
             if ax.ndof > 0 {
-                let (_, kappa) = self.coupling(&ax);
+                let (_, kappa) = coefficients(&c, &ax);
                 ct.row.axpy(kappa * ax.body_disp(&wv), &mut self.r);
             }
         }
         // y0 = A0⁻¹ r.
         let mut y0 = std::mem::take(&mut self.r);
         self.eff.solve_in_place(&mut y0);
-        // Point forces alone (no unsprung mass, no suspension: `"model": "force"`) make S zero,
-        // so the correction below is exactly zero: skip it (and the inverse's rows).
-        let coupled = active.iter().any(|ct| {
-            let (e, kappa) = self.coupling(&self.column.axles[ct.axle]);
-            e != 0.0 || kappa != 0.0
-        });
-        let m = if coupled { active.len() } else { 0 };
-        if let Some(inv) = self.eff_inv.as_mut().filter(|_| coupled) {
-            for ct in &active {
-                for &i in &ct.row.idx[..ct.row.len] {
-                    inv.ensure(&self.eff, i);
-                }
-            }
-        }
-        if m > 0 {
-            // Z_j = A0⁻¹ N_j (formed only without the explicit inverse, which gives Uᵀ Z and
-            // the correction directly).
-            if self.eff_inv.is_none() {
-                for (jj, ct) in active.iter().enumerate() {
-                    let z = &mut self.z[jj];
-                    z.fill(0.0);
-                    ct.row.axpy(1.0, z);
-                    self.eff.solve_in_place(z);
-                }
-            }
-            // S over contacts.
-            for (jj, cj) in active.iter().enumerate() {
-                let (ej, kj) = self.coupling(&self.column.axles[cj.axle]);
-                for (kk, ck) in active.iter().enumerate() {
-                    let (_, kk_) = self.coupling(&self.column.axles[ck.axle]);
-                    let mut s = -kj * kk_ * self.q(cj.axle, ck.axle);
-                    if jj == kk {
-                        s += ej;
-                    }
-                    self.s_mat[jj * m + kk] = s;
-                }
-                self.uy0[jj] = cj.row.dot(&y0);
-            }
-            // small = I + S Uᵀ Z ; rhs = S Uᵀ y0.
-            // (Each sum in index order, over slices cut to m once, so the loops run without
-            // bounds checks.)
-            let s_mat = &self.s_mat[..m * m];
-            let uy0 = &self.uy0[..m];
-            for (rh, srow) in self.rhs[..m].iter_mut().zip(s_mat.chunks_exact(m)) {
-                let mut acc = 0.0;
-                for (a, b) in srow.iter().zip(uy0) {
-                    acc += a * b;
-                }
-                *rh = acc;
-            }
-            // P = Uᵀ Z: P_{l,k} = N_l · Z_k = N_l · A0⁻¹ N_k, symmetric because A0⁻¹ is, so
-            // each pair is formed once (l ≤ k) and mirrored: half the products, and P exactly
-            // symmetric (the two orders differ at round-off only).
-            let p = &mut self.utz[..m * m];
-            for k in 0..m {
-                for l in 0..=k {
-                    let v = match &self.eff_inv {
-                        Some(inv) => inv.bilinear(&active[l].row, &active[k].row),
-                        None => active[l].row.dot(&self.z[k]),
-                    };
-                    p[l * m + k] = v;
-                    p[k * m + l] = v;
-                }
-            }
-            let small = &mut self.small[..m * m];
-            // Column kk of P is its row kk.
-            for (kk, pcol) in self.utz[..m * m].chunks_exact(m).enumerate() {
-                for (jj, srow) in s_mat.chunks_exact(m).enumerate() {
-                    let mut s = if jj == kk { 1.0 } else { 0.0 };
-                    for (a, b) in srow.iter().zip(pcol) {
-                        s += a * b;
-                    }
-                    small[jj * m + kk] = s;
-                }
-            }
-            solve_dense_in_place(&mut self.small[..m * m], &mut self.rhs[..m], m);
-            for jj in 0..m {
-                let x = self.rhs[jj];
-                if x != 0.0 {
-                    match &self.eff_inv {
-                        Some(inv) => inv.apply_add(&active[jj].row, -x, &mut y0),
-                        None => {
-                            for (a, b) in y0.iter_mut().zip(&self.z[jj]) {
-                                *a -= x * b;
-                            }
-                        }
-                    }
-                }
-            }
-        }
+        let (column, bodies) = (&self.column, &self.bodies);
+        self.woodbury.correct(
+            &self.eff,
+            &mut self.eff_inv,
+            &active,
+            |axle| coefficients(&c, &column.axles[axle]),
+            |j, k| bodies.q(column, j, k),
+            &mut y0,
+        );
         // y0 now holds d_{n+1}. Bodies: y = w_v + A_vv⁻¹ Σ κ_j g_j (N_j·d).
         for i in 0..self.rv.len() {
             self.rv[i] = 0.0;
@@ -720,14 +484,14 @@ impl CoupledStepper {
             let ax = self.column.axles[ct.axle];
             if ax.ndof > 0 {
                 let nd = ct.row.dot(&y0);
-                let (_, kappa) = self.coupling(&ax);
+                let (_, kappa) = coefficients(&c, &ax);
                 for i in 0..ax.ndof {
                     self.rv[ax.dof0 + i] += kappa * ax.g[i] * nd;
                 }
             }
         }
         let mut ynew = std::mem::take(&mut self.y_next);
-        self.apply_avv_inv(&self.rv, &mut ynew);
+        self.bodies.apply_inv(&self.column, &self.rv, &mut ynew);
         for i in 0..ynew.len() {
             ynew[i] += wv[i];
         }
@@ -750,94 +514,6 @@ impl CoupledStepper {
         self.r = y0;
         self.wv = wv;
         self.active = active;
-    }
-
-    /// Check the last solve against the unilateral contact: each axle's contact force (in
-    /// contact) or gap (separated) at the end of the step, kept for the commit. Returns whether
-    /// some axle not yet changed in this step wants to change; with `apply`, changes it.
-    ///
-    /// On a rigid tyre the contact force is P + μ·s̈ − k·Δ − c·Δ̇ (the unsprung mass moving
-    /// with the deck point s, Δ the suspension's stretch), and a landing is an inelastic impact
-    /// whose momentum μ·(closing speed) goes to the deck. On a compliant tyre it is the tyre's
-    /// force P + k_t·(s − w) + c_t·(ṡ − ẇ); the wheel leaves the deck when it would pull and
-    /// lands when its bottom reaches the deck again, w < s + P/k_t, with no impulse: the tyre
-    /// compresses from nothing.
-    fn active_set_changes(&mut self, contacts: &[Contact], apply: bool) -> bool {
-        let c = self.c;
-        let next = |dn: f64, d: f64, v: f64, a: f64| {
-            let an = c.a0 * (dn - d) - c.a2 * v - c.a3 * a;
-            (v + c.a6 * a + c.a7 * an, an)
-        };
-        let mut changes = false;
-        for j in 0..self.column.axles.len() {
-            let ax = self.column.axles[j];
-            // The surface under the axle: the deck point, or the ground at rest.
-            let (s0, sv0, sa0, s1) = match self.row_of[j] {
-                OFF_DECK => (0.0, 0.0, 0.0, 0.0),
-                i => {
-                    let row = &contacts[i].row;
-                    (
-                        row.dot(&self.d),
-                        row.dot(&self.v),
-                        row.dot(&self.a),
-                        row.dot(&self.r),
-                    )
-                }
-            };
-            let (sv1, sa1) = next(s1, s0, sv0, sa0);
-            let wh = &mut self.wheels[j];
-            wh.surface = s1;
-            if !wh.separated {
-                wh.force = if ax.compliant() {
-                    let (wv1, _) = next(wh.w_next, wh.w, wh.wv, wh.wa);
-                    ax.p_static + ax.kt * (s1 - wh.w_next) + ax.ct * (sv1 - wv1)
-                } else {
-                    let gy = ax.body_disp(&self.y);
-                    let gy1 = ax.body_disp(&self.y_next);
-                    let (gyv1, _) = next(gy1, gy, ax.body_disp(&self.yv), ax.body_disp(&self.ya));
-                    let landing = wh.landed.map_or(0.0, |l| l.impulse_ns / c.h);
-                    ax.p_static + ax.mu * sa1 - ax.k * (gy1 - s1) - ax.c * (gyv1 - sv1) + landing
-                };
-                // A massless point load cannot fly: only an unsprung mass separates.
-                if wh.force < 0.0 && ax.mu > 0.0 && !wh.locked && !self.bilateral {
-                    changes = true;
-                    if apply {
-                        wh.separated = true;
-                        wh.lifted = true;
-                        wh.locked = true;
-                        if !ax.compliant() {
-                            (wh.w, wh.wv, wh.wa) = (s0, sv0, sa0);
-                        }
-                    }
-                }
-            } else {
-                wh.force = 0.0;
-                let rest = ax.tyre_static_deflection();
-                if wh.w_next < s1 + rest && !wh.locked {
-                    changes = true;
-                    if apply {
-                        // The closing speed where the gap closed, interpolated in the step.
-                        let (wv1, _) = next(wh.w_next, wh.w, wh.wv, wh.wa);
-                        let (gap0, gap1) = (wh.w - s0 - rest, wh.w_next - s1 - rest);
-                        let at = (gap0 / (gap0 - gap1)).clamp(0.0, 1.0);
-                        let speed_ms = ((1.0 - at) * (sv0 - wh.wv) + at * (sv1 - wv1)).max(0.0);
-                        let on_deck = self.row_of[j] != OFF_DECK;
-                        wh.separated = false;
-                        wh.locked = true;
-                        wh.landed = Some(Landing {
-                            speed_ms,
-                            impulse_ns: if ax.compliant() {
-                                0.0
-                            } else {
-                                ax.mu * speed_ms
-                            },
-                            on_deck,
-                        });
-                    }
-                }
-            }
-        }
-        changes
     }
 
     /// Accept the last solve: Newmark updates of the structure, the bodies and the wheels that
@@ -891,100 +567,10 @@ impl CoupledStepper {
     }
 }
 
-/// `row_of` for an axle off the deck.
-const OFF_DECK: usize = usize::MAX;
-
-/// Inverse of a vehicle's body block (row-major 2×2; 1×1 uses [0]).
-fn invert_body_block(a: [f64; 4], ndof: usize) -> [f64; 4] {
-    match ndof {
-        0 => [0.0; 4],
-        1 => [1.0 / a[0], 0.0, 0.0, 0.0],
-        _ => {
-            let det = a[0] * a[3] - a[1] * a[2];
-            [a[3] / det, -a[1] / det, -a[2] / det, a[0] / det]
-        }
-    }
-}
-
-/// One axle's unilateral contact state.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct Wheel {
-    /// The unsprung mass is off the deck (or the ground).
-    pub separated: bool,
-    /// The unsprung mass's displacement, velocity and acceleration (upward, from its static
-    /// equilibrium) [m, m/s, m/s²], while it is separated or rides a compliant tyre (on a rigid
-    /// tyre in contact it is the deck point's).
-    pub w: f64,
-    pub wv: f64,
-    pub wa: f64,
-    /// Height of the tyre's bottom above the deck point (or ground) after the last step [m].
-    pub gap: f64,
-    /// The axle lifted off during the last step.
-    pub lifted: bool,
-    /// The axle landed during the last step.
-    pub landed: Option<Landing>,
-    locked: bool,
-    rhs: f64,
-    w_next: f64,
-    surface: f64,
-    force: f64,
-}
-
-/// A landing: the closing speed of the unsprung mass on the deck (or ground) and the momentum
-/// a rigid tyre hands over, μ × speed (0 for a compliant tyre, which compresses instead).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Landing {
-    pub speed_ms: f64,
-    pub impulse_ns: f64,
-    pub on_deck: bool,
-}
-
-/// Solve the small dense system A x = b (row-major, m×m) in place by Gaussian elimination with
-/// partial pivoting; `b` receives x.
-pub fn solve_dense_in_place(a: &mut [f64], b: &mut [f64], m: usize) {
-    // Row slices cut once (the same operations in the same order as indexing `a[r * m + k]`).
-    let a = &mut a[..m * m];
-    let b = &mut b[..m];
-    for col in 0..m {
-        let mut p = col;
-        for r in col + 1..m {
-            if a[r * m + col].abs() > a[p * m + col].abs() {
-                p = r;
-            }
-        }
-        if p != col {
-            let (top, bottom) = a.split_at_mut(p * m);
-            top[col * m..(col + 1) * m].swap_with_slice(&mut bottom[..m]);
-            b.swap(col, p);
-        }
-        let (upper, lower) = a.split_at_mut((col + 1) * m);
-        let prow = &upper[col * m + col..(col + 1) * m];
-        let piv = prow[0];
-        let (b_upper, b_lower) = b.split_at_mut(col + 1);
-        let bc = b_upper[col];
-        for (row, br) in lower.chunks_exact_mut(m).zip(b_lower.iter_mut()) {
-            let f = row[col] / piv;
-            if f != 0.0 {
-                for (x, &y) in row[col..].iter_mut().zip(prow) {
-                    *x -= f * y;
-                }
-                *br -= f * bc;
-            }
-        }
-    }
-    for col in (0..m).rev() {
-        let row = &a[col * m..(col + 1) * m];
-        let mut s = b[col];
-        for (x, y) in row[col + 1..].iter().zip(&b[col + 1..]) {
-            s -= x * y;
-        }
-        b[col] = s / row[col];
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::fem::banded::SparseRow;
     use crate::fem::model::{Axle, Body, Vehicle};
 
     /// A single-DOF oscillator (k, m) released from rest under a step load F: u(t) =
@@ -1187,86 +773,6 @@ mod tests {
                     (expect.row, expect.pivot.to_bits())
                 );
                 assert_eq!(state(&s), before, "{name}");
-            }
-        }
-    }
-
-    #[test]
-    fn dense_solver_pivots() {
-        let mut a = vec![0.0, 2.0, 1.0, 1.0];
-        let mut b = vec![4.0, 3.0];
-        solve_dense_in_place(&mut a, &mut b, 2);
-        assert!((b[0] - 1.0).abs() < 1e-14 && (b[1] - 2.0).abs() < 1e-14);
-    }
-
-    /// Partial-pivot elimination written with `a[r * m + k]` indexing, as the solver was
-    /// before its loops took row slices: the reference the slices must match bit for bit.
-    fn dense_reference(a: &mut [f64], b: &mut [f64], m: usize) {
-        for col in 0..m {
-            let mut p = col;
-            for r in col + 1..m {
-                if a[r * m + col].abs() > a[p * m + col].abs() {
-                    p = r;
-                }
-            }
-            if p != col {
-                for k in 0..m {
-                    a.swap(col * m + k, p * m + k);
-                }
-                b.swap(col, p);
-            }
-            let piv = a[col * m + col];
-            for r in col + 1..m {
-                let f = a[r * m + col] / piv;
-                if f != 0.0 {
-                    for k in col..m {
-                        a[r * m + k] -= f * a[col * m + k];
-                    }
-                    b[r] -= f * b[col];
-                }
-            }
-        }
-        for col in (0..m).rev() {
-            let mut s = b[col];
-            for k in col + 1..m {
-                s -= a[col * m + k] * b[k];
-            }
-            b[col] = s / a[col * m + col];
-        }
-    }
-
-    /// The slice-based solver is bitwise the indexed reference on systems that pivot (a zero
-    /// and small leading entries) and skip zero multipliers, and its answer satisfies A x = b.
-    #[test]
-    fn dense_solver_is_the_indexed_reference() {
-        for m in 1..=9 {
-            let a0: Vec<f64> = (0..m * m)
-                .map(|i| {
-                    let (r, c) = (i / m, i % m);
-                    if (r == c && r % 3 == 0) || (r + 2 * c) % 5 == 0 {
-                        0.0
-                    } else {
-                        ((i as f64) * 0.37).sin() + if r == c { 0.5 } else { 0.0 }
-                    }
-                })
-                .collect();
-            let b0: Vec<f64> = (0..m).map(|i| (i as f64 * 1.1).cos()).collect();
-            let (mut a1, mut b1) = (a0.clone(), b0.clone());
-            let (mut a2, mut b2) = (a0.clone(), b0.clone());
-            solve_dense_in_place(&mut a1, &mut b1, m);
-            dense_reference(&mut a2, &mut b2, m);
-            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-            assert_eq!(bits(&b1), bits(&b2), "m = {m}");
-            assert_eq!(bits(&a1), bits(&a2), "m = {m}");
-            if b1.iter().all(|x| x.is_finite()) {
-                for r in 0..m {
-                    let s: f64 = (0..m).map(|c| a0[r * m + c] * b1[c]).sum();
-                    assert!(
-                        (s - b0[r]).abs() < 1e-9,
-                        "m = {m}, row {r}: {s} vs {}",
-                        b0[r]
-                    );
-                }
             }
         }
     }

@@ -24,7 +24,7 @@
 //! On the thesis' rigid tyre (`Tyre::Rigid`, comparison only) a landing is an impulse and its
 //! force grows as 1/h; there the landing speed is limited instead ([`MAX_LANDING_SPEED_MS`]).
 
-use crate::fem::integrator::newmark::Wheel;
+use crate::fem::integrator::wheels::Wheel;
 use crate::fem::model::vehicle::Column;
 use crate::fem::result::AxleSeparation;
 

@@ -112,7 +112,7 @@ pub fn optimise_boat_forces(p: &PreparedBridge, current: &Current, boats: &[Boat
         for j in 0..m {
             a[j * m + j] += 1e-12 * a[j * m + j].abs().max(1e-30);
         }
-        crate::fem::integrator::newmark::solve_dense_in_place(&mut a, &mut b, m);
+        crate::fem::integrator::coupling::solve_dense_in_place(&mut a, &mut b, m);
         f = b.iter().map(|x| x.max(0.0)).collect();
         let r: Vec<f64> = (0..n)
             .map(|i| (m0[i] + (0..m).map(|k| f[k] * g[k][i]).sum::<f64>()).abs())
