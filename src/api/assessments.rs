@@ -148,7 +148,7 @@ async fn submission(
         // The body as submitted (the idempotency hash and the view show it).
         request_json: body.to_string(),
         created_by: Some(owner.key_id.clone()),
-        ..crate::jobs::plan::new_assessment(
+        ..crate::jobs::assessment::new_assessment(
             &p,
             &req,
             uuid::Uuid::new_v4().to_string(),

@@ -136,7 +136,7 @@ async fn submission(ctx: &ApiContext, body: &Value, owner: &Principal) -> Result
         let lookup = crate::input::presets::or_snapshot(snap);
         let (study, expected) = crate::jobs::study::admit(&req, &lookup)?;
         let first = &study.lines[0];
-        let p = crate::jobs::plan::plan(&study.request(first, first.speeds_kmh[0]), &lookup)?;
+        let p = crate::jobs::assessment::plan(&study.request(first, first.speeds_kmh[0]), &lookup)?;
         Ok::<_, crate::input::request::ValidationErrors>((study, expected, p.bridge_key))
     })
     .await

@@ -2,15 +2,15 @@
 //! the blocking thread pool (`spawn_blocking`, never on the runtime's threads) and store the
 //! outcome, plus the upkeep timer ([`upkeep`]).
 //!
-//! A job's life: `claim` (one `UPDATE … RETURNING`, a lease) → [`plan::plan`] on the stored
+//! A job's life: `claim` (one `UPDATE … RETURNING`, a lease) → [`assessment::plan`] on the stored
 //! request → `prepare` the bridge once → solve every case with progress and a cancellation
 //! flag → `complete` (results, summary, permit in one transaction, only if the lease is still
 //! ours). While it runs, a heartbeat renews the lease, stores progress and picks up
 //! cancellation requests. A worker that dies leaves an expiring lease; upkeep requeues it.
 
+pub mod assessment;
 pub mod cache;
 pub mod node;
-pub mod plan;
 pub mod study;
 pub mod upkeep;
 
@@ -468,7 +468,7 @@ impl Worker {
             return;
         };
         let permit_id = format!("pmt-{}", uuid::Uuid::new_v4().simple());
-        let mut c = plan::completion(
+        let mut c = assessment::completion(
             &plan,
             &solved,
             id,
@@ -503,14 +503,14 @@ impl Worker {
 pub fn admit(
     request: &ScenarioRequest,
     lookup: &dyn Fn(&str) -> Option<BridgeSpec>,
-) -> Result<plan::Plan, crate::input::request::ValidationErrors> {
-    let p = plan::plan(request, lookup)?;
+) -> Result<assessment::AssessmentPlan, crate::input::request::ValidationErrors> {
+    let p = assessment::plan(request, lookup)?;
     p.within_limits()?;
     Ok(p)
 }
 
 /// Re-validate the stored request against the bridge snapshot taken at submission.
-fn parse_plan(job: &Claim) -> Result<plan::Plan, String> {
+fn parse_plan(job: &Claim) -> Result<assessment::AssessmentPlan, String> {
     let req: ScenarioRequest = serde_json::from_str(&job.request_json)
         .map_err(|e| format!("stored request unreadable: {e}"))?;
     let snapshot: Option<BridgeSpec> = match &job.bridge_spec_json {
@@ -527,7 +527,7 @@ fn parse_plan(job: &Claim) -> Result<plan::Plan, String> {
 /// its bridge prepared once), every crossing through the outcome cache ([`cache`]). Blocking:
 /// call on a blocking thread.
 pub fn solve(
-    plan: &plan::Plan,
+    plan: &assessment::AssessmentPlan,
     cancel: &AtomicBool,
     progress: &AtomicU64,
     cache: &cache::Cache,

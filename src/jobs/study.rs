@@ -218,9 +218,9 @@ impl Worker {
         let lookup = lookup(snapshot);
         let mut rows = Vec::new();
         for p in lines.iter().flat_map(|l| l.permits.iter()) {
-            let jp = super::plan::plan(&p.request, &lookup).map_err(|e| e.to_string())?;
+            let jp = super::assessment::plan(&p.request, &lookup).map_err(|e| e.to_string())?;
             let assessment_id = uuid::Uuid::new_v4().to_string();
-            let mut permit = super::plan::permit_record(
+            let mut permit = super::assessment::permit_record(
                 &jp,
                 crate::permit::Coverage {
                     bridge_hash: Some(jp.bridge_hash.clone()),
@@ -238,7 +238,7 @@ impl Worker {
             rows.push(StudyPermitRow {
                 assessment: NewAssessment {
                     created_by: rec.created_by.clone(),
-                    ..super::plan::new_assessment(
+                    ..super::assessment::new_assessment(
                         &jp,
                         &p.request,
                         assessment_id,

@@ -1,7 +1,9 @@
-//! From a stored request to what a job stores: the planner's plan with the names permits will
-//! use, and from the solved cases to the summary, per-case results and permit. No I/O: the API
-//! uses [`plan`] to validate a submission, the worker uses it again on the stored request, then
-//! the planner's `execute` and [`completion`].
+//! An assessment job's pure steps, from its stored request to what it stores: the planner's
+//! plan with the names permits will use ([`AssessmentPlan`]), and from the solved cases to the
+//! summary, per-case results and permit. No I/O: the API uses [`plan`] to validate a
+//! submission, the worker uses it again on the stored request, then the planner's `execute`
+//! and [`completion`]. (The planner itself is the top-level `plan`; a study's job steps are
+//! `jobs::study`.)
 
 use chrono::{DateTime, Utc};
 
@@ -13,7 +15,7 @@ use crate::store::{CaseResult, Completion, NewAssessment, PermitRecord, timestam
 
 /// A validated job: the planner's cases and the names permits will use.
 #[derive(Debug, Clone)]
-pub struct Plan {
+pub struct AssessmentPlan {
     pub plan: crate::plan::Plan,
     /// [`permit::bridge_hash`] of the bridge as assessed.
     pub bridge_hash: String,
@@ -21,7 +23,7 @@ pub struct Plan {
     pub vehicle: VehicleIdentity,
 }
 
-impl std::ops::Deref for Plan {
+impl std::ops::Deref for AssessmentPlan {
     type Target = crate::plan::Plan;
     fn deref(&self) -> &crate::plan::Plan {
         &self.plan
@@ -32,11 +34,11 @@ impl std::ops::Deref for Plan {
 pub fn plan(
     request: &ScenarioRequest,
     lookup: &dyn Fn(&str) -> Option<BridgeSpec>,
-) -> Result<Plan, ValidationErrors> {
+) -> Result<AssessmentPlan, ValidationErrors> {
     let plan = crate::plan::plan_with(request, lookup)?;
     let scenario = plan.requested();
     let unit = &scenario.vehicles[..plan.request.vehicles.len().min(scenario.vehicles.len())];
-    Ok(Plan {
+    Ok(AssessmentPlan {
         bridge_key: permit::bridge_key(&plan.request, &scenario.bridge),
         vehicle: permit::vehicle_identity(unit),
         bridge_hash: permit::bridge_hash(&scenario.bridge),
@@ -46,7 +48,7 @@ pub fn plan(
 
 /// Everything a succeeded job stores.
 pub fn completion(
-    plan: &Plan,
+    plan: &AssessmentPlan,
     solved: &Solved,
     assessment_id: &str,
     permit_id: String,
@@ -137,7 +139,7 @@ pub fn completion(
 /// The permit row for a GO of `plan` covering `cov`, with the governing `(utilisation, limit)`
 /// — for an assessment job, and for each permit a capacity study issues.
 pub fn permit_record(
-    plan: &Plan,
+    plan: &AssessmentPlan,
     cov: permit::Coverage,
     (utilisation, limit): (f64, f64),
     assessment_id: &str,
@@ -175,7 +177,7 @@ pub fn permit_record(
 /// The queue row of an assessment of `req` planned as `p` (`request_json`: the body as
 /// submitted); `created_by` is left for the caller.
 pub fn new_assessment(
-    p: &Plan,
+    p: &AssessmentPlan,
     req: &ScenarioRequest,
     id: String,
     bridge_spec_json: Option<String>,
