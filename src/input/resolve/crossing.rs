@@ -36,30 +36,103 @@ impl ScenarioRequest {
     }
 
     /// Validate and resolve into a [`Resolved`]: the scenario and the lateral positions its
-    /// crossing condition must be assessed at.
+    /// crossing condition must be assessed at. The fields are checked in this order, each by
+    /// its own function, so that the errors come out in the request's order.
     pub fn resolve_with(
         &self,
         lookup: &dyn Fn(&str) -> Option<BridgeSpec>,
     ) -> Result<Resolved, ValidationErrors> {
         let mut c = Checker::default();
-        let bridge = match &self.bridge {
+        let bridge = self.bridge_of(lookup, &mut c);
+        let analysis = self.analysis_of(bridge.as_ref(), &mut c);
+        let freeboard_fraction = self.limits.freeboard_fraction.unwrap_or(0.8);
+        c.range(
+            "limits.freeboard_fraction",
+            freeboard_fraction,
+            0.0,
+            true,
+            1.0,
+        );
+
+        let column = self.column_of(&mut c);
+        let (base, count, mut spacing_m) = (&column.base, column.count, column.spacing_m);
+        let mut eccentricity_m = self.eccentricity_of(bridge.as_ref(), &mut c);
+        let (mut speed_ms, positions) = self.speed_and_positions(column.current_only, &mut c);
+        let current = self.current_of(bridge.as_ref(), &mut c);
+        let (optimise, boats) = self.boats_of(bridge.as_ref(), current.is_some(), &mut c);
+
+        // Crossing condition: fills and checks speed, spacing and lateral placement.
+        let mut eccentricities = vec![eccentricity_m];
+        let mut placement = None;
+        if let Some(cond) = self.condition
+            && base.len() == self.vehicles.len()
+        {
+            let a = apply_condition(cond, self, bridge.as_ref(), base, count, &mut c);
+            if self.mode == Mode::Dynamic
+                && self.speed_kmh.is_none()
+                && let Some(v) = a.speed_kmh
+            {
+                speed_ms = v / 3.6;
+            }
+            spacing_m = a.spacing_m;
+            eccentricities = a.eccentricities_m.clone();
+            eccentricity_m = eccentricities[0];
+            placement = Some(a);
+        }
+
+        self.check_placement_on_bridge(bridge.as_ref(), &column.vehicles, spacing_m, &mut c);
+
+        if !c.errors.is_empty() {
+            return Err(ValidationErrors { errors: c.errors });
+        }
+        let scenario = Scenario {
+            bridge: bridge.expect("bridge resolved when no errors"),
+            vehicles: column.vehicles,
+            spacing_m,
+            speed_ms,
+            eccentricity_m,
+            mode: self.mode,
+            vehicle_positions_m: positions,
+            analysis,
+            freeboard_fraction,
+            current,
+            boats,
+            optimise_boat_forces: optimise,
+        };
+        Ok(Resolved {
+            condition: self.condition,
+            scenario,
+            eccentricities_m: eccentricities,
+            applied: placement,
+        })
+    }
+
+    /// The bridge: a name looked up (preset or registered), or an inline one.
+    fn bridge_of(
+        &self,
+        lookup: &dyn Fn(&str) -> Option<BridgeSpec>,
+        c: &mut Checker,
+    ) -> Option<Bridge> {
+        match &self.bridge {
             BridgeRef::Named(name) => match lookup(name) {
-                Some(spec) => resolve_bridge(&spec, "bridge", &mut c),
+                Some(spec) => resolve_bridge(&spec, "bridge", c),
                 None => {
                     c.fail(
-                        "bridge",
-                        format!(
-                            "unknown bridge {name:?}: use a preset ({}), a registered bridge id, or an inline bridge object",
-                            crate::input::presets::names().join(", ")
-                        ),
-                    );
+                    "bridge",
+                    format!(
+                        "unknown bridge {name:?}: use a preset ({}), a registered bridge id, or an inline bridge object",
+                        crate::input::presets::names().join(", ")
+                    ),
+                );
                     None
                 }
             },
-            BridgeRef::Inline(spec) => resolve_bridge(spec, "bridge", &mut c),
-        };
+            BridgeRef::Inline(spec) => resolve_bridge(spec, "bridge", c),
+        }
+    }
 
-        // Analysis options.
+    /// The analysis options, with their defaults, and the element length against the bridge.
+    fn analysis_of(&self, bridge: Option<&Bridge>, c: &mut Checker) -> Analysis {
         let a = &self.analysis;
         let element_length_m = a.element_length_m.unwrap_or(0.5);
         c.range(
@@ -75,7 +148,6 @@ impl ScenarioRequest {
         let tail_s = a.tail_s.unwrap_or(2.0);
         c.range("analysis.tail_s", tail_s, 0.0, false, 600.0);
         let default_cm = bridge
-            .as_ref()
             .map(|b| added_mass_coefficient_for(b.width_m / b.depth_m))
             .unwrap_or(1.0);
         let added_mass_coefficient = a.added_mass_coefficient.unwrap_or(default_cm);
@@ -96,20 +168,27 @@ impl ScenarioRequest {
         );
         let damping_ratio = a.damping_ratio.unwrap_or(0.05);
         c.range("analysis.damping_ratio", damping_ratio, 0.0, false, 0.5);
-        if let Some(b) = &bridge {
-            check_element_length(b, element_length_m, &mut c);
+        if let Some(b) = bridge {
+            check_element_length(b, element_length_m, c);
         }
 
-        let freeboard_fraction = self.limits.freeboard_fraction.unwrap_or(0.8);
-        c.range(
-            "limits.freeboard_fraction",
-            freeboard_fraction,
-            0.0,
-            true,
-            1.0,
-        );
+        Analysis {
+            element_length_m,
+            time_step_s: a.time_step_s,
+            tail_s,
+            added_mass_coefficient,
+            added_inertia_coefficient,
+            damping_ratio,
+            buoyancy: a.buoyancy.unwrap_or_default(),
+            added_mass_when_dry: a.added_mass_when_dry,
+            wheel_contact: a.wheel_contact.unwrap_or_default(),
+            tyre: a.tyre.unwrap_or_default(),
+        }
+    }
 
-        // Vehicles.
+    /// The vehicles and the convoy, expanded into the column once its size is known to be
+    /// within the limits.
+    fn column_of(&self, c: &mut Checker) -> ColumnOf {
         let current_only =
             self.vehicles.is_empty() && self.mode == Mode::Static && self.current.is_some();
         if self.vehicles.is_empty() && !current_only {
@@ -135,11 +214,11 @@ impl ScenarioRequest {
             .take(limits::MAX_VEHICLES_PER_REQUEST)
             .enumerate()
         {
-            if let Some(v) = resolve_vehicle(v, &format!("vehicles[{i}]"), &mut c) {
+            if let Some(v) = resolve_vehicle(v, &format!("vehicles[{i}]"), c) {
                 base.push(v);
             }
         }
-        let (count, mut spacing_m) = match self.convoy {
+        let (count, spacing_m) = match self.convoy {
             Some(cv) => {
                 c.range("convoy.count", cv.count as f64, 1.0, false, 50.0);
                 let s = cv.spacing_m.unwrap_or(DEFAULT_SPACING_M);
@@ -159,39 +238,54 @@ impl ScenarioRequest {
             Vec::new()
         } else if column_vehicles > limits::MAX_COLUMN_VEHICLES {
             c.fail(
-                "convoy.count",
-                format!(
-                    "the column would have {column_vehicles} vehicles ({} per convoy unit × convoy.count {count}); at most {} (limit `max_column_vehicles`)",
-                    base.len(),
-                    limits::MAX_COLUMN_VEHICLES
-                ),
-            );
+            "convoy.count",
+            format!(
+                "the column would have {column_vehicles} vehicles ({} per convoy unit × convoy.count {count}); at most {} (limit `max_column_vehicles`)",
+                base.len(),
+                limits::MAX_COLUMN_VEHICLES
+            ),
+        );
             Vec::new()
         } else if column_axles > limits::MAX_COLUMN_AXLES {
             c.fail(
-                "convoy.count",
-                format!(
-                    "the column would have {column_axles} axles (convoy.count {count}); at most {} (limit `max_column_axles`)",
-                    limits::MAX_COLUMN_AXLES
-                ),
-            );
+            "convoy.count",
+            format!(
+                "the column would have {column_axles} axles (convoy.count {count}); at most {} (limit `max_column_axles`)",
+                limits::MAX_COLUMN_AXLES
+            ),
+        );
             Vec::new()
         } else {
             (0..count).flat_map(|_| base.iter().cloned()).collect()
         };
 
-        // Eccentricity within the half-width.
-        let mut eccentricity_m = self.eccentricity_m.unwrap_or(0.0);
-        if let Some(b) = &bridge {
+        ColumnOf {
+            current_only,
+            base,
+            count,
+            spacing_m,
+            vehicles,
+        }
+    }
+
+    /// The eccentricity, within the bridge's half-width.
+    fn eccentricity_of(&self, bridge: Option<&Bridge>, c: &mut Checker) -> f64 {
+        let eccentricity_m = self.eccentricity_m.unwrap_or(0.0);
+        if let Some(b) = bridge {
             let half = b.width_m / 2.0;
             c.range("eccentricity_m", eccentricity_m, -half, false, half);
         } else if !eccentricity_m.is_finite() {
             c.fail("eccentricity_m", "must be a finite number");
         }
 
+        eccentricity_m
+    }
+
+    /// The speed (dynamic mode) or the leading axle's positions (static mode).
+    fn speed_and_positions(&self, current_only: bool, c: &mut Checker) -> (f64, Vec<f64>) {
         // Speed and positions by mode. A speed given is held to its published range in either
-        // mode (openapi.yaml has one schema for both): static mode does not use it, but
-        // speed_kmh 0 there was stored and echoed against the schema.
+        // mode (openapi.yaml has one schema for both): static mode does not use it, but stores
+        // and echoes it.
         let speed_in_range = self
             .speed_kmh
             .map(|s| c.range("speed_kmh", s, limits::MIN_SPEED_KMH, false, MAX_SPEED_KMH));
@@ -244,10 +338,15 @@ impl ScenarioRequest {
                 "only allowed with \"mode\": \"static\"",
             );
         }
-        let current = self.current.as_ref().and_then(|cs| {
+        (speed_ms, positions)
+    }
+
+    /// The current, its channel and its drag and friction coefficients.
+    fn current_of(&self, bridge: Option<&Bridge>, c: &mut Checker) -> Option<Current> {
+        self.current.as_ref().and_then(|cs| {
             let before = c.errors.len();
             c.range("current.velocity_ms", cs.velocity_ms, 0.0, true, 5.0);
-            let span = bridge.as_ref().map_or(1.0, |b| b.length_m);
+            let span = bridge.map_or(1.0, |b| b.length_m);
             let width = cs.channel_width_m.unwrap_or(span);
             c.range("current.channel_width_m", width, 1.0, false, 10_000.0);
             let cd = cs.drag_coefficient.unwrap_or(DEFAULT_DRAG_COEFFICIENT);
@@ -258,7 +357,7 @@ impl ScenarioRequest {
             if c.errors.len() > before {
                 return None;
             }
-            let b = bridge.as_ref().map_or(1.0, |b| b.width_m);
+            let b = bridge.map_or(1.0, |b| b.width_m);
             let cf = cs.friction_coefficient.unwrap_or_else(|| {
                 ittc57_friction(cs.velocity_ms * b / WATER_KINEMATIC_VISCOSITY_M2_S)
             });
@@ -270,11 +369,21 @@ impl ScenarioRequest {
                 friction_coefficient: cf,
                 friction_from_reynolds: cs.friction_coefficient.is_none(),
             })
-        });
+        })
+    }
+
+    /// The boats holding the bridge against the current, and whether their forces are
+    /// optimised.
+    fn boats_of(
+        &self,
+        bridge: Option<&Bridge>,
+        has_current: bool,
+        c: &mut Checker,
+    ) -> (bool, Vec<Boat>) {
         let optimise = self.optimise_boat_forces.unwrap_or(false);
         let mut boats = Vec::new();
         for (i, bs) in self.boats.iter().flatten().enumerate() {
-            let span = bridge.as_ref().map_or(f64::INFINITY, |b| b.length_m);
+            let span = bridge.map_or(f64::INFINITY, |b| b.length_m);
             c.range(
                 &format!("boats[{i}].position_m"),
                 bs.position_m,
@@ -310,7 +419,7 @@ impl ScenarioRequest {
         if self.boats.as_ref().is_some_and(|b| b.len() > 20) {
             c.fail("boats", "at most 20 boats");
         }
-        if optimise && (boats.is_empty() || current.is_none()) {
+        if optimise && (boats.is_empty() || !has_current) {
             c.fail(
                 "optimise_boat_forces",
                 "needs a current and at least one boat",
@@ -323,83 +432,48 @@ impl ScenarioRequest {
             );
         }
 
-        // Crossing condition: fills and checks speed, spacing and lateral placement.
-        let mut eccentricities = vec![eccentricity_m];
-        let mut placement = None;
-        if let Some(cond) = self.condition
-            && base.len() == self.vehicles.len()
-        {
-            let a = apply_condition(cond, self, bridge.as_ref(), &base, count, &mut c);
-            if self.mode == Mode::Dynamic
-                && self.speed_kmh.is_none()
-                && let Some(v) = a.speed_kmh
-            {
-                speed_ms = v / 3.6;
-            }
-            spacing_m = a.spacing_m;
-            eccentricities = a.eccentricities_m.clone();
-            eccentricity_m = eccentricities[0];
-            placement = Some(a);
-        }
+        (optimise, boats)
+    }
 
-        // A static placement must put an axle on the bridge: a column entirely off it loads
-        // nothing and would be GO at its self-weight draft.
-        if let (Some(b), Mode::Static, Some(given)) =
-            (&bridge, self.mode, &self.vehicle_positions_m)
+    /// A static placement must put an axle on the bridge: a column entirely off it loads
+    /// nothing and would be GO at its self-weight draft.
+    fn check_placement_on_bridge(
+        &self,
+        bridge: Option<&Bridge>,
+        vehicles: &[Vehicle],
+        spacing_m: f64,
+        c: &mut Checker,
+    ) {
+        if let (Some(b), Mode::Static, Some(given)) = (bridge, self.mode, &self.vehicle_positions_m)
             && !vehicles.is_empty()
         {
-            let column_m = crate::fem::model::vehicle::Column::new(&vehicles, spacing_m).length_m;
+            let column_m = crate::fem::model::vehicle::Column::new(vehicles, spacing_m).length_m;
             let hi = b.length_m + column_m;
             for (i, x) in given.iter().enumerate().take(1000) {
                 if x.is_finite() && !(0.0..=hi).contains(x) {
                     c.fail(
-                        format!("vehicle_positions_m[{i}]"),
-                        format!(
-                            "must be >= 0 and <= {} (the bridge's {} m plus the column's {} m from its leading to its last axle, so that an axle is on the bridge), got {x}",
-                            fmt_num(hi),
-                            fmt_num(b.length_m),
-                            fmt_num(column_m)
-                        ),
-                    );
+                    format!("vehicle_positions_m[{i}]"),
+                    format!(
+                        "must be >= 0 and <= {} (the bridge's {} m plus the column's {} m from its leading to its last axle, so that an axle is on the bridge), got {x}",
+                        fmt_num(hi),
+                        fmt_num(b.length_m),
+                        fmt_num(column_m)
+                    ),
+                );
                 }
             }
         }
-
-        if !c.errors.is_empty() {
-            return Err(ValidationErrors { errors: c.errors });
-        }
-        let scenario = Scenario {
-            bridge: bridge.expect("bridge resolved when no errors"),
-            vehicles,
-            spacing_m,
-            speed_ms,
-            eccentricity_m,
-            mode: self.mode,
-            vehicle_positions_m: positions,
-            analysis: Analysis {
-                element_length_m,
-                time_step_s: a.time_step_s,
-                tail_s,
-                added_mass_coefficient,
-                added_inertia_coefficient,
-                damping_ratio,
-                buoyancy: a.buoyancy.unwrap_or_default(),
-                added_mass_when_dry: a.added_mass_when_dry,
-                wheel_contact: a.wheel_contact.unwrap_or_default(),
-                tyre: a.tyre.unwrap_or_default(),
-            },
-            freeboard_fraction,
-            current,
-            boats,
-            optimise_boat_forces: optimise,
-        };
-        Ok(Resolved {
-            condition: self.condition,
-            scenario,
-            eccentricities_m: eccentricities,
-            applied: placement,
-        })
     }
+}
+
+/// A request's column: its vehicles as given (`base`), the convoy's count and spacing, and
+/// the expanded column (empty when over a limit).
+struct ColumnOf {
+    current_only: bool,
+    base: Vec<Vehicle>,
+    count: usize,
+    spacing_m: f64,
+    vehicles: Vec<Vehicle>,
 }
 
 pub(super) fn check_element_length(b: &Bridge, le: f64, c: &mut Checker) {
