@@ -47,8 +47,8 @@ const PRESETS: [(&str, bool, bool); 4] = [
 /// each other. Steel: the thesis' stated 812 kg/m. Aluminium: the mass follows from the material
 /// and section, ρ·A = 2700 × 0.103 = 278 kg/m — the thesis' aluminium self-weight drafts (§4.5:
 /// 0.038 m rigid, 0.043 m hinged, "about one third" of steel's) are only reproduced at that mass
-/// (reference README item 12). Earlier versions used 812 kg/m for aluminium too, which
-/// over-states the bridge's inertia and gave a wrong GO (issue 10).
+/// (reference README item 12); steel's 812 kg/m for aluminium would over-state the bridge's
+/// inertia.
 fn ribbon_84(name: &str, hinged: bool, aluminium: bool) -> BridgeSpec {
     BridgeSpec {
         name: Some(name.to_string()),

@@ -569,7 +569,7 @@ mod tests {
     }
 
     /// A condition's explicit speed stays the number given: 7.5 km/h through m/s and back is
-    /// 7.500000000000001 km/h, which the labels and the job's speed used to show. The scenario
+    /// 7.500000000000001 km/h, which the labels and the job's speed must not show. The scenario
     /// (m/s) is the same either way, so no outcome's content hash moves.
     #[test]
     fn a_conditions_speed_keeps_its_decimal() {

@@ -48,7 +48,7 @@ const IDLE_IN_TRANSACTION: &str = "10s";
 const MAX_CONNECTIONS: u32 = 32;
 
 impl PgStore {
-    /// Connect and migrate. Every session this node opens has PostgreSQL end a transaction
+    /// Connect and migrate. Every connection this node opens has PostgreSQL end a transaction
     /// it leaves idle for [`IDLE_IN_TRANSACTION`] (the store's transactions take milliseconds):
     /// a node cut off from the database mid-transaction releases its row locks then, instead of
     /// holding them until TCP notices.

@@ -68,8 +68,8 @@ mod tests {
     }
 
     /// Static mode does not use `speed_kmh`, but a value outside the published range (the one
-    /// schema of openapi.yaml, 1–120 km/h) is refused there too: the fuzzer's case, speed 0
-    /// with `"mode": "static"`, was stored and echoed against the schema.
+    /// schema of openapi.yaml, 1–120 km/h) is refused there too, since the request is stored
+    /// and echoed: speed 0 with `"mode": "static"`.
     #[test]
     fn a_static_request_holds_a_given_speed_to_its_range() {
         let base = json!({
