@@ -343,7 +343,9 @@ paths:
       description: |
         Per condition and current the heaviest tracked and wheeled class permitted, then each
         class's permitted speed, utilisation, DAF and convoy spacing, with inline SVG plots
-        (no scripts, nothing fetched). `GET /v1/bridges/{id}/card` with `Accept: text/html`
+        (no scripts, nothing fetched). A QR code holds the signed card reference (`PNC1.`:
+        the bridge, the study, the SHA-256 of the card document `/v1/bridges/{id}/card/document`
+        serves, its validity, the key), which `pontoon card verify` checks. `GET /v1/bridges/{id}/card` with `Accept: text/html`
         returns the same page for the bridge's latest study.
       parameters: [{$ref: '#/components/parameters/id'}]
       responses:
@@ -386,10 +388,30 @@ paths:
     get:
       tags: [bridges]
       operationId: listBridges
-      summary: The read-only presets, then registered bridges
+      summary: The read-only presets, then registered bridges; with `bbox` or as GeoJSON, the registered bridges with a site
+      description: |
+        Without `bbox` and as JSON: the presets (which have no site), then the registered
+        bridges by id. With `bbox`, or with `Accept: application/geo+json`: only registered
+        bridges whose site lies in the box (edges included; the whole globe without `bbox`),
+        by id. As `application/geo+json` the page is an RFC 7946 FeatureCollection: one Point
+        Feature per bridge at [longitude_deg, latitude_deg], its properties the site and the
+        bridge's current card (the latest succeeded capacity study's heaviest tracked and
+        wheeled class per condition and current, or null without one); bridges without a
+        site are left out. `next_page_token` is a foreign member of the collection.
       parameters:
         - {$ref: '#/components/parameters/page_size'}
         - {$ref: '#/components/parameters/page_token'}
+        - name: bbox
+          in: query
+          required: false
+          description: |
+            `min_lon,min_lat,max_lon,max_lat` in WGS 84 degrees (RFC 7946 order): longitudes
+            from -180 to 180, latitudes from -90 to 90, min_lat <= max_lat. min_lon > max_lon
+            is a box across the antimeridian (min_lon to 180 and -180 to max_lon). Anything
+            else is a 422 naming `bbox`.
+          schema:
+            type: string
+            pattern: '^-?[0-9.]+,-?[0-9.]+,-?[0-9.]+,-?[0-9.]+$'
       responses:
         '401': {$ref: '#/components/responses/Unauthenticated'}
         '403': {$ref: '#/components/responses/Forbidden'}
@@ -403,7 +425,10 @@ paths:
                 properties:
                   items: {type: array, items: {$ref: '#/components/schemas/Bridge'}}
                   next_page_token: {type: [string, 'null']}
+            application/geo+json:
+              schema: {$ref: '#/components/schemas/BridgeFeatureCollection'}
         '400': {$ref: '#/components/responses/Problem'}
+        '422': {$ref: '#/components/responses/Problem'}
     post:
       tags: [bridges]
       operationId: registerBridge
@@ -419,6 +444,7 @@ paths:
               properties:
                 id: {type: string, pattern: '^[a-z0-9][a-z0-9._-]{0,63}$'}
                 bridge: {$ref: '#/components/schemas/BridgeSpec'}
+                site: {$ref: '#/components/schemas/BridgeSiteSpec'}
       responses:
         '401': {$ref: '#/components/responses/Unauthenticated'}
         '403': {$ref: '#/components/responses/Forbidden'}
@@ -438,6 +464,63 @@ paths:
         '408': {$ref: '#/components/responses/Problem'}
         '415': {$ref: '#/components/responses/Problem'}
         '422': {$ref: '#/components/responses/Problem'}
+  /v1/bridges/{id}/site:
+    put:
+      tags: [bridges]
+      operationId: putBridgeSite
+      summary: Set or replace a registered bridge's site (planner, as registering it)
+      description: |
+        The site is where the bridge stands, not what it is: it may change while the bridge
+        row (which permits refer to) stays immutable. Presets have no site (409: register
+        the bridge under an id of its own); an unknown id is a 404. Audited as `bridge.site`.
+      parameters: [{$ref: '#/components/parameters/id'}]
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: {$ref: '#/components/schemas/BridgeSiteSpec'}
+      responses:
+        '401': {$ref: '#/components/responses/Unauthenticated'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '429': {$ref: '#/components/responses/RateLimited'}
+        '200':
+          description: The site as stored.
+          content:
+            application/json:
+              schema:
+                type: object
+                properties:
+                  id: {type: string}
+                  site: {$ref: '#/components/schemas/BridgeSite'}
+        '400': {$ref: '#/components/responses/Problem'}
+        '404': {$ref: '#/components/responses/Problem'}
+        '408': {$ref: '#/components/responses/Problem'}
+        '409': {$ref: '#/components/responses/Problem'}
+        '415': {$ref: '#/components/responses/Problem'}
+        '422': {$ref: '#/components/responses/Problem'}
+  /v1/bridges/{id}/card/document:
+    get:
+      tags: [studies]
+      operationId: getBridgeCardDocument
+      summary: The bridge's current crossing card as one signed document (for `pontoon card verify`)
+      description: |
+        The latest succeeded capacity study's card: every class × condition × current's
+        verdict and limit, the heaviest tracked and wheeled class per condition and current,
+        the bridge's id and hash, the study, `issued_at` (the study's end) and `valid_until`
+        (plus the permit validity), and the key id. `signature` is Ed25519 (base64) over
+        `pontoon-card/1` + newline + the document as canonical JSON (keys sorted, no
+        whitespace), signed by the node that serves it; the same node serves the same bytes.
+      parameters: [{$ref: '#/components/parameters/id'}]
+      responses:
+        '401': {$ref: '#/components/responses/Unauthenticated'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '429': {$ref: '#/components/responses/RateLimited'}
+        '200':
+          description: The signed card.
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/SignedCard'}
+        '404': {$ref: '#/components/responses/Problem'}
   /v1/bridges/{id}:
     get:
       tags: [bridges]
@@ -584,7 +667,11 @@ paths:
         Bridge, vehicle and class, condition, speed band, spacing, current, validity, the
         permit's id and its verification data: the signing key's id and SHA-256 fingerprint,
         the public key and the signature over the document `…/document` serves. Its state
-        (valid, expired, revoked, or a signature that does not verify) is printed on it.
+        (valid, expired, revoked, or a signature that does not verify) is printed on it. A
+        permit that verifies and is not revoked carries a QR code (byte mode, error correction
+        M) of the compact signed permit: `PNT1.` + canonical JSON of its fields + `.` +
+        base64url of an Ed25519 signature over `pontoon-permit-compact/1`, a newline and that
+        JSON, which `pontoon permits verify` accepts as well as the exported document.
       parameters: [{$ref: '#/components/parameters/id'}]
       responses:
         '401': {$ref: '#/components/responses/Unauthenticated'}
@@ -1184,6 +1271,130 @@ components:
         bridge: {$ref: '#/components/schemas/BridgeSpec'}
         resolved: {type: object, description: The bridge in SI as the solver sees it.}
         created_at: {type: [string, 'null'], format: date-time}
+        site:
+          description: Where a registered bridge stands (null for presets and bridges without one).
+          oneOf:
+            - {$ref: '#/components/schemas/BridgeSite'}
+            - {type: 'null'}
+    BridgeSiteSpec:
+      type: object
+      additionalProperties: false
+      required: [latitude_deg, longitude_deg]
+      properties:
+        latitude_deg: {type: number, minimum: -90, maximum: 90, description: 'WGS 84, degrees north.'}
+        longitude_deg: {type: number, minimum: -180, maximum: 180, description: 'WGS 84, degrees east.'}
+        river: {type: [string, 'null'], maxLength: 100, pattern: '^[^\x00-\x1f\x7f-\x9f]*$', description: 'At most 100 characters, no control characters.'}
+        gap_width_m: {type: [number, 'null'], exclusiveMinimum: 0, maximum: 10000, description: 'The gap the bridge spans [m].'}
+        label: {type: [string, 'null'], maxLength: 200, pattern: '^[^\x00-\x1f\x7f-\x9f]*$', description: 'Free text, at most 200 characters, no control characters.'}
+    BridgeSite:
+      type: object
+      properties:
+        latitude_deg: {type: number}
+        longitude_deg: {type: number}
+        river: {type: [string, 'null']}
+        gap_width_m: {type: [number, 'null']}
+        label: {type: [string, 'null']}
+        updated_at: {type: string, format: date-time}
+    BridgeFeatureCollection:
+      type: object
+      required: [type, features]
+      properties:
+        type: {type: string, enum: [FeatureCollection]}
+        next_page_token: {type: [string, 'null']}
+        features:
+          type: array
+          items:
+            type: object
+            required: [type, id, geometry, properties]
+            properties:
+              type: {type: string, enum: [Feature]}
+              id: {type: string}
+              geometry:
+                type: object
+                required: [type, coordinates]
+                properties:
+                  type: {type: string, enum: [Point]}
+                  coordinates:
+                    type: array
+                    description: '[longitude_deg, latitude_deg] (RFC 7946).'
+                    minItems: 2
+                    maxItems: 2
+                    items: {type: number}
+              properties:
+                type: object
+                properties:
+                  id: {type: string}
+                  name: {type: [string, 'null']}
+                  river: {type: [string, 'null']}
+                  gap_width_m: {type: [number, 'null']}
+                  label: {type: [string, 'null']}
+                  card:
+                    description: The current card (latest succeeded capacity study), or null.
+                    oneOf:
+                      - type: object
+                        properties:
+                          study_id: {type: string}
+                          finished_at: {type: [string, 'null'], format: date-time}
+                          rows: {type: array, items: {$ref: '#/components/schemas/CardEntry'}}
+                      - {type: 'null'}
+                  links: {type: object, additionalProperties: {type: string}}
+    CardHeaviest:
+      type: object
+      additionalProperties: false
+      properties:
+        vehicle_class: {type: string}
+        mlc: {type: integer}
+        max_speed_kmh: {type: number}
+    SignedCard:
+      type: object
+      additionalProperties: false
+      required: [format, algorithm, key_id, document, signature]
+      properties:
+        format: {type: string, enum: [pontoon-card/1]}
+        algorithm: {type: string, enum: [Ed25519]}
+        key_id: {type: string}
+        signature: {type: string, description: 'Ed25519 over pontoon-card/1, a newline and the canonical document, base64.'}
+        document:
+          type: object
+          additionalProperties: false
+          properties:
+            format: {type: string, enum: [pontoon-card/1]}
+            bridge:
+              type: object
+              properties:
+                id: {type: string}
+                hash: {type: [string, 'null']}
+            study_id: {type: string}
+            issued_at: {type: string, format: date-time}
+            valid_until: {type: string, format: date-time}
+            key_id: {type: string}
+            card:
+              type: array
+              items:
+                type: object
+                additionalProperties: false
+                properties:
+                  condition: {type: string}
+                  current_ms: {type: number}
+                  heaviest_tracked:
+                    oneOf: [{$ref: '#/components/schemas/CardHeaviest'}, {type: 'null'}]
+                  heaviest_wheeled:
+                    oneOf: [{$ref: '#/components/schemas/CardHeaviest'}, {type: 'null'}]
+            classes:
+              type: array
+              items:
+                type: object
+                additionalProperties: false
+                properties:
+                  vehicle_class: {type: string}
+                  kind: {type: string, enum: [tracked, wheeled]}
+                  mlc: {type: integer}
+                  condition: {type: string}
+                  current_ms: {type: number}
+                  permitted: {type: boolean}
+                  max_speed_kmh: {type: [number, 'null']}
+                  utilisation: {type: [number, 'null']}
+                  freeboard_limit: {type: [number, 'null']}
     Vehicle:
       type: object
       properties:

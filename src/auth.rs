@@ -114,6 +114,8 @@ pub fn access(method: &str, pattern: Option<&str>) -> Access {
         // Planners may cancel only their own jobs: the handler checks the owner.
         ("POST", "/v1/assessments" | "/v1/bridges" | "/v1/assessments/{id}/cancel") => Planner,
         ("POST", "/v1/capacity-studies" | "/v1/capacity-studies/{id}/cancel") => Planner,
+        // A bridge's site, as registering it.
+        ("PUT", "/v1/bridges/{id}/site") => Planner,
         ("GET" | "HEAD", _) => Viewer,
         // Fail closed: a new write route must be added here to be reachable.
         _ => Approver,

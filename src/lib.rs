@@ -25,6 +25,8 @@
 //! - [`config`]: the service's typed configuration.
 //! - [`auth`]: API keys, roles, the route policy, rate limits (pure; HTTP side in `api::auth`).
 //! - [`signing`]: Ed25519 signatures over permits and revocations; offline verification.
+//! - [`offline`]: what is checked with no network: the compact signed permit (the QR code),
+//!   the signed crossing-card document and its compact reference.
 //! - [`report`]: HTML pages (assessment report, printable permit, crossing card) with SVG plots.
 //! - [`validate`]: the validation report against thesis Chapter 4 (`pontoon validate`).
 //! - [`study`]: capacity studies — the crossing card on top of the planner (pure).
@@ -46,6 +48,7 @@ pub mod fem;
 pub mod input;
 pub mod jobs;
 pub mod limits;
+pub mod offline;
 pub mod permit;
 pub mod plan;
 pub mod report;

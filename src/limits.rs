@@ -11,6 +11,13 @@
 //! the service can all use it without an import cycle. `docs/service.md` ("Limits") and
 //! `openapi/openapi.yaml` state every number here.
 
+/// Longest river name of a bridge's site [characters].
+pub const MAX_SITE_RIVER_CHARS: usize = 100;
+/// Longest free label of a bridge's site [characters].
+pub const MAX_SITE_LABEL_CHARS: usize = 200;
+/// Widest gap a bridge's site may name [m] (the longest floating bridges span a few km).
+pub const MAX_SITE_GAP_WIDTH_M: f64 = 10_000.0;
+
 /// Lowest crossing speed [km/h]. Below it a crossing takes hours of simulated time.
 pub const MIN_SPEED_KMH: f64 = 1.0;
 /// Vehicles in a request's `vehicles` list.

@@ -382,8 +382,8 @@ pub fn key_id(public: &VerifyingKey) -> String {
     )
 }
 
-/// Why a signature does not hold.
-fn verify_value(
+/// Why a signature does not hold (`document` under domain `tag`, the signature base64).
+pub fn verify_value(
     public: &VerifyingKey,
     tag: &str,
     document: &Value,
@@ -589,6 +589,12 @@ impl Signer {
         B64.encode(self.public().as_bytes())
     }
 
+    /// The raw Ed25519 signature of `document` under domain `tag` (the card document and the
+    /// compact forms of `crate::offline` use it with tags of their own).
+    pub fn sign_tagged(&self, tag: &str, document: &Value) -> [u8; 64] {
+        self.key.sign(&signed_bytes(tag, document)).to_bytes()
+    }
+
     fn sign_value(&self, tag: &str, v: &Value) -> String {
         B64.encode(self.key.sign(&signed_bytes(tag, v)).to_bytes())
     }
@@ -704,7 +710,7 @@ pub struct Verified {
 pub const ALGORITHM: &str = "Ed25519";
 
 /// Check that `v` is an object with only the fields `allowed`.
-fn only_fields(v: &Value, what: &str, allowed: &[&str]) -> Result<(), String> {
+pub fn only_fields(v: &Value, what: &str, allowed: &[&str]) -> Result<(), String> {
     let m = v
         .as_object()
         .ok_or_else(|| format!("{what} is not a JSON object"))?;

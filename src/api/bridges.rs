@@ -1,9 +1,11 @@
 //! `/v1/bridges`: the read-only presets and registered custom bridges. Registered bridges are
 //! validated with the same rules as inline ones and are immutable (permits refer to them by
-//! id), so there is no PUT or DELETE.
+//! id), so there is no PUT or DELETE of a bridge; its site (where it stands) is another
+//! matter, set on registration or by `PUT /v1/bridges/{id}/site` (`super::map`, which also
+//! serves `?bbox=` and the GeoJSON listing).
 
 use axum::extract::{Path, RawQuery, State};
-use axum::http::{HeaderValue, StatusCode, header};
+use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
 use axum::response::{IntoResponse, Response};
 use axum::routing::{get, post};
 use chrono::Utc;
@@ -15,7 +17,7 @@ use super::extract::{JsonBody, Params, decode_token, encode_token};
 use super::{ApiContext, Routes};
 use crate::input::request::{BridgeSpec, FieldError};
 use crate::input::resolve::validate_bridge;
-use crate::store::{BridgeRecord, timestamp};
+use crate::store::{BridgeRecord, BridgeSite, timestamp};
 
 pub fn routes() -> Routes {
     Routes::new()
@@ -30,6 +32,9 @@ struct NewBridge {
     #[serde(default)]
     id: Option<String>,
     bridge: BridgeSpec,
+    /// Where it stands (`super::map::SiteSpec`), read after the bridge.
+    #[serde(default)]
+    site: Option<Value>,
 }
 
 fn preset_view(name: &str, spec: &BridgeSpec) -> Value {
@@ -41,11 +46,12 @@ fn preset_view(name: &str, spec: &BridgeSpec) -> Value {
         "bridge": spec,
         "resolved": resolved,
         "created_at": null,
+        "site": null,
         "links": {"self": format!("/v1/bridges/{name}")},
     })
 }
 
-fn registered_view(b: &BridgeRecord) -> Value {
+fn registered_view(b: &BridgeRecord, site: Option<&BridgeSite>) -> Value {
     json!({
         "id": b.id,
         "source": "registered",
@@ -53,6 +59,7 @@ fn registered_view(b: &BridgeRecord) -> Value {
         "bridge": serde_json::from_str::<Value>(&b.spec_json).unwrap_or(Value::Null),
         "resolved": serde_json::from_str::<Value>(&b.resolved_json).unwrap_or(Value::Null),
         "created_at": b.created_at,
+        "site": site.map(super::map::site_view),
         "links": {"self": format!("/v1/bridges/{}", b.id)},
     })
 }
@@ -108,6 +115,14 @@ async fn create(
             None
         }
     };
+    let site = match de.site.map(|v| super::map::site_from(v, "site.")) {
+        Some(Ok(s)) => Some(super::map::site_record(&id, s)),
+        Some(Err(e)) => {
+            errors.extend(e);
+            None
+        }
+        None => None,
+    };
     if !errors.is_empty() {
         return Err(Error::Validation(errors));
     }
@@ -124,8 +139,19 @@ async fn create(
         resolved_json: serde_json::to_string(&resolved).expect("bridge serialises"),
         created_at: timestamp(Utc::now()),
     };
-    ctx.store.insert_bridge(&rec, &actor.key_id).await?;
-    let mut resp = (StatusCode::CREATED, axum::Json(registered_view(&rec))).into_response();
+    match &site {
+        Some(s) => {
+            ctx.store
+                .insert_bridge_with_site(&rec, s, &actor.key_id)
+                .await?
+        }
+        None => ctx.store.insert_bridge(&rec, &actor.key_id).await?,
+    }
+    let mut resp = (
+        StatusCode::CREATED,
+        axum::Json(registered_view(&rec, site.as_ref())),
+    )
+        .into_response();
     if let Ok(v) = HeaderValue::from_str(&format!("/v1/bridges/{id}")) {
         resp.headers_mut().insert(header::LOCATION, v);
     }
@@ -145,7 +171,8 @@ async fn show(State(ctx): State<ApiContext>, Path(id): Path<String>) -> Result<R
             ),
         )
     })?;
-    Ok(axum::Json(registered_view(&b)).into_response())
+    let site = ctx.store.get_bridge_site(&id).await?;
+    Ok(axum::Json(registered_view(&b, site.as_ref())).into_response())
 }
 
 /// Where a listing page ends: presets come first (by position), then registered bridges by id.
@@ -155,11 +182,30 @@ struct BridgeCursor {
     id: Option<String>,
 }
 
-async fn list(State(ctx): State<ApiContext>, RawQuery(q): RawQuery) -> Result<Response, Error> {
+/// Presets, then registered bridges; with `bbox`, or `Accept: application/geo+json`, only
+/// the registered bridges with a site (in the box), from `super::map`.
+async fn list(
+    State(ctx): State<ApiContext>,
+    headers: HeaderMap,
+    RawQuery(q): RawQuery,
+) -> Result<Response, Error> {
     let mut p = Params::parse(q.as_deref())?;
     let limit = p.page_size() as usize;
     let token = p.str("page_token");
+    let bbox = p.str("bbox");
     p.finish()?;
+    let geojson = super::map::wants_geojson(&headers);
+    if bbox.is_some() || geojson {
+        return super::map::sited(
+            &ctx,
+            bbox.as_deref(),
+            limit,
+            token,
+            geojson,
+            registered_view,
+        )
+        .await;
+    }
     let after: Option<BridgeCursor> = decode_token(token, "bridges")?;
     let presets = crate::input::presets::all();
     let start = match &after {
@@ -187,8 +233,14 @@ async fn list(State(ctx): State<ApiContext>, RawQuery(q): RawQuery) -> Result<Re
             .list_bridges(after_id.as_deref(), want as i64 + 1)
             .await?;
         more = rows.len() > want;
-        for b in rows.iter().take(want) {
-            items.push(registered_view(b));
+        let page = &rows[..rows.len().min(want)];
+        let sites = match (page.first(), page.last()) {
+            (Some(a), Some(z)) => ctx.store.sites_between(&a.id, &z.id).await?,
+            _ => Vec::new(),
+        };
+        for b in page {
+            let site = sites.iter().find(|s| s.bridge_id == b.id);
+            items.push(registered_view(b, site));
             last = Some(BridgeCursor {
                 preset: None,
                 id: Some(b.id.clone()),

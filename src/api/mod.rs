@@ -13,6 +13,8 @@ pub mod extract;
 pub mod health;
 pub mod html;
 pub mod hygiene;
+pub mod map;
+pub mod offline;
 pub mod openapi;
 pub mod permits;
 pub mod server;
@@ -95,6 +97,8 @@ pub fn routes() -> Routes {
         .merge(studies::routes())
         .merge(bridges::routes())
         .merge(permits::routes())
+        .merge(offline::routes())
+        .merge(map::routes())
         .merge(vehicle_classes::routes())
         .merge(health::routes())
         .merge(auth::routes())

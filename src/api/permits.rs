@@ -161,6 +161,7 @@ async fn page_of(ctx: &ApiContext, p: &PermitRecord) -> Result<Response, Error> 
             public.as_bytes(),
         ),
         signature_b64: p.seal.signature.clone(),
+        compact: super::offline::compact_permit(ctx, &keys, p, &doc),
         signature: keys.verify(p),
         valid_now: valid_now(p, &timestamp(Utc::now())),
         revoked_at: p.seal.revoked_at.clone(),

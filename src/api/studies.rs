@@ -321,7 +321,7 @@ async fn card(
             )
         })?;
     if super::html::wants_html(&headers) {
-        return card_page(&r);
+        return card_page(&ctx, &r);
     }
     let result: Value = r
         .result_json
@@ -351,18 +351,21 @@ async fn report(State(ctx): State<ApiContext>, Path(id): Path<String>) -> Result
             ),
         ));
     }
-    card_page(&r)
+    card_page(&ctx, &r)
 }
 
-fn card_page(r: &StudyRecord) -> Result<Response, Error> {
+fn card_page(ctx: &ApiContext, r: &StudyRecord) -> Result<Response, Error> {
     let result: crate::study::StudyResult = r
         .result_json
         .as_deref()
         .and_then(|s| serde_json::from_str(s).ok())
         .ok_or_else(|| Error::Internal(format!("study {} has no readable result", r.id)))?;
-    Ok(super::html::page(crate::report::card::render(
-        &r.id,
-        &r.bridge_key,
-        &result,
-    )))
+    Ok(super::html::page(
+        crate::report::card::render_with_reference(
+            &r.id,
+            &r.bridge_key,
+            &result,
+            super::offline::card_reference(ctx, r).as_deref(),
+        ),
+    ))
 }

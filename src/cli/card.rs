@@ -1,13 +1,19 @@
-//! `pontoon card`: a capacity study of one bridge run here, printed as the crossing card.
+//! `pontoon card`: a capacity study of one bridge run here, printed as the crossing card; and
+//! `pontoon card verify`, a signed card document (or the card page's QR reference) checked
+//! offline against a public key.
 
 use super::common::invalid;
+use super::permits::{key_lookup, read_bounded};
 use std::process::ExitCode;
 
 #[derive(clap::Args)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
 pub(super) struct CardArgs {
+    #[command(subcommand)]
+    command: Option<CardCommand>,
     /// A preset name (`pontoon bridges`).
-    #[arg(long)]
-    bridge: String,
+    #[arg(long, required = true)]
+    bridge: Option<String>,
     /// Current velocity [m/s]; repeat for several (default: still water).
     #[arg(long = "current")]
     currents_ms: Vec<f64>,
@@ -38,10 +44,31 @@ pub(super) struct CardArgs {
     json: bool,
 }
 
+#[derive(clap::Subcommand)]
+enum CardCommand {
+    /// Verify a signed card document (`GET /v1/bridges/{id}/card/document`) or the card page's
+    /// QR text (`PNC1.…`) offline against the service's public keys (the
+    /// `GET /v1/permit-signing-key` body, or one base64 key). FILE "-" reads standard input.
+    /// Exit 0 only if the signature holds and the card is valid now.
+    Verify {
+        file: String,
+        /// File holding the public key(s).
+        #[arg(long)]
+        key: String,
+    },
+}
+
 /// `pontoon card`: the study request from the flags, validated and priced like a submission,
 /// run on `--workers` threads through the outcome cache.
 pub(super) fn card(a: CardArgs) -> ExitCode {
-    let mut body = serde_json::json!({"bridge": a.bridge});
+    if let Some(CardCommand::Verify { file, key }) = &a.command {
+        return verify_card(file, key);
+    }
+    let Some(bridge) = &a.bridge else {
+        eprintln!("error: --bridge is required");
+        return ExitCode::from(2);
+    };
+    let mut body = serde_json::json!({"bridge": bridge});
     if !a.currents_ms.is_empty() {
         body["currents_ms"] = serde_json::json!(a.currents_ms);
     }
@@ -113,6 +140,71 @@ pub(super) fn card(a: CardArgs) -> ExitCode {
         Err(e) => {
             eprintln!("error: the study failed: {e}");
             ExitCode::FAILURE
+        }
+    }
+}
+
+/// Whether `[issued_at, valid_until)` holds now; prints why not.
+fn valid_now(issued_at: &str, valid_until: &str) -> bool {
+    let now = pontoon::store::timestamp(chrono::Utc::now());
+    let ok = issued_at <= now.as_str() && now.as_str() < valid_until;
+    if !ok {
+        println!("NOT VALID NOW ({now})");
+    }
+    ok
+}
+
+fn verify_card(file: &str, key: &str) -> ExitCode {
+    let result = (|| -> Result<bool, String> {
+        let text = read_bounded(file)?;
+        let lookup = key_lookup(key)?;
+        if text
+            .trim_start()
+            .starts_with(pontoon::offline::CARD_REFERENCE_PREFIX)
+        {
+            let r = pontoon::offline::verify_card_reference(&lookup, &text)
+                .map_err(|e| format!("card reference does not verify: {e}"))?;
+            println!(
+                "signature valid: card reference (key {}): bridge {}, study {}, card document SHA-256 {}, valid {} to {}",
+                r.key_id, r.bridge, r.study_id, r.document_sha256, r.issued_at, r.valid_until
+            );
+            return Ok(valid_now(&r.issued_at, &r.valid_until));
+        }
+        let exported = pontoon::signing::parse_strict(&text)
+            .map_err(|e| format!("{file} is not a strictly formed JSON document: {e}"))?;
+        let d = pontoon::offline::verify_card(&lookup, &exported)
+            .map_err(|e| format!("card does not verify: {e}"))?;
+        println!(
+            "signature valid: card of bridge {} (hash {}), study {} (key {}), valid {} to {}, document SHA-256 {}",
+            d.bridge.id,
+            d.bridge.hash.as_deref().unwrap_or("-"),
+            d.study_id,
+            d.key_id,
+            d.issued_at,
+            d.valid_until,
+            d.digest()
+        );
+        for row in &d.card {
+            let h = |c: &Option<pontoon::offline::CardHeaviest>| match c {
+                Some(c) => format!("{} up to {} km/h", c.vehicle_class, c.max_speed_kmh),
+                None => "none".into(),
+            };
+            println!(
+                "  {} at {} m/s: tracked {}, wheeled {}",
+                row.condition,
+                row.current_ms,
+                h(&row.heaviest_tracked),
+                h(&row.heaviest_wheeled)
+            );
+        }
+        Ok(valid_now(&d.issued_at, &d.valid_until))
+    })();
+    match result {
+        Ok(true) => ExitCode::SUCCESS,
+        Ok(false) => ExitCode::from(1),
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(1)
         }
     }
 }

@@ -24,6 +24,20 @@ fn heaviest(h: &Option<CardClass>) -> String {
     }
 }
 
+/// The QR code at a printed size a phone scans (42 mm: about 0.5 mm a module at version 20).
+const QR_STYLE: &str = ".qr{display:flex;gap:1em;align-items:flex-start;break-inside:avoid}.qr svg{width:42mm;height:42mm;flex:none}";
+
+/// The QR code of the card reference, with its size and how to check it.
+fn qr_block(text: &str) -> String {
+    match super::qr::render(text) {
+        Ok(q) => format!(
+            "<div class=\"qr\" id=\"card-qr\">{}<p class=\"muted\">The code holds a signed reference to this card's signed document ({} bytes; QR version {}, error correction {}): the bridge, the study, the document's SHA-256 and its validity. <code>pontoon card verify - --key KEY</code> checks the scanned text offline, and <code>pontoon card verify CARD.json --key KEY</code> the document (<code>GET /v1/bridges/{{id}}/card/document</code>), printing the SHA-256 both must show.</p></div>",
+            q.svg, q.bytes, q.version, q.ecc
+        ),
+        Err(e) => format!("<p>No QR code: {}</p>", esc(&e)),
+    }
+}
+
 /// Classes per chart: one colour each ([`super::plot::PALETTE`]).
 const CLASSES_PER_CHART: usize = super::plot::PALETTE.len();
 
@@ -216,6 +230,17 @@ fn columns(condition: &str, current: f64, classes: &[&ClassResult]) -> String {
 
 /// The card page of study `id` on `bridge`.
 pub fn render(id: &str, bridge: &str, r: &StudyResult) -> String {
+    render_with_reference(id, bridge, r, None)
+}
+
+/// The card page with a QR code of `reference`, the signed reference to the card document
+/// (`crate::offline::card_reference`), under the card's table.
+pub fn render_with_reference(
+    id: &str,
+    bridge: &str,
+    r: &StudyResult,
+    reference: Option<&str>,
+) -> String {
     let mut body = String::new();
     let _ = write!(
         body,
@@ -248,6 +273,9 @@ pub fn render(id: &str, bridge: &str, r: &StudyResult) -> String {
         ],
         &rows,
     ));
+    if let Some(text) = reference {
+        body.push_str(&qr_block(text));
+    }
     // Conditions and currents in the order the card lists them.
     let mut groups: Vec<(crate::input::conditions::Condition, f64)> = Vec::new();
     for c in &r.classes {
@@ -324,7 +352,7 @@ pub fn render(id: &str, bridge: &str, r: &StudyResult) -> String {
         r.cases_reused,
         num(Some(r.wall_s), 1)
     );
-    page(&format!("Crossing card {bridge}"), "card", "", &body)
+    page(&format!("Crossing card {bridge}"), "card", QR_STYLE, &body)
 }
 
 #[cfg(test)]

@@ -5,11 +5,13 @@
 //!
 //! - `plot.rs`: line charts with the `plotters` SVG backend.
 //! - `html.rs`: the page shell (one style sheet for screen, phone and print), tables.
+//! - `qr.rs`: a QR code as inline SVG (the `qrcode` crate), with its version and size.
 //! - `assessment.rs`, `permit.rs`, `card.rs`: one page each.
 
 mod html;
 pub use html::CSP;
 pub mod plot;
+pub mod qr;
 
 pub mod assessment;
 pub mod card;

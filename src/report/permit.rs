@@ -24,6 +24,9 @@ pub struct Verification {
     pub revocation_reason: Option<String>,
     /// Where the signed document is served (`/v1/permits/{id}/document`).
     pub document_href: String,
+    /// The compact signed permit (`crate::offline::compact_permit`) the page's QR code holds;
+    /// `None` for a permit that is revoked or does not verify (no code is printed).
+    pub compact: Option<String>,
 }
 
 /// A4 portrait, one sheet: fixed margins, a compact type size, nothing that breaks a page.
@@ -35,6 +38,9 @@ body.permit{max-width:760px}
 .permit .state{border:2px solid currentColor;padding:.4em .7em;border-radius:6px;font-weight:700;display:inline-block}
 .permit .state.ok{color:var(--go)}.permit .state.bad{color:var(--nogo)}
 .permit .sig{font-size:.8em}
+.permit .qr{display:flex;gap:1em;align-items:flex-start;break-inside:avoid}
+.permit .qr svg{width:42mm;height:42mm;flex:none}
+.permit .qr p{font-size:.8em;margin:0}
 @media print{body.permit{font-size:11pt;max-width:none}.permit h2{margin:.8em 0 .3em}}
 "#;
 
@@ -43,6 +49,17 @@ fn band(min: f64, max: f64, unit: &str, digits: usize) -> String {
         format!("exactly {min:.digits$} {unit}")
     } else {
         format!("{min:.digits$} to {max:.digits$} {unit}")
+    }
+}
+
+/// The QR code of the compact signed permit, with its size and how to check it.
+fn qr_block(text: &str) -> String {
+    match super::qr::render(text) {
+        Ok(q) => format!(
+            "<h2>Check offline</h2><div class=\"qr\" id=\"permit-qr\">{}<p>The code holds the compact signed permit ({} bytes; QR version {}, error correction {}). Scan it and run <code>pontoon permits verify - --key KEY</code> with the text on standard input; no network is needed.</p></div>",
+            q.svg, q.bytes, q.version, q.ecc
+        ),
+        Err(e) => format!("<p>No QR code: {}</p>", esc(&e)),
     }
 }
 
@@ -155,6 +172,9 @@ pub fn render(d: &PermitDocument, v: &Verification) -> String {
         ),
         ("Solver version", d.solver_version.clone()),
     ]));
+    if let Some(text) = &v.compact {
+        body.push_str(&qr_block(text));
+    }
     body.push_str("<h2>Verification</h2><div class=\"sig\">");
     body.push_str(&facts(&[
         ("Algorithm", "Ed25519 (RFC 8032)".into()),

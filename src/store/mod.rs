@@ -11,6 +11,7 @@
 pub mod db;
 pub mod lease;
 pub mod postgres;
+pub mod sites;
 pub mod sql;
 pub mod sqlite;
 pub mod studies;
@@ -36,6 +37,7 @@ pub async fn open(url: &str) -> StoreResult<std::sync::Arc<dyn Store>> {
 }
 
 pub use crate::config::is_postgres;
+pub use sites::{Bbox, BridgeSite, SiteStore};
 pub use studies::{NewStudy, StudyCancel, StudyFilter, StudyPermitRow, StudyRecord, StudyStore};
 
 /// Timestamps as stored: RFC 3339 UTC with microseconds, which sorts lexically.
@@ -430,7 +432,7 @@ pub struct SigningKeyRecord {
 
 /// The service's persistence.
 #[async_trait]
-pub trait Store: Queue + StudyStore + Send + Sync + 'static {
+pub trait Store: Queue + StudyStore + SiteStore + Send + Sync + 'static {
     /// The database answers and the schema is at the version this build expects.
     async fn schema_state(&self) -> StoreResult<SchemaState>;
     /// Close the connections (SQLite: checkpoints the WAL).

@@ -5,6 +5,7 @@
 
 mod cluster;
 mod queue;
+mod sites;
 mod studies;
 
 use super::db::{Backend, Exec, FromRows, Q, Tx, q, qf};
@@ -67,42 +68,9 @@ impl<B: Backend> Store for SqlStore<B> {
 
     async fn insert_bridge(&self, b: &BridgeRecord, actor: &str) -> StoreResult<()> {
         let mut tx = self.db.begin().await?;
-        let r = tx
-            .execute(
-                q("INSERT INTO bridges (id, name, spec_json, resolved_json, created_at, created_by) \
-                   VALUES ($1, $2, $3, $4, $5, $6)")
-                .bind(&b.id)
-                .bind(&b.name)
-                .bind(&b.spec_json)
-                .bind(&b.resolved_json)
-                .bind(&b.created_at)
-                .bind(actor),
-            )
-            .await;
-        match r {
-            Ok(_) => {
-                audit(
-                    &mut tx,
-                    &b.created_at,
-                    actor,
-                    "bridge.register",
-                    "bridge",
-                    &b.id,
-                    None,
-                )
-                .await?;
-                tx.commit().await?;
-                Ok(())
-            }
-            Err(StoreError::Database(sqlx::Error::Database(e))) if e.is_unique_violation() => {
-                tx.rollback().await?;
-                Err(StoreError::Conflict(format!(
-                    "a bridge with id {:?} is already registered",
-                    b.id
-                )))
-            }
-            Err(e) => Err(e),
-        }
+        insert_bridge_in(&mut tx, b, actor).await?;
+        tx.commit().await?;
+        Ok(())
     }
 
     async fn get_bridge(&self, id: &str) -> StoreResult<Option<BridgeRecord>> {
@@ -906,6 +874,47 @@ pub(crate) async fn audit(
     )
     .await?;
     Ok(())
+}
+
+/// Insert a bridge row and its audit row in `tx`; `Conflict` if the id is taken (the caller
+/// drops the transaction, which rolls it back).
+pub(crate) async fn insert_bridge_in(
+    tx: &mut impl Exec,
+    b: &BridgeRecord,
+    actor: &str,
+) -> StoreResult<()> {
+    let r = tx
+        .execute(
+            q(
+                "INSERT INTO bridges (id, name, spec_json, resolved_json, created_at, created_by) \
+               VALUES ($1, $2, $3, $4, $5, $6)",
+            )
+            .bind(&b.id)
+            .bind(&b.name)
+            .bind(&b.spec_json)
+            .bind(&b.resolved_json)
+            .bind(&b.created_at)
+            .bind(actor),
+        )
+        .await;
+    match r {
+        Ok(_) => {
+            audit(
+                tx,
+                &b.created_at,
+                actor,
+                "bridge.register",
+                "bridge",
+                &b.id,
+                None,
+            )
+            .await
+        }
+        Err(StoreError::Database(sqlx::Error::Database(e))) if e.is_unique_violation() => Err(
+            StoreError::Conflict(format!("a bridge with id {:?} is already registered", b.id)),
+        ),
+        Err(e) => Err(e),
+    }
 }
 
 type BridgeRow = (String, Option<String>, String, String, String);
