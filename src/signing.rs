@@ -590,7 +590,7 @@ impl Signer {
     }
 
     /// The raw Ed25519 signature of `document` under domain `tag` (the card document and the
-    /// compact forms of `crate::offline` use it with tags of their own).
+    /// compact forms the offline module signs use it with tags of their own).
     pub fn sign_tagged(&self, tag: &str, document: &Value) -> [u8; 64] {
         self.key.sign(&signed_bytes(tag, document)).to_bytes()
     }
