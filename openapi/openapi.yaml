@@ -25,6 +25,7 @@ tags:
   - name: vehicle-classes
   - name: service
   - name: access
+  - name: webhooks
 security:
   - bearer: []
 paths:
@@ -772,7 +773,8 @@ paths:
             type: string
             enum: [assessment.submit, assessment.cancel, study.submit, study.cancel,
                    permit.issue, permit.revoke, bridge.register, key.create, key.revoke,
-                   signing_key.retire, signing_key.revoke]
+                   signing_key.retire, signing_key.revoke, webhook.create, webhook.delete,
+                   webhook.rotate_secret, webhook.redeliver]
         - name: actor
           in: query
           description: An API key id, `cli` or `system`.
@@ -797,6 +799,165 @@ paths:
                   items: {type: array, items: {$ref: '#/components/schemas/AuditEntry'}}
                   next_page_token: {type: [string, 'null']}
         '400': {$ref: '#/components/responses/Problem'}
+  /v1/webhooks:
+    get:
+      tags: [webhooks]
+      operationId: listWebhooks
+      summary: Webhook subscriptions (approver); never their secrets
+      parameters:
+        - {$ref: '#/components/parameters/page_size'}
+        - {$ref: '#/components/parameters/page_token'}
+      responses:
+        '401': {$ref: '#/components/responses/Unauthenticated'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '429': {$ref: '#/components/responses/RateLimited'}
+        '200':
+          description: A page of subscriptions ordered by id.
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [items, next_page_token]
+                properties:
+                  items: {type: array, items: {$ref: '#/components/schemas/Webhook'}}
+                  next_page_token: {type: [string, 'null']}
+        '400': {$ref: '#/components/responses/Problem'}
+    post:
+      tags: [webhooks]
+      operationId: createWebhook
+      summary: Subscribe a URL to events (approver); the secret is in this response only
+      description: |
+        Each event of a subscribed type is delivered as a POST signed the Standard Webhooks way
+        (`webhook-id`, `webhook-timestamp`, `webhook-signature`), retried with exponential
+        backoff and jitter, and dead-lettered after the last attempt (docs/service.md,
+        *Webhooks*). The URL must be `http://` (this build does not deliver over https), its
+        host on `PONTOON_WEBHOOK_ALLOWED_HOSTS` when that is set, and an address literal
+        public unless its host is listed; a name's addresses are checked at each attempt. At
+        most 20 subscriptions per key and 200 in all.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              type: object
+              additionalProperties: false
+              required: [url, event_types]
+              properties:
+                url: {type: string, minLength: 1, maxLength: 2048, pattern: '^http://', example: 'http://receiver.example:8080/hooks'}
+                event_types:
+                  type: array
+                  minItems: 1
+                  maxItems: 14
+                  items: {$ref: '#/components/schemas/EventType'}
+                description: {type: string, maxLength: 500}
+      responses:
+        '401': {$ref: '#/components/responses/Unauthenticated'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '429': {$ref: '#/components/responses/RateLimited'}
+        '201':
+          description: Created; `secret` is shown once.
+          headers:
+            Location: {schema: {type: string}, description: The subscription.}
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/WebhookWithSecret'}
+          links:
+            GetWebhook: {operationId: getWebhook, parameters: {id: '$response.body#/id'}}
+        '400': {$ref: '#/components/responses/Problem'}
+        '415': {$ref: '#/components/responses/Problem'}
+        '422': {$ref: '#/components/responses/Problem'}
+  /v1/webhooks/{id}:
+    get:
+      tags: [webhooks]
+      operationId: getWebhook
+      summary: One subscription (approver)
+      parameters: [{$ref: '#/components/parameters/id'}]
+      responses:
+        '401': {$ref: '#/components/responses/Unauthenticated'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '429': {$ref: '#/components/responses/RateLimited'}
+        '200':
+          description: The subscription.
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/Webhook'}
+        '404': {$ref: '#/components/responses/Problem'}
+    delete:
+      tags: [webhooks]
+      operationId: deleteWebhook
+      summary: Delete a subscription, its deliveries and their log (approver)
+      parameters: [{$ref: '#/components/parameters/id'}]
+      responses:
+        '401': {$ref: '#/components/responses/Unauthenticated'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '429': {$ref: '#/components/responses/RateLimited'}
+        '204': {description: Deleted.}
+        '404': {$ref: '#/components/responses/Problem'}
+  /v1/webhooks/{id}/rotate-secret:
+    post:
+      tags: [webhooks]
+      operationId: rotateWebhookSecret
+      summary: Replace a subscription's secret (approver); the new one is in this response only
+      parameters: [{$ref: '#/components/parameters/id'}]
+      responses:
+        '401': {$ref: '#/components/responses/Unauthenticated'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '429': {$ref: '#/components/responses/RateLimited'}
+        '200':
+          description: The subscription with its new secret; attempts from now on are signed with it.
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/WebhookWithSecret'}
+        '404': {$ref: '#/components/responses/Problem'}
+  /v1/webhooks/{id}/deliveries:
+    get:
+      tags: [webhooks]
+      operationId: listWebhookDeliveries
+      summary: A subscription's delivery log, newest first, each with its attempts (approver)
+      parameters:
+        - {$ref: '#/components/parameters/id'}
+        - {$ref: '#/components/parameters/page_size'}
+        - {$ref: '#/components/parameters/page_token'}
+      responses:
+        '401': {$ref: '#/components/responses/Unauthenticated'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '429': {$ref: '#/components/responses/RateLimited'}
+        '200':
+          description: A page of deliveries.
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [items, next_page_token]
+                properties:
+                  items: {type: array, items: {$ref: '#/components/schemas/WebhookDelivery'}}
+                  next_page_token: {type: [string, 'null']}
+        '400': {$ref: '#/components/responses/Problem'}
+        '404': {$ref: '#/components/responses/Problem'}
+  /v1/webhooks/{id}/deliveries/{delivery_id}/redeliver:
+    post:
+      tags: [webhooks]
+      operationId: redeliverWebhook
+      summary: Queue a delivery again now, its attempts counted afresh (approver)
+      description: The same `webhook-id` as before, so a receiver that saw it already can
+        tell. A delivery being attempted right now is a 409.
+      parameters:
+        - {$ref: '#/components/parameters/id'}
+        - name: delivery_id
+          in: path
+          required: true
+          schema: {type: string}
+      responses:
+        '401': {$ref: '#/components/responses/Unauthenticated'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '429': {$ref: '#/components/responses/RateLimited'}
+        '202':
+          description: Queued.
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/WebhookDelivery'}
+        '404': {$ref: '#/components/responses/Problem'}
+        '409': {$ref: '#/components/responses/Problem'}
   /v1/health:
     get:
       tags: [service]
@@ -954,6 +1115,65 @@ components:
         application/problem+json:
           schema: {$ref: '#/components/schemas/Problem'}
   schemas:
+    EventType:
+      type: string
+      description: An event of the log (docs/service.md, *Events*); a webhook's body is
+        `{"type", "timestamp", "data"}`.
+      enum: [assessment.queued, assessment.running, assessment.progress, assessment.succeeded,
+             assessment.failed, assessment.cancelled, capacity_study.queued,
+             capacity_study.running, capacity_study.progress, capacity_study.succeeded,
+             capacity_study.failed, capacity_study.cancelled, permit.issued, permit.revoked]
+    Webhook:
+      type: object
+      required: [id, url, event_types, description, created_at, created_by, updated_at, links]
+      properties:
+        id: {type: string, example: wh_5f0c…}
+        url: {type: string}
+        event_types: {type: array, items: {$ref: '#/components/schemas/EventType'}}
+        description: {type: [string, 'null']}
+        created_at: {type: string, format: date-time}
+        created_by: {type: string, description: The API key that created it.}
+        updated_at: {type: string, format: date-time}
+        links:
+          type: object
+          properties:
+            self: {type: string}
+            deliveries: {type: string}
+            rotate_secret: {type: string}
+    WebhookWithSecret:
+      allOf:
+        - {$ref: '#/components/schemas/Webhook'}
+        - type: object
+          required: [secret]
+          properties:
+            secret: {type: string, pattern: '^whsec_[A-Za-z0-9+/]+=*$', description: '`whsec_` + base64 of 32 random bytes: the HMAC-SHA256 key of every signature. Shown once.'}
+    WebhookAttempt:
+      type: object
+      required: [attempt, at, duration_ms, http_status, error]
+      properties:
+        attempt: {type: integer, minimum: 1, description: 'The attempt''s number since the delivery was (re)queued.'}
+        at: {type: string, format: date-time}
+        duration_ms: {type: integer, minimum: 0}
+        http_status: {type: [integer, 'null'], description: 'The receiver''s status; null when it did not answer (refused address, connection, timeout).'}
+        error: {type: [string, 'null'], description: 'Why the attempt failed (a 3xx: redirects are not followed); null for a 2xx.'}
+    WebhookDelivery:
+      type: object
+      required: [id, webhook_id, event_seq, event_type, status, attempt_count, next_attempt_at, created_at, finished_at, attempts, links]
+      properties:
+        id: {type: string, description: 'The `webhook-id` header of every attempt.', example: msg_42_wh_5f0c…}
+        webhook_id: {type: string}
+        event_seq: {type: integer}
+        event_type: {$ref: '#/components/schemas/EventType'}
+        status: {type: string, enum: [queued, running, succeeded, failed], description: '`failed`: the dead letter after the last attempt.'}
+        attempt_count: {type: integer, minimum: 0}
+        next_attempt_at: {type: [string, 'null'], format: date-time}
+        created_at: {type: string, format: date-time}
+        finished_at: {type: [string, 'null'], format: date-time}
+        attempts: {type: array, maxItems: 20, items: {$ref: '#/components/schemas/WebhookAttempt'}}
+        links:
+          type: object
+          properties:
+            redeliver: {type: string}
     NodeRole:
       type: string
       enum: [api+workers, api, worker]

@@ -110,6 +110,8 @@ pub fn access(method: &str, pattern: Option<&str>) -> Access {
     let role = match (method, p) {
         ("GET", "/v1/health" | "/v1/ready") => return Access::Public,
         ("GET" | "HEAD", "/v1/audit" | "/v1/keys" | "/v1/nodes") => Approver,
+        // Webhooks (their URLs and delivery logs too), every method: approvers only.
+        (_, p) if p.starts_with("/v1/webhooks") => Approver,
         ("POST", "/v1/keys" | "/v1/keys/{id}/revoke" | "/v1/permits/{id}/revoke") => Approver,
         // Planners may cancel only their own jobs: the handler checks the owner.
         ("POST", "/v1/assessments" | "/v1/bridges" | "/v1/assessments/{id}/cancel") => Planner,

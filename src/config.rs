@@ -71,9 +71,72 @@ pub struct Config {
     /// Host header values accepted besides the listening address and localhost
     /// (`PONTOON_ALLOWED_HOSTS`, comma-separated host or host:port; `*` accepts any).
     pub allowed_hosts: Vec<String>,
+    /// Webhook delivery: destinations, retries, timeouts (`PONTOON_WEBHOOK_*`).
+    pub webhooks: WebhookConfig,
     /// Tests only: called on the blocking thread before a job's solve. Not reachable from a
     /// request or the environment; lets a test make a solve panic.
     pub solve_hook: SolveHook,
+}
+
+/// How webhooks are delivered (docs/service.md, *Webhooks*).
+#[derive(Debug, Clone, PartialEq)]
+pub struct WebhookConfig {
+    /// Hosts (`host` or `host:port`) webhooks may be sent to (`PONTOON_WEBHOOK_ALLOWED_HOSTS`,
+    /// comma-separated). Empty: any host whose every address is public; listed: only these,
+    /// and a listed host may resolve to a private or loopback address.
+    pub allowed_hosts: Vec<String>,
+    /// Attempts of a delivery before its dead letter (`PONTOON_WEBHOOK_MAX_ATTEMPTS`).
+    pub max_attempts: u32,
+    /// The wait after the first failed attempt; each later one doubles it, up to `retry_max`,
+    /// less a random part of up to a quarter (`PONTOON_WEBHOOK_RETRY_BASE`).
+    pub retry_base: Duration,
+    /// The longest wait between attempts (`PONTOON_WEBHOOK_RETRY_MAX`).
+    pub retry_max: Duration,
+    /// Connecting to the receiver (`PONTOON_WEBHOOK_CONNECT_TIMEOUT`).
+    pub connect_timeout: Duration,
+    /// The receiver's answer after connecting, headers and bounded body
+    /// (`PONTOON_WEBHOOK_TIMEOUT`).
+    pub response_timeout: Duration,
+    /// How often the dispatcher looks for due deliveries.
+    pub poll: Duration,
+}
+
+impl Default for WebhookConfig {
+    fn default() -> Self {
+        Self {
+            allowed_hosts: Vec::new(),
+            max_attempts: 10,
+            retry_base: Duration::from_secs(30),
+            retry_max: Duration::from_secs(6 * 3600),
+            connect_timeout: Duration::from_secs(5),
+            response_timeout: Duration::from_secs(10),
+            poll: Duration::from_millis(500),
+        }
+    }
+}
+
+impl WebhookConfig {
+    /// Reject settings the dispatcher cannot run with.
+    pub fn check(&self) -> Result<(), String> {
+        let most = crate::limits::MAX_WEBHOOK_ATTEMPTS;
+        if self.max_attempts == 0 || self.max_attempts > most {
+            return Err(format!(
+                "webhook max attempts must be 1 to {most}, got {}",
+                self.max_attempts
+            ));
+        }
+        if self.retry_base.is_zero() || self.retry_max < self.retry_base {
+            return Err(format!(
+                "the webhook retry base ({:?}) must be positive and at most the retry maximum ({:?})",
+                self.retry_base, self.retry_max
+            ));
+        }
+        if self.connect_timeout.is_zero() || self.response_timeout.is_zero() || self.poll.is_zero()
+        {
+            return Err("webhook timeouts and poll interval must be positive".into());
+        }
+        Ok(())
+    }
 }
 
 /// A test hook run before each solve with the job id (see [`Config::solve_hook`]).
@@ -122,6 +185,7 @@ impl Default for Config {
             result_retention: Duration::from_secs(30 * 86_400),
             cors_origins: Vec::new(),
             allowed_hosts: Vec::new(),
+            webhooks: WebhookConfig::default(),
             solve_hook: SolveHook::default(),
         }
     }
@@ -217,6 +281,7 @@ impl Config {
                 self.rate_limit_per_s, self.rate_limit_burst
             ));
         }
+        self.webhooks.check()?;
         if !self.database_url.starts_with("sqlite:") && !is_postgres(&self.database_url) {
             return Err(format!(
                 "database url must start with sqlite: (one file, the embedded default) or postgres:// (a deployment of several nodes), got {:?}",

@@ -21,6 +21,8 @@
 //! - [`permit`]: what a GO's permit covers and `check` (pure).
 //! - [`store`]: the job service's persistence: a trait and its SQLite and PostgreSQL adapters.
 //! - [`jobs`]: the worker pool (claim, lease, heartbeat, solve) and upkeep.
+//! - [`webhook`]: webhook destinations (allow-list, address classifier), Standard Webhooks
+//!   signing, and the dispatcher that delivers the store's outbox.
 //! - [`api`]: the HTTP API (`pontoon serve`): routers, problem+json errors, OpenAPI.
 //! - [`config`]: the service's typed configuration.
 //! - [`auth`]: API keys, roles, the route policy, rate limits (pure; HTTP side in `api::auth`).
@@ -53,6 +55,7 @@ pub mod signing;
 pub mod store;
 pub mod study;
 pub mod validate;
+pub mod webhook;
 
 // The input layer's modules under their former paths, for tests, benches and tools.
 pub use input::{catalogue, conditions, presets, request, resolve, uncertainty};

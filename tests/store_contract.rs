@@ -1191,7 +1191,10 @@ async fn events_are_written_with_their_state_changes<B: Backend>(f: &Fixture<B>)
         .await
         .unwrap()
     );
-    let log = s.delivery_attempts(&[id.clone()], 10).await.unwrap();
+    let log = s
+        .delivery_attempts(std::slice::from_ref(&id), 10)
+        .await
+        .unwrap();
     assert_eq!(
         log.iter()
             .map(|a| (a.attempt, a.http_status))

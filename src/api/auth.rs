@@ -330,7 +330,7 @@ fn audit_view(a: &AuditRecord) -> Value {
 }
 
 /// The audit actions recorded.
-pub const AUDIT_ACTIONS: [&str; 11] = [
+pub const AUDIT_ACTIONS: [&str; 15] = [
     "assessment.submit",
     "assessment.cancel",
     "study.submit",
@@ -342,6 +342,10 @@ pub const AUDIT_ACTIONS: [&str; 11] = [
     "key.revoke",
     "signing_key.retire",
     "signing_key.revoke",
+    "webhook.create",
+    "webhook.delete",
+    "webhook.rotate_secret",
+    "webhook.redeliver",
 ];
 
 async fn audit(State(ctx): State<ApiContext>, RawQuery(q): RawQuery) -> Result<Response, Error> {

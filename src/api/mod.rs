@@ -18,6 +18,7 @@ pub mod permits;
 pub mod server;
 pub mod studies;
 pub mod vehicle_classes;
+pub mod webhooks;
 
 use std::future::Future;
 use std::net::SocketAddr;
@@ -98,6 +99,7 @@ pub fn routes() -> Routes {
         .merge(vehicle_classes::routes())
         .merge(health::routes())
         .merge(auth::routes())
+        .merge(webhooks::routes())
         .merge(openapi::routes())
 }
 

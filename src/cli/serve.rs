@@ -92,6 +92,24 @@ pub(super) struct LimitArgs {
     /// Host names accepted besides IP literals, localhost and the listening address, comma-separated.
     #[arg(long, env = "PONTOON_ALLOWED_HOSTS", default_value = "")]
     allowed_hosts: String,
+    /// Hosts webhooks may be sent to (host or host:port, comma-separated; default: any public host).
+    #[arg(long, env = "PONTOON_WEBHOOK_ALLOWED_HOSTS", default_value = "")]
+    webhook_allowed_hosts: String,
+    /// Attempts of a webhook delivery before its dead letter.
+    #[arg(long, env = "PONTOON_WEBHOOK_MAX_ATTEMPTS", default_value_t = 10)]
+    webhook_max_attempts: u32,
+    /// The wait after a delivery's first failed attempt (doubling, with jitter).
+    #[arg(long, env = "PONTOON_WEBHOOK_RETRY_BASE", default_value = "30s", value_parser = pontoon::config::parse_duration)]
+    webhook_retry_base: std::time::Duration,
+    /// The longest wait between a delivery's attempts.
+    #[arg(long, env = "PONTOON_WEBHOOK_RETRY_MAX", default_value = "6h", value_parser = pontoon::config::parse_duration)]
+    webhook_retry_max: std::time::Duration,
+    /// Connecting to a webhook receiver.
+    #[arg(long, env = "PONTOON_WEBHOOK_CONNECT_TIMEOUT", default_value = "5s", value_parser = pontoon::config::parse_duration)]
+    webhook_connect_timeout: std::time::Duration,
+    /// A webhook receiver's answer.
+    #[arg(long, env = "PONTOON_WEBHOOK_TIMEOUT", default_value = "10s", value_parser = pontoon::config::parse_duration)]
+    webhook_timeout: std::time::Duration,
 }
 
 #[derive(Clone, Copy, PartialEq, clap::ValueEnum)]
@@ -140,6 +158,15 @@ pub(super) fn config_of(args: ServeArgs) -> pontoon::config::Config {
         result_retention: args.limits.result_retention,
         cors_origins: pontoon::config::parse_list(&args.limits.cors_origins),
         allowed_hosts: pontoon::config::parse_list(&args.limits.allowed_hosts),
+        webhooks: pontoon::config::WebhookConfig {
+            allowed_hosts: pontoon::config::parse_list(&args.limits.webhook_allowed_hosts),
+            max_attempts: args.limits.webhook_max_attempts,
+            retry_base: args.limits.webhook_retry_base,
+            retry_max: args.limits.webhook_retry_max,
+            connect_timeout: args.limits.webhook_connect_timeout,
+            response_timeout: args.limits.webhook_timeout,
+            ..defaults.webhooks.clone()
+        },
         upkeep_interval: args.upkeep_interval,
         auth: args.auth == OnOff::On,
         signing_key_file: args.signing_key_file,

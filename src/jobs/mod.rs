@@ -154,6 +154,13 @@ impl Pool {
             config.heartbeat,
             rx.clone(),
         )));
+        // Every node delivers webhooks (claims are safe across nodes: the one lease protocol).
+        tasks.extend(crate::webhook::dispatch::spawn(
+            store.clone(),
+            config.webhooks.clone(),
+            &node.id,
+            rx.clone(),
+        ));
         tasks.push(tokio::spawn(upkeep_loop(store.clone(), config.clone(), rx)));
         // Work queued by any node wakes this node's idle workers (PostgreSQL's NOTIFY).
         let listener = store.listen_for_work(handle.wake.clone());

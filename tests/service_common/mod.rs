@@ -12,6 +12,7 @@ pub mod netns;
 pub mod nodes;
 #[path = "../store_common/pg.rs"]
 pub mod pg;
+pub mod receiver;
 
 use std::path::PathBuf;
 use std::time::{Duration, Instant};

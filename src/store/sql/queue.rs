@@ -177,6 +177,19 @@ impl<B: Backend> SqlStore<B> {
         now: &str,
         until: &str,
     ) -> StoreResult<Option<Claim>> {
+        // Idle dispatchers poll: ask the read pool first, so polling writes nothing.
+        let due: Option<(i64,)> = self
+            .db
+            .r()
+            .optional(
+                q("SELECT 1 FROM webhook_deliveries WHERE status = 'queued' \
+                   AND next_attempt_at <= $1 LIMIT 1")
+                .bind(now),
+            )
+            .await?;
+        if due.is_none() {
+            return Ok(None);
+        }
         let row: Option<(String, i64, i64)> = self
             .db
             .w()
