@@ -31,7 +31,12 @@ async fn serve(db: &str, log: &std::path::Path, workers: &str) -> Node {
         .chain(&FAST)
         .copied()
         .collect();
-    let mut n = Node::spawn(db, &args, &ENV, log);
+    // The signing key beside the log (on PostgreSQL there is no database file to put it by).
+    let key = log.with_file_name("pontoon.signing-key");
+    let key = key.to_str().unwrap();
+    let mut env = ENV.to_vec();
+    env.push(("PONTOON_SIGNING_KEY_FILE", key));
+    let mut n = Node::spawn(db, &args, &env, log);
     n.ready(Duration::from_secs(30)).await;
     n
 }

@@ -3,7 +3,7 @@
 //! SQL is `sql/events.rs`), and with it one queued [`DeliveryRecord`] for every webhook
 //! subscribed to its type. A change that rolls back — a fenced completion, a cancelled job's
 //! late success — therefore writes neither. Deliveries are units of the one lease protocol
-//! (`super::lease`, `Kind::Delivery`); their attempts are logged per delivery.
+//! (`lease.rs`, `Kind::Delivery`); their attempts are logged per delivery.
 //!
 //! A supertrait of `Store`, like `StudyStore`, so `Arc<dyn Store>` has these methods too.
 

@@ -1,6 +1,6 @@
 //! A webhook's destination: its URL parsed and checked (scheme, host, port, size), and the
 //! allow-list of hosts (`PONTOON_WEBHOOK_ALLOWED_HOSTS`). Pure; the addresses a host resolves
-//! to are checked at each attempt (`super::http`), by `super::address`.
+//! to are checked at each attempt (the outbound path, `http.rs`), by `super::address`.
 
 use std::net::IpAddr;
 

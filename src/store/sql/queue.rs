@@ -178,11 +178,11 @@ impl<B: Backend> SqlStore<B> {
         until: &str,
     ) -> StoreResult<Option<Claim>> {
         // Idle dispatchers poll: ask the read pool first, so polling writes nothing.
-        let due: Option<(i64,)> = self
+        let due: Option<(String,)> = self
             .db
             .r()
             .optional(
-                q("SELECT 1 FROM webhook_deliveries WHERE status = 'queued' \
+                q("SELECT id FROM webhook_deliveries WHERE status = 'queued' \
                    AND next_attempt_at <= $1 LIMIT 1")
                 .bind(now),
             )
