@@ -22,6 +22,7 @@ pub mod server;
 pub mod studies;
 pub mod submit;
 pub mod vehicle_classes;
+pub mod webhooks;
 
 use std::future::Future;
 use std::net::SocketAddr;
@@ -109,6 +110,7 @@ pub fn routes() -> Routes {
         .merge(vehicle_classes::routes())
         .merge(health::routes())
         .merge(auth::routes())
+        .merge(webhooks::routes())
         .merge(openapi::routes())
 }
 
