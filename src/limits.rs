@@ -252,6 +252,13 @@ pub const PROBE_CONNECTIONS_PER_PEER: usize = 8;
 /// Time for a probe-lane connection's request header to arrive [s].
 pub const PROBE_HEADER_TIMEOUT_S: u64 = 2;
 
+/// Event streams (`api::events`) one API key may hold open on one node; past it, 429.
+pub const MAX_EVENT_STREAMS_PER_KEY: usize = 8;
+/// How often an open event stream looks for new events in the log [ms].
+pub const EVENT_STREAM_POLL_MS: u64 = 250;
+/// Events an event stream reads from the log at once.
+pub const EVENT_STREAM_BATCH: i64 = 100;
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -289,10 +296,3 @@ mod tests {
         );
     }
 }
-
-/// Event streams (`api::events`) one API key may hold open on one node; past it, 429.
-pub const MAX_EVENT_STREAMS_PER_KEY: usize = 8;
-/// How often an open event stream looks for new events in the log [ms].
-pub const EVENT_STREAM_POLL_MS: u64 = 250;
-/// Events an event stream reads from the log at once.
-pub const EVENT_STREAM_BATCH: i64 = 100;
