@@ -71,7 +71,8 @@ pub struct Config {
     /// Host header values accepted besides the listening address and localhost
     /// (`PONTOON_ALLOWED_HOSTS`, comma-separated host or host:port; `*` accepts any).
     pub allowed_hosts: Vec<String>,
-    /// How often an open event stream sends a heartbeat comment (`PONTOON_EVENT_HEARTBEAT`).
+    /// How often an open event stream sends a heartbeat comment (`PONTOON_EVENT_HEARTBEAT`);
+    /// at most half the idle timeout ([`Config::stream_heartbeat`]).
     pub event_heartbeat: Duration,
     /// Webhook delivery: destinations, retries, timeouts (`PONTOON_WEBHOOK_*`).
     pub webhooks: WebhookConfig,
@@ -227,6 +228,12 @@ impl Config {
         Ok(db.with_file_name(format!("{stem}.signing-key")))
     }
 
+    /// The heartbeat an event stream sends: `event_heartbeat`, but at most half the idle
+    /// timeout, so the server's own idle timeout never closes a quiet stream.
+    pub fn stream_heartbeat(&self) -> Duration {
+        self.event_heartbeat.min(self.idle_timeout / 2)
+    }
+
     /// Reject settings the service cannot run with.
     pub fn check(&self) -> Result<(), String> {
         if self.workers > 256 {
@@ -268,11 +275,8 @@ impl Config {
         {
             return Err("header, body and idle timeouts must be positive".into());
         }
-        if self.event_heartbeat.is_zero() || self.event_heartbeat >= self.idle_timeout {
-            return Err(format!(
-                "the event-stream heartbeat ({:?}) must be positive and shorter than the idle timeout ({:?}), or the idle timeout closes quiet streams",
-                self.event_heartbeat, self.idle_timeout
-            ));
+        if self.event_heartbeat.is_zero() {
+            return Err("the event-stream heartbeat must be positive".into());
         }
         if self.result_retention < Duration::from_secs(3600) {
             return Err(format!(
@@ -377,5 +381,19 @@ mod tests {
             ..Config::default()
         };
         assert!(bad.check().is_err());
+    }
+
+    /// A quiet event stream must write before the idle timeout (60 s by default) would close
+    /// it: the heartbeat is the configured one, or half the idle timeout when that is shorter.
+    #[test]
+    fn the_stream_heartbeat_beats_the_idle_timeout() {
+        let c = Config::default();
+        assert_eq!(c.stream_heartbeat(), Duration::from_secs(15));
+        let short_idle = Config {
+            idle_timeout: Duration::from_secs(2),
+            ..Config::default()
+        };
+        assert!(short_idle.check().is_ok());
+        assert_eq!(short_idle.stream_heartbeat(), Duration::from_secs(1));
     }
 }

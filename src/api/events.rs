@@ -6,8 +6,8 @@
 //! follows new ones until a final status, and ends. Each SSE event's `id` is the event's
 //! global sequence number, so a client that reconnects with the last id it saw gets every
 //! later event once: the log, not this connection, holds them. A comment line every
-//! `event_heartbeat` (`PONTOON_EVENT_HEARTBEAT`, 15 s) keeps proxies and the server's own idle
-//! timeout from closing a quiet stream. A key holds at most
+//! `event_heartbeat` (`PONTOON_EVENT_HEARTBEAT`, 15 s, at most half the idle timeout) keeps
+//! proxies and the server's own idle timeout from closing a quiet stream. A key holds at most
 //! [`MAX_EVENT_STREAMS_PER_KEY`](crate::limits::MAX_EVENT_STREAMS_PER_KEY) open streams on
 //! one node (429 beyond).
 //!
@@ -140,7 +140,7 @@ fn open(
     after: i64,
 ) -> Result<Response, Error> {
     let slot = ctx.streams.take(&who.key_id)?;
-    let heartbeat = ctx.config.event_heartbeat;
+    let heartbeat = ctx.config.stream_heartbeat();
     let stream = follow(ctx, kind, id, after, slot);
     Ok(Sse::new(stream)
         .keep_alive(KeepAlive::new().interval(heartbeat).text("heartbeat"))

@@ -76,7 +76,7 @@ pub(super) struct LimitArgs {
     /// A connection that moves no byte for this long is closed.
     #[arg(long, env = "PONTOON_IDLE_TIMEOUT", default_value = "60s", value_parser = pontoon::config::parse_duration)]
     idle_timeout: std::time::Duration,
-    /// How often an open event stream sends a heartbeat comment (shorter than the idle timeout).
+    /// How often an open event stream sends a heartbeat comment (at most half the idle timeout).
     #[arg(long, env = "PONTOON_EVENT_HEARTBEAT", default_value = "15s", value_parser = pontoon::config::parse_duration)]
     event_heartbeat: std::time::Duration,
     /// Open connections served at once.
