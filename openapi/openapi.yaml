@@ -202,7 +202,15 @@ paths:
           description: The stream (`id`, `event` and `data` lines; `data` is one JSON object as described above).
           content:
             text/event-stream:
-              schema: {type: string}
+              schema:
+                description: One event of the stream (its `id`, `event` and `data` fields); `data` is the JSON object described above, as text.
+                type: object
+                required: [data]
+                properties:
+                  id: {type: string, pattern: '^[0-9]+$'}
+                  event: {type: string}
+                  data: {type: string}
+                  retry: {type: integer, minimum: 0}
         '400': {$ref: '#/components/responses/Problem'}
         '404':
           description: No assessment with this id.
@@ -409,7 +417,15 @@ paths:
           description: The stream (`id`, `event` and `data` lines; `data` is one JSON object as described above).
           content:
             text/event-stream:
-              schema: {type: string}
+              schema:
+                description: One event of the stream (its `id`, `event` and `data` fields); `data` is the JSON object described above, as text.
+                type: object
+                required: [data]
+                properties:
+                  id: {type: string, pattern: '^[0-9]+$'}
+                  event: {type: string}
+                  data: {type: string}
+                  retry: {type: integer, minimum: 0}
         '400': {$ref: '#/components/responses/Problem'}
         '404':
           description: No capacity study with this id.
@@ -1988,7 +2004,7 @@ components:
         target:
           type: object
           properties:
-            kind: {type: string, enum: [assessment, study, permit, bridge, key]}
+            kind: {type: string, enum: [assessment, study, permit, bridge, key, webhook]}
             id: {type: string}
         detail: {type: [string, 'null']}
     ColumnResult:
