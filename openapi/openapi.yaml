@@ -955,12 +955,12 @@ paths:
           schema:
             type: string
             enum: [assessment.submit, assessment.cancel, study.submit, study.cancel,
-                   permit.issue, permit.revoke, bridge.register, key.create, key.revoke,
+                   permit.issue, permit.revoke, bridge.register, bridge.site, key.create, key.revoke,
                    signing_key.retire, signing_key.revoke, webhook.create, webhook.delete,
                    webhook.rotate_secret, webhook.redeliver]
         - name: actor
           in: query
-          description: An API key id, `cli` or `system`.
+          description: An API key id, `local-dev` (auth off), `cli`, `system`, or `anonymous`.
           schema: {type: string, minLength: 1}
         - name: target
           in: query
@@ -1999,12 +1999,12 @@ components:
       properties:
         seq: {type: integer}
         at: {type: string, format: date-time}
-        actor: {type: string, description: 'An API key id, `cli` or `system`.'}
+        actor: {type: string, description: 'An API key id, `local-dev` (auth off), `cli`, `system`, or `anonymous` (a record with no owning key).'}
         action: {type: string}
         target:
           type: object
           properties:
-            kind: {type: string, enum: [assessment, study, permit, bridge, key, webhook]}
+            kind: {type: string, enum: [assessment, study, permit, bridge, key, signing_key, webhook, webhook_delivery]}
             id: {type: string}
         detail: {type: [string, 'null']}
     ColumnResult:

@@ -224,6 +224,17 @@ async fn bridges_on_a_map_with_their_signed_card() {
     assert_eq!(st, 200, "{v}");
     let (_, v, _) = s.get("/v1/bridges/br-later").await;
     assert_eq!(v["site"]["river"], "Mur", "{v}");
+    // The change is audited, and the audit log can be filtered by that action.
+    let (st, v, _) = s.get("/v1/audit?action=bridge.site").await;
+    assert_eq!(st, 200, "{v}");
+    assert!(
+        v["items"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|a| a["target"]["id"] == "br-later" && a["target"]["kind"] == "bridge"),
+        "{v}"
+    );
     assert!(
         ids_in(&s, "8,45,20,48.25")
             .await

@@ -22,6 +22,55 @@ fn documented_operations_are_the_routes() {
     assert!(extra.is_empty(), "documented but not served: {extra:?}");
 }
 
+/// The audit entry's `target.kind` enum is the store's list of target kinds, so no audit row the
+/// server writes (a webhook redelivery, a signing-key rotation, ...) falls outside the schema.
+#[test]
+fn audit_target_kinds_are_documented() {
+    let doc = pontoon::api::openapi::document().expect("openapi.yaml parses");
+    let kind = &doc["components"]["schemas"]["AuditEntry"]["properties"]["target"]["properties"]["kind"]
+        ["enum"];
+    let mut documented: Vec<&str> = kind
+        .as_array()
+        .expect("AuditEntry.target.kind is an enum")
+        .iter()
+        .map(|v| v.as_str().unwrap())
+        .collect();
+    let mut written: Vec<&str> = pontoon::store::AuditTarget::ALL
+        .iter()
+        .map(|t| t.as_str())
+        .collect();
+    documented.sort();
+    written.sort();
+    assert_eq!(documented, written);
+}
+
+/// `GET /v1/audit?action=` documents exactly the actions the store writes (and the server
+/// accepts: the same list), so a filter on any recorded action is allowed.
+#[test]
+fn audit_actions_are_documented() {
+    let doc = pontoon::api::openapi::document().expect("openapi.yaml parses");
+    let params = doc["paths"]["/v1/audit"]["get"]["parameters"]
+        .as_array()
+        .expect("GET /v1/audit has parameters");
+    let action = params
+        .iter()
+        .find(|p| p["name"] == "action")
+        .expect("an action parameter");
+    let mut documented: Vec<&str> = action["schema"]["enum"]
+        .as_array()
+        .expect("action is an enum")
+        .iter()
+        .map(|v| v.as_str().unwrap())
+        .collect();
+    let mut written: Vec<&str> = pontoon::store::AuditAction::ALL
+        .iter()
+        .map(|a| a.as_str())
+        .collect();
+    documented.sort();
+    written.sort();
+    assert_eq!(documented, written);
+}
+
 fn sample(schema: &Value) -> String {
     if let Some(e) = schema["enum"].as_array() {
         return e[0]

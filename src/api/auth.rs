@@ -21,7 +21,7 @@ use super::error::Error;
 use super::extract::{JsonBody, Params, decode_token, encode_token};
 use super::{ApiContext, Routes};
 use crate::auth::{Access, MAX_TOKEN_LEN, Principal, Role, access, token_hash};
-use crate::store::{AuditFilter, AuditRecord, KeyRecord, Store, timestamp};
+use crate::store::{AuditAction, AuditFilter, AuditRecord, KeyRecord, Store, timestamp};
 
 pub fn routes() -> Routes {
     Routes::new()
@@ -329,28 +329,9 @@ fn audit_view(a: &AuditRecord) -> Value {
     })
 }
 
-/// The audit actions recorded.
-pub const AUDIT_ACTIONS: [&str; 15] = [
-    "assessment.submit",
-    "assessment.cancel",
-    "study.submit",
-    "study.cancel",
-    "permit.issue",
-    "permit.revoke",
-    "bridge.register",
-    "key.create",
-    "key.revoke",
-    "signing_key.retire",
-    "signing_key.revoke",
-    "webhook.create",
-    "webhook.delete",
-    "webhook.rotate_secret",
-    "webhook.redeliver",
-];
-
 async fn audit(State(ctx): State<ApiContext>, RawQuery(q): RawQuery) -> Result<Response, Error> {
     let mut p = Params::parse(q.as_deref())?;
-    let action = p.one_of("action", &AUDIT_ACTIONS);
+    let action = p.one_of("action", &AuditAction::ALL.map(AuditAction::as_str));
     let actor = p.str("actor");
     let target = p.str("target");
     let limit = p.page_size();

@@ -371,6 +371,112 @@ pub struct KeyRecord {
     pub revoked_by: Option<String>,
 }
 
+/// What an audit row records: the one list of actions, written by the store, accepted by
+/// `GET /v1/audit?action=` and stated in the API document (checked by `tests/service_openapi.rs`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum AuditAction {
+    AssessmentSubmit,
+    AssessmentCancel,
+    StudySubmit,
+    StudyCancel,
+    PermitIssue,
+    PermitRevoke,
+    BridgeRegister,
+    BridgeSite,
+    KeyCreate,
+    KeyRevoke,
+    SigningKeyRetire,
+    SigningKeyRevoke,
+    WebhookCreate,
+    WebhookDelete,
+    WebhookRotateSecret,
+    WebhookRedeliver,
+}
+
+impl AuditAction {
+    pub const ALL: [AuditAction; 16] = [
+        AuditAction::AssessmentSubmit,
+        AuditAction::AssessmentCancel,
+        AuditAction::StudySubmit,
+        AuditAction::StudyCancel,
+        AuditAction::PermitIssue,
+        AuditAction::PermitRevoke,
+        AuditAction::BridgeRegister,
+        AuditAction::BridgeSite,
+        AuditAction::KeyCreate,
+        AuditAction::KeyRevoke,
+        AuditAction::SigningKeyRetire,
+        AuditAction::SigningKeyRevoke,
+        AuditAction::WebhookCreate,
+        AuditAction::WebhookDelete,
+        AuditAction::WebhookRotateSecret,
+        AuditAction::WebhookRedeliver,
+    ];
+
+    /// The name stored in `audit.action`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            AuditAction::AssessmentSubmit => "assessment.submit",
+            AuditAction::AssessmentCancel => "assessment.cancel",
+            AuditAction::StudySubmit => "study.submit",
+            AuditAction::StudyCancel => "study.cancel",
+            AuditAction::PermitIssue => "permit.issue",
+            AuditAction::PermitRevoke => "permit.revoke",
+            AuditAction::BridgeRegister => "bridge.register",
+            AuditAction::BridgeSite => "bridge.site",
+            AuditAction::KeyCreate => "key.create",
+            AuditAction::KeyRevoke => "key.revoke",
+            AuditAction::SigningKeyRetire => "signing_key.retire",
+            AuditAction::SigningKeyRevoke => "signing_key.revoke",
+            AuditAction::WebhookCreate => "webhook.create",
+            AuditAction::WebhookDelete => "webhook.delete",
+            AuditAction::WebhookRotateSecret => "webhook.rotate_secret",
+            AuditAction::WebhookRedeliver => "webhook.redeliver",
+        }
+    }
+}
+
+/// What an audit row is about: the one list of target kinds, written by the store and stated
+/// in the API document's `AuditEntry.target.kind` (checked by `tests/service_openapi.rs`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum AuditTarget {
+    Assessment,
+    Study,
+    Permit,
+    Bridge,
+    Key,
+    SigningKey,
+    Webhook,
+    WebhookDelivery,
+}
+
+impl AuditTarget {
+    pub const ALL: [AuditTarget; 8] = [
+        AuditTarget::Assessment,
+        AuditTarget::Study,
+        AuditTarget::Permit,
+        AuditTarget::Bridge,
+        AuditTarget::Key,
+        AuditTarget::SigningKey,
+        AuditTarget::Webhook,
+        AuditTarget::WebhookDelivery,
+    ];
+
+    /// The name stored in `audit.target_kind` and served as `target.kind`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            AuditTarget::Assessment => "assessment",
+            AuditTarget::Study => "study",
+            AuditTarget::Permit => "permit",
+            AuditTarget::Bridge => "bridge",
+            AuditTarget::Key => "key",
+            AuditTarget::SigningKey => "signing_key",
+            AuditTarget::Webhook => "webhook",
+            AuditTarget::WebhookDelivery => "webhook_delivery",
+        }
+    }
+}
+
 /// One audit row.
 #[derive(Debug, Clone, PartialEq, Serialize, sqlx::FromRow)]
 pub struct AuditRecord {

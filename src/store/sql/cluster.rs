@@ -157,7 +157,7 @@ impl<B: Backend> SqlStore<B> {
         now: &str,
         actor: &str,
         column: &str,
-        action: &str,
+        action: AuditAction,
     ) -> StoreResult<bool> {
         let query = if column == "revoked_at" {
             q(
@@ -173,7 +173,16 @@ impl<B: Backend> SqlStore<B> {
         let mut tx = self.db.begin().await?;
         let n = tx.execute(query.bind(key_id)).await?;
         if n == 1 {
-            audit(&mut tx, now, actor, action, "signing_key", key_id, None).await?;
+            audit(
+                &mut tx,
+                now,
+                actor,
+                action,
+                AuditTarget::SigningKey,
+                key_id,
+                None,
+            )
+            .await?;
         }
         tx.commit().await?;
         Ok(n == 1)

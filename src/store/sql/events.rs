@@ -253,8 +253,8 @@ impl<B: Backend> EventStore for SqlStore<B> {
             &mut tx,
             &r.created_at,
             &r.created_by,
-            "webhook.create",
-            "webhook",
+            AuditAction::WebhookCreate,
+            AuditTarget::Webhook,
             &r.id,
             Some(&format!("{} for {}", r.url, w.event_types.join(","))),
         )
@@ -313,7 +313,16 @@ impl<B: Backend> EventStore for SqlStore<B> {
         ] {
             tx.execute(q(sql).bind(id)).await?;
         }
-        audit(&mut tx, now, actor, "webhook.delete", "webhook", id, None).await?;
+        audit(
+            &mut tx,
+            now,
+            actor,
+            AuditAction::WebhookDelete,
+            AuditTarget::Webhook,
+            id,
+            None,
+        )
+        .await?;
         tx.commit().await?;
         Ok(true)
     }
@@ -342,8 +351,8 @@ impl<B: Backend> EventStore for SqlStore<B> {
             &mut tx,
             now,
             actor,
-            "webhook.rotate_secret",
-            "webhook",
+            AuditAction::WebhookRotateSecret,
+            AuditTarget::Webhook,
             id,
             None,
         )
@@ -460,8 +469,8 @@ impl<B: Backend> EventStore for SqlStore<B> {
             &mut tx,
             now,
             actor,
-            "webhook.redeliver",
-            "webhook_delivery",
+            AuditAction::WebhookRedeliver,
+            AuditTarget::WebhookDelivery,
             delivery_id,
             Some(&format!("webhook {webhook_id}")),
         )

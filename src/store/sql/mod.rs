@@ -189,8 +189,8 @@ impl<B: Backend> Store for SqlStore<B> {
             &mut tx,
             &a.created_at,
             a.created_by.as_deref().unwrap_or("anonymous"),
-            "assessment.submit",
-            "assessment",
+            AuditAction::AssessmentSubmit,
+            AuditTarget::Assessment,
             &a.id,
             Some(&format!(
                 "bridge {} vehicle {} ({} case(s))",
@@ -476,8 +476,8 @@ impl<B: Backend> Store for SqlStore<B> {
                 &mut tx,
                 now,
                 actor,
-                "assessment.cancel",
-                "assessment",
+                AuditAction::AssessmentCancel,
+                AuditTarget::Assessment,
                 id,
                 Some(what),
             )
@@ -570,7 +570,16 @@ impl<B: Backend> Store for SqlStore<B> {
             )
             .await?;
         if n == 1 {
-            audit(&mut tx, now, actor, "key.revoke", "key", id, None).await?;
+            audit(
+                &mut tx,
+                now,
+                actor,
+                AuditAction::KeyRevoke,
+                AuditTarget::Key,
+                id,
+                None,
+            )
+            .await?;
         }
         let k: Option<KeyRecord> = tx
             .optional(q("SELECT * FROM api_keys WHERE id = $1").bind(id))
@@ -616,8 +625,8 @@ impl<B: Backend> Store for SqlStore<B> {
                 &mut tx,
                 p.seal.revoked_at.as_deref().unwrap_or_default(),
                 actor,
-                "permit.revoke",
-                "permit",
+                AuditAction::PermitRevoke,
+                AuditTarget::Permit,
                 &p.id,
                 p.seal.revocation_reason.as_deref(),
             )
@@ -684,12 +693,24 @@ impl<B: Backend> Store for SqlStore<B> {
         self.valid_key_rows(now, limit).await
     }
     async fn retire_signing_key(&self, key_id: &str, now: &str, actor: &str) -> StoreResult<bool> {
-        self.mark_key(key_id, now, actor, "retired_at", "signing_key.retire")
-            .await
+        self.mark_key(
+            key_id,
+            now,
+            actor,
+            "retired_at",
+            AuditAction::SigningKeyRetire,
+        )
+        .await
     }
     async fn revoke_signing_key(&self, key_id: &str, now: &str, actor: &str) -> StoreResult<bool> {
-        self.mark_key(key_id, now, actor, "revoked_at", "signing_key.revoke")
-            .await
+        self.mark_key(
+            key_id,
+            now,
+            actor,
+            "revoked_at",
+            AuditAction::SigningKeyRevoke,
+        )
+        .await
     }
 }
 
@@ -806,8 +827,8 @@ async fn insert_key(tx: &mut impl Exec, k: &KeyRecord, actor: &str) -> StoreResu
         tx,
         &k.created_at,
         actor,
-        "key.create",
-        "key",
+        AuditAction::KeyCreate,
+        AuditTarget::Key,
         &k.id,
         Some(&detail),
     )
@@ -891,8 +912,8 @@ pub(crate) async fn audit(
     tx: &mut impl Exec,
     at: &str,
     actor: &str,
-    action: &str,
-    target_kind: &str,
+    action: AuditAction,
+    target: AuditTarget,
     target_id: &str,
     detail: Option<&str>,
 ) -> StoreResult<()> {
@@ -903,8 +924,8 @@ pub(crate) async fn audit(
         )
         .bind(at)
         .bind(actor)
-        .bind(action)
-        .bind(target_kind)
+        .bind(action.as_str())
+        .bind(target.as_str())
         .bind(target_id)
         .bind(detail),
     )
@@ -939,8 +960,8 @@ pub(crate) async fn insert_bridge_in(
                 tx,
                 &b.created_at,
                 actor,
-                "bridge.register",
-                "bridge",
+                AuditAction::BridgeRegister,
+                AuditTarget::Bridge,
                 &b.id,
                 None,
             )

@@ -623,8 +623,8 @@ impl<B: Backend> Queue for SqlStore<B> {
                 &mut tx,
                 now,
                 owner_key.as_deref().unwrap_or("anonymous"),
-                "permit.issue",
-                "permit",
+                AuditAction::PermitIssue,
+                AuditTarget::Permit,
                 &p.id,
                 Some(&format!(
                     "for assessment {id}, valid until {}",

@@ -31,8 +31,8 @@ async fn write_site(tx: &mut impl Exec, site: &BridgeSite, actor: &str) -> Store
         tx,
         &site.updated_at,
         actor,
-        "bridge.site",
-        "bridge",
+        AuditAction::BridgeSite,
+        AuditTarget::Bridge,
         &site.bridge_id,
         Some(&detail),
     )

@@ -162,8 +162,8 @@ impl<B: Backend> StudyStore for SqlStore<B> {
             &mut tx,
             &s.created_at,
             s.created_by.as_deref().unwrap_or("anonymous"),
-            "study.submit",
-            "study",
+            AuditAction::StudySubmit,
+            AuditTarget::Study,
             &s.id,
             Some(&format!(
                 "bridge {} ({} line(s))",
@@ -259,7 +259,16 @@ impl<B: Backend> StudyStore for SqlStore<B> {
                 .bind(id),
             )
             .await?;
-            audit(&mut tx, now, actor, "study.cancel", "study", id, None).await?;
+            audit(
+                &mut tx,
+                now,
+                actor,
+                AuditAction::StudyCancel,
+                AuditTarget::Study,
+                id,
+                None,
+            )
+            .await?;
             record(
                 &mut tx,
                 now,
@@ -338,8 +347,8 @@ impl<B: Backend> StudyStore for SqlStore<B> {
                 &mut tx,
                 now,
                 actor,
-                "permit.issue",
-                "permit",
+                AuditAction::PermitIssue,
+                AuditTarget::Permit,
                 &p.id,
                 Some(&format!(
                     "for study {id} (assessment {}), valid until {}",
