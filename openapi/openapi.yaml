@@ -1013,7 +1013,8 @@ paths:
         Each event of a subscribed type is delivered as a POST signed the Standard Webhooks way
         (`webhook-id`, `webhook-timestamp`, `webhook-signature`), retried with exponential
         backoff and jitter, and dead-lettered after the last attempt (docs/service.md,
-        *Webhooks*). The URL must be `http://` (this build does not deliver over https), its
+        *Webhooks*). The URL must be `https://` (the receiver's certificate verified against the
+        built-in roots and `PONTOON_WEBHOOK_CA_FILE`) or `http://`, its
         host on `PONTOON_WEBHOOK_ALLOWED_HOSTS` when that is set, and an address literal
         public unless its host is listed; a name's addresses are checked at each attempt. At
         most 20 subscriptions per key and 200 in all.

@@ -102,6 +102,9 @@ pub struct WebhookConfig {
     pub response_timeout: Duration,
     /// How often the dispatcher looks for due deliveries.
     pub poll: Duration,
+    /// PEM certificates trusted for `https://` receivers besides the built-in Mozilla roots
+    /// (`PONTOON_WEBHOOK_CA_FILE`; a private CA).
+    pub ca_file: Option<std::path::PathBuf>,
 }
 
 impl Default for WebhookConfig {
@@ -114,6 +117,7 @@ impl Default for WebhookConfig {
             connect_timeout: Duration::from_secs(5),
             response_timeout: Duration::from_secs(10),
             poll: Duration::from_millis(500),
+            ca_file: None,
         }
     }
 }
@@ -138,7 +142,37 @@ impl WebhookConfig {
         {
             return Err("webhook timeouts and poll interval must be positive".into());
         }
+        self.extra_roots()?;
         Ok(())
+    }
+
+    /// The certificates of `ca_file` (none without one): at least one, the file at most
+    /// `limits::MAX_WEBHOOK_CA_FILE_BYTES`.
+    pub fn extra_roots(
+        &self,
+    ) -> Result<Vec<tokio_rustls::rustls::pki_types::CertificateDer<'static>>, String> {
+        use tokio_rustls::rustls::pki_types::{CertificateDer, pem::PemObject};
+        let Some(path) = &self.ca_file else {
+            return Ok(Vec::new());
+        };
+        let most = crate::limits::MAX_WEBHOOK_CA_FILE_BYTES;
+        let bad = |why: String| format!("PONTOON_WEBHOOK_CA_FILE {}: {why}", path.display());
+        let len = std::fs::metadata(path)
+            .map_err(|e| bad(e.to_string()))?
+            .len();
+        if len > most {
+            return Err(bad(format!("{len} bytes, at most {most}")));
+        }
+        let pem = std::fs::read(path).map_err(|e| bad(e.to_string()))?;
+        let certs = CertificateDer::pem_slice_iter(&pem)
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(|e| bad(format!("not PEM certificates: {e}")))?;
+        if certs.is_empty() {
+            return Err(bad(
+                "holds no certificate (-----BEGIN CERTIFICATE-----)".into()
+            ));
+        }
+        Ok(certs)
     }
 }
 
@@ -361,6 +395,47 @@ pub fn parse_duration(s: &str) -> Result<Duration, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `PONTOON_WEBHOOK_CA_FILE` is read at start: a missing, empty, non-PEM or oversized file
+    /// stops the server with the variable named; a PEM certificate (made here by rcgen) is read.
+    #[test]
+    fn the_webhook_ca_file_is_checked_at_start() {
+        let dir = tempfile::tempdir().unwrap();
+        let with = |name: &str, content: Option<&[u8]>| {
+            let path = dir.path().join(name);
+            if let Some(c) = content {
+                std::fs::write(&path, c).unwrap();
+            }
+            WebhookConfig {
+                ca_file: Some(path),
+                ..WebhookConfig::default()
+            }
+        };
+        assert!(WebhookConfig::default().check().is_ok());
+        let cert = rcgen::generate_simple_self_signed(vec!["ca.example".to_string()]).unwrap();
+        let good = with("ca.pem", Some(cert.cert.pem().as_bytes()));
+        assert!(good.check().is_ok());
+        assert_eq!(good.extra_roots().unwrap().len(), 1);
+        let big = vec![b'#'; crate::limits::MAX_WEBHOOK_CA_FILE_BYTES as usize + 1];
+        for (c, why) in [
+            (with("missing.pem", None), "No such file"),
+            (with("empty.pem", Some(b"")), "no certificate"),
+            (
+                with(
+                    "junk.pem",
+                    Some(b"-----BEGIN CERTIFICATE-----\n@@@\n-----END CERTIFICATE-----\n"),
+                ),
+                "not PEM",
+            ),
+            (with("big.pem", Some(&big)), "at most"),
+        ] {
+            let e = c.check().unwrap_err();
+            assert!(
+                e.contains("PONTOON_WEBHOOK_CA_FILE") && e.contains(why),
+                "{e}"
+            );
+        }
+    }
 
     #[test]
     fn durations() {

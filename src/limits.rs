@@ -228,6 +228,9 @@ pub const MAX_WEBHOOK_ATTEMPTS: u32 = 20;
 pub const MAX_WEBHOOK_RESPONSE_BYTES: usize = 16 * 1024;
 /// Addresses one webhook host may resolve to that are checked (the first ones, in order).
 pub const MAX_WEBHOOK_ADDRESSES: usize = 16;
+/// The file of extra trusted roots for `https://` receivers (`PONTOON_WEBHOOK_CA_FILE`): a CA
+/// bundle is tens of kilobytes; the whole Mozilla set as PEM is about 200 kB.
+pub const MAX_WEBHOOK_CA_FILE_BYTES: u64 = 1024 * 1024;
 
 /// Default of `PONTOON_MAX_CONNECTIONS_PER_PEER`: connections one client address (an IPv4
 /// address or an IPv6 /64) may hold of `PONTOON_MAX_CONNECTIONS` (512), an eighth of it, so

@@ -214,7 +214,7 @@ async fn destinations_are_refused_and_redirects_not_followed() {
     // Other bad bodies name their fields.
     for (body, field) in [
         (
-            json!({"url": "https://127.0.0.4/", "event_types": ["assessment.succeeded"]}),
+            json!({"url": "ftp://127.0.0.4/", "event_types": ["assessment.succeeded"]}),
             "url",
         ),
         (
@@ -292,6 +292,136 @@ async fn destinations_are_refused_and_redirects_not_followed() {
         assert!(a["http_status"].is_null());
     }
     assert_eq!(local.count(), 0, "a refused address was connected to");
+}
+
+/// A CA the test makes, and a certificate it signs for `san` (an address or a name) with its
+/// key, as the receiver's TLS acceptor.
+fn tls_receiver_identity(
+    ca: &rcgen::Issuer<'_, rcgen::KeyPair>,
+    san: &str,
+) -> tokio_rustls::TlsAcceptor {
+    use tokio_rustls::rustls::{self, pki_types::PrivateKeyDer};
+    let key = rcgen::KeyPair::generate().unwrap();
+    let cert = rcgen::CertificateParams::new(vec![san.to_string()])
+        .unwrap()
+        .signed_by(&key, ca)
+        .unwrap();
+    let key = PrivateKeyDer::try_from(key.serialize_der()).unwrap();
+    #[expect(deprecated)]
+    let provider = Arc::new(rustls::crypto::ring::default_provider());
+    let cfg = rustls::ServerConfig::builder_with_provider(provider)
+        .with_safe_default_protocol_versions()
+        .unwrap()
+        .with_no_client_auth()
+        .with_single_cert(vec![cert.der().clone()], key)
+        .unwrap();
+    tokio_rustls::TlsAcceptor::from(Arc::new(cfg))
+}
+
+fn new_ca(name: &str) -> rcgen::CertifiedIssuer<'static, rcgen::KeyPair> {
+    let mut p = rcgen::CertificateParams::new(Vec::<String>::new()).unwrap();
+    p.is_ca = rcgen::IsCa::Ca(rcgen::BasicConstraints::Unconstrained);
+    p.distinguished_name.push(rcgen::DnType::CommonName, name);
+    rcgen::CertifiedIssuer::self_signed(p, rcgen::KeyPair::generate().unwrap()).unwrap()
+}
+
+/// `https://` receivers (served by the test on 127.0.0.x with certificates from a CA it
+/// makes): one whose certificate chains to the CA of `PONTOON_WEBHOOK_CA_FILE` and names its
+/// address gets the delivery at the first attempt; one signed by another CA, one by an
+/// impostor CA of the same name (a different key), and one whose certificate names another
+/// host, are refused in the TLS handshake — the attempt fails
+/// with the certificate named, and no request reaches them (the receiver keeps every
+/// request it reads after a handshake). The rules are the TLS ones (RFC 8446 §4.4.2, RFC 6125
+/// for the name), as the `rustls` client the server uses enforces them.
+#[tokio::test(flavor = "multi_thread", worker_threads = 4)]
+async fn https_deliveries_verify_the_receivers_certificate() {
+    let ca = new_ca("pontoon test CA");
+    let rogue = new_ca("another CA");
+    let impostor = new_ca("pontoon test CA");
+    let good = Receiver::start_tls(
+        "127.0.0.7:0",
+        always(204),
+        tls_receiver_identity(&ca, "127.0.0.7"),
+    )
+    .await;
+    let unknown = Receiver::start_tls(
+        "127.0.0.8:0",
+        always(204),
+        tls_receiver_identity(&rogue, "127.0.0.8"),
+    )
+    .await;
+    let misnamed = Receiver::start_tls(
+        "127.0.0.9:0",
+        always(204),
+        tls_receiver_identity(&ca, "receiver.example"),
+    )
+    .await;
+    let forged = Receiver::start_tls(
+        "127.0.0.10:0",
+        always(204),
+        tls_receiver_identity(&impostor, "127.0.0.10"),
+    )
+    .await;
+    let dir = tempfile::tempdir().unwrap();
+    let ca_file = dir.path().join("ca.pem");
+    std::fs::write(&ca_file, ca.pem()).unwrap();
+    let s = start_with(1, |c| {
+        fast_webhooks(
+            c,
+            ["127.0.0.7", "127.0.0.8", "127.0.0.9", "127.0.0.10"]
+                .map(String::from)
+                .to_vec(),
+        );
+        c.webhooks.ca_file = Some(ca_file.clone());
+    })
+    .await;
+    let mut hooks = Vec::new();
+    for r in [&good, &unknown, &misnamed, &forged] {
+        assert!(r.url().starts_with("https://"));
+        let (st, hook) = subscribe(&s, &r.url(), &["assessment.succeeded"]).await;
+        assert_eq!(st, 201, "{hook}");
+        hooks.push(hook["id"].as_str().unwrap().to_string());
+    }
+    let job = s.submit(&beam_request(5.0)).await;
+    assert_eq!(
+        s.wait(&job, Duration::from_secs(120)).await["status"],
+        "succeeded"
+    );
+    let d = wait_deliveries(&s, &hooks[0], Duration::from_secs(30), |d| {
+        is_status(d, "succeeded")
+    })
+    .await;
+    assert_eq!(d[0]["attempts"].as_array().unwrap().len(), 1, "{d:#?}");
+    let got = good.requests();
+    assert_eq!(got.len(), 1);
+    assert_eq!(got[0].headers["webhook-id"], d[0]["id"].as_str().unwrap());
+    let body: Value = serde_json::from_str(&got[0].body).unwrap();
+    assert_eq!(body["type"], "assessment.succeeded", "{body}");
+    assert_eq!(body["data"]["assessment_id"], job.as_str(), "{body}");
+
+    for (hook, receiver, why) in [
+        (&hooks[1], &unknown, "UnknownIssuer"),
+        (&hooks[2], &misnamed, "not valid for name \"127.0.0.9\""),
+        (&hooks[3], &forged, "BadSignature"),
+    ] {
+        let d = wait_deliveries(&s, hook, Duration::from_secs(30), |d| {
+            d.first()
+                .is_some_and(|x| !x["attempts"].as_array().unwrap().is_empty())
+        })
+        .await;
+        let a = &d[0]["attempts"][0];
+        let e = a["error"].as_str().unwrap();
+        assert!(
+            e.starts_with("TLS: ") && e.contains("certificate") && e.contains(why),
+            "{e}"
+        );
+        assert!(a["http_status"].is_null(), "{a}");
+        assert_eq!(
+            receiver.count(),
+            0,
+            "a request was sent after a refused handshake"
+        );
+    }
 }
 
 const VERIFY: &str = r#"

@@ -113,6 +113,9 @@ pub(super) struct LimitArgs {
     /// A webhook receiver's answer.
     #[arg(long, env = "PONTOON_WEBHOOK_TIMEOUT", default_value = "10s", value_parser = pontoon::config::parse_duration)]
     webhook_timeout: std::time::Duration,
+    /// PEM certificates trusted for https webhook receivers besides the built-in Mozilla roots.
+    #[arg(long, env = "PONTOON_WEBHOOK_CA_FILE")]
+    webhook_ca_file: Option<std::path::PathBuf>,
 }
 
 #[derive(Clone, Copy, PartialEq, clap::ValueEnum)]
@@ -169,6 +172,7 @@ pub(super) fn config_of(args: ServeArgs) -> pontoon::config::Config {
             retry_max: args.limits.webhook_retry_max,
             connect_timeout: args.limits.webhook_connect_timeout,
             response_timeout: args.limits.webhook_timeout,
+            ca_file: args.limits.webhook_ca_file,
             ..defaults.webhooks.clone()
         },
         upkeep_interval: args.upkeep_interval,

@@ -12,7 +12,7 @@ use chrono::Utc;
 use tokio::sync::watch;
 use tracing::{info, warn};
 
-use super::{http, sign, target};
+use super::{http, sign, target, tls};
 use crate::config::WebhookConfig;
 use crate::store::{Attempt, Claim, DeliveryNext, Kind, Store, Unit, timestamp};
 
@@ -34,6 +34,19 @@ fn jitter() -> f64 {
     f64::from(u32::from_le_bytes(b)) / (f64::from(u32::MAX) + 1.0)
 }
 
+/// What every attempt of a node checks and connects with.
+struct Outbound {
+    allow: target::AllowList,
+    tls: Arc<tokio_rustls::rustls::ClientConfig>,
+}
+
+fn outbound(cfg: &WebhookConfig) -> Result<Outbound, String> {
+    Ok(Outbound {
+        allow: target::AllowList::new(&cfg.allowed_hosts)?,
+        tls: tls::client_config(cfg.extra_roots()?)?,
+    })
+}
+
 /// Run `LOOPS` dispatch loops until `shutdown`, owners `<node>/d<n>`.
 pub fn spawn(
     store: Arc<dyn Store>,
@@ -41,10 +54,10 @@ pub fn spawn(
     node: &str,
     shutdown: watch::Receiver<bool>,
 ) -> Vec<tokio::task::JoinHandle<()>> {
-    let allow = match target::AllowList::new(&cfg.allowed_hosts) {
-        Ok(a) => Arc::new(a),
+    let out = match outbound(&cfg) {
+        Ok(o) => Arc::new(o),
         Err(e) => {
-            warn!(error = %e, "webhook allow-list unusable: no webhook is delivered");
+            warn!(error = %e, "webhook settings unusable: no webhook is delivered");
             return Vec::new();
         }
     };
@@ -53,7 +66,7 @@ pub fn spawn(
             tokio::spawn(run(
                 store.clone(),
                 cfg.clone(),
-                allow.clone(),
+                out.clone(),
                 format!("{node}/d{n}"),
                 shutdown.clone(),
             ))
@@ -64,7 +77,7 @@ pub fn spawn(
 async fn run(
     store: Arc<dyn Store>,
     cfg: WebhookConfig,
-    allow: Arc<target::AllowList>,
+    out: Arc<Outbound>,
     owner: String,
     mut shutdown: watch::Receiver<bool>,
 ) {
@@ -82,7 +95,7 @@ async fn run(
             )
             .await
         {
-            Ok(Some(claim)) => attempt(store.as_ref(), &cfg, &allow, claim).await,
+            Ok(Some(claim)) => attempt(store.as_ref(), &cfg, &out, claim).await,
             Ok(None) => {
                 tokio::select! {
                     _ = tokio::time::sleep(cfg.poll) => {}
@@ -98,7 +111,7 @@ async fn run(
 }
 
 /// One attempt of a claimed delivery.
-async fn attempt(store: &dyn Store, cfg: &WebhookConfig, allow: &target::AllowList, c: Claim) {
+async fn attempt(store: &dyn Store, cfg: &WebhookConfig, out: &Outbound, c: Claim) {
     let Unit::Delivery(id) = &c.lease.unit else {
         return;
     };
@@ -123,7 +136,7 @@ async fn attempt(store: &dyn Store, cfg: &WebhookConfig, allow: &target::AllowLi
             status: None,
             error: Some(format!("url: {e}")),
         },
-        Ok(d) => match http::resolve(&d, allow, cfg.connect_timeout).await {
+        Ok(d) => match http::resolve(&d, &out.allow, cfg.connect_timeout).await {
             Err(e) => http::Answer {
                 status: None,
                 error: Some(e),
@@ -138,7 +151,7 @@ async fn attempt(store: &dyn Store, cfg: &WebhookConfig, allow: &target::AllowLi
                         sign::signature(&t.secret, id, ts, &body).unwrap_or_default(),
                     ),
                 ];
-                http::post(&d, &addrs, &headers, body, cfg).await
+                http::post(&d, &addrs, &headers, body, cfg, &out.tls).await
             }
         },
     };

@@ -2,15 +2,21 @@
 //! resolved here, once; every address it resolves to is checked by the classifier
 //! (`super::address`) unless the host is on the allow-list; the connection is made to a
 //! checked address (no second lookup, so a name cannot rebind between check and connect);
-//! redirects are never followed (a 3xx fails the attempt); connecting and the answer each have
-//! a timeout and the answer's body is read to a bound.
+//! redirects are never followed (a 3xx fails the attempt); an `https://` destination is spoken
+//! to through TLS with its certificate verified for the URL's host (`super::tls`); connecting
+//! (with the TLS handshake) and the answer each have a timeout and the answer's body is read to
+//! a bound.
 
 use std::net::SocketAddr;
+use std::sync::Arc;
 use std::time::Duration;
 
 use axum::body::Bytes;
 use http_body_util::{BodyExt, Full};
 use hyper_util::rt::TokioIo;
+use tokio::io::{AsyncRead, AsyncWrite};
+use tokio_rustls::TlsConnector;
+use tokio_rustls::rustls::ClientConfig;
 
 use super::target::{AllowList, Destination};
 use crate::config::WebhookConfig;
@@ -70,13 +76,15 @@ pub async fn resolve(
     Ok(addrs)
 }
 
-/// POST `body` to `d` with `headers`, connecting only to `addrs` (from [`resolve`]).
+/// POST `body` to `d` with `headers`, connecting only to `addrs` (from [`resolve`]); through
+/// TLS with `tls` when `d` is `https://`.
 pub async fn post(
     d: &Destination,
     addrs: &[SocketAddr],
     headers: &[(&str, String)],
     body: String,
     cfg: &WebhookConfig,
+    tls: &Arc<ClientConfig>,
 ) -> Answer {
     let mut stream = None;
     let mut last = String::from("no address");
@@ -93,17 +101,32 @@ pub async fn post(
     let Some(stream) = stream else {
         return Answer::failed(last);
     };
-    match tokio::time::timeout(cfg.response_timeout, exchange(stream, d, headers, body)).await {
-        Ok(a) => a,
-        Err(_) => Answer::failed(format!(
+    let answer = if d.tls {
+        let name = match super::tls::server_name(&d.host) {
+            Ok(n) => n,
+            Err(e) => return Answer::failed(e),
+        };
+        let handshake = TlsConnector::from(tls.clone()).connect(name, stream);
+        match tokio::time::timeout(cfg.connect_timeout, handshake).await {
+            Err(_) => return Answer::failed("the TLS handshake timed out".into()),
+            Ok(Err(e)) => return Answer::failed(format!("TLS: {e}")),
+            Ok(Ok(s)) => {
+                tokio::time::timeout(cfg.response_timeout, exchange(s, d, headers, body)).await
+            }
+        }
+    } else {
+        tokio::time::timeout(cfg.response_timeout, exchange(stream, d, headers, body)).await
+    };
+    answer.unwrap_or_else(|_| {
+        Answer::failed(format!(
             "no answer within {} ms",
             cfg.response_timeout.as_millis()
-        )),
-    }
+        ))
+    })
 }
 
-async fn exchange(
-    stream: tokio::net::TcpStream,
+async fn exchange<S: AsyncRead + AsyncWrite + Unpin + Send + 'static>(
+    stream: S,
     d: &Destination,
     headers: &[(&str, String)],
     body: String,

@@ -14,6 +14,8 @@ pub struct Destination {
     pub authority: String,
     /// Path and query, `/` at least.
     pub path: String,
+    /// `https://`: the connection is TLS, the certificate verified for `host` (`super::tls`).
+    pub tls: bool,
 }
 
 impl Destination {
@@ -23,9 +25,8 @@ impl Destination {
     }
 }
 
-/// Parse a subscription's `url`: `http://host[:port]/path[?query]`, without user info or a
-/// fragment, at most `limits::MAX_WEBHOOK_URL_BYTES`. HTTPS is refused: this build delivers
-/// over plain HTTP only (docs/service.md, *Webhooks*).
+/// Parse a subscription's `url`: `https://host[:port]/path[?query]` (or `http://`), without
+/// user info or a fragment, at most `limits::MAX_WEBHOOK_URL_BYTES`.
 pub fn parse(url: &str) -> Result<Destination, String> {
     let most = crate::limits::MAX_WEBHOOK_URL_BYTES;
     if url.len() > most {
@@ -37,17 +38,11 @@ pub fn parse(url: &str) -> Result<Destination, String> {
     let uri: hyper::Uri = url.parse().map_err(|e| {
         format!("not an absolute URL ({e}); e.g. http://receiver.example:8080/hooks")
     })?;
-    match uri.scheme_str() {
-        Some("http") => {}
-        Some("https") => {
-            return Err(
-                "https is not supported by this build: webhooks are delivered over http only \
-                 (docs/service.md, Webhooks)"
-                    .into(),
-            );
-        }
-        _ => return Err("the scheme must be http".into()),
-    }
+    let tls = match uri.scheme_str() {
+        Some("https") => true,
+        Some("http") => false,
+        _ => return Err("the scheme must be https or http".into()),
+    };
     let authority = uri
         .authority()
         .ok_or("a host is required, e.g. http://receiver.example/hooks")?;
@@ -68,6 +63,7 @@ pub fn parse(url: &str) -> Result<Destination, String> {
         None if authority.as_str().ends_with(':') => {
             return Err("an empty port: give one or leave out the colon".into());
         }
+        None if tls => 443,
         None => 80,
     };
     let path = uri
@@ -78,6 +74,7 @@ pub fn parse(url: &str) -> Result<Destination, String> {
         port,
         authority: authority.as_str().to_string(),
         path: if path.is_empty() { "/".into() } else { path },
+        tls,
     })
 }
 
@@ -173,8 +170,10 @@ mod tests {
         );
         assert_eq!(parse("http://[::1]:9/").unwrap().host, "::1");
         assert_eq!(parse("http://h").unwrap().port, 80);
+        let secure = parse("https://h/x").unwrap();
+        assert_eq!((secure.port, secure.tls), (443, true));
+        assert!(!parse("http://h:443/").unwrap().tls);
         for bad in [
-            "https://h/",
             "ftp://h/",
             "/relative",
             "http://user:pw@h/",

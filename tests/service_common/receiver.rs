@@ -1,12 +1,14 @@
 //! A tiny HTTP/1.1 receiver for the webhook tests, on a loopback address the test picks
-//! (127.0.0.x): it answers each request as told and keeps every request with its arrival time.
+//! (127.0.0.x): it answers each request as told and keeps every request with its arrival time;
+//! over TLS with a certificate the test made (`start_tls`), or plain.
 
 use std::collections::HashMap;
 use std::net::SocketAddr;
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
-use tokio::io::{AsyncReadExt, AsyncWriteExt};
+use tokio::io::{AsyncRead, AsyncReadExt, AsyncWrite, AsyncWriteExt};
+use tokio_rustls::TlsAcceptor;
 
 /// One request a receiver got.
 #[derive(Debug, Clone)]
@@ -21,6 +23,7 @@ pub struct Received {
 pub struct Receiver {
     pub addr: SocketAddr,
     pub got: Arc<Mutex<Vec<Received>>>,
+    secure: bool,
     task: tokio::task::JoinHandle<()>,
 }
 
@@ -34,44 +37,46 @@ pub type Respond = dyn Fn(usize) -> (u16, Vec<(String, String)>) + Send + Sync;
 
 impl Receiver {
     pub async fn start(addr: &str, respond: Arc<Respond>) -> Receiver {
+        Self::serve(addr, respond, None).await
+    }
+
+    /// A receiver that speaks TLS first, with `acceptor`'s certificate; `url()` is `https://`.
+    /// A client that refuses the certificate never gets to send a request, so none is kept.
+    pub async fn start_tls(addr: &str, respond: Arc<Respond>, acceptor: TlsAcceptor) -> Receiver {
+        Self::serve(addr, respond, Some(acceptor)).await
+    }
+
+    async fn serve(addr: &str, respond: Arc<Respond>, tls: Option<TlsAcceptor>) -> Receiver {
         let listener = tokio::net::TcpListener::bind(addr).await.unwrap();
         let addr = listener.local_addr().unwrap();
         assert!(addr.ip().is_loopback());
         let got: Arc<Mutex<Vec<Received>>> = Arc::default();
         let g = got.clone();
+        let secure = tls.is_some();
         let task = tokio::spawn(async move {
             loop {
-                let Ok((mut s, _)) = listener.accept().await else {
+                let Ok((s, _)) = listener.accept().await else {
                     return;
                 };
-                let (g, respond) = (g.clone(), respond.clone());
+                let (g, respond, tls) = (g.clone(), respond.clone(), tls.clone());
                 tokio::spawn(async move {
-                    let Some((headers, body)) = read_request(&mut s).await else {
-                        return;
-                    };
-                    let n = {
-                        let mut got = g.lock().unwrap();
-                        got.push(Received {
-                            at: Instant::now(),
-                            headers,
-                            body,
-                        });
-                        got.len() - 1
-                    };
-                    let (status, extra) = respond(n);
-                    let mut out = format!(
-                        "HTTP/1.1 {status} X\r\ncontent-length: 0\r\nconnection: close\r\n"
-                    );
-                    for (k, v) in extra {
-                        out.push_str(&format!("{k}: {v}\r\n"));
+                    match tls {
+                        None => answer(s, &g, respond.as_ref()).await,
+                        Some(acceptor) => {
+                            if let Ok(s) = acceptor.accept(s).await {
+                                answer(s, &g, respond.as_ref()).await;
+                            }
+                        }
                     }
-                    out.push_str("\r\n");
-                    let _ = s.write_all(out.as_bytes()).await;
-                    let _ = s.shutdown().await;
                 });
             }
         });
-        Receiver { addr, got, task }
+        Receiver {
+            addr,
+            got,
+            secure,
+            task,
+        }
     }
 
     pub fn count(&self) -> usize {
@@ -83,11 +88,42 @@ impl Receiver {
     }
 
     pub fn url(&self) -> String {
-        format!("http://{}/hooks", self.addr)
+        let scheme = if self.secure { "https" } else { "http" };
+        format!("{scheme}://{}/hooks", self.addr)
     }
 }
 
-async fn read_request(s: &mut tokio::net::TcpStream) -> Option<(HashMap<String, String>, String)> {
+/// Read one request from `s`, keep it, answer it as `respond` says and close.
+async fn answer<S: AsyncRead + AsyncWrite + Unpin>(
+    mut s: S,
+    got: &Mutex<Vec<Received>>,
+    respond: &Respond,
+) {
+    let Some((headers, body)) = read_request(&mut s).await else {
+        return;
+    };
+    let n = {
+        let mut got = got.lock().unwrap();
+        got.push(Received {
+            at: Instant::now(),
+            headers,
+            body,
+        });
+        got.len() - 1
+    };
+    let (status, extra) = respond(n);
+    let mut out = format!("HTTP/1.1 {status} X\r\ncontent-length: 0\r\nconnection: close\r\n");
+    for (k, v) in extra {
+        out.push_str(&format!("{k}: {v}\r\n"));
+    }
+    out.push_str("\r\n");
+    let _ = s.write_all(out.as_bytes()).await;
+    let _ = s.shutdown().await;
+}
+
+async fn read_request<S: AsyncRead + Unpin>(
+    s: &mut S,
+) -> Option<(HashMap<String, String>, String)> {
     let mut buf = Vec::new();
     let mut chunk = [0u8; 4096];
     let head_end = loop {
