@@ -12,7 +12,7 @@ use serde::Serialize;
 use serde_json::{Value, json};
 
 use super::error::Error;
-use super::extract::{JsonBody, Params, decode_token, encode_token};
+use super::extract::{JsonBody, Params, decode_token, keyset_page};
 use super::submit::{
     self, Submitted, bridge_snapshot, may_cancel, name_root_field, queue_has_room,
     with_retry_after, within_key_share,
@@ -380,21 +380,10 @@ async fn list(State(ctx): State<ApiContext>, RawQuery(q): RawQuery) -> Result<Re
             limit: limit + 1,
         })
         .await?;
-    let more = rows.len() as i64 > limit;
-    let shown = &rows[..rows.len().min(limit as usize)];
-    let next = if more {
-        shown.last().map(|r| {
-            encode_token(
-                &Cursor {
-                    t: r.created_at.clone(),
-                    id: r.id.clone(),
-                },
-                &filters,
-            )
-        })
-    } else {
-        None
-    };
+    let (shown, next) = keyset_page(&rows, limit, &filters, |r| Cursor {
+        t: r.created_at.clone(),
+        id: r.id.clone(),
+    });
     let items: Vec<View> = shown.iter().map(view).collect();
     Ok(axum::Json(json!({"items": items, "next_page_token": next})).into_response())
 }

@@ -18,7 +18,7 @@ use serde::Deserialize;
 use serde_json::{Value, json};
 
 use super::error::Error;
-use super::extract::{JsonBody, Params, decode_token, encode_token};
+use super::extract::{JsonBody, Params, decode_token, keyset_page};
 use super::{ApiContext, Routes};
 use crate::auth::{Access, MAX_TOKEN_LEN, Principal, Role, access, token_hash};
 use crate::store::{AuditAction, AuditFilter, AuditRecord, KeyRecord, Store, timestamp};
@@ -295,11 +295,7 @@ async fn list_keys(
     p.finish()?;
     let after: Option<String> = decode_token(token, "keys")?;
     let rows = ctx.store.list_keys(after.as_deref(), limit + 1).await?;
-    let more = rows.len() as i64 > limit;
-    let shown = &rows[..rows.len().min(limit as usize)];
-    let next = more
-        .then(|| shown.last().map(|k| encode_token(&k.id, "keys")))
-        .flatten();
+    let (shown, next) = keyset_page(&rows, limit, "keys", |k| k.id.clone());
     let items: Vec<Value> = shown.iter().map(key_view).collect();
     Ok(axum::Json(json!({"items": items, "next_page_token": next})).into_response())
 }
@@ -349,11 +345,7 @@ async fn audit(State(ctx): State<ApiContext>, RawQuery(q): RawQuery) -> Result<R
             limit: limit + 1,
         })
         .await?;
-    let more = rows.len() as i64 > limit;
-    let shown = &rows[..rows.len().min(limit as usize)];
-    let next = more
-        .then(|| shown.last().map(|a| encode_token(&a.seq, &filters)))
-        .flatten();
+    let (shown, next) = keyset_page(&rows, limit, &filters, |a| a.seq);
     let items: Vec<Value> = shown.iter().map(audit_view).collect();
     Ok(axum::Json(json!({"items": items, "next_page_token": next})).into_response())
 }

@@ -274,6 +274,23 @@ struct Token<C> {
     f: String,
 }
 
+/// One page of a keyset listing whose rows were fetched with `limit + 1`: the first `limit`
+/// rows, and when there were more, the next page's token from the last row shown.
+pub fn keyset_page<'a, T, C: Serialize>(
+    rows: &'a [T],
+    limit: i64,
+    filters: &str,
+    cursor: impl Fn(&T) -> C,
+) -> (&'a [T], Option<String>) {
+    let limit = usize::try_from(limit).unwrap_or(0);
+    let shown = &rows[..rows.len().min(limit)];
+    let next = (rows.len() > limit)
+        .then(|| shown.last())
+        .flatten()
+        .map(|r| encode_token(&cursor(r), filters));
+    (shown, next)
+}
+
 pub fn encode_token<C: Serialize>(cursor: &C, filters: &str) -> String {
     let t = Token {
         c: cursor,
@@ -304,4 +321,23 @@ pub fn decode_token<C: for<'de> Deserialize<'de>>(
         return Err(bad());
     }
     Ok(Some(t.c))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// limit + 1 rows fetched: `limit` shown and a token that decodes to the last one shown;
+    /// exactly `limit` (or fewer): no token; a token is bound to its filters.
+    #[test]
+    fn a_keyset_page_cuts_and_points_past_its_last_row() {
+        let rows = [10, 11, 12];
+        let (shown, next) = keyset_page(&rows, 2, "f", |r| *r);
+        assert_eq!(shown, [10, 11]);
+        let after: Option<i32> = decode_token(next.clone(), "f").unwrap();
+        assert_eq!(after, Some(11));
+        assert!(decode_token::<i32>(next, "other filters").is_err());
+        assert_eq!(keyset_page(&rows[..2], 2, "f", |r| *r), (&rows[..2], None));
+        assert_eq!(keyset_page(&rows[..0], 2, "f", |r| *r), (&rows[..0], None));
+    }
 }

@@ -17,7 +17,7 @@ use serde::{Deserialize, Serialize};
 use serde_json::{Value, json};
 
 use super::error::Error;
-use super::extract::{JsonBody, decode_token, encode_token};
+use super::extract::{JsonBody, decode_token, keyset_page};
 use super::{ApiContext, Routes};
 use crate::auth::Principal;
 use crate::input::request::FieldError;
@@ -252,12 +252,9 @@ pub async fn sited(
             limit as i64 + 1,
         )
         .await?;
-    let more = rows.len() > limit;
-    let shown = &rows[..rows.len().min(limit)];
-    let next = more
-        .then(|| shown.last())
-        .flatten()
-        .map(|(b, _)| encode_token(&SitedCursor { id: b.id.clone() }, &filters));
+    let (shown, next) = keyset_page(&rows, limit as i64, &filters, |(b, _)| SitedCursor {
+        id: b.id.clone(),
+    });
     if !geojson {
         let items: Vec<Value> = shown.iter().map(|(b, s)| view(b, Some(s))).collect();
         return Ok(axum::Json(json!({"items": items, "next_page_token": next})).into_response());

@@ -16,7 +16,7 @@ use chrono::Utc;
 use serde_json::{Value, json};
 
 use super::error::Error;
-use super::extract::{JsonBody, Params, decode_token, encode_token};
+use super::extract::{JsonBody, Params, decode_token, keyset_page};
 use super::{ApiContext, Routes};
 use crate::auth::Principal;
 use crate::input::request::MAX_SPEED_KMH;
@@ -292,21 +292,10 @@ async fn list(State(ctx): State<ApiContext>, RawQuery(q): RawQuery) -> Result<Re
             limit: limit + 1,
         })
         .await?;
-    let more = rows.len() as i64 > limit;
-    let shown = &rows[..rows.len().min(limit as usize)];
-    let next = more
-        .then(|| {
-            shown.last().map(|r| {
-                encode_token(
-                    &Cursor {
-                        t: r.issued_at.clone(),
-                        id: r.id.clone(),
-                    },
-                    &filters,
-                )
-            })
-        })
-        .flatten();
+    let (shown, next) = keyset_page(&rows, limit, &filters, |r| Cursor {
+        t: r.issued_at.clone(),
+        id: r.id.clone(),
+    });
     let keys = keyring(&ctx, shown).await?;
     let items: Vec<Value> = shown.iter().map(|p| view(&keys, p, &now)).collect();
     Ok(axum::Json(json!({"items": items, "next_page_token": next})).into_response())

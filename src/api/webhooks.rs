@@ -14,7 +14,7 @@ use serde::Deserialize;
 use serde_json::{Value, json};
 
 use super::error::Error;
-use super::extract::{JsonBody, Params, decode_token, encode_token};
+use super::extract::{JsonBody, Params, decode_token, keyset_page};
 use super::{ApiContext, Routes};
 use crate::auth::Principal;
 use crate::input::request::FieldError;
@@ -208,11 +208,7 @@ async fn list(State(ctx): State<ApiContext>, RawQuery(q): RawQuery) -> Result<Re
     p.finish()?;
     let after: Option<String> = decode_token(token, "webhooks")?;
     let rows = ctx.store.list_webhooks(after.as_deref(), limit + 1).await?;
-    let more = rows.len() as i64 > limit;
-    let shown = &rows[..rows.len().min(limit as usize)];
-    let next = more
-        .then(|| shown.last().map(|w| encode_token(&w.record.id, "webhooks")))
-        .flatten();
+    let (shown, next) = keyset_page(&rows, limit, "webhooks", |w| w.record.id.clone());
     let items: Vec<Value> = shown.iter().map(view).collect();
     Ok(axum::Json(json!({"items": items, "next_page_token": next})).into_response())
 }
@@ -316,15 +312,9 @@ async fn deliveries(
             limit + 1,
         )
         .await?;
-    let more = rows.len() as i64 > limit;
-    let shown = &rows[..rows.len().min(limit as usize)];
-    let next = more
-        .then(|| {
-            shown
-                .last()
-                .map(|d| encode_token(&(d.created_at.clone(), d.id.clone()), &filters))
-        })
-        .flatten();
+    let (shown, next) = keyset_page(&rows, limit, &filters, |d| {
+        (d.created_at.clone(), d.id.clone())
+    });
     let items = with_attempts(&ctx, shown).await?;
     Ok(axum::Json(json!({"items": items, "next_page_token": next})).into_response())
 }
