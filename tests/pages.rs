@@ -264,15 +264,7 @@ async fn report_and_permit_pages_render_in_a_headless_browser() {
     let permit = summary["permit_id"].as_str().expect("a GO issues a permit");
     let (_, pj, _) = s.get(&format!("/v1/permits/{permit}")).await;
     assert_eq!(pj["links"]["page"], format!("/v1/permits/{permit}/page"));
-    let page = s
-        .client
-        .get(s.url(&format!("/v1/permits/{permit}/page")))
-        .send()
-        .await
-        .unwrap()
-        .text()
-        .await
-        .unwrap();
+    let page = s.text(&format!("/v1/permits/{permit}/page")).await;
     let file = artefacts().join("permit.html");
     std::fs::write(&file, &page).unwrap();
     let dom = render(&bin, &file, "permit");

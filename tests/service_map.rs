@@ -14,37 +14,10 @@
 mod qr_raster;
 mod service_common;
 
-use std::io::Write;
-use std::process::{Command, Stdio};
 use std::time::Duration;
 
 use serde_json::{Value, json};
 use service_common::*;
-
-fn pontoon(args: &[&str], stdin: &str) -> (bool, String) {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_pontoon"))
-        .args(args)
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    child
-        .stdin
-        .take()
-        .unwrap()
-        .write_all(stdin.as_bytes())
-        .unwrap();
-    let out = child.wait_with_output().unwrap();
-    (
-        out.status.success(),
-        format!(
-            "{}{}",
-            String::from_utf8_lossy(&out.stdout),
-            String::from_utf8_lossy(&out.stderr)
-        ),
-    )
-}
 
 /// (id, longitude, latitude)
 const SITES: [(&str, f64, f64); 6] = [
@@ -340,7 +313,7 @@ async fn bridges_on_a_map_with_their_signed_card() {
     let text = serde_json::to_string_pretty(&doc).unwrap();
     let file = dir.path().join("card.json");
     std::fs::write(&file, &text).unwrap();
-    let (ok, out) = pontoon(
+    let (ok, out) = run_pontoon(
         &["card", "verify", file.to_str().unwrap(), "--key", key],
         "",
     );
@@ -355,7 +328,7 @@ async fn bridges_on_a_map_with_their_signed_card() {
     let mut b = text.clone().into_bytes();
     b[at] = b'6';
     std::fs::write(&file, &b).unwrap();
-    let (ok, out) = pontoon(
+    let (ok, out) = run_pontoon(
         &["card", "verify", file.to_str().unwrap(), "--key", key],
         "",
     );
@@ -363,7 +336,7 @@ async fn bridges_on_a_map_with_their_signed_card() {
     // Another key.
     let other = dir.path().join("other.key");
     std::fs::write(&other, pontoon::signing::Signer::generate().public_b64()).unwrap();
-    let (ok, out) = pontoon(
+    let (ok, out) = run_pontoon(
         &["card", "verify", "-", "--key", other.to_str().unwrap()],
         &text,
     );
@@ -371,14 +344,8 @@ async fn bridges_on_a_map_with_their_signed_card() {
     // The card page's QR code: a reference to this document by its SHA-256 (computed here
     // over the tag and the canonical document, as docs/service.md defines the signed bytes).
     let html = s
-        .client
-        .get(s.url(&format!("/v1/capacity-studies/{study}/report")))
-        .send()
-        .await
-        .unwrap()
-        .text()
-        .await
-        .unwrap();
+        .text(&format!("/v1/capacity-studies/{study}/report"))
+        .await;
     let qr = qr_raster::decode_svg(qr_raster::svg_after(&html, "id=\"card-qr\""));
     println!(
         "card reference: {} bytes, QR version {}\n{}",
@@ -387,7 +354,7 @@ async fn bridges_on_a_map_with_their_signed_card() {
         qr.text
     );
     assert!(qr.text.starts_with("PNC1.") && qr.version <= 20 && qr.ecc_bits == 0);
-    let (ok, out) = pontoon(&["card", "verify", "-", "--key", key], &qr.text);
+    let (ok, out) = run_pontoon(&["card", "verify", "-", "--key", key], &qr.text);
     assert!(ok, "{out}");
     use sha2::Digest;
     let signed = format!(

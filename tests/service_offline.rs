@@ -8,8 +8,6 @@
 mod qr_raster;
 mod service_common;
 
-use std::io::Write;
-use std::process::{Command, Stdio};
 use std::time::Duration;
 
 use serde_json::Value;
@@ -17,28 +15,9 @@ use service_common::*;
 
 /// `pontoon permits verify FILE --key KEY` with `text` on standard input when FILE is "-".
 fn verify(args: &[&str], key: &std::path::Path, stdin: &str) -> (bool, String) {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_pontoon"))
-        .args(args)
-        .arg("--key")
-        .arg(key)
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    child
-        .stdin
-        .take()
-        .unwrap()
-        .write_all(stdin.as_bytes())
-        .unwrap();
-    let out = child.wait_with_output().unwrap();
-    let text = format!(
-        "{}{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    (out.status.success(), text)
+    let mut all: Vec<&std::ffi::OsStr> = args.iter().map(std::ffi::OsStr::new).collect();
+    all.extend([std::ffi::OsStr::new("--key"), key.as_os_str()]);
+    run_pontoon(&all, stdin)
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -49,15 +28,7 @@ async fn the_permit_pages_qr_code_decodes_and_verifies_offline() {
     assert_eq!(done["status"], "succeeded", "{done}");
     let permit = done["summary"]["permit_id"].as_str().unwrap().to_string();
     let (_, view, _) = s.get(&format!("/v1/permits/{permit}")).await;
-    let html = s
-        .client
-        .get(s.url(&format!("/v1/permits/{permit}/page")))
-        .send()
-        .await
-        .unwrap()
-        .text()
-        .await
-        .unwrap();
+    let html = s.text(&format!("/v1/permits/{permit}/page")).await;
     let qr = qr_raster::decode_svg(qr_raster::svg_after(&html, "id=\"permit-qr\""));
     let text = qr.text.clone();
     println!(
@@ -149,15 +120,7 @@ async fn the_permit_pages_qr_code_decodes_and_verifies_offline() {
         )
         .await;
     assert_eq!(st, 200, "{v}");
-    let html = s
-        .client
-        .get(s.url(&format!("/v1/permits/{permit}/page")))
-        .send()
-        .await
-        .unwrap()
-        .text()
-        .await
-        .unwrap();
+    let html = s.text(&format!("/v1/permits/{permit}/page")).await;
     assert!(
         !html.contains("permit-qr"),
         "no QR code on a revoked permit"

@@ -84,15 +84,7 @@ async fn a_crossing_that_is_not_robust_is_no_go_everywhere() {
         "{stored}"
     );
     // The report page leads with the robust verdict and draws the tornado.
-    let page = server
-        .client
-        .get(server.url(&format!("/v1/assessments/{id}/report")))
-        .send()
-        .await
-        .unwrap()
-        .text()
-        .await
-        .unwrap();
+    let page = server.text(&format!("/v1/assessments/{id}/report")).await;
     assert!(page.contains("NO-GO (not robust)") && page.contains("id=\"robust\""));
     assert!(page.contains("Sensitivities: each input alone at its range ends"));
 
@@ -111,14 +103,8 @@ async fn a_crossing_that_is_not_robust_is_no_go_everywhere() {
     // The cut is the assessment a client gets for that crossing.
     assert_eq!(class["cut_by_robustness"], stored["robust"]);
     let card = server
-        .client
-        .get(server.url(&format!("/v1/capacity-studies/{sid}/report")))
-        .send()
-        .await
-        .unwrap()
-        .text()
-        .await
-        .unwrap();
+        .text(&format!("/v1/capacity-studies/{sid}/report"))
+        .await;
     assert!(
         card.contains("MLC60W cut by robustness at 22.5 km/h"),
         "card page"

@@ -5,7 +5,6 @@
 
 mod service_common;
 
-use std::process::Command;
 use std::time::Duration;
 
 use pontoon::store::db::q;
@@ -22,19 +21,16 @@ fn verify_text(dir: &std::path::Path, doc: &str, key: &Value) -> (bool, String) 
     let k = dir.join("key.json");
     std::fs::write(&f, doc).unwrap();
     std::fs::write(&k, key.to_string()).unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_pontoon"))
-        .args(["permits", "verify"])
-        .arg(&f)
-        .arg("--key")
-        .arg(&k)
-        .output()
-        .unwrap();
-    let text = format!(
-        "{}{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    (out.status.success(), text)
+    run_pontoon(
+        &[
+            "permits".as_ref(),
+            "verify".as_ref(),
+            f.as_os_str(),
+            "--key".as_ref(),
+            k.as_os_str(),
+        ],
+        "",
+    )
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

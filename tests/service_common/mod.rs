@@ -14,7 +14,10 @@ pub mod nodes;
 pub mod pg;
 pub mod receiver;
 
+use std::ffi::OsStr;
+use std::io::Write;
 use std::path::PathBuf;
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use pontoon::api::Running;
@@ -233,6 +236,12 @@ impl TestServer {
         split(r).await
     }
 
+    /// The body of `GET path` as text (a page, a report).
+    pub async fn text(&self, path: &str) -> String {
+        let r = self.client.get(self.url(path)).send().await.unwrap();
+        r.text().await.unwrap()
+    }
+
     pub async fn post(&self, path: &str, body: &Value) -> (u16, Value, reqwest::header::HeaderMap) {
         let r = self
             .client
@@ -377,4 +386,31 @@ pub async fn raw_exchange(mut stream: tokio::net::TcpStream, request: &str) -> (
         .and_then(|c| c.parse().ok())
         .unwrap_or(0);
     (code, text)
+}
+
+/// Run the `pontoon` binary with `args` and `stdin` on its standard input: (exit success,
+/// standard output followed by standard error).
+pub fn run_pontoon(args: &[impl AsRef<OsStr>], stdin: &str) -> (bool, String) {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_pontoon"))
+        .args(args)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(stdin.as_bytes())
+        .unwrap();
+    let out = child.wait_with_output().unwrap();
+    (
+        out.status.success(),
+        format!(
+            "{}{}",
+            String::from_utf8_lossy(&out.stdout),
+            String::from_utf8_lossy(&out.stderr)
+        ),
+    )
 }
