@@ -8,6 +8,7 @@ mod service_common;
 use std::time::Duration;
 
 use pontoon::store::db::q;
+use serde_json::{Value, json};
 use service_common::*;
 
 async fn count(db: &TestDb, sql: &'static str, id: &str) -> i64 {
@@ -83,6 +84,51 @@ async fn a_job_whose_worker_died_is_rerun_once_to_completion() {
     assert_eq!(done["attempts"], 2, "requeued once, claimed again");
     let db = server.db().await;
     assert_ran_exactly_once(&db, &id, &done).await;
+    // The event log tells each change of status: submitted, (claimed and handed back by the
+    // stop, if the worker got to it), requeued when the dead worker's lease expired, claimed
+    // again (attempt 2), succeeded. Never "running" twice without a "queued" between.
+    let events: Vec<(String, String)> = db
+        .all(
+            q("SELECT type, payload_json FROM events WHERE resource_id = $1 ORDER BY seq")
+                .bind(&id),
+        )
+        .await;
+    let statuses: Vec<(String, Value)> = events
+        .iter()
+        .filter(|(t, _)| t != "assessment.progress")
+        .map(|(t, d)| (t.clone(), serde_json::from_str(d).unwrap()))
+        .collect();
+    let names: Vec<&str> = statuses.iter().map(|(t, _)| t.as_str()).collect();
+    assert_eq!(names[0], "assessment.queued", "{names:?}");
+    assert!(statuses[0].1.get("requeued").is_none());
+    assert_eq!(
+        names[names.len() - 3..],
+        [
+            "assessment.queued",
+            "assessment.running",
+            "assessment.succeeded"
+        ],
+        "{names:?}"
+    );
+    let back = &statuses[names.len() - 3].1;
+    assert_eq!(
+        (&back["requeued"], &back["reason"]),
+        (&json!(true), &json!("lease_expired"))
+    );
+    assert_eq!(statuses[names.len() - 2].1["attempt"], 2);
+    for w in names.windows(2) {
+        assert!(
+            w != ["assessment.running", "assessment.running"],
+            "{names:?}"
+        );
+    }
+    if names.len() == 6 {
+        // The worker had claimed it before the stop: the stop's hand-back is told too.
+        assert_eq!(names[1..3], ["assessment.running", "assessment.queued"]);
+        assert_eq!(statuses[2].1["reason"], "released");
+    } else {
+        assert_eq!(names.len(), 4, "{names:?}");
+    }
     let owner: Option<String> = db
         .scalar(q("SELECT lease_owner FROM assessments WHERE id = $1").bind(&id))
         .await;

@@ -731,6 +731,7 @@ contract!(
     signing_keys_register_retire_and_revoke,
     one_key_holds_at_most_its_share,
     events_are_written_with_their_state_changes,
+    a_handed_back_job_is_told_as_queued_again,
 );
 
 /// PostgreSQL: every node draws from one rate-limit bucket per key (burst 3 at 0.5/s: two
@@ -988,6 +989,45 @@ fn data(e: &Event) -> serde_json::Value {
     serde_json::from_str(&e.payload_json).unwrap()
 }
 
+/// A running job handed back (a stopping node's `release`) is back in the queue, and its
+/// events say so: queued, running, queued again with `reason: released`, running — attempt 1
+/// again, since a hand-back gives its attempt back (`GIVE_BACK` in `store::sql::queue`).
+async fn a_handed_back_job_is_told_as_queued_again<B: Backend>(f: &Fixture<B>) {
+    let s = &f.store;
+    s.create_assessment(&job("r", T0), None, &ROOM)
+        .await
+        .unwrap();
+    let c = s
+        .claim(&Kind::JOBS, "n1/w0", T0, &iso(30))
+        .await
+        .unwrap()
+        .unwrap();
+    assert!(s.release(&c.lease, &iso(1)).await.unwrap());
+    // A second hand-back of the same lease changes nothing and tells nothing.
+    assert!(!s.release(&c.lease, &iso(2)).await.unwrap());
+    s.claim(&Kind::JOBS, "n1/w0", &iso(3), &iso(30))
+        .await
+        .unwrap()
+        .unwrap();
+    let events = s
+        .events_for(ResourceKind::Assessment, "r", 0, 100)
+        .await
+        .unwrap();
+    let types: Vec<&str> = events.iter().map(|e| e.event_type.as_str()).collect();
+    assert_eq!(
+        types,
+        [
+            "assessment.queued",
+            "assessment.running",
+            "assessment.queued",
+            "assessment.running"
+        ]
+    );
+    assert_eq!(data(&events[2])["reason"], "released");
+    assert_eq!(data(&events[2])["status"], "queued");
+    assert_eq!(data(&events[3])["attempt"], 1);
+}
+
 /// The event log (`store::events`): every state change writes its event in its own
 /// transaction, a resource's events in `seq` order; progress at most once per whole percent
 /// step (the rule of `limits::PROGRESS_EVENT_STEPS`); a fenced completion writes none; and a
@@ -1095,6 +1135,7 @@ async fn events_are_written_with_their_state_changes<B: Backend>(f: &Fixture<B>)
             "assessment.running",
             "assessment.progress",
             "assessment.progress",
+            "assessment.queued",
             "assessment.running",
             "assessment.succeeded"
         ]
@@ -1102,8 +1143,12 @@ async fn events_are_written_with_their_state_changes<B: Backend>(f: &Fixture<B>)
     assert!(events.windows(2).all(|w| w[0].seq < w[1].seq));
     assert_eq!(data(&events[2])["progress_pct"], 42);
     assert_eq!(data(&events[3])["progress_pct"], 50);
-    assert_eq!(data(&events[4])["attempt"], 2);
-    let done = data(&events[5]);
+    // The stalled worker's lease expired: back in the queue, said so.
+    assert!(data(&events[0]).get("requeued").is_none());
+    assert_eq!(data(&events[4])["requeued"], true);
+    assert_eq!(data(&events[4])["reason"], "lease_expired");
+    assert_eq!(data(&events[5])["attempt"], 2);
+    let done = data(&events[6]);
     assert_eq!(done["verdict"], "GO");
     assert_eq!(done["freeboard_utilisation"], 0.5);
     assert_eq!(done["permit_id"], "p1");

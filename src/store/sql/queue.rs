@@ -436,6 +436,9 @@ impl<B: Backend> Queue for SqlStore<B> {
         let mut tx = self.db.begin().await?;
         let n = tx.execute(bind_held(query, lease, now)).await?;
         if n == 1 {
+            if let Unit::Assessment(id) = &lease.unit {
+                requeued(&mut tx, now, id, "released").await?;
+            }
             B::notify_work(&mut tx).await?;
         }
         tx.commit().await?;
@@ -821,15 +824,19 @@ impl<B: Backend> Queue for SqlStore<B> {
             study_failed(&mut tx, now, id, error.as_deref().unwrap_or_default()).await?;
         }
         out.failed += failed.len() as u64;
-        out.requeued = tx
-            .execute(
+        let requeued_ids: Vec<(String,)> = tx
+            .all(
                 qf(format!(
                     "UPDATE assessments SET status = 'queued', {CLEAR}, progress = 0, \
-                     updated_at = $1 WHERE {expired}"
+                     updated_at = $1 WHERE {expired} RETURNING id"
                 ))
                 .bind(now),
             )
             .await?;
+        for (id,) in &requeued_ids {
+            requeued(&mut tx, now, id, "lease_expired").await?;
+        }
+        out.requeued = requeued_ids.len() as u64;
         out.requeued += tx
             .execute(
                 qf(format!(
@@ -855,6 +862,24 @@ impl<B: Backend> Queue for SqlStore<B> {
         tx.commit().await?;
         Ok(out)
     }
+}
+
+/// The event of a running assessment put back in the queue (`reason`: `released` by a
+/// stopping node, or its `lease_expired`), inside the caller's transaction.
+async fn requeued(tx: &mut impl Exec, now: &str, id: &str, reason: &str) -> StoreResult<()> {
+    record(
+        tx,
+        now,
+        ResourceKind::Assessment,
+        id,
+        "assessment.queued",
+        assessment_data(
+            id,
+            "queued",
+            serde_json::json!({ "requeued": true, "reason": reason }),
+        ),
+    )
+    .await
 }
 
 /// A queued or running study → failed with `error`, inside the caller's transaction.
