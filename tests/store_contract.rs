@@ -732,6 +732,7 @@ contract!(
     one_key_holds_at_most_its_share,
     events_are_written_with_their_state_changes,
     a_handed_back_job_is_told_as_queued_again,
+    a_pages_latest_studies_are_each_bridges_latest,
 );
 
 /// PostgreSQL: every node draws from one rate-limit bucket per key (burst 3 at 0.5/s: two
@@ -987,6 +988,55 @@ async fn both_dialects_migrations_are_kept_in_step() {
 
 fn data(e: &Event) -> serde_json::Value {
     serde_json::from_str(&e.payload_json).unwrap()
+}
+
+/// The map's one query for a page of bridges (`latest_studies_for_bridges`) gives for each
+/// bridge what the one-bridge query gives: the study finished last among its succeeded ones;
+/// a bridge whose only study did not succeed, and one with none, have no row.
+async fn a_pages_latest_studies_are_each_bridges_latest<B: Backend>(f: &Fixture<B>) {
+    let s = &f.store;
+    // Each study is made, its one line claimed and the study completed, before the next.
+    for (n, (id, bridge)) in [("s1", "b1"), ("s2", "b1"), ("s3", "b2")]
+        .iter()
+        .enumerate()
+    {
+        let mut st = study(id, &iso(10 * n as i64), 1);
+        st.bridge_key = bridge.to_string();
+        s.create_study(&st, None, &ROOM).await.unwrap();
+        let c = s
+            .claim(&[Kind::Line], "w1", &iso(10 * n as i64 + 1), &iso(600))
+            .await
+            .unwrap()
+            .unwrap();
+        assert!(matches!(&c.lease.unit, Unit::Line { study, .. } if study == id));
+        assert!(
+            s.complete_study(id, &iso(10 * n as i64 + 2), "{}", &[])
+                .await
+                .unwrap()
+        );
+    }
+    let mut queued = study("s4", &iso(40), 1);
+    queued.bridge_key = "b3".into();
+    s.create_study(&queued, None, &ROOM).await.unwrap();
+    let keys: Vec<String> = ["b1", "b2", "b3", "b-none"].map(String::from).to_vec();
+    let mut batch: Vec<(String, String)> = s
+        .latest_studies_for_bridges(&keys)
+        .await
+        .unwrap()
+        .into_iter()
+        .map(|r| (r.bridge_key, r.id))
+        .collect();
+    batch.sort();
+    assert_eq!(
+        batch,
+        [("b1".into(), "s2".into()), ("b2".into(), "s3".into())]
+    );
+    for k in &keys {
+        let one = s.latest_study_for_bridge(k).await.unwrap().map(|r| r.id);
+        let many = batch.iter().find(|(b, _)| b == k).map(|(_, id)| id.clone());
+        assert_eq!(one, many, "{k}");
+    }
+    assert!(s.latest_studies_for_bridges(&[]).await.unwrap().is_empty());
 }
 
 /// A running job handed back (a stopping node's `release`) is back in the queue, and its

@@ -22,7 +22,7 @@ use super::{ApiContext, Routes};
 use crate::auth::Principal;
 use crate::input::request::FieldError;
 use crate::limits::{MAX_SITE_GAP_WIDTH_M, MAX_SITE_LABEL_CHARS, MAX_SITE_RIVER_CHARS};
-use crate::store::{Bbox, BridgeRecord, BridgeSite, timestamp};
+use crate::store::{Bbox, BridgeRecord, BridgeSite, StudyRecord, timestamp};
 
 /// The GeoJSON media type (RFC 7946 §12).
 pub const GEOJSON: &str = "application/geo+json";
@@ -259,9 +259,13 @@ pub async fn sited(
         let items: Vec<Value> = shown.iter().map(|(b, s)| view(b, Some(s))).collect();
         return Ok(axum::Json(json!({"items": items, "next_page_token": next})).into_response());
     }
+    // The page's current cards in one query, not one per bridge.
+    let ids: Vec<String> = shown.iter().map(|(b, _)| b.id.clone()).collect();
+    let studies = ctx.store.latest_studies_for_bridges(&ids).await?;
     let mut features = Vec::with_capacity(shown.len());
     for (b, s) in shown {
-        features.push(feature(b, s, current_card(ctx, &b.id).await?));
+        let study = studies.iter().find(|r| r.bridge_key == b.id);
+        features.push(feature(b, s, current_card(study)?));
     }
     let body = json!({
         "type": "FeatureCollection",
@@ -276,10 +280,10 @@ pub async fn sited(
     Ok(r)
 }
 
-/// The current card of bridge `id` (its latest succeeded study's) for the map: the study and
-/// the card's rows, or `null`.
-async fn current_card(ctx: &ApiContext, id: &str) -> Result<Value, Error> {
-    let Some(r) = ctx.store.latest_study_for_bridge(id).await? else {
+/// A bridge's current card (its latest succeeded study's) for the map: the study and the
+/// card's rows, or `null` without one.
+fn current_card(study: Option<&StudyRecord>) -> Result<Value, Error> {
+    let Some(r) = study else {
         return Ok(Value::Null);
     };
     let result: crate::study::StudyResult = r

@@ -121,6 +121,12 @@ pub trait StudyStore: Send + Sync + 'static {
     async fn list_studies(&self, f: &StudyFilter) -> StoreResult<Vec<StudyRecord>>;
     /// The most recently finished succeeded study of `bridge_key`.
     async fn latest_study_for_bridge(&self, bridge_key: &str) -> StoreResult<Option<StudyRecord>>;
+    /// [`Self::latest_study_for_bridge`] of each of `bridge_keys` at once (a map page's
+    /// bridges), in no particular order; a bridge with none has no row.
+    async fn latest_studies_for_bridges(
+        &self,
+        bridge_keys: &[String],
+    ) -> StoreResult<Vec<StudyRecord>>;
     /// A queued or running study → cancelled at once (running lines see it on their next
     /// heartbeat and write nothing).
     async fn cancel_study(&self, id: &str, now: &str, actor: &str) -> StoreResult<StudyCancel>;

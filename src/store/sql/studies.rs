@@ -25,6 +25,9 @@ fn study_select<'a>(tail: &str) -> Q<'a> {
     qf(format!("SELECT {STUDY_COLUMNS} FROM studies {tail}"))
 }
 
+/// Bridges whose latest study one statement reads (one argument each).
+const LATEST_PER_SELECT: usize = 100;
+
 /// Lines inserted per statement at submission (4 arguments each).
 const LINES_PER_INSERT: usize = 100;
 
@@ -232,6 +235,30 @@ impl<B: Backend> StudyStore for SqlStore<B> {
                 .bind(bridge_key),
             )
             .await
+    }
+
+    async fn latest_studies_for_bridges(
+        &self,
+        bridge_keys: &[String],
+    ) -> StoreResult<Vec<StudyRecord>> {
+        let mut out = Vec::with_capacity(bridge_keys.len());
+        // A statement's bound arguments stay few whatever the caller passes.
+        for keys in bridge_keys.chunks(LATEST_PER_SELECT) {
+            let list = (1..=keys.len())
+                .map(|n| format!("${n}"))
+                .collect::<Vec<_>>()
+                .join(", ");
+            let mut query = study_select(&format!(
+                "WHERE id IN (SELECT id FROM (SELECT id, ROW_NUMBER() OVER (PARTITION BY \
+                 bridge_key ORDER BY finished_at DESC, id DESC) AS rn FROM studies \
+                 WHERE status = 'succeeded' AND bridge_key IN ({list})) latest WHERE rn = 1)"
+            ));
+            for k in keys {
+                query = query.bind(k.as_str());
+            }
+            out.extend(self.db.r().all::<StudyRecord>(query).await?);
+        }
+        Ok(out)
     }
 
     async fn cancel_study(&self, id: &str, now: &str, actor: &str) -> StoreResult<StudyCancel> {
