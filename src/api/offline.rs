@@ -76,14 +76,11 @@ pub(super) fn card_reference(ctx: &ApiContext, r: &StudyRecord) -> Option<String
         .map(|d| crate::offline::card_reference(&ctx.signer, &d))
 }
 
-/// The current card (the latest succeeded study's) of bridge `id`, signed.
-async fn card_document(
-    State(ctx): State<ApiContext>,
-    Path(id): Path<String>,
-) -> Result<Response, Error> {
-    let r = ctx
-        .store
-        .latest_study_for_bridge(&id)
+/// The study whose card is bridge `id`'s current one (its latest succeeded study), as the card
+/// page and the signed card document both show it; a 404 naming `id` without one.
+pub(super) async fn current_card_study(ctx: &ApiContext, id: &str) -> Result<StudyRecord, Error> {
+    ctx.store
+        .latest_study_for_bridge(id)
         .await?
         .ok_or_else(|| {
             Error::not_found(
@@ -92,7 +89,15 @@ async fn card_document(
                     "no succeeded capacity study for bridge {id:?}; submit one to POST /v1/capacity-studies"
                 ),
             )
-        })?;
+        })
+}
+
+/// The current card (the latest succeeded study's) of bridge `id`, signed.
+async fn card_document(
+    State(ctx): State<ApiContext>,
+    Path(id): Path<String>,
+) -> Result<Response, Error> {
+    let r = current_card_study(&ctx, &id).await?;
     let d = card_of(&ctx, &r)?;
     Ok(axum::Json(crate::offline::export_card(&ctx.signer, &d)).into_response())
 }

@@ -296,16 +296,7 @@ async fn card(
     Path(id): Path<String>,
     headers: HeaderMap,
 ) -> Result<Response, Error> {
-    let r = ctx
-        .store
-        .latest_study_for_bridge(&id)
-        .await?
-        .ok_or_else(|| {
-            Error::not_found(
-                "id",
-                format!("no succeeded capacity study for bridge {id:?}; submit one to POST {BASE}"),
-            )
-        })?;
+    let r = super::offline::current_card_study(&ctx, &id).await?;
     if super::html::wants_html(&headers) {
         return card_page(&ctx, &r);
     }
