@@ -142,18 +142,20 @@ impl WebhookConfig {
         {
             return Err("webhook timeouts and poll interval must be positive".into());
         }
-        self.extra_roots()?;
+        self.trust_roots()?;
         Ok(())
     }
 
-    /// The certificates of `ca_file` (none without one): at least one, the file at most
-    /// `limits::MAX_WEBHOOK_CA_FILE_BYTES`.
-    pub fn extra_roots(
-        &self,
-    ) -> Result<Vec<tokio_rustls::rustls::pki_types::CertificateDer<'static>>, String> {
+    /// The roots `https://` receivers are verified against: the built-in Mozilla roots
+    /// (`webpki-roots`) and every certificate of `ca_file`, at least one, the file at most
+    /// `limits::MAX_WEBHOOK_CA_FILE_BYTES`, each accepted as a root.
+    pub fn trust_roots(&self) -> Result<tokio_rustls::rustls::RootCertStore, String> {
         use tokio_rustls::rustls::pki_types::{CertificateDer, pem::PemObject};
+        let mut roots = tokio_rustls::rustls::RootCertStore {
+            roots: webpki_roots::TLS_SERVER_ROOTS.to_vec(),
+        };
         let Some(path) = &self.ca_file else {
-            return Ok(Vec::new());
+            return Ok(roots);
         };
         let most = crate::limits::MAX_WEBHOOK_CA_FILE_BYTES;
         let bad = |why: String| format!("PONTOON_WEBHOOK_CA_FILE {}: {why}", path.display());
@@ -172,7 +174,12 @@ impl WebhookConfig {
                 "holds no certificate (-----BEGIN CERTIFICATE-----)".into()
             ));
         }
-        Ok(certs)
+        for (n, c) in certs.into_iter().enumerate() {
+            roots
+                .add(c)
+                .map_err(|e| bad(format!("certificate {}: {e}", n + 1)))?;
+        }
+        Ok(roots)
     }
 }
 
@@ -396,8 +403,9 @@ pub fn parse_duration(s: &str) -> Result<Duration, String> {
 mod tests {
     use super::*;
 
-    /// `PONTOON_WEBHOOK_CA_FILE` is read at start: a missing, empty, non-PEM or oversized file
-    /// stops the server with the variable named; a PEM certificate (made here by rcgen) is read.
+    /// `PONTOON_WEBHOOK_CA_FILE` is read at start: a missing, empty, non-PEM or oversized file,
+    /// or one whose PEM holds no certificate a root can be made of, stops the server with the
+    /// variable named; a PEM certificate (made here by rcgen) is added to the built-in roots.
     #[test]
     fn the_webhook_ca_file_is_checked_at_start() {
         let dir = tempfile::tempdir().unwrap();
@@ -415,7 +423,10 @@ mod tests {
         let cert = rcgen::generate_simple_self_signed(vec!["ca.example".to_string()]).unwrap();
         let good = with("ca.pem", Some(cert.cert.pem().as_bytes()));
         assert!(good.check().is_ok());
-        assert_eq!(good.extra_roots().unwrap().len(), 1);
+        assert_eq!(
+            good.trust_roots().unwrap().len(),
+            webpki_roots::TLS_SERVER_ROOTS.len() + 1
+        );
         let big = vec![b'#'; crate::limits::MAX_WEBHOOK_CA_FILE_BYTES as usize + 1];
         for (c, why) in [
             (with("missing.pem", None), "No such file"),
@@ -428,6 +439,14 @@ mod tests {
                 "not PEM",
             ),
             (with("big.pem", Some(&big)), "at most"),
+            // Valid PEM around bytes that are no certificate (DER of an INTEGER).
+            (
+                with(
+                    "notcert.pem",
+                    Some(b"-----BEGIN CERTIFICATE-----\nMAMCAQA=\n-----END CERTIFICATE-----\n"),
+                ),
+                "certificate 1",
+            ),
         ] {
             let e = c.check().unwrap_err();
             assert!(

@@ -43,7 +43,7 @@ struct Outbound {
 fn outbound(cfg: &WebhookConfig) -> Result<Outbound, String> {
     Ok(Outbound {
         allow: target::AllowList::new(&cfg.allowed_hosts)?,
-        tls: tls::client_config(cfg.extra_roots()?)?,
+        tls: tls::client_config(cfg.trust_roots()?)?,
     })
 }
 

@@ -6,19 +6,12 @@
 
 use std::sync::Arc;
 
-use tokio_rustls::rustls::pki_types::{CertificateDer, ServerName};
+use tokio_rustls::rustls::pki_types::ServerName;
 use tokio_rustls::rustls::{ClientConfig, RootCertStore};
 
-/// The client configuration every attempt shares: the built-in roots plus `extra`.
-pub fn client_config(extra: Vec<CertificateDer<'static>>) -> Result<Arc<ClientConfig>, String> {
-    let mut roots = RootCertStore {
-        roots: webpki_roots::TLS_SERVER_ROOTS.to_vec(),
-    };
-    for (n, c) in extra.into_iter().enumerate() {
-        roots
-            .add(c)
-            .map_err(|e| format!("PONTOON_WEBHOOK_CA_FILE: certificate {}: {e}", n + 1))?;
-    }
+/// The client configuration every attempt shares, trusting `roots`
+/// (`WebhookConfig::trust_roots`: the built-in ones and `PONTOON_WEBHOOK_CA_FILE`'s).
+pub fn client_config(roots: RootCertStore) -> Result<Arc<ClientConfig>, String> {
     // The ring provider rather than aws-lc-rs (no C toolchain beyond ring's, a shorter build);
     // rustls marks it deprecated because it offers no post-quantum key exchange, which a
     // signed notice of a state change does not need.
@@ -62,13 +55,10 @@ mod tests {
 
     #[test]
     fn the_built_in_roots_are_there() {
-        assert!(client_config(Vec::new()).is_ok());
-        assert!(webpki_roots::TLS_SERVER_ROOTS.len() > 100);
-        let junk = CertificateDer::from(vec![0x30, 0x03, 0x02, 0x01, 0x00]);
-        assert!(
-            client_config(vec![junk])
-                .unwrap_err()
-                .contains("certificate 1")
-        );
+        let roots = crate::config::WebhookConfig::default()
+            .trust_roots()
+            .unwrap();
+        assert!(roots.len() > 100);
+        assert!(client_config(roots).is_ok());
     }
 }
